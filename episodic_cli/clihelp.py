@@ -1,0 +1,57 @@
+"""Small helpers shared by CLI commands: plugin host, exit-code contract."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NoReturn
+
+import typer
+
+if TYPE_CHECKING:
+    from episodic_cli.plugins import PluginHost
+
+_host: PluginHost | None = None
+
+
+def plugin_host() -> PluginHost:
+    """The plugin host, loaded once per process; a broken plugin is one line on stderr."""
+    from episodic_cli.plugins import load_plugins
+
+    global _host
+    if _host is None:
+        _host = load_plugins(report=True)
+    return _host
+
+
+def reset_plugin_host() -> None:
+    """Forget the loaded plugins (tests, and after install/uninstall)."""
+    global _host
+    _host = None
+
+
+def fail_with(message: str, code: int = 2) -> NoReturn:
+    """Print a message for the user (no traceback) and exit with the bad-input code."""
+    typer.echo(message, err=True)
+    raise typer.Exit(code)
+
+
+def wants_plugin_commands(argv: list[str], builtin: set[str]) -> bool:
+    """Plugins are loaded before parsing only when argv names a command we don't have.
+
+    Top-level help and built-in commands then never import plugin code (fast startup, and a
+    broken plugin cannot get in the way of `plugins uninstall`).
+    """
+    words = [a for a in argv if not a.startswith("-")]
+    return bool(words) and words[0] not in builtin
+
+
+def add_plugin_commands(app: typer.Typer) -> None:
+    """Let plugins add subcommands; one that fails is reported and skipped."""
+    host = plugin_host()
+    for name, plugin in host.manager.list_name_plugin():
+        hook = getattr(plugin, "register_commands", None)
+        if hook is None:
+            continue
+        try:
+            hook(app=app)
+        except Exception as exc:  # noqa: BLE001 - a plugin must never lock the user out
+            typer.echo(f"episodic: plugin {name!r} register_commands failed: {exc}", err=True)

@@ -1,0 +1,154 @@
+"""Episode files: the episodic memory. One JSON object per line, a `format: 1` header first.
+
+Records (key `ev`): `boot` (the initial state vector), `state` (an element changed state),
+`cmd` (a command and who gave it), `pose` (an arm's tool point), `var` (observed variables),
+`begin` / `end` (the demonstration's bounds). Ticks are on the sim clock (`dt` in the header).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+FORMAT = 1
+
+
+class EpisodeError(Exception):
+    """An episode file that cannot be read: names the file and line."""
+
+    def __init__(self, path: str, line: int, message: str) -> None:
+        super().__init__(f"{path}:{line}:1: {message}")
+        self.path, self.line, self.message = path, line, message
+
+
+@dataclass(frozen=True)
+class ElementInfo:
+    kind: str
+    machine: str
+    role: str
+    states: tuple[str, ...] = ()
+    active: tuple[str, ...] = ()
+
+
+@dataclass
+class Episode:
+    """A parsed episode: header fields plus the records, in order."""
+
+    id: str
+    cell: str
+    dt: float
+    elements: dict[str, ElementInfo]
+    poses: dict[str, dict[str, list[float]]]
+    records: list[dict[str, Any]] = field(default_factory=list)
+    fix: dict[str, Any] | None = None
+    header: dict[str, Any] = field(default_factory=dict)
+
+
+def header_for(
+    episode_id: str,
+    cell: str,
+    dt: float,
+    elements: Mapping[str, ElementInfo],
+    poses: Mapping[str, Mapping[str, list[float]]],
+    fix: Mapping[str, Any] | None = None,
+    **extra: Any,
+) -> dict[str, Any]:
+    head: dict[str, Any] = {
+        "format": FORMAT,
+        "type": "episode",
+        "id": episode_id,
+        "cell": cell,
+        "dt": dt,
+        "elements": {
+            n: {"kind": e.kind, "machine": e.machine, "role": e.role,
+                "states": list(e.states), "active": list(e.active)}
+            for n, e in elements.items()
+        },
+        "poses": {k: dict(v) for k, v in poses.items()},
+    }
+    if fix is not None:
+        head["fix"] = dict(fix)
+    head.update(extra)
+    return head
+
+
+class EpisodeWriter:
+    """Streams records to `<path>.partial`, then renames on close: a kill never leaves a
+    half episode under the final name."""
+
+    def __init__(self, path: Path, header: Mapping[str, Any]) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = self.path.with_name(self.path.name + ".partial")
+        self._f: TextIO = open(self._tmp, "w", encoding="utf-8")  # noqa: SIM115
+        self._dumps = json.JSONEncoder(separators=(",", ":"), sort_keys=True).encode
+        self.write(dict(header))
+
+    def write(self, record: Mapping[str, Any]) -> None:
+        self._f.write(self._dumps(record))
+        self._f.write("\n")
+
+    def close(self) -> Path:
+        self._f.flush()
+        os.fsync(self._f.fileno())
+        self._f.close()
+        os.replace(self._tmp, self.path)
+        return self.path
+
+    def abandon(self) -> None:
+        self._f.close()
+        self._tmp.unlink(missing_ok=True)
+
+
+def iter_lines(path: Path) -> Iterator[tuple[int, str]]:
+    with open(path, encoding="utf-8") as f:
+        yield from enumerate(f, start=1)
+
+
+def read_episode(path: str | Path) -> Episode:
+    """Parse an episode file; a bad line is an EpisodeError naming file and line."""
+    p = str(path)
+    loads = json.loads
+    records: list[dict[str, Any]] = []
+    header: dict[str, Any] | None = None
+    try:
+        for n, line in iter_lines(Path(path)):
+            try:
+                obj = loads(line)
+            except json.JSONDecodeError as exc:
+                raise EpisodeError(p, n, f"not valid JSON: {exc.msg}") from None
+            if header is None:
+                header = obj
+                _check_header(p, header)
+            else:
+                records.append(obj)
+    except OSError as exc:
+        raise EpisodeError(p, 1, f"cannot read file: {exc.strerror}") from None
+    if header is None:
+        raise EpisodeError(p, 1, "the file is empty")
+    elements = {
+        n: ElementInfo(e["kind"], e["machine"], e["role"], tuple(e.get("states", ())),
+                       tuple(e.get("active", ())))
+        for n, e in header["elements"].items()
+    }
+    return Episode(
+        id=header["id"], cell=header["cell"], dt=float(header["dt"]), elements=elements,
+        poses=header.get("poses", {}), records=records, fix=header.get("fix"), header=header,
+    )
+
+
+def _check_header(path: str, head: Any) -> None:
+    if not isinstance(head, dict) or head.get("type") != "episode":
+        raise EpisodeError(path, 1, "expected an episode header with type: episode")
+    fmt = head.get("format")
+    if not isinstance(fmt, int) or fmt > FORMAT:
+        raise EpisodeError(
+            path, 1, f"this episode is format {fmt!r}; this episodic reads format {FORMAT}"
+        )
+    for key in ("id", "cell", "dt", "elements"):
+        if key not in head:
+            raise EpisodeError(path, 1, f"the header has no {key!r}")

@@ -1,0 +1,73 @@
+"""The learner: episodes in, an ASM out. It reads the recordings alone, never the script."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+from episodic_cli.learn.chain import Step, build_chain
+from episodic_cli.learn.episode import Episode
+from episodic_cli.learn.prune import Chain, Graph, build_graph, link_ends, prune
+from episodic_cli.learn.segment import segment
+from episodic_cli.model.asm import Asm, AsmState, Condition, Transition
+
+
+def chain_of(episode: Episode) -> tuple[list[Step], Condition]:
+    segs, events, boot = segment(episode)
+    steps, trigger = build_chain(episode, segs, events, boot)
+    if episode.fix and steps:
+        # A fix starts at the exception: what stopped the run is its condition and is allowed.
+        el, st = episode.fix.get("element"), episode.fix.get("state")
+        if el and st:
+            first = steps[0]
+            steps[0] = replace(
+                first,
+                condition=Condition.of({el: st}),
+                allowed=first.allowed | {(el, st)},
+            )
+    return steps, trigger
+
+
+def learn(episodes: Sequence[Episode]) -> Asm:
+    """Learn one ASM from a demonstration and any fixes, in order (deterministic)."""
+    if not episodes:
+        raise ValueError("learning needs at least one episode")
+    chains: list[Chain] = []
+    trigger = Condition()
+    for k, ep in enumerate(episodes):
+        steps, trig = chain_of(ep)
+        if k == 0:
+            trigger = trig
+        chains.append(Chain(steps, dict(ep.fix) if ep.fix else None))
+    g = build_graph(chains)
+    prune(g, chains)
+    link_ends(g, chains)
+    return to_asm(g, trigger)
+
+
+def to_asm(g: Graph, trigger: Condition) -> Asm:
+    roots = sorted({g.find(i) for i in range(len(g.steps))})
+    states = []
+    for r in roots:
+        members = g.members(r)
+        st = g.steps[r]
+        allowed: set[tuple[str, str]] = set()
+        for m in members:
+            allowed |= g.steps[m].allowed
+        states.append(
+            AsmState(
+                id=f"s{r + 1}",
+                type=st.type,
+                arm=st.arm,
+                actions=(st.action,),
+                allowed=frozenset(allowed),
+                provenance=tuple(g.steps[m].provenance for m in sorted(members)),
+                duration_s=round(max(g.steps[m].duration_s for m in members), 3),
+                label=st.label,
+            )
+        )
+    transitions = [
+        Transition(f"s{r + 1}", f"s{d + 1}", cond) for r in roots for cond, d in g.successors(r)
+    ]
+    first = f"s{g.find(0) + 1}" if g.steps else None
+    return Asm(tuple(states), tuple(transitions), trigger, first)

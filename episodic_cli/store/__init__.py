@@ -1,0 +1,1 @@
+"""Files on disk: strict YAML reading, cell files, crash-safe writes."""

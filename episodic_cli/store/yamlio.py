@@ -1,0 +1,586 @@
+"""Strict YAML: a node tree that remembers where each value was written, and schema helpers.
+
+PyYAML's `safe_load` keeps the last of duplicate keys and reads `no`/`on` as booleans (YAML 1.1).
+Our files are contracts, so we compose nodes ourselves, reject duplicates and resolve plain
+scalars like the YAML 1.2 core schema. Every problem is a FileError that the CLI prints as
+`path:line:col: message`; lines and columns are 1-based.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from os import PathLike
+from typing import Any, TypeVar
+
+import yaml
+
+T = TypeVar("T")
+ScalarValue = str | int | float | bool | None
+
+# ----------------------------------------------------------------------------- errors
+
+
+class FileError(Exception):
+    """One problem in a file, at a 1-based line and column."""
+
+    def __init__(self, path: str, line: int, col: int, message: str) -> None:
+        # Passing every field to Exception keeps the error picklable (multiprocessing).
+        super().__init__(path, line, col, message)
+        self.path = path
+        self.line = line
+        self.col = col
+        self.message = message
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}:{self.col}: {self.message}"
+
+
+class FileErrors(Exception):
+    """Several problems found at once, sorted by position; str() gives one per line."""
+
+    def __init__(self, errors: Iterable[FileError]) -> None:
+        ordered = sorted(errors, key=lambda e: (e.path, e.line, e.col))
+        if not ordered:
+            raise ValueError("FileErrors needs at least one FileError")
+        super().__init__(ordered)
+        self.errors: list[FileError] = ordered
+
+    def __str__(self) -> str:
+        return "\n".join(str(e) for e in self.errors)
+
+
+# ----------------------------------------------------------------------------- the node tree
+
+
+@dataclass(frozen=True)
+class Scalar:
+    """A plain value; `raw` is the text as written, used to quote it back in messages."""
+
+    value: ScalarValue
+    line: int
+    col: int
+    raw: str = field(default="", compare=False)
+    path: str = field(default="<string>", compare=False)
+
+    def to_python(self) -> ScalarValue:
+        """Return the resolved value."""
+        return self.value
+
+
+@dataclass(frozen=True)
+class Seq:
+    """A list of nodes."""
+
+    items: tuple[Node, ...]
+    line: int
+    col: int
+    path: str = field(default="<string>", compare=False)
+
+    def __iter__(self) -> Iterator[Node]:
+        return iter(self.items)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def to_python(self) -> list[Any]:
+        """Return a plain list of plain values."""
+        return [item.to_python() for item in self.items]
+
+
+@dataclass(frozen=True)
+class Map:
+    """A mapping with scalar keys, in file order; keys are unique."""
+
+    entries: tuple[tuple[Scalar, Node], ...]
+    line: int
+    col: int
+    path: str = field(default="<string>", compare=False)
+    _index: Mapping[Any, tuple[Scalar, Node]] = field(
+        init=False, repr=False, compare=False, default_factory=dict
+    )
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_index", {_key_id(k.value): (k, v) for k, v in self.entries})
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+    def get(self, key: ScalarValue, default: Node | None = None) -> Node | None:
+        """Return the value node at `key`, or `default`."""
+        pair = self._index.get(_key_id(key))
+        return pair[1] if pair else default
+
+    def key_node(self, key: ScalarValue) -> Scalar | None:
+        """Return the key node itself, for errors about the key rather than its value."""
+        pair = self._index.get(_key_id(key))
+        return pair[0] if pair else None
+
+    def keys(self) -> tuple[ScalarValue, ...]:
+        """Return the keys' values in file order."""
+        return tuple(k.value for k, _ in self.entries)
+
+    def to_python(self) -> dict[Any, Any]:
+        """Return a plain dict of plain values."""
+        return {k.value: v.to_python() for k, v in self.entries}
+
+
+Node = Scalar | Seq | Map
+
+
+def _key_id(value: ScalarValue) -> tuple[type, ScalarValue]:
+    # Python has True == 1 == 1.0; YAML keys `true`, `1` and `1.0` are different keys.
+    return (type(value), value)
+
+
+@dataclass(frozen=True)
+class Parsed:
+    """A document's tree plus the duplicate-key problems found while building it."""
+
+    root: Node
+    problems: tuple[FileError, ...] = ()
+
+
+# ----------------------------------------------------------------------------- reading
+
+_PLAIN_TAG = "!episodic-plain"  # an untagged plain scalar: resolved by our core-schema rules
+_STD = "tag:yaml.org,2002:"
+
+
+class _Unsupported(yaml.MarkedYAMLError):
+    """Valid YAML that our files do not allow (so not reported as "invalid YAML")."""
+
+
+def _show_tag(tag: str) -> str:
+    return "!!" + tag.removeprefix(_STD) if tag.startswith(_STD) else tag
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that leaves plain scalars to us and refuses aliases."""
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise _Unsupported(
+                problem="aliases (*name) are not supported: write the value out in full",
+                problem_mark=event.start_mark,
+            )
+        return super().compose_node(parent, index)
+
+    def resolve(self, kind: type, value: Any, implicit: tuple[bool, bool] | None) -> str:
+        if kind is yaml.ScalarNode and implicit and implicit[0]:
+            return _PLAIN_TAG
+        return super().resolve(kind, value, implicit)
+
+
+def load_file(path: str | PathLike[str]) -> Node:
+    """Read and parse a YAML file, raising FileError for its first problem."""
+    return _first_problem(parse_file(path))
+
+
+def load_text(text: str, path: str = "<string>") -> Node:
+    """Parse YAML text, raising FileError for its first problem."""
+    return _first_problem(parse_text(text, path))
+
+
+def parse_file(path: str | PathLike[str]) -> Parsed:
+    """Read a YAML file; duplicate keys come back as problems, anything worse raises FileError."""
+    name = str(path)
+    try:
+        # utf-8-sig: editors on Windows like to start files with a byte order mark.
+        with open(path, encoding="utf-8-sig") as handle:
+            text = handle.read()
+    except UnicodeDecodeError as err:
+        raise FileError(name, 1, 1, f"cannot read file: not UTF-8 text ({err.reason})") from None
+    except OSError as err:
+        raise FileError(name, 1, 1, f"cannot read file: {err.strerror or err}") from None
+    return parse_text(text, name)
+
+
+def parse_text(text: str, path: str = "<string>") -> Parsed:
+    """Parse YAML text; duplicate keys come back as problems, anything worse raises FileError."""
+    try:
+        node = yaml.compose(text, Loader=_Loader)
+    except yaml.YAMLError as err:
+        raise _syntax_error(err, path, text) from None
+    if node is None:
+        raise FileError(path, 1, 1, "the file is empty")
+    problems: list[FileError] = []
+    root = _Builder(path, problems).build(node)
+    return Parsed(root, tuple(problems))
+
+
+def _first_problem(parsed: Parsed) -> Node:
+    if parsed.problems:
+        raise min(parsed.problems, key=lambda e: (e.line, e.col))
+    return parsed.root
+
+
+def _syntax_error(err: yaml.YAMLError, path: str, text: str) -> FileError:
+    if isinstance(err, yaml.reader.ReaderError):
+        before = text[: err.position]
+        line = before.count("\n") + 1
+        col = err.position - (before.rfind("\n") + 1) + 1
+        return FileError(
+            path,
+            line,
+            col,
+            f"invalid YAML: character #x{err.character:04x} is not allowed in a YAML file",
+        )
+    if not isinstance(err, yaml.MarkedYAMLError):
+        return FileError(path, 1, 1, f"invalid YAML: {err}")
+    mark = err.problem_mark or err.context_mark
+    line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+    problem = err.problem or err.context or "invalid YAML"
+    if problem == "but found another document":
+        return FileError(
+            path,
+            line,
+            col,
+            "invalid YAML: a second document starts here; a file holds one document",
+        )
+    if isinstance(err, _Unsupported):
+        return FileError(path, line, col, problem)
+    message = f"invalid YAML: {problem}"
+    if err.problem and err.context and err.context_mark:
+        where = err.context.removeprefix("while parsing ").removeprefix("while scanning ")
+        cm = err.context_mark
+        message += f" (in {where} that starts at line {cm.line + 1}, column {cm.column + 1})"
+    return FileError(path, line, col, message)
+
+
+_INT = re.compile(r"[-+]?[0-9]+")
+_OCT = re.compile(r"0o[0-7]+")
+_HEX = re.compile(r"0x[0-9a-fA-F]+")
+_FLOAT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+_INF = re.compile(r"[-+]?\.(inf|Inf|INF)")
+_NAN = re.compile(r"\.(nan|NaN|NAN)")
+_NULLS = frozenset({"", "~", "null", "Null", "NULL"})
+_NO_VALUE = object()
+
+
+def _core_int(text: str) -> int | object:
+    if _INT.fullmatch(text):
+        return int(text)
+    if _OCT.fullmatch(text):
+        return int(text[2:], 8)
+    if _HEX.fullmatch(text):
+        return int(text[2:], 16)
+    return _NO_VALUE
+
+
+def _core_float(text: str) -> float | object:
+    if _FLOAT.fullmatch(text):
+        return float(text)
+    if _INF.fullmatch(text):
+        return -math.inf if text.startswith("-") else math.inf
+    if _NAN.fullmatch(text):
+        return math.nan
+    return _NO_VALUE
+
+
+def _core_bool(text: str) -> bool | object:
+    # The brief asks for any case; the 1.2 core schema's `yes`/`no`/`on`/`off` stay strings.
+    lowered = text.lower()
+    return lowered == "true" if lowered in ("true", "false") else _NO_VALUE
+
+
+def resolve_plain(text: str) -> ScalarValue:
+    """Resolve an unquoted scalar's text like the YAML 1.2 core schema."""
+    if text in _NULLS:
+        return None
+    for rule in (_core_bool, _core_int, _core_float):
+        value = rule(text)
+        if value is not _NO_VALUE:
+            return value  # type: ignore[return-value]
+    return text
+
+
+def _tagged_float(text: str) -> float | object:
+    # `!!float 3` is allowed: the core schema's integers are valid floats.
+    value = _core_int(text)
+    return float(value) if isinstance(value, int) else _core_float(text)
+
+
+class _Builder:
+    """Turns composed PyYAML nodes into our tree, collecting duplicate keys as it goes."""
+
+    def __init__(self, path: str, problems: list[FileError]) -> None:
+        self.path = path
+        self.problems = problems
+
+    def error(self, node: yaml.Node, message: str) -> FileError:
+        return FileError(self.path, node.start_mark.line + 1, node.start_mark.column + 1, message)
+
+    def build(self, node: yaml.Node) -> Node:
+        line, col = node.start_mark.line + 1, node.start_mark.column + 1
+        if isinstance(node, yaml.ScalarNode):
+            return Scalar(self.scalar(node), line, col, raw=node.value, path=self.path)
+        if isinstance(node, yaml.SequenceNode):
+            self.expect_tag(node, _STD + "seq")
+            return Seq(tuple(self.build(n) for n in node.value), line, col, path=self.path)
+        assert isinstance(node, yaml.MappingNode)
+        self.expect_tag(node, _STD + "map")
+        return Map(self.entries(node), line, col, path=self.path)
+
+    def entries(self, node: yaml.MappingNode) -> tuple[tuple[Scalar, Node], ...]:
+        out: list[tuple[Scalar, Node]] = []
+        seen: dict[tuple[type, ScalarValue], Scalar] = {}
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise self.error(key_node, "a key must be a single value, not a list or mapping")
+            if key_node.tag == _PLAIN_TAG and key_node.value == "<<":
+                raise self.error(key_node, "merge keys (<<) are not supported: write keys out")
+            key = self.build(key_node)
+            assert isinstance(key, Scalar)
+            first = seen.get(_key_id(key.value))
+            if first is not None:
+                # Keep the first and go on, so the rest of the file is still checked.
+                self.problems.append(
+                    self.error(
+                        key_node,
+                        f"duplicate key {key.raw!r}: already defined at line {first.line}, "
+                        f"column {first.col}",
+                    )
+                )
+                continue
+            seen[_key_id(key.value)] = key
+            out.append((key, self.build(value_node)))
+        return tuple(out)
+
+    def expect_tag(self, node: yaml.Node, tag: str) -> None:
+        if node.tag != tag:
+            raise self.error(node, f"unsupported tag {_show_tag(node.tag)!r}")
+
+    def scalar(self, node: yaml.ScalarNode) -> ScalarValue:
+        text, tag = node.value, node.tag
+        if tag == _PLAIN_TAG:
+            try:
+                return resolve_plain(text)
+            except ValueError:  # Python refuses to parse integers of more than 4300 digits
+                raise self.error(node, "this number is too long") from None
+        if tag == _STD + "str":
+            return text
+        if tag == _STD + "null":
+            if text in _NULLS:
+                return None
+            raise self.error(node, f"{text!r} is not null")
+        rules: dict[str, tuple[Callable[[str], object], str]] = {
+            _STD + "bool": (_core_bool, "true or false"),
+            _STD + "int": (_core_int, "an integer"),
+            _STD + "float": (_tagged_float, "a number"),
+        }
+        if tag not in rules:
+            raise self.error(node, f"unsupported tag {_show_tag(tag)!r}")
+        rule, wanted = rules[tag]
+        value = rule(text)
+        if value is _NO_VALUE:
+            raise self.error(node, f"{_show_tag(tag)}: expected {wanted}, got {text!r}")
+        return value  # type: ignore[return-value]
+
+
+# ----------------------------------------------------------------------------- schema helpers
+
+
+def error_at(node: Node, message: str) -> FileError:
+    """Make a FileError at a node's position."""
+    return FileError(node.path, node.line, node.col, message)
+
+
+def describe(node: Node) -> str:
+    """Say what a node holds, for "expected …, got …" messages."""
+    if isinstance(node, Map):
+        return "a mapping"
+    if isinstance(node, Seq):
+        return f"a list of {len(node)} item{'' if len(node) == 1 else 's'}"
+    value = node.value
+    if value is None:
+        return "an empty value" if node.raw == "" else "null"
+    if isinstance(value, str):
+        shown = value if len(value) <= 40 else value[:37] + "..."
+        return f"the string {shown!r}"
+    if isinstance(value, bool):
+        return f"the boolean {node.raw or str(value).lower()}"
+    if isinstance(value, int):
+        return f"the integer {node.raw or value}"
+    return f"the number {node.raw or value}"
+
+
+def _expected(node: Node, wanted: str, hint: str = "") -> FileError:
+    return error_at(node, f"expected {wanted}, got {describe(node)}{hint}")
+
+
+def expect_map(node: Node, what: str) -> Map:
+    """Return the node as a Map, or raise 'expected a mapping for WHAT, got …'."""
+    if not isinstance(node, Map):
+        raise _expected(node, f"a mapping for {what}")
+    return node
+
+
+def expect_seq(node: Node, what: str) -> Seq:
+    """Return the node as a Seq, or raise 'expected a list for WHAT, got …'."""
+    if not isinstance(node, Seq):
+        raise _expected(node, f"a list for {what}")
+    return node
+
+
+def unknown_key_error(
+    key: Scalar, allowed: Collection[str], what: str, noun: str = "key"
+) -> FileError:
+    """Make the error for a key that is not allowed, listing the allowed ones."""
+    text = key.value if isinstance(key.value, str) else key.raw
+    close = difflib.get_close_matches(str(text), list(allowed), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    listed = ", ".join(sorted(allowed)) or "none"
+    return error_at(key, f"unknown {noun} {text!r} in {what}{hint}; allowed {noun}s: {listed}")
+
+
+def check_keys(
+    map_node: Map,
+    required: Collection[str],
+    optional: Collection[str],
+    what: str,
+    noun: str = "key",
+) -> None:
+    """Raise FileErrors for every unknown key and every missing required key of a mapping."""
+    allowed = set(required) | set(optional)
+    problems = [
+        unknown_key_error(key, allowed, what, noun)
+        for key, _ in map_node.entries
+        if not (isinstance(key.value, str) and key.value in allowed)
+    ]
+    problems += [
+        error_at(map_node, f"{what} is missing the required {noun} {name!r}")
+        for name in sorted(required)
+        if map_node.get(name) is None
+    ]
+    if problems:
+        raise FileErrors(problems)
+
+
+def _is_number(node: Node) -> bool:
+    return (
+        isinstance(node, Scalar)
+        and isinstance(node.value, int | float)
+        and not isinstance(node.value, bool)
+    )
+
+
+def as_int(node: Node) -> int:
+    """Return an integer, or raise 'expected an integer, got …' (booleans are not integers)."""
+    if not (_is_number(node) and isinstance(node.to_python(), int)):
+        raise _expected(node, "an integer")
+    return int(node.to_python())  # type: ignore[arg-type]
+
+
+def as_number(node: Node) -> float:
+    """Return a finite int or float as float, or raise 'expected a number, got …'."""
+    if not _is_number(node):
+        raise _expected(node, "a number")
+    value = float(node.to_python())  # type: ignore[arg-type]
+    if not math.isfinite(value):
+        raise _expected(node, "a finite number")
+    return value
+
+
+def as_str(node: Node) -> str:
+    """Return a string, or raise 'expected a string, got …'."""
+    if isinstance(node, Scalar) and isinstance(node.value, str):
+        return node.value
+    quotable = isinstance(node, Scalar) and node.raw != ""
+    hint = f" (write it in quotes, '{node.raw}', to make it a string)" if quotable else ""
+    raise _expected(node, "a string", hint)
+
+
+def as_bool(node: Node) -> bool:
+    """Return a boolean, or raise 'expected true or false, got …'."""
+    if isinstance(node, Scalar) and isinstance(node.value, bool):
+        return node.value
+    raise _expected(node, "true or false")
+
+
+def _pair(node: Node, wanted: str) -> tuple[Node, Node]:
+    if not (isinstance(node, Seq) and len(node) == 2):
+        raise _expected(node, wanted)
+    return node.items[0], node.items[1]
+
+
+def as_point(node: Node) -> tuple[float, float]:
+    """Return [x, y] as a pair of floats, or raise 'expected a point [x, y], got …'."""
+    x, y = _pair(node, "a point [x, y]")
+    return as_number(x), as_number(y)
+
+
+def as_size(node: Node) -> tuple[float, float]:
+    """Return [width, height] as floats greater than 0, or raise at the offending part."""
+    parts = _pair(node, "a size [width, height]")
+    out: list[float] = []
+    for part, label in zip(parts, ("width", "height"), strict=True):
+        value = as_number(part)
+        if value <= 0:
+            raise error_at(part, f"the {label} must be greater than 0, got {format_number(value)}")
+        out.append(value)
+    return out[0], out[1]
+
+
+def as_str_list(node: Node) -> tuple[str, ...]:
+    """Return a list of strings as a tuple, or raise at the first item that is not one."""
+    if not isinstance(node, Seq):
+        raise _expected(node, "a list of strings")
+    return tuple(as_str(item) for item in node.items)
+
+
+def as_enum(node: Node, choices: Iterable[Any]) -> Any:
+    """Return the value if it is one of `choices`, or raise 'expected one of …, got …'."""
+    options = tuple(choices)
+    if isinstance(node, Scalar) and _key_id(node.value) in {_key_id(c) for c in options}:
+        return node.value
+    close: list[str] = []
+    if isinstance(node, Scalar) and isinstance(node.value, str):
+        close = difflib.get_close_matches(node.value, [str(c) for c in options], n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    listed = ", ".join(_show_choice(c) for c in options)
+    raise _expected(node, f"one of {listed}", hint)
+
+
+def _show_choice(choice: Any) -> str:
+    if choice is None:
+        return "null"
+    if isinstance(choice, bool):
+        return str(choice).lower()
+    return str(choice)
+
+
+def format_number(value: float) -> str:
+    """Write a number the way a person would: 3 rather than 3.0."""
+    return str(int(value)) if float(value).is_integer() else str(value)
+
+
+class Problems:
+    """Collects FileErrors so that every problem of a file is reported at once."""
+
+    def __init__(self, initial: Iterable[FileError] = ()) -> None:
+        self.errors: list[FileError] = list(initial)
+
+    def __bool__(self) -> bool:
+        return bool(self.errors)
+
+    def add(self, error: FileError | FileErrors) -> None:
+        """Record one error, or every error of a FileErrors."""
+        self.errors.extend(error.errors if isinstance(error, FileErrors) else [error])
+
+    def attempt(self, check: Callable[..., T], *args: Any) -> T | None:
+        """Run a check; on FileError(s) record them and return None."""
+        try:
+            return check(*args)
+        except (FileError, FileErrors) as err:
+            self.add(err)
+            return None
+
+    def raise_if_any(self) -> None:
+        """Raise FileErrors holding everything recorded so far, if anything was."""
+        if self.errors:
+            raise FileErrors(self.errors)

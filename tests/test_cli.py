@@ -1,0 +1,255 @@
+"""The `episodic` command line: version, help, `cells validate`, `cells show`, bad cell files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+from typer.testing import Result
+
+from episodic_cli import __version__
+
+RunCli = Callable[..., "subprocess.CompletedProcess[str]"]
+RunPython = Callable[..., "subprocess.CompletedProcess[str]"]
+InvokeCli = Callable[..., Result]
+
+GOOD = "tests/data/good_small.yaml"
+TRAY_ONLY = "tests/data/good_tray_only.yaml"
+HEAVY = ("pluggy", "yaml", "textual", "pymunk", "episodic_tending", "episodic_yumi")
+
+# Each class of bad cell file: (file, line, column, what the message says).
+BAD_FILES = [
+    ("bad_syntax.yaml", 6, 1, "invalid YAML: expected ',' or '}'"),
+    ("bad_duplicate_key.yaml", 6, 3, "duplicate key 'infeed': already defined at line 5, column 3"),
+    ("bad_unknown_key.yaml", 4, 1, "unknown key 'colour' in the cell file; allowed keys:"),
+    ("bad_unknown_option.yaml", 5, 40, "unknown option 'colour' in element 'infeed' (kind tray)"),
+    ("bad_wrong_type.yaml", 5, 46, "expected an integer, got the string 'two'"),
+    ("bad_unknown_kind.yaml", 5, 16, "unknown element kind 'conveyor'"),
+    ("bad_option.yaml", 5, 58, "outcomes are 'positive' or 'negative', got 'maybe'"),
+    ("bad_option_range.yaml", 5, 46, "'rows' must be at least 1, got 0"),
+    ("bad_missing_option.yaml", 6, 5, "is missing the required option 'at'"),
+    ("bad_yumi_home.yaml", 5, 42, "home has keys 'left' and 'right', got 'middle'"),
+]
+
+
+def bad_id(case: tuple[str, int, int, str]) -> str:
+    return case[0].removeprefix("bad_").removesuffix(".yaml")
+
+
+def show_lines(invoke: InvokeCli, path: str = GOOD) -> list[str]:
+    """The stdout lines of `cells show path`."""
+    return invoke("cells", "show", path).stdout.splitlines()
+
+
+# ----------------------------------------------------------------------------- version and help
+
+
+def test_version_prints_the_package_version(invoke: InvokeCli) -> None:
+    """--version prints `episodic <version>` and exits 0."""
+    result = invoke("--version")
+    assert (result.exit_code, result.stdout) == (0, f"episodic {__version__}\n")
+
+
+def test_the_package_version_is_the_distributions() -> None:
+    """episodic_cli.__version__ agrees with the installed distribution's metadata."""
+    assert __version__ == metadata.version("episodic")
+
+
+def test_help_lists_the_command_groups(invoke: InvokeCli) -> None:
+    """--help exits 0 and names the plugins and cells groups."""
+    result = invoke("--help")
+    listing = result.stdout.split("Commands:")[1].split("\n\n")[0]
+    commands = [line.split()[0] for line in listing.splitlines() if line.strip()]
+    assert (result.exit_code, commands) == (0, ["plugins", "cells"])
+
+
+def test_cells_help_lists_validate_and_show(invoke: InvokeCli) -> None:
+    """`cells --help` names validate and show."""
+    result = invoke("cells", "--help")
+    assert (result.exit_code, "validate" in result.stdout, "show" in result.stdout) == (
+        0, True, True,
+    )
+
+
+def test_an_unknown_command_is_bad_input(run_cli: RunCli) -> None:
+    """A command nobody provides exits 2 with click's message, no traceback."""
+    done = run_cli("frobnicate")
+    got = (done.returncode, "No such command 'frobnicate'" in done.stderr)
+    assert (got, "Traceback" in done.stderr) == ((2, True), False)
+
+
+def test_python_dash_m_runs_the_cli(run_cli: RunCli) -> None:
+    """`python -m episodic_cli --version` works like the console script."""
+    done = run_cli("--version")
+    assert (done.returncode, done.stdout) == (0, f"episodic {__version__}\n")
+
+
+def test_the_console_script_prints_help(run_cli: RunCli) -> None:
+    """The installed `episodic --help` exits 0 with its usage."""
+    done = run_cli("--help", script=True)
+    assert (done.returncode, done.stdout.startswith("Usage: episodic ")) == (0, True)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["--help"], ["--version"], ["cells", "--help"], ["plugins", "--help"]],
+    ids=" ".join,
+)
+def test_the_help_path_imports_no_heavy_module(run_python: RunPython, argv: list[str]) -> None:
+    """Help and version never import pluggy, yaml, textual, pymunk or plugin code (startup)."""
+    code = (
+        "import json, sys\n"
+        f"sys.argv = ['episodic', *{argv!r}]\n"
+        "from episodic_cli.cli import main\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as exit:\n"
+        "    code = exit.code\n"
+        f"loaded = [m for m in {HEAVY!r} if m in sys.modules]\n"
+        "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
+    )
+    done = run_python(code)
+    assert json.loads(done.stderr.splitlines()[-1]) == {"code": 0, "loaded": []}
+
+
+# ----------------------------------------------------------------------------- cells validate
+
+
+def test_validate_a_good_cell(invoke: InvokeCli) -> None:
+    """A good cell file is ok: exit 0, one line naming it and its entries."""
+    result = invoke("cells", "validate", GOOD)
+    assert (result.exit_code, result.stdout, result.stderr) == (0, f"{GOOD}: ok (4 entries)\n", "")
+
+
+def test_validate_several_files(invoke: InvokeCli) -> None:
+    """Each file given gets its own line, in order."""
+    result = invoke("cells", "validate", GOOD, TRAY_ONLY)
+    assert [line.split(":")[0] for line in result.stdout.splitlines()] == [GOOD, TRAY_ONLY]
+
+
+def test_validate_reports_a_bad_file_among_good_ones(invoke: InvokeCli) -> None:
+    """One bad file makes the exit code 2; the good ones are still reported ok."""
+    bad = "tests/data/bad_wrong_type.yaml"
+    result = invoke("cells", "validate", GOOD, bad, TRAY_ONLY)
+    got = (result.exit_code, len(result.stdout.splitlines()), result.stderr.split(":")[0])
+    assert got == (2, 2, bad)
+
+
+def test_validate_reports_every_problem_of_a_file(invoke: InvokeCli) -> None:
+    """Several problems in one file are all reported, one line each, in file order."""
+    result = invoke("cells", "validate", "tests/data/bad_several.yaml")
+    positions = [":".join(line.split(":")[1:3]) for line in result.stderr.splitlines()]
+    assert (result.exit_code, positions) == (2, ["5:46", "6:16"])
+
+
+def test_validate_a_missing_file(invoke: InvokeCli, tmp_path: Path) -> None:
+    """A file that does not exist is bad input, named at 1:1."""
+    missing = tmp_path / "nope.yaml"
+    result = invoke("cells", "validate", str(missing))
+    assert (result.exit_code, result.stderr.startswith(f"{missing}:1:1: ")) == (2, True)
+
+
+def test_validate_without_files_is_a_usage_error(invoke: InvokeCli) -> None:
+    """`cells validate` with no file exits 2."""
+    assert invoke("cells", "validate").exit_code == 2
+
+
+@pytest.mark.parametrize("case", BAD_FILES, ids=bad_id)
+def test_each_bad_cell_file_through_the_real_cli(
+    run_cli: RunCli, data_dir: Path, case: tuple[str, int, int, str]
+) -> None:
+    """Each class of bad cell file: `path:line:col: message` on stderr, exit 2, no traceback."""
+    name, line, col, message = case
+    path = str(data_dir / name)
+    done = run_cli("cells", "validate", path, script=True)
+    errors = done.stderr.splitlines()
+    got = (done.returncode, len(errors), errors[0].startswith(f"{path}:{line}:{col}: "),
+           message in errors[0], "Traceback" in done.stdout + done.stderr)
+    assert got == (2, 1, True, True, False), done.stderr
+
+
+def test_an_unknown_kind_lists_the_installed_kinds_and_the_plugin_command(
+    invoke: InvokeCli,
+) -> None:
+    """The unknown-kind message lists every installed kind and points at `plugins list`."""
+    result = invoke("cells", "validate", "tests/data/bad_unknown_kind.yaml")
+    assert result.stderr.split(": ", 1)[1].strip() == (
+        "unknown element kind 'conveyor'; installed kinds: bin, part, test_machine, tray, yumi; "
+        "run `episodic plugins list` to see installed plugins"
+    )
+
+
+def test_show_of_a_bad_file_is_bad_input(run_cli: RunCli) -> None:
+    """`cells show` of a bad file prints its file:line:col message and exits 2."""
+    done = run_cli("cells", "show", "tests/data/bad_syntax.yaml")
+    got = (done.returncode, done.stderr.startswith("tests/data/bad_syntax.yaml:6:1: "),
+           done.stdout, "Traceback" in done.stderr)
+    assert got == (2, True, "", False)
+
+
+# ----------------------------------------------------------------------------- cells show
+
+
+def test_show_exits_0(invoke: InvokeCli) -> None:
+    """Showing a good cell is not an error."""
+    assert invoke("cells", "show", GOOD).exit_code == 0
+
+
+def test_show_names_the_cell_and_its_size(invoke: InvokeCli) -> None:
+    """The first line names the cell and its size in millimetres."""
+    assert show_lines(invoke)[0].startswith("cell small  (1200 × 800 mm, ")
+
+
+def test_show_lists_each_entry_with_its_kind(invoke: InvokeCli) -> None:
+    """Each cell entry gets a header line `name  [kind]  options`, in file order."""
+    heads = [line.split()[:2] for line in show_lines(invoke) if "  [" in line]
+    assert heads == [
+        ["yumi", "[yumi]"], ["infeed", "[tray]"], ["tester", "[test_machine]"],
+        ["overflow", "[bin]"],
+    ]
+
+
+def test_show_lists_the_four_yumi_elements(invoke: InvokeCli) -> None:
+    """A YuMi entry shows its two arms and two grippers with their machines."""
+    rows = [line.split()[:2] for line in show_lines(invoke) if line.startswith("  yumi.")]
+    assert rows == [
+        ["yumi.left_arm", "yumi_arm"], ["yumi.right_arm", "yumi_arm"],
+        ["yumi.left_gripper", "smart_gripper"], ["yumi.right_gripper", "smart_gripper"],
+    ]
+
+
+def test_show_marks_active_states(invoke: InvokeCli) -> None:
+    """States are listed with active ones marked `*`."""
+    lines = show_lines(invoke)
+    tester = lines.index(next(line for line in lines if line.startswith("  tester ")))
+    assert lines[tester + 1].split() == [
+        "states:", "machine_empty", "ready_to_get", "getting_object*", "part_loaded",
+        "machine_full", "test_running", "result_positive", "result_negative", "ready_to_give",
+        "giving_object*", "error",
+    ]
+
+
+def test_show_lists_commands_with_their_arguments(invoke: InvokeCli) -> None:
+    """Commands are listed with their argument names; hand actions are marked."""
+    commands = {line.strip() for line in show_lines(invoke) if "commands:" in line}
+    assert {
+        "commands: move_to(target, speed, via), stop",
+        "commands: open_door, close_door, start_test, reset",
+        "commands: hand: unload, hand: fill",
+    } <= commands
+
+
+def test_show_leaves_the_common_states_out(invoke: InvokeCli) -> None:
+    """start, init, system_config and idle are not listed: every kind has them."""
+    states = " ".join(line for line in show_lines(invoke) if "states:" in line).split()
+    assert {"start", "init", "system_config", "idle"}.isdisjoint(states)
+
+
+def test_show_through_the_console_script(run_cli: RunCli) -> None:
+    """The installed script shows a cell: exit 0, nothing on stderr."""
+    done = run_cli("cells", "show", TRAY_ONLY, script=True)
+    assert (done.returncode, done.stderr, "infeed  [tray]" in done.stdout) == (0, "", True)

@@ -1,0 +1,358 @@
+"""Plugin discovery through real entry points, `plugins list`, and broken plugins kept contained."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import textwrap
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+from typer.testing import Result
+
+from episodic_cli import hookimpl
+from episodic_cli.api import ElementKind
+from episodic_cli.plugins import DISABLE_ENV, PluginHost, PluginInfo, load_plugins
+from episodic_tending.kinds import TRAY_KIND
+
+RunCli = Callable[..., "subprocess.CompletedProcess[str]"]
+RunPython = Callable[..., "subprocess.CompletedProcess[str]"]
+InvokeCli = Callable[..., Result]
+EntryPoints = list[metadata.EntryPoint]
+
+TENDING_KINDS = ("tray", "test_machine", "bin", "part")
+BROKEN_DIST = "episodic-test-broken"
+BROKEN_MESSAGE = "RuntimeError: episodic_test_broken refuses to import"
+BROKEN_LINE = f"episodic: plugin 'broken' ({BROKEN_DIST}) failed to load: {BROKEN_MESSAGE}"
+GOOD_CELL = "tests/data/good_small.yaml"
+
+
+def write_dist(root: Path, dist: str, module: str, ep_name: str, body: str) -> Path:
+    """Write a tiny installed distribution into root: a module and its *.dist-info folder.
+
+    With root on sys.path (or PYTHONPATH), importlib.metadata discovers its `episodic` entry
+    point exactly as it would for one installed by pip.
+    """
+    pkg = root / module
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text(textwrap.dedent(body))
+    info = root / f"{module}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[episodic]\n{ep_name} = {module}\n")
+    return root
+
+
+@pytest.fixture
+def broken_root(tmp_path: Path) -> Path:
+    """A folder holding a plugin distribution whose module raises when it is imported."""
+    body = 'raise RuntimeError("episodic_test_broken refuses to import")\n'
+    return write_dist(tmp_path / "site", BROKEN_DIST, "episodic_test_broken", "broken", body)
+
+
+def by_name(host: PluginHost) -> dict[str, PluginInfo]:
+    """The host's plugins keyed by entry-point name."""
+    return {p.name: p for p in host.plugins}
+
+
+def no_traceback(done: subprocess.CompletedProcess[str]) -> bool:
+    """True when neither stream of a run holds a Python traceback."""
+    return "Traceback" not in done.stdout + done.stderr
+
+
+class Provides:
+    """A plugin object that registers the kinds (or other things) it is given."""
+
+    def __init__(self, *kinds: object) -> None:
+        self.kinds = kinds
+
+    @hookimpl
+    def register_element_kinds(self, register: Callable[[ElementKind], None]) -> None:
+        for kind in self.kinds:
+            register(kind)  # type: ignore[arg-type]
+
+
+class Raises:
+    """A plugin object whose register_element_kinds raises."""
+
+    @hookimpl
+    def register_element_kinds(self, register: Callable[[ElementKind], None]) -> None:
+        raise RuntimeError("no kinds today")
+
+
+# ----------------------------------------------------------------------------- discovery
+
+
+def test_the_first_party_plugins_are_found_through_their_entry_points(host: PluginHost) -> None:
+    """The installed entry points `tending` and `yumi` are loaded, from their distributions."""
+    got = {(p.name, p.distribution, p.value) for p in host.plugins}
+    assert got == {
+        ("tending", "episodic-tending", "episodic_tending"),
+        ("yumi", "episodic-yumi", "episodic_yumi"),
+    }
+
+
+def test_plugin_versions_come_from_the_distribution_metadata(host: PluginHost) -> None:
+    """Each plugin's version is its installed distribution's version."""
+    got = {p.distribution: p.version for p in host.plugins}
+    assert got == {d: metadata.version(d) for d in ("episodic-tending", "episodic-yumi")}
+
+
+def test_each_plugin_lists_the_kinds_it_provides(host: PluginHost) -> None:
+    """tending provides tray, test_machine, bin and part; yumi provides yumi."""
+    got = {p.name: p.kinds for p in host.plugins}
+    assert got == {"tending": TENDING_KINDS, "yumi": ("yumi",)}
+
+
+def test_the_host_knows_each_kind_and_its_owner(host: PluginHost) -> None:
+    """Kinds are looked up by name and remember which plugin provided them."""
+    owners = {k: host.kind_owner[k] for k in host.kinds}
+    assert owners == {**dict.fromkeys(TENDING_KINDS, "tending"), "yumi": "yumi"}
+
+
+def test_the_first_party_plugins_load_cleanly(host: PluginHost) -> None:
+    """No first-party plugin reports an error."""
+    assert (host.errors, [p.error for p in host.plugins]) == ([], [None, None])
+
+
+def test_default_discovery_finds_the_first_party_plugins() -> None:
+    """load_plugins() with no arguments reads the installed entry points itself."""
+    names = {p.name for p in load_plugins(report=False).plugins if not p.disabled}
+    assert names == {"tending", "yumi"}
+
+
+def test_listing_entry_points_imports_no_plugin(run_python: RunPython) -> None:
+    """Reading entry-point metadata imports neither plugin module."""
+    code = (
+        "import sys\n"
+        "from episodic_cli.plugins import list_entry_points\n"
+        "names = [ep.name for ep in list_entry_points()]\n"
+        "print('tending' in names, 'yumi' in names,\n"
+        "      [m for m in ('episodic_tending', 'episodic_yumi') if m in sys.modules])\n"
+    )
+    done = run_python(code)
+    assert (done.returncode, done.stdout.strip()) == (0, "True True []")
+
+
+# ----------------------------------------------------------------------------- plugins list
+
+
+def test_plugins_list_shows_distribution_version_status_and_kinds(invoke: InvokeCli) -> None:
+    """Each plugin gets a line with its distribution, version, ok and its kinds."""
+    result = invoke("plugins", "list")
+    rows = {line.split()[0]: line.split() for line in result.stdout.splitlines()}
+    assert rows["tending"] == [
+        "tending", "episodic-tending", metadata.version("episodic-tending"), "ok",
+        "kinds:", "tray,", "test_machine,", "bin,", "part",
+    ]
+
+
+def test_plugins_list_exits_0(invoke: InvokeCli) -> None:
+    """Listing plugins is not an error."""
+    assert invoke("plugins", "list").exit_code == 0
+
+
+def test_plugins_list_json(invoke: InvokeCli) -> None:
+    """--json prints one document with every plugin's fields."""
+    doc = json.loads(invoke("plugins", "list", "--json").stdout)
+    yumi = next(p for p in doc["plugins"] if p["name"] == "yumi")
+    assert yumi == {
+        "name": "yumi",
+        "distribution": "episodic-yumi",
+        "version": metadata.version("episodic-yumi"),
+        "kinds": ["yumi"],
+        "error": None,
+        "disabled": False,
+    }
+
+
+def test_plugins_list_through_the_console_script(run_cli: RunCli) -> None:
+    """The installed `episodic` script lists both first-party plugins as ok."""
+    done = run_cli("plugins", "list", script=True)
+    status = {line.split()[0]: line.split()[3] for line in done.stdout.splitlines()}
+    assert (done.returncode, status.get("tending"), status.get("yumi")) == (0, "ok", "ok")
+
+
+# ----------------------------------------------------------------------------- disabling
+
+
+def test_a_plugin_is_disabled_by_entry_point_name(
+    monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
+) -> None:
+    """EPISODIC_DISABLE_PLUGINS=yumi leaves yumi unloaded and its kind unknown."""
+    monkeypatch.setenv(DISABLE_ENV, "yumi")
+    host = load_plugins(entry_points=first_party, report=False)
+    got = ({p.name: p.disabled for p in host.plugins}, sorted(host.kinds))
+    assert got == ({"tending": False, "yumi": True}, sorted(TENDING_KINDS))
+
+
+def test_a_plugin_is_disabled_by_distribution_name(
+    monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
+) -> None:
+    """EPISODIC_DISABLE_PLUGINS=episodic-tending blocks the tending plugin."""
+    monkeypatch.setenv(DISABLE_ENV, "episodic-tending")
+    host = load_plugins(entry_points=first_party, report=False)
+    got = ({p.name: p.disabled for p in host.plugins}, sorted(host.kinds))
+    assert got == ({"tending": True, "yumi": False}, ["yumi"])
+
+
+def test_several_plugins_are_disabled_with_commas(
+    monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
+) -> None:
+    """A comma-separated list (spaces allowed) blocks each plugin named."""
+    monkeypatch.setenv(DISABLE_ENV, "yumi , episodic-tending")
+    host = load_plugins(entry_points=first_party, report=False)
+    assert (host.kinds, all(p.disabled for p in host.plugins)) == ({}, True)
+
+
+def test_a_disabled_plugin_is_not_imported(run_python: RunPython) -> None:
+    """Blocking a plugin keeps its module from being imported at all."""
+    code = (
+        "import os, sys\n"
+        "os.environ['EPISODIC_DISABLE_PLUGINS'] = 'yumi'\n"
+        "from episodic_cli.plugins import load_plugins\n"
+        "load_plugins(report=False)\n"
+        "print('episodic_yumi' in sys.modules, 'episodic_tending' in sys.modules)\n"
+    )
+    done = run_python(code)
+    assert (done.returncode, done.stdout.strip()) == (0, "False True")
+
+
+def test_plugins_list_marks_a_disabled_plugin(run_cli: RunCli) -> None:
+    """`plugins list` shows a blocked plugin as disabled, with no kinds."""
+    done = run_cli("plugins", "list", env={DISABLE_ENV: "yumi"})
+    row = next(line.split() for line in done.stdout.splitlines() if line.startswith("yumi"))
+    assert (done.returncode, row[3:]) == (0, ["disabled", "kinds:", "-"])
+
+
+# ----------------------------------------------------------------------------- conflicts, failures
+
+
+def test_a_kind_provided_twice_names_both_plugins(first_party: EntryPoints) -> None:
+    """A second plugin registering `tray` gets an error naming the first one and itself."""
+    host = load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)},
+                        report=False)
+    assert by_name(host)["copycat"].error == (
+        "element kind 'tray' is provided by both 'tending' and 'copycat'"
+    )
+
+
+def test_the_first_provider_of_a_kind_keeps_it(first_party: EntryPoints) -> None:
+    """After a clash the kind still belongs to the plugin that registered it first."""
+    host = load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)},
+                        report=False)
+    assert (host.kind_owner["tray"], host.kinds["tray"]) == ("tending", TRAY_KIND)
+
+
+def test_a_clash_is_reported_on_stderr(
+    capsys: pytest.CaptureFixture[str], first_party: EntryPoints
+) -> None:
+    """With report=True a clash is one line on stderr naming the plugin."""
+    load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)})
+    assert capsys.readouterr().err.splitlines() == [
+        "episodic: plugin 'copycat' (copycat) failed: "
+        "element kind 'tray' is provided by both 'tending' and 'copycat'"
+    ]
+
+
+def test_a_raising_register_hook_is_reported_and_others_still_load(
+    first_party: EntryPoints,
+) -> None:
+    """register_element_kinds raising marks that plugin broken; every other kind is there."""
+    host = load_plugins(entry_points=first_party, extra={"boom": Raises()}, report=False)
+    got = (by_name(host)["boom"].error, sorted(host.kinds))
+    assert got == (
+        "register_element_kinds raised RuntimeError: no kinds today",
+        sorted((*TENDING_KINDS, "yumi")),
+    )
+
+
+def test_registering_something_that_is_not_a_kind_is_an_error(first_party: EntryPoints) -> None:
+    """A plugin that registers a non-ElementKind is reported, not trusted."""
+    host = load_plugins(entry_points=first_party, extra={"odd": Provides("tray")}, report=False)
+    assert by_name(host)["odd"].error == "registered 'tray', which is not an ElementKind"
+
+
+# ----------------------------------------------------------------------------- raising on import
+
+
+def test_a_plugin_raising_on_import_is_discovered_and_recorded(
+    monkeypatch: pytest.MonkeyPatch, broken_root: Path
+) -> None:
+    """The test distribution is found through its metadata; its import error is kept."""
+    monkeypatch.syspath_prepend(str(broken_root))
+    host = load_plugins(report=False)
+    info = by_name(host)["broken"]
+    assert (info.distribution, info.version, info.error) == (BROKEN_DIST, "0.1", BROKEN_MESSAGE)
+
+
+def test_a_plugin_raising_on_import_leaves_the_others_loaded(
+    monkeypatch: pytest.MonkeyPatch, broken_root: Path
+) -> None:
+    """Every first-party kind is still there when another plugin fails to import."""
+    monkeypatch.syspath_prepend(str(broken_root))
+    host = load_plugins(report=False)
+    assert sorted(host.kinds) == sorted((*TENDING_KINDS, "yumi"))
+
+
+def test_plugins_list_shows_the_broken_plugin_with_its_error(
+    run_cli: RunCli, broken_root: Path
+) -> None:
+    """`plugins list` marks it BROKEN with its error and exits 0."""
+    done = run_cli("plugins", "list", pythonpath=[broken_root])
+    lines = done.stdout.splitlines()
+    row = next(i for i, line in enumerate(lines) if line.startswith("broken"))
+    got = (done.returncode, lines[row].split()[1:4], lines[row + 1].strip())
+    assert got == (0, [BROKEN_DIST, "0.1", "BROKEN"], f"error: {BROKEN_MESSAGE}")
+
+
+def test_plugins_list_reports_the_broken_plugin_on_stderr(
+    run_cli: RunCli, broken_root: Path
+) -> None:
+    """`plugins list` prints the failure as one line on stderr, and no traceback."""
+    done = run_cli("plugins", "list", pythonpath=[broken_root])
+    assert (done.stderr.splitlines(), no_traceback(done)) == ([BROKEN_LINE], True)
+
+
+def test_help_works_with_a_plugin_broken_on_import(run_cli: RunCli, broken_root: Path) -> None:
+    """`episodic --help` exits 0 and shows no traceback (it loads no plugin at all)."""
+    done = run_cli("--help", pythonpath=[broken_root], script=True)
+    assert (done.returncode, "Usage:" in done.stdout, no_traceback(done)) == (0, True, True)
+
+
+@pytest.mark.parametrize("command", ["validate", "show"])
+def test_cells_commands_work_with_a_plugin_broken_on_import(
+    run_cli: RunCli, broken_root: Path, command: str
+) -> None:
+    """`cells validate|show <good cell>` exit 0 with the one-line error on stderr."""
+    done = run_cli("cells", command, GOOD_CELL, pythonpath=[broken_root], script=True)
+    got = (done.returncode, done.stderr.splitlines(), no_traceback(done), bool(done.stdout))
+    assert got == (0, [BROKEN_LINE], True, True)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="plugins.py keeps a multi-line exception message as is (see the report to the lead)",
+)
+def test_a_multi_line_import_error_is_still_one_line(run_cli: RunCli, tmp_path: Path) -> None:
+    """An import error whose message spans lines is reported on one stderr line."""
+    body = 'raise ImportError("first line\\nsecond line")\n'
+    root = write_dist(tmp_path / "site", "episodic-test-multi", "episodic_test_multi", "multi",
+                      body)
+    done = run_cli("cells", "validate", GOOD_CELL, pythonpath=[root])
+    assert (done.returncode, len(done.stderr.splitlines())) == (0, 1)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="plugins.py catches Exception only: SystemExit at import ends the CLI (see report)",
+)
+def test_a_plugin_exiting_on_import_does_not_end_the_cli(run_cli: RunCli, tmp_path: Path) -> None:
+    """A plugin calling sys.exit() while imported is reported; the command still runs."""
+    body = "import sys\nsys.exit(3)\n"
+    root = write_dist(tmp_path / "site", "episodic-test-exit", "episodic_test_exit", "quitter",
+                      body)
+    done = run_cli("cells", "validate", GOOD_CELL, pythonpath=[root])
+    assert (done.returncode, "ok" in done.stdout) == (0, True)
