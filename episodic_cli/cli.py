@@ -67,17 +67,25 @@ def plugins_list(
     if not rows:
         typer.echo("no plugins installed (element kinds come from plugins: see docs/plugins.md)")
         return
+    name_w = max(12, *(len(r["name"]) for r in rows))
+    dist_w = max(len(r["distribution"]) for r in rows)
+    version_w = max(8, *(len(r["version"]) for r in rows))
     for r in rows:
         status = "disabled" if r["disabled"] else ("BROKEN" if r["error"] else "ok")
         kinds = ", ".join(r["kinds"]) or "-"
-        typer.echo(f"{r['name']:<12} {r['distribution']} {r['version']:<8} {status:<8} kinds: {kinds}")
+        typer.echo(
+            f"{r['name']:<{name_w}} {r['distribution']:<{dist_w}} {r['version']:<{version_w}} "
+            f"{status:<8} kinds: {kinds}"
+        )
         if r["error"]:
-            typer.echo(f"{'':<12} error: {r['error']}")
+            typer.echo(f"{'':<{name_w}} error: {r['error']}")
 
 
 @cells_app.command("validate")
 def cells_validate(
-    files: Annotated[list[Path], typer.Argument(help="Cell files (YAML).", show_default=False)],
+    files: Annotated[
+        list[Path], typer.Argument(help="Cell files (YAML).", show_default=False, metavar="FILE")
+    ],
 ) -> None:
     """Check cell files; report every problem as file:line:col."""
     from episodic_cli.store.cell_file import load_cell
@@ -92,14 +100,17 @@ def cells_validate(
             typer.echo(str(exc), err=True)
             bad = True
             continue
-        typer.echo(f"{f}: ok ({len(cell.elements)} entries)")
+        n = len(cell.elements)
+        typer.echo(f"{f}: ok ({n} {'entry' if n == 1 else 'entries'})")
     if bad:
         raise typer.Exit(2)
 
 
 @cells_app.command("show")
 def cells_show(
-    file: Annotated[Path, typer.Argument(help="A cell file (YAML).", show_default=False)],
+    file: Annotated[
+        Path, typer.Argument(help="A cell file (YAML).", show_default=False, metavar="FILE")
+    ],
 ) -> None:
     """Show a cell: its elements, their kinds, states (active marked *) and commands."""
     from episodic_cli.cellview import describe_cell

@@ -125,6 +125,11 @@ def test_validate_a_good_cell(invoke: InvokeCli) -> None:
     assert (result.exit_code, result.stdout, result.stderr) == (0, f"{GOOD}: ok (4 entries)\n", "")
 
 
+def test_validate_counts_one_entry_in_the_singular(invoke: InvokeCli) -> None:
+    """A cell with one entry is `ok (1 entry)`."""
+    assert invoke("cells", "validate", TRAY_ONLY).stdout == f"{TRAY_ONLY}: ok (1 entry)\n"
+
+
 def test_validate_several_files(invoke: InvokeCli) -> None:
     """Each file given gets its own line, in order."""
     result = invoke("cells", "validate", GOOD, TRAY_ONLY)

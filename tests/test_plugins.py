@@ -149,6 +149,13 @@ def test_plugins_list_shows_distribution_version_status_and_kinds(invoke: Invoke
     ]
 
 
+def test_plugins_list_aligns_its_columns(invoke: InvokeCli) -> None:
+    """Version, status and kinds start in the same column on every plugin's line."""
+    lines = invoke("plugins", "list").stdout.splitlines()
+    starts = {(line.index(" 0."), line.index(" ok "), line.index("kinds:")) for line in lines}
+    assert len(starts) == 1
+
+
 def test_plugins_list_exits_0(invoke: InvokeCli) -> None:
     """Listing plugins is not an error."""
     assert invoke("plugins", "list").exit_code == 0

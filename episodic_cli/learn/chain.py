@@ -72,8 +72,7 @@ def build_chain(
                 Step(SS, None, Action("wait"), outcome, _seen(events, seg.t1, nxt),
                      _prov(episode, seg.t1, nxt), (nxt - seg.t1) * episode.dt,
                      tuple(sorted(_vector_after(seg).items())),
-                     Condition.of(last), "wait for " + ", ".join(
-                         f"{k} {v}" for k, v in sorted(last.items())))
+                     Condition.of(last), "wait for " + ", ".join(sorted(last)))
             )
             prev_outcome = Condition.of(last)
     return steps, trigger

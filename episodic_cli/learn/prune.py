@@ -191,7 +191,10 @@ def try_merge(g: Graph, i: int, j: int) -> bool:
             d = g.find(d)
             other = by_cond.get(cond)
             if other is not None and other != d:
-                work.append((other, d))
+                # duplicates fold; different steps on one condition are a clash, which only a
+                # learned fix's guard can settle (checked below)
+                if identity(g.steps[other]) == identity(g.steps[d]):
+                    work.append((other, d))
             else:
                 by_cond[cond] = d
     roots = {g.find(t) for t in touched}

@@ -1,0 +1,172 @@
+"""Plays a tutor script through the lead-through API, on the sim clock.
+
+It is a stand-in for the person at the keyboard: it only jogs, grips, commands and waits.
+`jitter` adds hand tremor along a jog and a hesitation just before the target.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Callable
+from typing import Any, Protocol
+
+from episodic_cli.learn.tutor_script import (
+    ElementCommand,
+    Grip,
+    Jog,
+    Operator,
+    ScriptStep,
+    Target,
+    TutorScript,
+    Wait,
+)
+
+GRIPPER_DONE = {"open", "holding", "closed_empty"}
+COMMAND_SETTLE_S = 5.0  # a command's effect (a door) must show within this sim time
+
+
+class TutorError(Exception):
+    """A script step could not be done: says which line and why."""
+
+
+class LeadThroughPort(Protocol):
+    def jog_to(
+        self, arm: str, point: tuple[float, float], speed: float | None = None
+    ) -> str | None: ...
+    def busy(self, arm: str | None = None) -> bool: ...
+    def grip(self, arm: str, do: str) -> str | None: ...
+    def command(
+        self, element: str, name: str, args: dict[str, Any] | None = None
+    ) -> str | None: ...
+    def operator(self, element: str, action: str) -> str | None: ...
+
+
+class Tutor:
+    """Runs a script step by step; `step()` advances the cell one tick (and records it)."""
+
+    def __init__(
+        self,
+        world: Any,
+        lead: LeadThroughPort,
+        step: Callable[[], None],
+        robot: str = "yumi",
+    ) -> None:
+        self.world = world
+        self.lead = lead
+        self.step = step
+        self.robot = robot
+
+    def arm(self, side: str) -> str:
+        return f"{self.robot}.{side}_arm"
+
+    def gripper(self, side: str) -> str:
+        return f"{self.robot}.{side}_gripper"
+
+    def run(self, script: TutorScript) -> None:
+        rng = random.Random(script.seed)
+        for st in script.steps:
+            try:
+                self.do(st, script, rng)
+            except TutorError as exc:
+                raise TutorError(f"{script.path}:{st.line}: {exc}") from None
+
+    def do(self, st: ScriptStep, script: TutorScript, rng: random.Random) -> None:
+        if isinstance(st, Jog):
+            self._jog(st, script, rng)
+        elif isinstance(st, Grip):
+            self._ok(self.lead.grip(st.arm, st.do))
+            self._until(
+                lambda: self.world.elements[self.gripper(st.arm)].state in GRIPPER_DONE,
+                5.0,
+                f"the {st.arm} gripper did not finish",
+            )
+        elif isinstance(st, ElementCommand):
+            el = self._element(st.element)
+            before = el.state
+            self._ok(self.lead.command(st.element, st.do, dict(st.args) or None))
+            self._until(lambda: el.state != before, COMMAND_SETTLE_S, None)
+        elif isinstance(st, Operator):
+            self._element(st.element)
+            self._ok(self.lead.operator(st.element, st.do))
+            self.step()
+        elif isinstance(st, Wait):
+            if st.seconds is not None:
+                for _ in range(round(st.seconds / self.world.dt)):
+                    self.step()
+            else:
+                el = self._element(st.element or "")
+                self._until(
+                    lambda: el.state in st.states,
+                    st.timeout,
+                    f"{st.element} did not reach {' or '.join(st.states)} within {st.timeout:g} s",
+                )
+
+    def _element(self, name: str) -> Any:
+        el = self.world.elements.get(name)
+        if el is None:
+            raise TutorError(f"the cell has no element {name!r}")
+        return el
+
+    def resolve(self, arm: str, target: Target) -> tuple[float, float]:
+        if target.point is not None:
+            return target.point
+        if target.pose is not None:
+            where = self.world.resolve(self.arm(arm), target.pose)
+        else:
+            self._element(target.element or "")
+            where = self.world.resolve(target.element, target.slot)
+        if isinstance(where, str):
+            raise TutorError(where)
+        return where
+
+    def _jog(self, st: Jog, script: TutorScript, rng: random.Random) -> None:
+        goal = self.resolve(st.arm, st.to)
+        arm = self.arm(st.arm)
+        for point in self._hand_path(arm, goal, script.jitter, rng):
+            if point is None:  # a hesitation: the hand stops for a moment
+                for _ in range(round(0.3 / self.world.dt)):
+                    self.step()
+                continue
+            self._ok(self.lead.jog_to(arm, point, script.jog_speed))
+            self._until(lambda: not self.lead.busy(arm), 120.0, f"{arm} did not arrive")
+
+    def _hand_path(
+        self, arm: str, goal: tuple[float, float], jitter: float, rng: random.Random
+    ) -> list[tuple[float, float] | None]:
+        if jitter <= 0:
+            return [goal]
+        x0, y0, _ = self.world.tool_pose(arm)
+        dist = math.dist((x0, y0), goal)
+        n = max(1, int(dist // 40))
+        ux, uy = ((goal[0] - x0) / dist, (goal[1] - y0) / dist) if dist else (0.0, 0.0)
+        pts: list[tuple[float, float] | None] = []
+        for k in range(1, n):
+            f = k / n
+            wob = rng.uniform(-jitter, jitter)
+            pts.append((x0 + f * (goal[0] - x0) - uy * wob, y0 + f * (goal[1] - y0) + ux * wob))
+        if dist > 60:
+            # hesitate just before the target, at the edge of whatever is there
+            pts.append(
+                (
+                    goal[0] - ux * 25 + rng.uniform(-jitter, jitter),
+                    goal[1] - uy * 25 + rng.uniform(-jitter, jitter),
+                )
+            )
+            pts.append(None)
+        pts.append(goal)
+        return pts
+
+    def _ok(self, refusal: str | None) -> None:
+        if refusal:
+            raise TutorError(refusal)
+
+    def _until(self, done: Callable[[], bool], timeout_s: float, message: str | None) -> None:
+        for _ in range(round(timeout_s / self.world.dt)):
+            if done():
+                return
+            self.step()
+        if done():
+            return
+        if message:
+            raise TutorError(message)

@@ -1,0 +1,1 @@
+"""Running learned apps: the executor, exceptions, the session the TUI and headless share."""

@@ -1,0 +1,367 @@
+"""The executor: follows the ASM on a running cell, resolving semantic targets at run time.
+
+It waits in Init for the trigger, issues each state's action, and takes the successor whose
+condition holds. Anything the ASM did not see in that state — an element entering an unknown
+state, a command that cannot be carried out, an expected event that does not come in time —
+is a protective stop: motion held, state kept, nothing resumes without the operator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from episodic_cli.model.asm import CMD, GM, RM, SS, Action, Asm, AsmState
+from episodic_cli.model.element import ChangeEvent, Command
+
+OWN_MOTION = {"moving", "standstill", "closing", "opening"}
+GRIPPER_DONE = {"open", "holding", "closed_empty"}
+TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
+VIA_MIN_DETOUR_MM = 40.0
+
+INIT, RUNNING, EXCEPTION, COMPLETED, STOPPED = (
+    "init",
+    "running",
+    "exception",
+    "completed",
+    "stopped",
+)
+
+
+@dataclass(frozen=True)
+class ExceptionInfo:
+    """Why the run stopped: which element did what, in which ASM state, what was expected."""
+
+    asm_state: str
+    element: str | None
+    state: str | None
+    reason: str
+    expected: tuple[str, ...] = ()
+    kind: str = "event"  # event | command | timeout
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "asm_state": self.asm_state,
+            "element": self.element,
+            "state": self.state,
+            "reason": self.reason,
+        }
+
+
+@dataclass
+class RunStats:
+    picks: list[float] = field(default_factory=list)  # sim times a cycle began
+    end_time: float | None = None
+
+
+class Executor:
+    """Drives a cell port along an ASM. Call `tick()` after every world step."""
+
+    def __init__(
+        self,
+        asm: Asm,
+        port: Any,
+        allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
+        speed: float | None = None,
+        roles: Mapping[str, str] | None = None,
+        parts_goal: int | None = None,
+    ) -> None:
+        self.asm = asm
+        self.port = port
+        self.by_id = {s.id: s for s in asm.states}
+        self.succ = {s.id: asm.successors(s.id) for s in asm.states}
+        self.allowed_extra = {k: set(v) for k, v in (allowed_extra or {}).items()}
+        self.speed = speed
+        self.roles = dict(roles or {n: e.machine.role for n, e in port.elements.items()})
+        self.trigger_elements = {lit.element for lit in asm.trigger.literals}
+        self.parts_goal = parts_goal
+        self.status = INIT
+        self.current: str | None = None
+        self.done = False
+        self.entered_tick = 0
+        self.exception: ExceptionInfo | None = None
+        self.stats = RunStats()
+        self.history: list[str] = []
+        self._cmd_done = False
+        self._listeners: list[Any] = []
+        port.subscribe(self.on_event)
+
+    # ---- observation
+    def on_state_change(self, fn: Any) -> None:
+        """`fn(executor)` after every ASM state change or stop (the tree follows it)."""
+        self._listeners.append(fn)
+
+    def states(self) -> dict[str, str]:
+        return {n: e.state for n, e in self.port.elements.items()}
+
+    @property
+    def state(self) -> AsmState | None:
+        return self.by_id.get(self.current) if self.current else None
+
+    # ---- the loop
+    def tick(self) -> None:
+        if self.status == INIT:
+            if self.asm.first and self.asm.trigger.holds(self.states()):
+                self.status = RUNNING
+                self._enter(self.asm.first)
+            return
+        if self.status != RUNNING or self.current is None:
+            return
+        st = self.by_id[self.current]
+        if not self.done:
+            self.done = self._finished(st)
+            if self.status != RUNNING:
+                return
+        if self.done:
+            self._advance(st)
+            return
+        self._check_timeout(st)
+
+    def _finished(self, st: AsmState) -> bool:
+        if st.type == RM:
+            m = self.port.motion(st.arm)
+            if m.refusal:
+                self._stop(ExceptionInfo(st.id, st.arm, None, m.refusal, kind="command"))
+                return False
+            return m.reached and not m.busy
+        if st.type == GM:
+            el = st.actions[0].element
+            return self.port.elements[el].state in GRIPPER_DONE
+        if st.type == CMD:
+            return self._cmd_done
+        return True  # SS: waiting is done by the successors' conditions
+
+    def _advance(self, st: AsmState) -> None:
+        vector = self.states()
+        for t in self.succ[st.id]:
+            if t.condition.holds(vector):
+                self._enter(t.dst)
+                return
+        if not self.succ[st.id]:
+            self._finish()
+            return
+        self._check_timeout(st)
+
+    def _check_timeout(self, st: AsmState) -> None:
+        limit = st.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S
+        waited = (self.port.tick - self.entered_tick) * self.port.dt
+        if waited > limit:
+            self._stop(
+                ExceptionInfo(
+                    st.id,
+                    None,
+                    None,
+                    f"in '{st.label}' ({st.id}) nothing expected happened within {limit:.0f} s",
+                    self.expected(st),
+                    kind="timeout",
+                )
+            )
+
+    def expected(self, st: AsmState) -> tuple[str, ...]:
+        return tuple(t.condition.text() for t in self.succ[st.id])
+
+    def _enter(self, sid: str) -> None:
+        st = self.by_id[sid]
+        if self._is_cycle_start(st):
+            if self.parts_goal is not None and self.parts_done() >= self.parts_goal:
+                self._finish()
+                return
+            self.stats.picks.append(self.port.tick * self.port.dt)
+        self.current, self.done, self._cmd_done = sid, False, False
+        self.entered_tick = self.port.tick
+        self.history.append(sid)
+        for action in st.actions:
+            if not self._do(st, action):
+                break
+        self._notify()
+
+    def _is_cycle_start(self, st: AsmState) -> bool:
+        a = st.actions[0]
+        return (
+            st.type == RM
+            and a.target is not None
+            and a.target.get("element") in self.trigger_elements
+        )
+
+    def _do(self, st: AsmState, a: Action) -> bool:
+        if st.type == SS:
+            return True
+        if st.type == RM:
+            target = a.target or {}
+            where = self._resolve(st, target)
+            if where is None:
+                return False
+            args: dict[str, Any] = {"target": [where[0], where[1]]}
+            via = self._via(st, a, where)
+            if via:
+                args["via"] = via
+            if self.speed:
+                args["speed"] = self.speed
+            return self._command(st, Command(a.element or "", "move_to", args, "executor"))
+        if st.type == GM:
+            return self._command(st, Command(a.element or "", a.do, {}, "executor"))
+        return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), "executor"))
+
+    def _resolve(self, st: AsmState, target: Mapping[str, Any]) -> tuple[float, float] | None:
+        if "point" in target:
+            x, y = target["point"]
+            return (float(x), float(y))
+        if "pose" in target:
+            where = self.port.resolve(st.arm, target["pose"])
+        else:
+            where = self.port.resolve(target["element"], target.get("slot"))
+        if isinstance(where, str):
+            el = target.get("element")
+            if el in self.trigger_elements and target.get("slot") == "next_part":
+                self._finish()  # the source ran out: the batch is done, back to Init
+                return None
+            self._stop(
+                ExceptionInfo(
+                    st.id,
+                    el,
+                    self.port.elements[el].state if el else None,
+                    f"cannot {st.label}: {where}",
+                    kind="command",
+                )
+            )
+            return None
+        return where
+
+    def _via(self, st: AsmState, a: Action, goal: tuple[float, float]) -> list[list[float]]:
+        """Keep a learned via-point only where it is a real detour from the straight line."""
+        if not a.via:
+            return []
+        x0, y0, _ = self.port.tool_pose(st.arm)
+        keep = []
+        for p in a.via:
+            if _dist_to_line(p, (x0, y0), goal) > VIA_MIN_DETOUR_MM:
+                keep.append([p[0], p[1]])
+        return keep
+
+    def _command(self, st: AsmState, cmd: Command) -> bool:
+        refusal = self.port.command(cmd)
+        if refusal:
+            el = self.port.elements.get(cmd.element)
+            self._stop(
+                ExceptionInfo(
+                    st.id,
+                    cmd.element,
+                    el.state if el else None,
+                    f"cannot {st.label}: {refusal}",
+                    kind="command",
+                )
+            )
+            return False
+        return True
+
+    # ---- events
+    def on_event(self, ev: ChangeEvent) -> None:
+        if self.status != RUNNING or self.current is None:
+            return
+        role = self.roles.get(ev.element)
+        if role == "workpiece" or (role in ("robot_arm", "gripper") and ev.dst in OWN_MOTION):
+            return
+        st = self.by_id[self.current]
+        if (
+            st.type == CMD
+            and ev.element == st.actions[0].element
+            and ev.command == st.actions[0].do
+        ):
+            self._cmd_done = True
+            return
+        key = (ev.element, ev.dst)
+        if key in st.allowed or key in self.allowed_extra.get(st.id, ()):
+            return
+        for t in self.succ[st.id]:
+            if any(
+                not lit.negated and (lit.element, lit.state) == key for lit in t.condition.literals
+            ):
+                return
+        if ev.element in self.trigger_elements and any(e == ev.element for e, _ in st.allowed):
+            return  # the source running empty ends the batch; it is not an exception
+        seen = sorted(s for e, s in st.allowed if e == ev.element)
+        expect = (
+            f"expected {ev.element} to be {' or '.join(seen)}"
+            if seen
+            else (f"{ev.element} was not expected to change here")
+        )
+        self._stop(
+            ExceptionInfo(
+                st.id,
+                ev.element,
+                ev.dst,
+                f"{ev.element} entered {ev.dst} during '{st.label}' ({st.id}); {expect}",
+                tuple(f"{e} {s}" for e, s in sorted(st.allowed) if e == ev.element),
+            )
+        )
+
+    # ---- stops and answers
+    def _stop(self, info: ExceptionInfo) -> None:
+        self.status = EXCEPTION
+        self.exception = info
+        for name, role in self.roles.items():
+            if role == "robot_arm":
+                self.port.command(Command(name, "stop", {}, "executor"))
+        self._notify()
+
+    def _finish(self) -> None:
+        self.status = COMPLETED
+        self.stats.end_time = self.port.tick * self.port.dt
+        self._notify()
+
+    def abort(self) -> None:
+        self.status = STOPPED
+        self._notify()
+
+    def allow_and_continue(self) -> tuple[str, str] | None:
+        """The operator's *continue*: the event is allowed in that state from now on."""
+        info = self.exception
+        if info is None or self.status != EXCEPTION:
+            return None
+        added = None
+        if info.element and info.state and info.kind == "event":
+            added = (info.element, info.state)
+            self.allowed_extra.setdefault(info.asm_state, set()).add(added)
+        self.resume_here(info.asm_state, redo=info.kind != "timeout")
+        return added
+
+    def resume_here(self, sid: str, redo: bool = True, done: bool = False) -> None:
+        """Resume at `sid`; with `done`, its action is taken as finished (after a fix)."""
+        self.exception = None
+        self.status = RUNNING
+        st = self.by_id[sid]
+        self.current = sid
+        self.entered_tick = self.port.tick
+        self.done = done
+        if redo and not done and st.type == RM:
+            self._do(st, st.actions[0])
+        self._notify()
+
+    def replace_asm(self, asm: Asm) -> None:
+        self.asm = asm
+        self.by_id = {s.id: s for s in asm.states}
+        self.succ = {s.id: asm.successors(s.id) for s in asm.states}
+
+    def parts_done(self) -> int:
+        contents = self.port.container_contents()
+        return sum(
+            n
+            for el, counts in contents.items()
+            if el not in self.trigger_elements and self.roles.get(el) == "container"
+            for res, n in counts.items()
+            if res != "untested"
+        )
+
+    def _notify(self) -> None:
+        for fn in self._listeners:
+            fn(self)
+
+
+def _dist_to_line(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    n = (dx * dx + dy * dy) ** 0.5
+    if n == 0:
+        return ((p[0] - ax) ** 2 + (p[1] - ay) ** 2) ** 0.5
+    return abs((p[0] - ax) * dy - (p[1] - ay) * dx) / n

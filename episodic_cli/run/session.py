@@ -1,0 +1,173 @@
+"""A live cell and what can be done with it: teach, learn, run, answer exceptions.
+
+The TUI and the headless commands both drive this object; neither holds logic of its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from episodic_cli.learn.episode import read_episode
+from episodic_cli.learn.learner import learn
+from episodic_cli.learn.recorder import Recorder, element_infos, new_episode_id
+from episodic_cli.learn.tutor import Tutor
+from episodic_cli.learn.tutor_script import TutorScript
+from episodic_cli.model.asm import Asm
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.run.executor import EXCEPTION, RUNNING, ExceptionInfo, Executor
+
+
+class Session:
+    def __init__(
+        self,
+        cell: Cell,
+        kinds: Mapping[str, ElementKind],
+        seed: int = 0,
+        robot: str | None = None,
+        pose_every: int = 5,
+    ) -> None:
+        from episodic_cli.sim.leadthrough import LeadThrough
+        from episodic_cli.sim.world import World
+
+        self.cell = cell
+        self.kinds = kinds
+        self.seed = seed
+        self.world = World(cell, kinds, seed=seed)
+        self.robot = robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
+        self.lead = LeadThrough(self.world, robot=self.robot)
+        self.infos = element_infos(self.world, kinds, cell)
+        self.roles = {n: i.role for n, i in self.infos.items()}
+        self.pose_every = pose_every
+        self.recorder: Recorder | None = None
+        self.executor: Executor | None = None
+        self._tick_hooks: list[Callable[[], None]] = []
+
+    # ---- the clock
+    def step(self, n: int = 1) -> None:
+        world, rec = self.world, self.recorder
+        for _ in range(n):
+            world.step()
+            if rec is not None:
+                rec.on_tick()
+            ex = self.executor
+            if ex is not None:
+                ex.tick()
+            for hook in self._tick_hooks:
+                hook()
+
+    @property
+    def time(self) -> float:
+        return self.world.tick * self.world.dt
+
+    # ---- teaching
+    def start_recording(
+        self, path: Path, fix: Mapping[str, Any] | None = None, episode_id: str | None = None
+    ) -> Recorder:
+        if self.recorder is not None:
+            raise RuntimeError("already recording")
+        rec = Recorder(
+            self.world,
+            path,
+            self.infos,
+            self.cell.name,
+            episode_id,
+            fix,
+            pose_every=self.pose_every,
+            seed=self.seed,
+        )
+        rec.start()
+        self.recorder = rec
+        return rec
+
+    def stop_recording(self) -> Path:
+        if self.recorder is None:
+            raise RuntimeError("not recording")
+        rec, self.recorder = self.recorder, None
+        return rec.stop()
+
+    def play(self, script: TutorScript) -> None:
+        """Do what the script says through the lead-through API (records if recording)."""
+        Tutor(self.world, self.lead, self.step, robot=self.robot).run(script)
+
+    def teach(self, script: TutorScript, path: Path, episode_id: str | None = None) -> Path:
+        self.start_recording(path, episode_id=episode_id)
+        try:
+            self.play(script)
+        except BaseException:
+            if self.recorder is not None:
+                self.recorder.abandon()
+                self.recorder = None
+            raise
+        return self.stop_recording()
+
+    # ---- running
+    def start_run(
+        self,
+        asm: Asm,
+        allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
+        parts: int | None = None,
+        speed: float | None = None,
+    ) -> Executor:
+        self.executor = Executor(
+            asm, self.world, allowed_extra, speed=speed, roles=self.roles, parts_goal=parts
+        )
+        return self.executor
+
+    def run_until_settled(self, max_sim_time: float) -> str:
+        """Step until the run completes, stops in an exception, or the sim time runs out."""
+        ex = self.executor
+        assert ex is not None
+        end = self.world.tick + round(max_sim_time / self.world.dt)
+        while self.world.tick < end and ex.status in ("init", RUNNING):
+            self.step()
+        return ex.status
+
+    def fix_header(self, info: ExceptionInfo) -> dict[str, Any]:
+        return {
+            "asm_state": info.asm_state,
+            "element": info.element,
+            "state": info.state,
+            "reason": info.reason,
+        }
+
+    def learn_fix(
+        self,
+        episodes: list[Path],
+        demonstrate: Callable[[], None],
+        fix_path: Path,
+    ) -> tuple[Asm, Path]:
+        """The operator's *learn*: record the tutor from here, relearn with it, resume."""
+        ex = self.executor
+        assert ex is not None and ex.status == EXCEPTION and ex.exception is not None
+        saved, self.executor = ex, None  # the tutor has the cell while the fix is shown
+        self.start_recording(fix_path, fix=self.fix_header(ex.exception))
+        try:
+            demonstrate()
+        finally:
+            path = self.stop_recording()
+            self.executor = saved
+        asm = learn([read_episode(p) for p in [*episodes, path]])
+        saved.replace_asm(asm)
+        resume = resume_state(asm, read_episode(path))
+        saved.resume_here(resume, done=True)
+        return asm, path
+
+
+def resume_state(asm: Asm, fix_episode: Any) -> str:
+    """Where the run picks up after a fix: the ASM state the fix's last step became."""
+    from episodic_cli.learn.learner import chain_of
+
+    steps, _ = chain_of(fix_episode)
+    if steps:
+        last = steps[-1].provenance
+        for s in asm.states:
+            if last in s.provenance:
+                return s.id
+    return asm.first or asm.states[0].id
+
+
+def new_id() -> str:
+    return new_episode_id()

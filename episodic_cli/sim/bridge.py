@@ -1,0 +1,149 @@
+"""The simulation half of an element kind: what a plugin subclasses to put its kind in a World.
+
+A kind names its bridge as ``"module:Class"`` (``ElementKind.bridge``). For each cell entry the
+World makes the entry's elements, then ``Class(world, entry, elements)``, and calls, in cell
+order: ``setup()`` (build bodies in ``world.space``, register zones, tools, obstacles, arms),
+``boot()`` (every element from ``start`` to its first operational state), then every tick
+``advance()`` while the bridge is awake.
+
+A bridge changes its elements' states only through ``Element.enter`` (declared transitions),
+from what happens in the world. Everything here is plain Python: the signatures carry no
+pymunk type, so a bridge to real hardware can implement the same methods.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+from episodic_cli.model.element import Command, Element
+
+if TYPE_CHECKING:
+    from episodic_cli.model.cell import ElementEntry
+    from episodic_cli.sim.snapshot import Canvas
+    from episodic_cli.sim.world import World
+
+Point = tuple[float, float]
+
+
+class Bridge:
+    """Base class of every element kind's simulation; override what your kind needs.
+
+    ``elements`` maps member suffix ("" for a single-element kind, "left_arm" for a YuMi's
+    member) to the runtime Element.
+    """
+
+    def __init__(self, world: World, entry: ElementEntry, elements: Mapping[str, Element]) -> None:
+        self.world = world
+        self.entry = entry
+        self.name = entry.name
+        self.options: Mapping[str, Any] = entry.options
+        self.elements = dict(elements)
+        self.awake = False  # advance() runs every tick only while True; see World.wake
+
+    @property
+    def element(self) -> Element:
+        """The single element of a one-member kind."""
+        return self.elements[""]
+
+    def setup(self) -> None:
+        """Build bodies and shapes; register zones, tools, obstacles and arms with the world."""
+
+    def boot(self) -> None:
+        """Boot every element into the operational state the world shows at tick 0."""
+        raise NotImplementedError(f"{type(self).__name__} must implement boot()")
+
+    def advance(self) -> None:
+        """One tick, called before the physics step while ``awake``; world.tick is the new tick."""
+
+    def command(self, element: Element, cmd: Command) -> str | None:
+        """Carry out a command Element.refusal accepted; return a reason when it cannot."""
+        return f"{element.name}: {cmd.name} is not simulated"
+
+    def resolve(self, element: Element, slot: str | None) -> Point | str:
+        """The point of a semantic target on this element, or why it has none."""
+        return f"{element.name} has no target point"
+
+    def on_zone(self, zone: Any) -> None:
+        """A tool entered or left one of this bridge's zones, or a tool inside changed."""
+
+    # Containers: the world offers them released parts and tells them of grasps.
+    def receive(self, part: int, point: Point) -> bool:
+        """Take a part released at ``point`` if it falls into this element; True if taken."""
+        return False
+
+    def give_up(self, part: int) -> None:
+        """A part this element held was taken out (grasped)."""
+
+    def contents(self) -> list[int] | None:
+        """The ids of the parts inside, or None when this is no container."""
+        return None
+
+    def draw(self, canvas: Canvas) -> None:
+        """Add this element's shapes to a snapshot."""
+
+    def digest(self) -> tuple[Any, ...]:
+        """Internal state (timers, counters) for the world's state hash: plain values only."""
+        return ()
+
+
+@dataclass(frozen=True)
+class MotionStatus:
+    """The last move goal of an arm: still going, reached, or stopped with a refusal."""
+
+    busy: bool = False
+    reached: bool = False
+    refusal: str | None = None
+
+
+class Tool:
+    """A gripper's tool point as containers see it; the robot bridge keeps it current."""
+
+    __slots__ = ("name", "arm", "x", "y", "open_empty", "holding", "index")
+
+    def __init__(self, name: str, arm: str, x: float = 0.0, y: float = 0.0) -> None:
+        self.name = name  # the gripper element
+        self.arm = arm  # the arm element carrying it
+        self.x = x
+        self.y = y
+        self.open_empty = True  # fully open and holding nothing: ready to take
+        self.holding: int | None = None  # the part id held
+        self.index = -1  # set by the world
+
+
+class Obstacle:
+    """Something an arm must not pass, as a capsule (segment a-b, radius); may move."""
+
+    __slots__ = ("name", "a", "b", "radius")
+
+    def __init__(self, name: str, a: Point, b: Point, radius: float) -> None:
+        self.name = name
+        self.a = a
+        self.b = b
+        self.radius = radius
+
+
+class RobotArm(Protocol):
+    """What a robot bridge registers per arm (World.add_arm); LeadThrough drives arms by it."""
+
+    name: str  # the arm element, "yumi.left_arm"
+    gripper: str  # its gripper element, "yumi.left_gripper"
+    robot: str  # the cell entry, "yumi"
+    side: str  # "left" | "right"
+    jog_speed: float  # default lead-through speed, mm/s
+
+    def pose(self) -> tuple[float, float, float]: ...
+
+    def motion(self) -> MotionStatus: ...
+
+    def home(self) -> Point: ...
+
+    def go(self, points: list[Point], yaw: float | None, speed: float | None, by: str,
+           lead: bool = False) -> str | None: ...
+
+    def jog(self, dx: float, dy: float, dyaw: float, speed: float, by: str) -> str | None: ...
+
+    def stop(self, by: str) -> None: ...
+
+    def set_lead(self, on: bool) -> None: ...

@@ -1,0 +1,347 @@
+"""The simulated cell: a top-down pymunk space in millimetres on a fixed-step sim clock.
+
+Tests and runs use ``World.tick`` (time = tick * dt) instead of wall time. Everything random
+draws from ``World.rng`` seeded by the world seed; with a fixed dt, a fixed insertion order and
+one solver thread, the same cell, seed and inputs give the same state hash tick for tick, in
+any process.
+
+Each tick: the clock advances, every awake bridge advances (robots plan their step and set the
+velocities of their kinematic bodies, machines run their timers, containers react), parts that
+nothing drives are stopped, then the space steps. After ``step`` returns, element states and
+bodies both show the new tick.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import random
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import pymunk
+import pymunk.batch
+
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.element import ChangeEvent, Command, Element
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
+from episodic_cli.sim.parts import PartInfo, PartRegistry
+from episodic_cli.sim.snapshot import ElementView, Snapshot
+from episodic_cli.sim.zones import Zone, ZoneIndex
+
+RESULTS = ("positive", "negative", "untested")
+_BODY_FIELDS = (pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.ANGLE
+                | pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY)
+
+
+class SimError(Exception):
+    """A cell cannot be simulated (a kind without a bridge, a bridge that fails to load)."""
+
+
+class World:
+    """One running cell. See the module docstring for the tick order."""
+
+    def __init__(self, cell: Cell, kinds: Mapping[str, ElementKind], seed: int = 0,
+                 dt: float = 0.01) -> None:
+        if dt <= 0:
+            raise ValueError(f"dt must be positive, got {dt}")
+        self.cell = cell
+        self.kinds = kinds
+        self.seed = int(seed)
+        self.dt = float(dt)
+        self.tick = 0
+        self.space = pymunk.Space(threaded=False)
+        self.space.gravity = (0.0, 0.0)
+        self.space.idle_speed_threshold = 1.0  # mm/s: loose parts at rest fall asleep
+        self.space.sleep_time_threshold = 0.5
+        self.elements: dict[str, Element] = {}
+        self.bridges: list[Bridge] = []
+        self.tools: list[Tool] = []
+        self.obstacles: list[Obstacle] = []
+        self.obstacle_travel = 0.0  # how far obstacles have moved, summed over all of them
+        self.arms: dict[str, RobotArm] = {}
+        self.zones = ZoneIndex()
+        self.part_registry = PartRegistry(self.space, self.dt)
+        self._owner: dict[str, Bridge] = {}
+        self._listeners: list[Callable[[ChangeEvent], None]] = []
+        self._command_listeners: list[Callable[[Command, str | None], None]] = []
+        self._held_events: list[ChangeEvent] | None = None
+        self._active: list[Bridge] = []
+        self._active_dirty = True
+        self._batch = pymunk.batch.Buffer()
+        self._build()
+
+    # -- construction ----------------------------------------------------------------------
+    def _build(self) -> None:
+        for entry in self.cell.elements:
+            kind = self.kinds.get(entry.kind)
+            if kind is None:
+                raise SimError(f"cell {self.cell.name!r}: element {entry.name!r} has unknown "
+                               f"kind {entry.kind!r}")
+            members = {}
+            for m in kind.members:
+                name = m.element_name(entry.name)
+                element = Element(name, m.machine, self._emit)
+                self.elements[name] = element
+                members[m.suffix] = element
+            bridge = _bridge_class(kind)(self, entry, members)
+            for element in members.values():
+                self._owner[element.name] = bridge
+            self.bridges.append(bridge)
+        for bridge in self.bridges:
+            bridge.setup()
+        for bridge in self.bridges:
+            bridge.boot()
+        for tool in self.tools:
+            self.tool_moved(tool, float("inf"))
+
+    # -- what bridges use -------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.tick * self.dt
+
+    def rng(self, key: int | str) -> random.Random:
+        """A generator of its own for one element, from the world seed and ``key``."""
+        return random.Random(f"{self.seed}:{key}")
+
+    def wake(self, bridge: Bridge, on: bool = True) -> None:
+        """Have ``bridge.advance`` called every tick (on) or not (off)."""
+        if bridge.awake != on:
+            bridge.awake = on
+            self._active_dirty = True
+
+    def owner(self, element: str) -> Bridge | None:
+        return self._owner.get(element)
+
+    def add_tool(self, tool: Tool) -> None:
+        tool.index = len(self.tools)
+        self.tools.append(tool)
+        self.zones.add_tool(tool)
+
+    def add_zone(self, zone: Zone) -> None:
+        self.zones.add_zone(zone)
+
+    def add_obstacle(self, obstacle: Obstacle) -> None:
+        self.obstacles.append(obstacle)
+
+    def obstacle_moved(self, distance: float) -> None:
+        """An obstacle moved by at most ``distance``: arms re-check their clearance."""
+        self.obstacle_travel += distance
+
+    def add_arm(self, arm: RobotArm) -> None:
+        self.arms[arm.name] = arm
+
+    def tool_moved(self, tool: Tool, travel: float) -> None:
+        """A tool point moved by at most ``travel`` mm; zones it crossed are told."""
+        for zone in self.zones.moved(tool.index, travel):
+            zone.owner.on_zone(zone)
+
+    def tool_changed(self, tool: Tool) -> None:
+        """A gripper changed (opened, took or let go of a part): zones holding it are told."""
+        for zone in self.zones.zones_holding(tool.index):
+            zone.owner.on_zone(zone)
+
+    def tools_in(self, zone: Zone) -> list[Tool]:
+        return [t for t, inside in zip(self.tools, zone.inside, strict=True) if inside]
+
+    def robot_bases(self) -> list[Point]:
+        """Where the robots of the cell stand (the `at` of entries with arms)."""
+        out = []
+        for entry in self.cell.elements:
+            kind = self.kinds[entry.kind]
+            if any(m.machine.role == "robot_arm" for m in kind.members) and "at" in entry.options:
+                at = entry.options["at"]
+                out.append((float(at[0]), float(at[1])))
+        return out
+
+    def grasp(self, gripper: str, point: Point, tolerance: float) -> int | None:
+        """Take the part at ``point`` (within tolerance) into ``gripper``; its id or None."""
+        reg = self.part_registry
+        pid = reg.part_at(point[0], point[1], tolerance)
+        if pid is None:
+            return None
+        source = reg.get(pid).where
+        reg.hold(pid, gripper, point[0], point[1])
+        if source is not None and source in self._owner:
+            self._owner[source].give_up(pid)
+        return pid
+
+    def release(self, pid: int, point: Point, velocity: Point = (0.0, 0.0)) -> str | None:
+        """Let go of a part at ``point``: into the first element that takes it, else the table."""
+        for bridge in self.bridges:
+            if bridge.receive(pid, point):
+                return bridge.name
+        self.part_registry.loose(pid, velocity[0], velocity[1])
+        return None
+
+    def _emit(self, event: ChangeEvent) -> None:
+        if self._held_events is not None:
+            self._held_events.append(event)
+            return
+        for fn in self._listeners:
+            fn(event)
+
+    # -- the API the product calls -----------------------------------------------------------
+    def subscribe(self, fn: Callable[[ChangeEvent], None]) -> None:
+        """Call ``fn`` with every element change event, in order."""
+        self._listeners.append(fn)
+
+    def subscribe_commands(self, fn: Callable[[Command, str | None], None]) -> None:
+        """Call ``fn`` with every command given and its refusal (None: accepted), before the
+        change events the command causes."""
+        self._command_listeners.append(fn)
+
+    def step(self, n: int = 1) -> None:
+        """Advance the sim clock by ``n`` ticks."""
+        space_step = self.space.step
+        reg = self.part_registry
+        dt = self.dt
+        for _ in range(n):
+            self.tick += 1
+            if self._active_dirty:
+                self._active = [b for b in self.bridges if b.awake]
+                self._active_dirty = False
+            for bridge in self._active:
+                bridge.advance()
+            if reg.busy:
+                reg.settle()
+            space_step(dt)
+
+    def command(self, cmd: Command) -> str | None:
+        """Validate a command (Element.refusal), then the element's bridge carries it out.
+
+        Returns the reason it was refused, or None.
+        """
+        element = self.elements.get(cmd.element)
+        held: list[ChangeEvent] = []
+        if element is None:
+            refusal: str | None = (f"no element {cmd.element!r} in cell {self.cell.name!r} "
+                                   f"(elements: {', '.join(self.elements)})")
+        else:
+            refusal = element.refusal(cmd.name, cmd.args)
+            if refusal is None:
+                self._held_events = held
+                try:
+                    refusal = self._owner[element.name].command(element, cmd)
+                finally:
+                    self._held_events = None
+        for fn in self._command_listeners:
+            fn(cmd, refusal)
+        for event in held:
+            self._emit(event)
+        return refusal
+
+    def resolve(self, element: str, slot: str | None = None) -> Point | str:
+        """The point of a semantic target, or the reason it has none (see DESIGN.md §8)."""
+        arm = self.arms.get(element)
+        if arm is not None:
+            if slot == "home":
+                return arm.home()
+            if slot == "tool":
+                x, y, _ = arm.pose()
+                return (x, y)
+            return f"{element}: an arm's targets are 'home' and 'tool', not {slot!r}"
+        el = self.elements.get(element)
+        if el is None:
+            return f"no element {element!r} in cell {self.cell.name!r}"
+        return self._owner[element].resolve(el, slot)
+
+    def arm(self, arm: str) -> RobotArm:
+        try:
+            return self.arms[arm]
+        except KeyError:
+            raise KeyError(f"no arm {arm!r} (arms: {', '.join(self.arms) or 'none'})") from None
+
+    def tool_pose(self, arm: str) -> tuple[float, float, float]:
+        """x, y (mm) and yaw (degrees) of an arm's tool point."""
+        return self.arm(arm).pose()
+
+    def motion(self, arm: str) -> MotionStatus:
+        """The state of the arm's last move goal."""
+        return self.arm(arm).motion()
+
+    def parts(self) -> list[PartInfo]:
+        return self.part_registry.info()
+
+    def container_contents(self) -> dict[str, dict[str, int]]:
+        """Per container element: how many parts it holds, by true result."""
+        reg = self.part_registry.parts
+        out: dict[str, dict[str, int]] = {}
+        for bridge in self.bridges:
+            ids = bridge.contents()
+            if ids is None:
+                continue
+            counts = dict.fromkeys(RESULTS, 0)
+            for pid in ids:
+                counts[reg[pid].result or "untested"] += 1
+            out[bridge.name] = counts
+        return out
+
+    def snapshot(self) -> Snapshot:
+        from episodic_cli.sim.snapshot import Canvas
+
+        canvas = Canvas()
+        w, h = self.cell.size
+        canvas.polygon([(0, 0), (w, 0), (w, h), (0, h)], "#3a3a3a", fill=True, layer=0)
+        for bridge in self.bridges:
+            bridge.draw(canvas)
+        for info in self.part_registry.info():
+            colour = {"positive": "#3cb371", "negative": "#e05050"}.get(info.result or "",
+                                                                       "#d8c060")
+            canvas.circle((info.x, info.y), 14.0, colour)
+        views = tuple(
+            ElementView(name, e.machine.name, e.state, e.active, e.machine.state(e.state).name)
+            for name, e in self.elements.items()
+        )
+        tools = tuple((name, *arm.pose()) for name, arm in self.arms.items())
+        return Snapshot(self.tick, self.time, (float(w), float(h)), canvas.shapes(), views, tools)
+
+    def state_hash(self) -> str:
+        """A hash of every element state and variable, bridge state, part and body (1e-6)."""
+        h = hashlib.sha256()
+        h.update(str(self.tick).encode())
+        for name, e in self.elements.items():
+            h.update(repr((name, e.state, _plain(sorted(e.variables.items())))).encode())
+        for bridge in self.bridges:
+            h.update(repr(_plain(bridge.digest())).encode())
+        for part in self.part_registry.parts.values():
+            h.update(repr(_plain((part.id, part.mode, part.where, part.slot, part.result,
+                                  part.x, part.y))).encode())
+        buf = self._batch
+        buf.clear()
+        pymunk.batch.get_space_bodies(self.space, _BODY_FIELDS, buf)
+        floats = memoryview(buf.float_buf()).cast("d")
+        h.update(",".join(_num(v) for v in floats).encode())
+        return h.hexdigest()
+
+
+def _num(v: float) -> str:
+    r = round(v, 6)
+    return "0" if r == 0 else repr(r)
+
+
+def _plain(value: Any) -> Any:
+    """Floats rounded to 1e-6 (and -0 made 0), containers walked."""
+    if isinstance(value, float):
+        r = round(value, 6)
+        return 0.0 if r == 0 else r
+    if isinstance(value, list | tuple):
+        return tuple(_plain(v) for v in value)
+    if isinstance(value, dict):
+        return tuple((k, _plain(v)) for k, v in value.items())
+    return value
+
+
+def _bridge_class(kind: ElementKind) -> type[Bridge]:
+    if not kind.bridge:
+        raise SimError(f"element kind {kind.name!r} has no simulation bridge")
+    module_name, _, attr = kind.bridge.partition(":")
+    try:
+        cls = getattr(importlib.import_module(module_name), attr)
+    except Exception as exc:  # noqa: BLE001 - a plugin's failure must read as a message
+        raise SimError(f"element kind {kind.name!r}: cannot load its bridge {kind.bridge!r} "
+                       f"({type(exc).__name__}: {exc})") from exc
+    if not (isinstance(cls, type) and issubclass(cls, Bridge)):
+        raise SimError(f"element kind {kind.name!r}: {kind.bridge!r} is not a Bridge subclass")
+    return cls

@@ -1,0 +1,116 @@
+"""Interaction zones: rectangles a tool point enters and leaves, with hysteresis.
+
+A tool is *inside* a zone once its point is within the (smaller) enter rectangle and stays
+inside until it leaves the (larger) exit rectangle, so a hand hovering at the edge does not
+flicker. The index re-tests a tool only after it has travelled as far as the nearest boundary
+that could change one of its flags; a tool that moves a little costs a subtraction per tick.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from episodic_cli.sim.bridge import Tool
+
+
+class Rect:
+    """An axis-aligned rectangle x0..x1, y0..y1 (mm)."""
+
+    __slots__ = ("x0", "y0", "x1", "y1")
+
+    def __init__(self, x0: float, y0: float, x1: float, y1: float) -> None:
+        self.x0, self.y0, self.x1, self.y1 = x0, y0, x1, y1
+
+    @classmethod
+    def around(cls, cx: float, cy: float, w: float, h: float) -> Rect:
+        return cls(cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+
+    def grown(self, m: float) -> Rect:
+        return Rect(self.x0 - m, self.y0 - m, self.x1 + m, self.y1 + m)
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return ((self.x0 + self.x1) / 2, (self.y0 + self.y1) / 2)
+
+    def contains(self, x: float, y: float) -> bool:
+        return self.x0 <= x <= self.x1 and self.y0 <= y <= self.y1
+
+    def depth(self, x: float, y: float) -> float:
+        """Distance from an inside point to the boundary (negative outside)."""
+        return min(x - self.x0, self.x1 - x, y - self.y0, self.y1 - y)
+
+    def gap(self, x: float, y: float) -> float:
+        """A lower bound of the distance from an outside point to the rectangle."""
+        return max(self.x0 - x, x - self.x1, self.y0 - y, y - self.y1, 0.0)
+
+    def corners(self) -> tuple[tuple[float, float], ...]:
+        return ((self.x0, self.y0), (self.x1, self.y0), (self.x1, self.y1), (self.x0, self.y1))
+
+
+class Zone:
+    """One element's interaction zone; ``inside[i]`` is the flag of the world's tool i."""
+
+    __slots__ = ("owner", "name", "enter", "exit", "inside")
+
+    def __init__(self, owner: Any, name: str, enter: Rect, exit: Rect) -> None:
+        self.owner = owner  # the bridge told of changes (Bridge.on_zone)
+        self.name = name
+        self.enter = enter
+        self.exit = exit
+        self.inside: list[bool] = []
+
+
+class ZoneIndex:
+    """Every zone of a world and, per tool, how far it may travel before a flag can change."""
+
+    def __init__(self) -> None:
+        self.zones: list[Zone] = []
+        self._slack: list[float] = []
+        self._tools: list[Tool] = []
+
+    def add_zone(self, zone: Zone) -> None:
+        zone.inside = [False] * len(self._tools)
+        self.zones.append(zone)
+        self._slack = [0.0] * len(self._tools)  # re-test everything at the next move
+
+    def add_tool(self, tool: Tool) -> None:
+        self._tools.append(tool)
+        self._slack.append(0.0)
+        for z in self.zones:
+            z.inside.append(False)
+
+    def moved(self, i: int, travel: float) -> list[Zone]:
+        """Tool i moved by at most ``travel`` mm: the zones whose flag for it changed."""
+        slack = self._slack[i] - travel
+        if slack > 0.0:
+            self._slack[i] = slack
+            return []
+        return self.evaluate(i)
+
+    def evaluate(self, i: int) -> list[Zone]:
+        tool = self._tools[i]
+        x, y = tool.x, tool.y
+        changed: list[Zone] = []
+        slack = 1e9
+        for z in self.zones:
+            if z.inside[i]:
+                d = z.exit.depth(x, y)
+                if d < 0.0:
+                    z.inside[i] = False
+                    changed.append(z)
+                    d = z.enter.gap(x, y)
+            elif z.enter.contains(x, y):
+                z.inside[i] = True
+                changed.append(z)
+                d = z.exit.depth(x, y)
+            else:
+                d = z.enter.gap(x, y)
+            if d < slack:
+                slack = d
+        # A flag flips only past a boundary, so travel below the nearest one changes nothing.
+        self._slack[i] = slack
+        return changed
+
+    def zones_holding(self, i: int) -> list[Zone]:
+        return [z for z in self.zones if z.inside[i]]

@@ -1,0 +1,101 @@
+"""An app as plain data (dicts, lists, rounded floats) in the app file's key order.
+
+One shape for both outputs: the YAML writer lays it out, `apps show --format json` dumps it.
+Sets are sorted, free-form mappings sorted by key, states and transitions kept in learned order:
+the same app always gives the same data, hence the same bytes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+from episodic_cli.model.asm import Action, Asm, AsmState
+from episodic_cli.store.yamlout import compact_number, number
+
+if TYPE_CHECKING:
+    from episodic_cli.store.app_file import App
+
+FORMAT = 1  # the app file format this episodic writes and reads
+
+
+def plain(value: Any) -> Any:
+    """A free-form value as plain data: mappings sorted by key, tuples as lists, floats rounded."""
+    if isinstance(value, Mapping):
+        return {str(k): plain(value[k]) for k in sorted(value, key=str)}
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    if isinstance(value, float):
+        return number(value)
+    return value
+
+
+def action_data(action: Action) -> dict[str, Any]:
+    out: dict[str, Any] = {"do": action.do}
+    if action.element is not None:
+        out["element"] = action.element
+    if action.target is not None:
+        target = plain(action.target)
+        if isinstance(target.get("point"), list):
+            target["point"] = [compact_number(float(v)) for v in target["point"]]
+        out["target"] = target
+    if action.args is not None:
+        out["args"] = plain(action.args)
+    if action.via:
+        out["via"] = [[compact_number(x), compact_number(y)] for x, y in action.via]
+    return out
+
+
+def state_data(state: AsmState) -> dict[str, Any]:
+    out: dict[str, Any] = {"id": state.id, "type": state.type}
+    if state.arm is not None:
+        out["arm"] = state.arm
+    if state.label:
+        out["label"] = state.label
+    out["do"] = [action_data(a) for a in state.actions]
+    out["allowed"] = [[e, s] for e, s in sorted(state.allowed)]
+    out["duration_s"] = number(float(state.duration_s))
+    out["learned_from"] = [
+        {"episode": p.episode, "t": [number(float(p.t_start)), number(float(p.t_end))]}
+        for p in state.provenance
+    ]
+    return out
+
+
+def asm_data(asm: Asm) -> dict[str, Any]:
+    """The ASM as plain data, in the app file's key order; states in learned order."""
+    return {
+        "trigger": asm.trigger.to_list(),
+        "first": asm.first,
+        "states": [state_data(s) for s in asm.states],
+        "transitions": [
+            {"from": t.src, "to": t.dst, "when": t.condition.to_list()} for t in asm.transitions
+        ],
+    }
+
+
+def app_data(app: App) -> dict[str, Any]:
+    """The whole app file as plain data, `format` first."""
+    order = {s.id: i for i, s in enumerate(app.asm.states)}
+
+    def by_state(sid: str) -> tuple[int, str]:
+        return order.get(sid, len(order)), sid
+
+    return {
+        "format": FORMAT,
+        "name": app.name,
+        "cell": app.cell,
+        "cell_file": app.cell_file,
+        "created": app.created,
+        "updated": app.updated,
+        "elements": {
+            n: {"kind": app.elements[n].kind, "machine": app.elements[n].machine}
+            for n in sorted(app.elements)
+        },
+        **asm_data(app.asm),
+        "allowed_extra": {
+            sid: [[e, s] for e, s in sorted(app.allowed_extra[sid])]
+            for sid in sorted(app.allowed_extra, key=by_state)
+        },
+        "episodes": list(app.episodes),
+    }

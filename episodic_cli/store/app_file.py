@@ -1,0 +1,273 @@
+"""App files (`apps_library/<app>/app.yaml`, format 1): the App value, writing and reading.
+
+Writing is byte-stable (same App, same bytes), so relearning from the same episodes reproduces
+the file exactly and a diff shows only what was learned. Reading is strict: every problem is
+reported at once as file:line:col, and an app from a newer episodic says so instead of guessing.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from os import PathLike
+from types import MappingProxyType
+from typing import Any
+
+from episodic_cli.model.asm import Asm
+from episodic_cli.store.app_data import FORMAT, app_data
+from episodic_cli.store.asm_read import Refs, need, pair_set, passes, read_asm
+from episodic_cli.store.yamlio import (
+    FileError,
+    FileErrors,
+    Map,
+    Node,
+    Parsed,
+    Problems,
+    as_int,
+    as_str,
+    check_keys,
+    error_at,
+    expect_map,
+    expect_seq,
+    parse_file,
+    parse_text,
+)
+from episodic_cli.store.yamlout import flow
+
+__all__ = ["FORMAT", "APP_NAME", "App", "ElementNeed", "app_to_yaml", "load_app", "load_app_text"]
+
+APP_NAME = re.compile(r"[a-z][a-z0-9_-]*")
+_EPISODE = re.compile(r"episodes/[A-Za-z0-9][A-Za-z0-9_.-]*\.jsonl")
+_REQUIRED = ("format", "name", "cell", "cell_file", "elements", "trigger", "first", "states")
+_OPTIONAL = ("transitions", "allowed_extra", "episodes", "created", "updated")
+_WHAT = "the app file"
+
+
+@dataclass(frozen=True)
+class ElementNeed:
+    """An element the app needs: its kind (plugin) and its state machine within the kind."""
+
+    kind: str
+    machine: str
+
+
+@dataclass(frozen=True)
+class App:
+    """A learned application: the ASM, what it needs from a cell, and where it came from."""
+
+    name: str
+    cell: str  # the name of the cell it was taught in
+    cell_file: str  # relative to the library root's parent when it lies inside it
+    elements: Mapping[str, ElementNeed]
+    asm: Asm
+    episodes: tuple[str, ...] = ()  # `episodes/<id>.jsonl`, in the order they were learned
+    # Events an operator allowed with "continue", by ASM state id (DESIGN.md section 7).
+    allowed_extra: Mapping[str, frozenset[tuple[str, str]]] = field(default_factory=dict)
+    created: str = ""
+    updated: str = ""
+
+    def __post_init__(self) -> None:
+        # Read-only copies: nobody can change a loaded app behind the library's back.
+        extra = {k: frozenset(v) for k, v in self.allowed_extra.items()}
+        object.__setattr__(self, "elements", MappingProxyType(dict(self.elements)))
+        object.__setattr__(self, "allowed_extra", MappingProxyType(extra))
+        object.__setattr__(self, "episodes", tuple(self.episodes))
+
+    def allowed_in(self, state_id: str) -> frozenset[tuple[str, str]]:
+        """The events allowed in a state: learned ones plus the operator's."""
+        return self.asm.state(state_id).allowed | self.allowed_extra.get(state_id, frozenset())
+
+    def with_allowed(self, state_id: str, element: str, state: str) -> App:
+        """The app after an operator's "continue": the event is allowed in that state."""
+        extra = dict(self.allowed_extra)
+        extra[state_id] = extra.get(state_id, frozenset()) | {(element, state)}
+        return replace(self, allowed_extra=extra)
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def app_to_yaml(app: App) -> str:
+    """The app file's text: same app, same bytes."""
+    lines: list[str] = []
+    for key, value in app_data(app).items():
+        layout = _LAYOUT.get(key)
+        lines.extend(layout(key, value) if layout else [f"{key}: {flow(value)}"])
+    return "\n".join(lines) + "\n"
+
+
+def _mapping_block(key: str, value: Mapping[str, Any]) -> list[str]:
+    if not value:
+        return [f"{key}: {{}}"]
+    return [f"{key}:"] + [f"  {flow(k)}: {flow(v)}" for k, v in value.items()]
+
+
+def _list_block(key: str, value: list[Any], indent: str = "") -> list[str]:
+    if not value:
+        return [f"{indent}{key}: []"]
+    return [f"{indent}{key}:"] + [f"{indent}  - {flow(v)}" for v in value]
+
+
+def _states_block(key: str, states: list[dict[str, Any]]) -> list[str]:
+    if not states:
+        return [f"{key}: []"]
+    lines = [f"{key}:"]
+    for state in states:
+        for n, (k, v) in enumerate(state.items()):
+            lead = "  - " if n == 0 else "    "
+            if k in ("do", "learned_from"):
+                lines.extend(_list_block(k, v, "    "))
+            else:
+                lines.append(f"{lead}{k}: {flow(v)}")
+    return lines
+
+
+_LAYOUT: Mapping[str, Callable[[str, Any], list[str]]] = {
+    "elements": _mapping_block,
+    "states": _states_block,
+    "transitions": _list_block,
+    "allowed_extra": _mapping_block,
+    "episodes": _list_block,
+}
+
+# ----------------------------------------------------------------------------- reading
+
+
+def load_app(path: str | PathLike[str]) -> App:
+    """Read and validate an app file, raising FileErrors with every problem found."""
+    try:
+        parsed = parse_file(path)
+    except FileError as err:
+        raise FileErrors([err]) from None
+    return _read(parsed)
+
+
+def load_app_text(text: str, path: str = "<string>") -> App:
+    """Validate an app file's text (what `save` checks before it writes)."""
+    try:
+        parsed = parse_text(text, path)
+    except FileError as err:
+        raise FileErrors([err]) from None
+    return _read(parsed)
+
+
+def _read(parsed: Parsed) -> App:
+    problems = Problems(parsed.problems)
+    root = problems.attempt(expect_map, parsed.root, _WHAT)
+    if root is None:
+        problems.raise_if_any()
+    assert root is not None
+    _check_format(root, problems)
+    passes(problems, check_keys, root, _REQUIRED, _OPTIONAL, _WHAT)
+
+    def text(key: str, convert: Callable[[Node], str] = as_str) -> str:
+        node = root.get(key)
+        return "" if node is None else problems.attempt(convert, node) or ""
+
+    name, cell = text("name", _app_name), text("cell", _non_empty)
+    cell_file, created, updated = text("cell_file"), text("created"), text("updated")
+    elements = _elements(root.get("elements"), problems)
+    refs: Refs = []
+    asm = read_asm(root, problems, refs)
+    ids = {s.id for s in asm.states}
+    extra = _allowed_extra(root.get("allowed_extra"), ids, problems, refs)
+    episodes = _episodes(root.get("episodes"), problems)
+    if elements is not None:
+        _check_refs(refs, elements, problems)
+    problems.raise_if_any()
+    return App(name, cell, cell_file, elements or {}, asm, episodes, extra, created, updated)
+
+
+def _check_format(root: Map, problems: Problems) -> None:
+    node = root.get("format")
+    if node is None:
+        return  # check_keys reports it missing
+    version = problems.attempt(as_int, node)
+    if version is None or version == FORMAT:
+        return
+    if version > FORMAT:
+        # A newer format may hold anything: every other complaint would be noise.
+        message = f"this app is format {version}, this episodic reads format {FORMAT}: "
+        raise FileErrors([error_at(node, message + "upgrade episodic")])
+    problems.add(error_at(node, f"expected format {FORMAT}, got {version}"))
+
+
+def _app_name(node: Node) -> str:
+    name = as_str(node)
+    if not APP_NAME.fullmatch(name):
+        raise error_at(node, f"an app name is lowercase letters, digits, _ and -, got {name!r}")
+    return name
+
+
+def _non_empty(node: Node) -> str:
+    value = as_str(node)
+    if not value.strip():
+        raise error_at(node, "expected a name, got an empty string")
+    return value
+
+
+def _elements(node: Node | None, problems: Problems) -> dict[str, ElementNeed] | None:
+    if node is None:
+        return None
+    m = problems.attempt(expect_map, node, "elements")
+    if m is None:
+        return None
+    out: dict[str, ElementNeed] = {}
+    for key, value in m.entries:
+        name = problems.attempt(_non_empty, key)
+        need_map = problems.attempt(expect_map, value, f"element {key.raw!r}")
+        if name is None or need_map is None:
+            continue
+        if not passes(problems, check_keys, need_map, ("kind", "machine"), (), f"element {name!r}"):
+            continue
+        kind = problems.attempt(as_str, need(need_map, "kind"))
+        machine = problems.attempt(as_str, need(need_map, "machine"))
+        if kind is not None and machine is not None:
+            out[name] = ElementNeed(kind, machine)
+    return out
+
+
+def _allowed_extra(
+    node: Node | None, ids: set[str], problems: Problems, refs: Refs
+) -> dict[str, frozenset[tuple[str, str]]]:
+    if node is None:
+        return {}
+    m = problems.attempt(expect_map, node, "allowed_extra")
+    out: dict[str, frozenset[tuple[str, str]]] = {}
+    for key, value in m.entries if m else ():
+        sid = problems.attempt(as_str, key)
+        if sid is not None and sid not in ids:
+            problems.add(error_at(key, f"allowed_extra names no state: {sid!r}"))
+            continue
+        pairs = problems.attempt(pair_set, value, "an allowed event", refs)
+        if sid is not None and pairs is not None:
+            out[sid] = pairs
+    return out
+
+
+def _episodes(node: Node | None, problems: Problems) -> tuple[str, ...]:
+    seq = None if node is None else problems.attempt(expect_seq, node, "episodes")
+    out: list[str] = []
+    for item in seq or ():
+        path = problems.attempt(as_str, item)
+        if path is None:
+            continue
+        if not _EPISODE.fullmatch(path):
+            problems.add(error_at(item, f"expected episodes/<id>.jsonl, got {path!r}"))
+        elif path in out:
+            problems.add(error_at(item, f"episode {path!r} is listed twice"))
+        else:
+            out.append(path)
+    return tuple(out)
+
+
+def _check_refs(
+    refs: Iterable[tuple[str, Node]], elements: Mapping[str, Any], problems: Problems
+) -> None:
+    known = ", ".join(sorted(elements)) or "none"
+    for name, node in refs:
+        if name not in elements:
+            problems.add(
+                error_at(node, f"unknown element {name!r}: the app's elements are {known}")
+            )

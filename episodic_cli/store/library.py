@@ -1,0 +1,190 @@
+"""The apps library: a folder of learned apps, `<root>/<app>/app.yaml` plus `<app>/episodes/`.
+
+Every write is atomic (store.atomic), and each operation starts by sweeping the temp files that
+a killed writer left behind, so a kill at any moment leaves the old app or the new one. An app
+is validated before it is written: the library never holds a file it could not read back.
+"""
+
+from __future__ import annotations
+
+import builtins
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from episodic_cli.store.app_file import APP_NAME, App, app_to_yaml, load_app, load_app_text
+from episodic_cli.store.atomic import atomic_write_bytes, atomic_write_text, sweep_temp_files
+from episodic_cli.store.yamlio import FileError, FileErrors
+
+ENV = "EPISODIC_LIBRARY"
+DEFAULT = "apps_library"
+APP_FILE = "app.yaml"
+EPISODES = "episodes"
+
+
+class LibraryError(Exception):
+    """A library operation that cannot be done: an unknown or badly named app, a missing file."""
+
+
+def resolve_root(
+    option: str | os.PathLike[str] | None = None,
+    env: Mapping[str, str] | None = None,
+    cwd: str | os.PathLike[str] | None = None,
+) -> Path:
+    """The library folder: `--library DIR`, else $EPISODIC_LIBRARY, else ./apps_library."""
+    environ = os.environ if env is None else env
+    chosen = option if option not in (None, "") else environ.get(ENV) or DEFAULT
+    root = Path(chosen).expanduser()  # type: ignore[arg-type]
+    return root if root.is_absolute() else Path(cwd or Path.cwd()) / root
+
+
+def check_name(name: str) -> str:
+    """Return the app name, or raise LibraryError saying what a name may hold."""
+    if not APP_NAME.fullmatch(name):
+        raise LibraryError(
+            f"bad app name {name!r}: use lowercase letters, digits, _ and -, starting with a letter"
+        )
+    return name
+
+
+@dataclass(frozen=True)
+class AppSummary:
+    """One entry of `Library.list()`: the app, or why it cannot be read (never both)."""
+
+    name: str
+    path: Path
+    app: App | None = None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.app is not None
+
+
+class Library:
+    """The apps under one root folder."""
+
+    def __init__(self, root: str | os.PathLike[str]) -> None:
+        self.root = Path(root)
+
+    def __repr__(self) -> str:
+        return f"Library({str(self.root)!r})"
+
+    # ------------------------------------------------------------------------- paths
+
+    def app_dir(self, name: str) -> Path:
+        return self.root / check_name(name)
+
+    def app_path(self, name: str) -> Path:
+        return self.app_dir(name) / APP_FILE
+
+    def episode_path(self, name: str, episode_id: str) -> Path:
+        """Where an episode of an app is stored (`<app>/episodes/<id>.jsonl`)."""
+        if not episode_id or os.sep in episode_id or "/" in episode_id or episode_id[0] == ".":
+            raise LibraryError(f"bad episode id {episode_id!r}")
+        return self.app_dir(name) / EPISODES / f"{episode_id}.jsonl"
+
+    def cell_ref(self, cell_path: str | os.PathLike[str]) -> str:
+        """How an app records its cell file: relative to the library's parent when inside it."""
+        path = Path(os.path.abspath(cell_path))
+        base = Path(os.path.abspath(self.root)).parent
+        try:
+            return path.relative_to(base).as_posix()
+        except ValueError:
+            return path.as_posix()
+
+    def cell_path(self, app: App) -> Path:
+        """The cell file an app was taught in, as a path one can open."""
+        path = Path(app.cell_file)
+        return path if path.is_absolute() else Path(os.path.abspath(self.root)).parent / path
+
+    # ------------------------------------------------------------------------- reading
+
+    def names(self) -> list[str]:
+        """The folders that hold an app file, sorted (valid names or not)."""
+        self.sweep()
+        if not self.root.is_dir():
+            return []
+        return sorted(
+            d.name
+            for d in self.root.iterdir()
+            if not d.name.startswith(".") and (d / APP_FILE).is_file()
+        )
+
+    def list(self) -> builtins.list[AppSummary]:
+        """Every app, sorted by name; a damaged one comes with its error instead of the app."""
+        out = []
+        for name in self.names():
+            path = self.root / name / APP_FILE
+            try:
+                out.append(AppSummary(name, path, app=self._load(name)))
+            except (LibraryError, FileError, FileErrors) as err:
+                out.append(AppSummary(name, path, error=str(err)))
+        return out
+
+    def load(self, name: str) -> App:
+        """Load one app; LibraryError if there is none, FileErrors if it is damaged or newer."""
+        self.sweep()
+        return self._load(name)
+
+    def _load(self, name: str) -> App:
+        path = self.app_path(name)
+        if not path.is_file():
+            known = ", ".join(self.names()) or "none"
+            raise LibraryError(f"no app {name!r} in {self.root} (apps: {known})")
+        app = load_app(path)
+        if app.name != name:
+            raise LibraryError(
+                f"{path}: the app in folder {name!r} is named {app.name!r}; "
+                "rename the folder or the app"
+            )
+        return app
+
+    # ------------------------------------------------------------------------- writing
+
+    def save(self, app: App) -> Path:
+        """Write an app's file atomically (creating `<app>/episodes/`); returns its path."""
+        self.sweep()
+        path = self.app_path(app.name)
+        text = app_to_yaml(app)
+        # Refuse to write what we could not read back: a bug upstream must not damage the library.
+        try:
+            again = app_to_yaml(load_app_text(text, str(path)))
+        except FileErrors as err:
+            raise ValueError(
+                f"refusing to save app {app.name!r}, it would not load:\n{err}"
+            ) from None
+        if again != text:
+            raise ValueError(f"refusing to save app {app.name!r}: its file does not read back")
+        (path.parent / EPISODES).mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, text)
+        return path
+
+    def add_episode(self, name: str, src: str | os.PathLike[str]) -> str:
+        """Copy an episode file into the app (atomically); returns `episodes/<file name>`."""
+        self.sweep()
+        source = Path(src)
+        if source.suffix != ".jsonl":
+            raise LibraryError(f"{source}: an episode file ends in .jsonl")
+        dest = self.episode_path(name, source.stem)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        if source.resolve() != dest.resolve():
+            try:
+                _copy_atomic(source, dest)
+            except OSError as err:
+                raise LibraryError(f"cannot copy {source}: {err.strerror or err}") from None
+        return f"{EPISODES}/{dest.name}"
+
+    def sweep(self, older_than: float = 60.0) -> int:
+        """Remove temp files left by killed writers; returns how many were removed."""
+        if not self.root.is_dir():
+            return 0
+        return sweep_temp_files(self.root, older_than)
+
+
+def _copy_atomic(source: Path, dest: Path) -> None:
+    # Episodes are a few MB at most: reading one whole keeps the copy a single atomic write.
+    with open(source, "rb") as handle:
+        data = handle.read()
+    atomic_write_bytes(dest, data)
