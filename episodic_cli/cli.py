@@ -10,7 +10,7 @@ from typing import Annotated, NoReturn
 
 import typer
 
-from episodic_cli import __version__
+from episodic_cli import __version__, teach_run_cli
 from episodic_cli.clihelp import fail_with, plugin_host
 
 app = typer.Typer(
@@ -27,6 +27,7 @@ plugins_app = typer.Typer(help="List, install and create element plugins.", no_a
 cells_app = typer.Typer(help="Validate and inspect cell files.", no_args_is_help=True)
 app.add_typer(plugins_app, name="plugins")
 app.add_typer(cells_app, name="cells")
+teach_run_cli.register(app)
 
 
 def _version(value: bool) -> None:

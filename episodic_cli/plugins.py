@@ -2,22 +2,28 @@
 
 pluggy's ``load_setuptools_entrypoints`` stops at the first import error (llm issue #1280), so
 every entry point is loaded on its own here, and the failure is kept for ``plugins list``.
+A plugin built for another major version of the plugin API (``API_VERSION``) is refused the
+same way: it would fail later, at a worse moment, with a less helpful message.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import sys
-from dataclasses import dataclass, field
+import types
+from dataclasses import dataclass, field, replace
 from importlib import metadata
 
 import pluggy
 
 from episodic_cli import hookspecs
+from episodic_cli.api import API_VERSION
 from episodic_cli.model.esm import ElementKind
 
 GROUP = "episodic"
 DISABLE_ENV = "EPISODIC_DISABLE_PLUGINS"
+_VERSION_TEXT = re.compile(r"(\d+)(?:\.(\d+))?")
 
 
 @dataclass(frozen=True)
@@ -31,6 +37,8 @@ class PluginInfo:
     kinds: tuple[str, ...] = ()
     error: str | None = None
     disabled: bool = False
+    api_version: str | None = None  # as the plugin declares it; None when it declares none
+    warning: str | None = None  # loaded, but something the author should fix
 
 
 class KindClash(Exception):
@@ -74,6 +82,70 @@ def _dist_of(ep: metadata.EntryPoint) -> tuple[str, str]:
     return (dist.metadata["Name"] or "?", dist.version or "?")
 
 
+def parse_api_version(value: object) -> tuple[int, int] | None:
+    """(major, minor) of a declared API_VERSION: an int or a "major.minor" string; else None."""
+    if isinstance(value, bool):  # bool is an int subclass; True is no version
+        return None
+    if isinstance(value, int):
+        return (value, 0) if value >= 0 else None
+    if isinstance(value, str):
+        m = _VERSION_TEXT.fullmatch(value.strip())
+        if m:
+            return (int(m.group(1)), int(m.group(2) or 0))
+    return None
+
+
+def check_api_version(name: str, dist: str, declared: object) -> tuple[str | None, str | None]:
+    """(refusal, warning) for a plugin declaring ``declared``; None declared means missing.
+
+    Only the major number must match: a minor bump adds to the API and breaks nobody.
+    """
+    host = parse_api_version(API_VERSION)
+    assert host is not None, "episodic_cli.api.API_VERSION must be an int or 'major.minor'"
+    if declared is None:
+        return None, f"declares no API_VERSION (this episodic provides plugin API {API_VERSION})"
+    got = parse_api_version(declared)
+    if got is None:
+        return (
+            f"plugin {name!r} declares API_VERSION {declared!r}: "
+            "expected an int or a 'major.minor' string",
+            None,
+        )
+    package = dist if dist != "?" else name
+    if got[0] > host[0]:
+        return (
+            f"plugin {name!r} was built for plugin API {declared}, this episodic provides API "
+            f"{API_VERSION}: upgrade episodic or install an older {package}",
+            None,
+        )
+    if got[0] < host[0]:
+        return (
+            f"plugin {name!r} was built for plugin API {declared}, this episodic provides API "
+            f"{API_VERSION}: upgrade {package} or install an older episodic",
+            None,
+        )
+    if got[1] > host[1]:
+        return None, (
+            f"built for plugin API {declared}, this episodic provides API {API_VERSION}: "
+            "what was added since may be missing (upgrade episodic)"
+        )
+    return None, None
+
+
+def declared_api_version(obj: object) -> object:
+    """The API_VERSION of a plugin object, or of the module it was defined in; None if none."""
+    if hasattr(obj, "API_VERSION"):
+        return obj.API_VERSION  # type: ignore[attr-defined]
+    if not isinstance(obj, types.ModuleType):
+        module = sys.modules.get(getattr(obj, "__module__", "") or "")
+        return getattr(module, "API_VERSION", None)
+    return None
+
+
+def _shown(declared: object) -> str | None:
+    return None if declared is None else str(declared)
+
+
 def load_plugins(
     entry_points: list[metadata.EntryPoint] | None = None,
     extra: dict[str, object] | None = None,
@@ -81,40 +153,58 @@ def load_plugins(
 ) -> PluginHost:
     """Load each entry point in its own try/except, then collect the element kinds.
 
-    ``extra`` registers plugin objects directly (tests use it instead of installed plugins).
+    ``extra`` registers plugin objects directly (tests use it instead of installed plugins);
+    they go through the same API_VERSION check.
     """
     pm = new_manager()
     host = PluginHost(manager=pm)
     blocked = disabled_names()
-    pending: list[tuple[str, str, str, str, object]] = []
+    pending: list[tuple[PluginInfo, object]] = []
+    candidates: list[tuple[PluginInfo, object]] = []
     for ep in entry_points if entry_points is not None else list_entry_points():
         dist, version = _dist_of(ep)
+        info = PluginInfo(ep.name, dist, version, ep.value)
         if ep.name in blocked or dist in blocked:
-            host.plugins.append(PluginInfo(ep.name, dist, version, ep.value, disabled=True))
+            host.plugins.append(replace(info, disabled=True))
             continue
         try:
             obj = ep.load()
-            pm.register(obj, name=ep.name)
         except Exception as exc:  # noqa: BLE001 - any plugin failure must stay contained
-            msg = f"{type(exc).__name__}: {exc}"
-            host.plugins.append(PluginInfo(ep.name, dist, version, ep.value, error=msg))
-            host.errors.append(f"episodic: plugin {ep.name!r} ({dist}) failed to load: {msg}")
+            _fail_import(host, info, f"{type(exc).__name__}: {exc}")
             continue
-        pending.append((ep.name, dist, version, ep.value, obj))
-    for name, obj in (extra or {}).items():
-        pm.register(obj, name=name)
-        pending.append((name, name, "test", "", obj))
-    for name, dist, version, value, obj in pending:
-        kinds, error = _collect_kinds(pm, obj, name, host)
-        host.plugins.append(PluginInfo(name, dist, version, value, tuple(kinds), error))
+        candidates.append((info, obj))
+    candidates += [(PluginInfo(n, n, "test", ""), obj) for n, obj in (extra or {}).items()]
+    for info, obj in candidates:
+        try:
+            declared = declared_api_version(obj)
+            refusal, warning = check_api_version(info.name, info.distribution, declared)
+            info = replace(info, api_version=_shown(declared), warning=warning)
+            if refusal is not None:
+                host.plugins.append(replace(info, error=refusal))
+                host.errors.append(f"episodic: {refusal}")
+                continue
+            pm.register(obj, name=info.name)
+        except Exception as exc:  # noqa: BLE001
+            _fail_import(host, info, f"{type(exc).__name__}: {exc}")
+            continue
+        pending.append((info, obj))
+    for info, obj in pending:
+        kinds, error = _collect_kinds(pm, obj, info.name, host)
+        host.plugins.append(replace(info, kinds=tuple(kinds), error=error))
         if error:
-            host.errors.append(f"episodic: plugin {name!r} ({dist}) failed: {error}")
+            where = f"plugin {info.name!r} ({info.distribution})"
+            host.errors.append(f"episodic: {where} failed: {error}")
     if report:
         for line in host.errors:
             print(line, file=sys.stderr)
     return host
 
 
+def _fail_import(host: PluginHost, info: PluginInfo, message: str) -> None:
+    host.plugins.append(replace(info, error=message))
+    host.errors.append(
+        f"episodic: plugin {info.name!r} ({info.distribution}) failed to load: {message}"
+    )
 def _collect_kinds(
     pm: pluggy.PluginManager, obj: object, name: str, host: PluginHost
 ) -> tuple[list[str], str | None]:
@@ -139,3 +229,4 @@ def _collect_kinds(
         host.kind_owner[kind.name] = name
         names.append(kind.name)
     return names, None
+

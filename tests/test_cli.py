@@ -258,3 +258,13 @@ def test_show_through_the_console_script(run_cli: RunCli) -> None:
     """The installed script shows a cell: exit 0, nothing on stderr."""
     done = run_cli("cells", "show", TRAY_ONLY, script=True)
     assert (done.returncode, done.stderr, "infeed  [tray]" in done.stdout) == (0, "", True)
+
+
+SHIPPED_CELL = Path(__file__).resolve().parents[1] / "cells" / "machine_tending.yaml"
+
+
+@pytest.mark.skipif(not SHIPPED_CELL.exists(), reason="cells/machine_tending.yaml not shipped yet")
+def test_the_shipped_cell_is_what_make_run_shows(run_cli: RunCli) -> None:
+    """`episodic cells show cells/machine_tending.yaml` (the `make run` job) exits 0 cleanly."""
+    done = run_cli("cells", "show", "cells/machine_tending.yaml", script=True)
+    assert (done.returncode, done.stderr, done.stdout.startswith("cell ")) == (0, "", True)

@@ -31,7 +31,9 @@ def test_both_branches_loop_back_to_the_pick():
     (close,) = asm.successors(loop_pick)
     assert close.dst == asm.successors(pick[0])[0].dst  # the same gripper-close step
     for tray in ("good", "bad"):
-        place = next(s.id for s in asm.states if labels[s.id] == f"move left arm → place into {tray}")
+        place = next(
+            s.id for s in asm.states if labels[s.id] == f"move left arm → place into {tray}"
+        )
         seen, todo = set(), [place]
         while todo:
             sid = todo.pop()

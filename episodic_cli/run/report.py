@@ -7,9 +7,9 @@ from typing import Any
 from episodic_cli.run.executor import Executor
 
 
-def run_report(app: str, cell: str, ex: Executor, sim_time: float, wall_time: float) -> dict[
-    str, Any
-]:
+def run_report(
+    app: str, cell: str, ex: Executor, sim_time: float, wall_time: float
+) -> dict[str, Any]:
     contents = ex.port.container_contents()
     picks = ex.stats.picks
     ends = [*picks[1:], ex.stats.end_time] if ex.stats.end_time is not None else picks[1:]

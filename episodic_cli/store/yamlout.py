@@ -21,8 +21,8 @@ from episodic_cli.store.yamlio import resolve_plain
 DECIMALS = 6  # a micrometre, a microsecond: finer than anything we measure
 # Characters that mean something somewhere in YAML (flow collections, comments, keys, tags):
 # a string holding any of them is quoted rather than reasoned about.
-_SPECIAL = frozenset(",[]{}#:\"'\\&*!|>%@`\t")
-_FIRST_SPECIAL = frozenset("-?")
+_SPECIAL = frozenset(",[]{}#:\"'\\\t")
+_FIRST_SPECIAL = frozenset("-?!&*|>%@`")
 # A 1.1 reader (PyYAML, many other tools) reads these as booleans: quote them for its sake.
 _YAML11_BOOLS = frozenset({"y", "n", "yes", "no", "on", "off"})
 _EXPONENT = re.compile(r"^([-+]?[0-9]+)(e[-+]?[0-9]+)$")

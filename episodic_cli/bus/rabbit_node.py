@@ -1,0 +1,207 @@
+"""A throwaway RabbitMQ node on loopback, for tests and benchmarks (REFERENCE.md, "RabbitMQ").
+
+The node gets its own HOME (hence its own Erlang cookie), mnesia, log and config files in a
+folder of the caller's choosing, and free ports. It also gets an epmd of its own on a free port,
+started here as a child process: the Debian server would otherwise start (or join) a shared epmd
+on 4369 that outlives it, and stopping that one could break another node on the machine. Both
+processes are ours, so both are stopped by their PIDs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+RABBIT_BIN = Path("/usr/lib/rabbitmq/bin")
+SERVER = RABBIT_BIN / "rabbitmq-server"
+CTL = RABBIT_BIN / "rabbitmqctl"
+
+
+class NodeError(RuntimeError):
+    """The node would not start or stop; the message holds the tail of its output."""
+
+
+def installed() -> bool:
+    """Whether the Debian rabbitmq-server package (and epmd) are on this machine."""
+    return SERVER.exists() and CTL.exists() and shutil.which("epmd") is not None
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nobody listens on right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class RabbitNode:
+    """One broker node. `start()`, `stop()` and `restart()` keep its ports, data and name."""
+
+    def __init__(self, root: Path, name: str | None = None) -> None:
+        self.root = Path(root)
+        self.name = name or f"episodic{os.getpid()}@localhost"
+        self.port = free_port()
+        self.dist_port = free_port()
+        self.epmd_port = free_port()
+        self._server: subprocess.Popen[bytes] | None = None
+        self._epmd: subprocess.Popen[bytes] | None = None
+
+    @property
+    def url(self) -> str:
+        return f"amqp://guest:guest@127.0.0.1:{self.port}/"
+
+    @property
+    def running(self) -> bool:
+        return self._server is not None and self._server.poll() is None
+
+    def env(self) -> dict[str, str]:
+        """The environment both the server and rabbitmqctl need to find this node."""
+        d = str(self.root)
+        env = {k: v for k, v in os.environ.items() if not k.startswith(("RABBITMQ_", "ERL_"))}
+        env.update(
+            HOME=d,
+            RABBITMQ_NODENAME=self.name,
+            RABBITMQ_NODE_IP_ADDRESS="127.0.0.1",
+            RABBITMQ_NODE_PORT=str(self.port),
+            RABBITMQ_DIST_PORT=str(self.dist_port),
+            RABBITMQ_MNESIA_BASE=f"{d}/mnesia",
+            RABBITMQ_LOG_BASE=f"{d}/log",
+            RABBITMQ_ENABLED_PLUGINS_FILE=f"{d}/enabled_plugins",
+            RABBITMQ_PID_FILE=f"{d}/rabbit.pid",
+            RABBITMQ_CONFIG_FILE=f"{d}/rabbitmq",
+            ERL_EPMD_ADDRESS="127.0.0.1",
+            ERL_EPMD_PORT=str(self.epmd_port),
+            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS="-kernel inet_dist_use_interface {127,0,0,1}",
+        )
+        return env
+
+    def start(self, timeout: float = 60.0) -> None:
+        """Start the node and return once it accepts AMQP connections."""
+        if self.running:
+            return
+        self.root.mkdir(parents=True, exist_ok=True)
+        (self.root / "enabled_plugins").write_text("[].\n")
+        env = self.env()
+        if self._epmd is None or self._epmd.poll() is not None:
+            self._epmd = subprocess.Popen(
+                ["epmd", "-port", str(self.epmd_port), "-address", "127.0.0.1"],
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+        with open(self.root / "server.out", "ab") as out:
+            # Its own session, so a Ctrl-C meant for pytest does not reach the broker first.
+            self._server = subprocess.Popen(
+                [str(SERVER)], env=env, stdout=out, stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        wait = self._ctl("wait", "--timeout", str(int(timeout)), str(self.root / "rabbit.pid"),
+                         timeout=timeout + 10)
+        if wait.returncode != 0 or not self.running:
+            self._kill_server()
+            raise NodeError(f"rabbitmq-server did not start:\n{self._tail()}")
+
+    def stop(self, timeout: float = 30.0) -> None:
+        """Stop the node (its data stays, so durable queues survive a later `start()`)."""
+        server, self._server = self._server, None
+        if server is None:
+            return
+        if server.poll() is None:
+            self._ctl("stop", timeout=timeout)
+            try:
+                server.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self._server = server
+                self._kill_server()
+        self._reap_beam()
+
+    def restart(self, timeout: float = 60.0) -> None:
+        """Stop and start again on the same ports: what a crashed and restarted broker looks like."""
+        self.stop()
+        self.start(timeout)
+
+    def close(self) -> None:
+        """Stop the node and the epmd started for it."""
+        try:
+            self.stop()
+        finally:
+            epmd, self._epmd = self._epmd, None
+            if epmd is not None and epmd.poll() is None:
+                epmd.terminate()
+                try:
+                    epmd.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    epmd.kill()
+                    epmd.wait()
+
+    def __enter__(self) -> RabbitNode:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ---- internals
+    def _ctl(self, *args: str, timeout: float) -> subprocess.CompletedProcess[bytes]:
+        try:
+            return subprocess.run(
+                [str(CTL), "-n", self.name, *args],
+                env=self.env(),
+                capture_output=True,
+                timeout=timeout,
+                check=False,
+            )
+        except subprocess.TimeoutExpired as e:
+            return subprocess.CompletedProcess(e.cmd, 124, b"", b"timed out")
+
+    def _kill_server(self) -> None:
+        server, self._server = self._server, None
+        if server is not None and server.poll() is None:
+            # The shell wrapper turns TERM into a clean stop of the VM; KILL if even that hangs.
+            server.terminate()
+            try:
+                server.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                server.kill()
+                server.wait()
+        self._reap_beam()
+
+    def _reap_beam(self) -> None:
+        """Kill the Erlang VM by the PID it wrote, should it outlive its wrapper shell."""
+        pid_file = self.root / "rabbit.pid"
+        try:
+            pid = int(pid_file.read_text().strip())
+        except (OSError, ValueError):
+            return
+        for _ in range(50):
+            if not _alive(pid):
+                break
+            time.sleep(0.1)  # a bounded wait on a real process exit, not on a guess
+        else:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+        with contextlib.suppress(OSError):
+            pid_file.unlink()
+
+    def _tail(self, lines: int = 30) -> str:
+        try:
+            text = (self.root / "server.out").read_text(errors="replace")
+        except OSError:
+            return "(no output)"
+        return "\n".join(text.splitlines()[-lines:])
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

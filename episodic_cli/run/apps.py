@@ -1,0 +1,145 @@
+"""Teaching, learning and running apps against the library: the glue the CLI and TUI share."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import replace
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from episodic_cli.learn.episode import read_episode
+from episodic_cli.learn.learner import learn
+from episodic_cli.learn.recorder import new_episode_id
+from episodic_cli.learn.tutor_script import TutorScript, load_script
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.run.executor import EXCEPTION
+from episodic_cli.run.report import run_report
+from episodic_cli.run.session import Session
+from episodic_cli.store.app_file import App, ElementNeed
+from episodic_cli.store.library import Library
+
+
+def _now() -> str:
+    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def app_from_episodes(
+    library: Library,
+    name: str,
+    cell: Cell,
+    session_infos: Mapping[str, Any],
+    episodes: list[str],
+    previous: App | None = None,
+) -> App:
+    """Learn the ASM from the app's stored episodes (relative names) and build the App."""
+    paths = [library.app_dir(name) / e for e in episodes]
+    asm = learn([read_episode(p) for p in paths])
+    needs = {
+        n: ElementNeed(i.kind, i.machine) for n, i in session_infos.items() if i.role != "workpiece"
+    }
+    return App(
+        name=name,
+        cell=cell.name,
+        cell_file=library.cell_ref(cell.path),
+        elements=needs,
+        asm=asm,
+        episodes=tuple(episodes),
+        allowed_extra=dict(previous.allowed_extra) if previous else {},
+        created=previous.created if previous else _now(),
+        updated=_now(),
+    )
+
+
+def teach_headless(
+    library: Library,
+    name: str,
+    cell: Cell,
+    kinds: Mapping[str, ElementKind],
+    script: TutorScript,
+    seed: int = 0,
+) -> App:
+    """Record the script's demonstration, learn it, save the app with its episode."""
+    session = Session(cell, kinds, seed=seed)
+    eid = new_episode_id()
+    path = library.episode_path(name, eid)
+    session.teach(script, path, episode_id=eid)
+    rel = path.relative_to(library.app_dir(name)).as_posix()
+    app = app_from_episodes(library, name, cell, session.infos, [rel])
+    library.save(app)
+    return app
+
+
+def relearn(library: Library, name: str, episodes: list[str] | None = None) -> App:
+    """Learn an app again from its stored episodes (same episodes → same app file)."""
+    app = library.load(name)
+    eps = list(episodes) if episodes else list(app.episodes)
+    paths = [library.app_dir(name) / e for e in eps]
+    asm = learn([read_episode(p) for p in paths])
+    new = replace(app, asm=asm, episodes=tuple(eps))
+    if new != app:
+        new = replace(new, updated=_now())
+        library.save(new)
+    return new
+
+
+def run_headless(
+    library: Library,
+    app: App,
+    cell: Cell,
+    kinds: Mapping[str, ElementKind],
+    parts: int | None = None,
+    max_sim_time: float = 3600.0,
+    seed: int = 0,
+    on_exception: str = "stop",
+    progress: Any = None,
+) -> tuple[dict[str, Any], App]:
+    """Run an app in the sim until done; answer exceptions as asked. Returns the report."""
+    session = Session(cell, kinds, seed=seed)
+    extra = {k: set(v) for k, v in app.allowed_extra.items()}
+    ex = session.start_run(app.asm, extra, parts=parts)
+    wall0 = time.perf_counter()
+    end_tick = round(max_sim_time / session.world.dt)
+    fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
+    while True:
+        remaining = (end_tick - session.world.tick) * session.world.dt
+        status = session.run_until_settled(min(remaining, 10.0))
+        if progress is not None:
+            progress(ex)
+        if status == EXCEPTION and ex.exception is not None:
+            if on_exception == "continue":
+                if ex.exception.kind != "event":
+                    break  # allowing an event cannot make an impossible command possible
+                where = ex.exception.asm_state
+                ev = ex.allow_and_continue()
+                if ev is not None:
+                    app = app.with_allowed(where, ev[0], ev[1])
+                    library.save(app)
+                continue
+            if fix_script is not None:
+                app = _learn_fix(library, app, session, fix_script)
+                continue
+            break
+        if status not in ("init", "running") or session.world.tick >= end_tick:
+            break
+    if ex.status in ("init", "running"):
+        ex.status = "stopped"
+    report = run_report(app.name, cell.name, ex, session.time, time.perf_counter() - wall0)
+    return report, app
+
+
+def _learn_fix(library: Library, app: App, session: Session, script: TutorScript) -> App:
+    eid = new_episode_id()
+    path = library.episode_path(app.name, eid)
+    episodes = [library.app_dir(app.name) / e for e in app.episodes]
+    asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
+    rel = path.relative_to(library.app_dir(app.name)).as_posix()
+    new = replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now())
+    library.save(new)
+    return new
+
+
+def script_path(value: str) -> Path:
+    return Path(value)

@@ -1,0 +1,229 @@
+"""`episodic teach`, `episodic learn`, `episodic run`: the commands that use the sim."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from episodic_cli.clihelp import fail_with, plugin_host
+
+LibraryOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--library", help="Apps library folder (default: $EPISODIC_LIBRARY or ./apps_library)."
+    ),
+]
+
+
+def _library(option: Path | None) -> Any:
+    from episodic_cli.store.library import Library, resolve_root
+
+    return Library(resolve_root(option, os.environ))
+
+
+def _cell(path: Path) -> Any:
+    from episodic_cli.store.cell_file import load_cell
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    try:
+        return load_cell(str(path), plugin_host().kinds)
+    except (FileError, FileErrors) as exc:
+        fail_with(str(exc))
+
+
+def _script(path: Path) -> Any:
+    from episodic_cli.learn.tutor_script import load_script
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    try:
+        return load_script(path)
+    except (FileError, FileErrors) as exc:
+        fail_with(str(exc))
+
+
+def _load_app(library: Any, name: str) -> Any:
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    try:
+        return library.load(name)
+    except (LibraryError, FileError, FileErrors) as exc:
+        fail_with(str(exc))
+
+
+def _app_name(name: str) -> str:
+    from episodic_cli.store.library import LibraryError, check_name
+
+    try:
+        return check_name(name)
+    except LibraryError as exc:
+        fail_with(str(exc))
+
+
+def register(app: typer.Typer) -> None:
+    app.command("teach")(teach)
+    app.command("learn")(learn_cmd)
+    app.command("run")(run)
+
+
+def teach(
+    cell: Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)],
+    app_name: Annotated[str, typer.Option("--app", help="Name of the app to learn.")] = "",
+    script: Annotated[
+        Path | None, typer.Option("--script", help="A tutor script instead of the keyboard.")
+    ] = None,
+    headless: Annotated[
+        bool, typer.Option("--headless", help="No screen: needs --script.")
+    ] = False,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    library: LibraryOpt = None,
+) -> None:
+    """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, save it."""
+    c = _cell(cell)
+    name = _app_name(app_name or c.name)
+    lib = _library(library)
+    kinds = plugin_host().kinds
+    if headless:
+        if script is None:
+            fail_with("teach --headless needs --script FILE (a tutor script)")
+        from episodic_cli.learn.tutor import TutorError
+        from episodic_cli.run.apps import teach_headless
+        from episodic_cli.store.asm_render import render
+
+        s = _script(script)
+        try:
+            new = teach_headless(lib, name, c, kinds, s, seed=seed)
+        except TutorError as exc:
+            fail_with(f"the tutor script failed: {exc}", code=1)
+        states = len(new.asm.states)
+        branches = sum(1 for st in new.asm.states if len(new.asm.successors(st.id)) > 1)
+        typer.echo(
+            f"learned {name}: {states} states, {branches} branch point(s), "
+            f"saved to {lib.app_path(name)}"
+        )
+        typer.echo(render(new, "tree"))
+        return
+    from episodic_cli.run.session import Session
+    from episodic_cli.tui.entry import run_teach_tui
+
+    run_teach_tui(
+        Session(c, kinds, seed=seed), name, lib, script=_script(script) if script else None
+    )
+
+
+def learn_cmd(
+    app_name: Annotated[str, typer.Argument(metavar="APP", help="The app to relearn.")],
+    episodes: Annotated[
+        list[str] | None, typer.Argument(help="Episode files of the app (default: all).")
+    ] = None,
+    library: LibraryOpt = None,
+) -> None:
+    """Learn an app again from its stored episodes (same episodes → same app file)."""
+    from episodic_cli.learn.episode import EpisodeError
+    from episodic_cli.run.apps import relearn
+
+    lib = _library(library)
+    _load_app(lib, app_name)
+    try:
+        new = relearn(lib, app_name, [_episode_ref(e) for e in episodes or []])
+    except EpisodeError as exc:
+        fail_with(str(exc))
+    typer.echo(
+        f"learned {app_name}: {len(new.asm.states)} states from {len(new.episodes)} episode(s)"
+    )
+
+
+def _episode_ref(e: str) -> str:
+    p = Path(e)
+    return f"episodes/{p.name}" if not e.startswith("episodes/") else e
+
+
+def run(
+    app_name: Annotated[str, typer.Argument(metavar="APP", help="The app to run.")],
+    cell: Annotated[
+        Path | None, typer.Option("--cell", help="Another cell with the elements.")
+    ] = None,
+    headless: Annotated[bool, typer.Option("--headless", help="No screen.")] = False,
+    parts: Annotated[
+        int | None, typer.Option("--parts", help="Stop after this many parts.")
+    ] = None,
+    max_sim_time: Annotated[
+        float, typer.Option("--max-sim-time", help="Sim seconds at most.")
+    ] = 3600.0,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    on_exception: Annotated[
+        str, typer.Option("--on-exception", help="stop | continue | learn:TUTOR_SCRIPT")
+    ] = "stop",
+    as_json: Annotated[
+        bool, typer.Option("--json", help="The run report as JSON on stdout.")
+    ] = False,
+    library: LibraryOpt = None,
+) -> None:
+    """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
+    lib = _library(library)
+    app = _load_app(lib, app_name)
+    c = _cell(cell if cell is not None else lib.cell_path(app))
+    missing = _missing(app, c)
+    if missing:
+        fail_with(f"{app_name} cannot run on {c.path}: " + "; ".join(missing))
+    if not (on_exception in ("stop", "continue") or on_exception.startswith("learn:")):
+        fail_with(f"--on-exception is stop, continue or learn:SCRIPT, got {on_exception!r}")
+    if on_exception.startswith("learn:"):
+        _script(Path(on_exception[6:]))
+    kinds = plugin_host().kinds
+    if not headless:
+        from episodic_cli.run.session import Session
+        from episodic_cli.tui.entry import run_run_tui
+
+        run_run_tui(Session(c, kinds, seed=seed), app, lib)
+        return
+    from episodic_cli.run.apps import run_headless
+    from episodic_cli.run.report import summary_lines
+
+    def progress(ex: Any) -> None:
+        if not as_json:
+            typer.echo(
+                f"\r{ex.port.tick * ex.port.dt:8.1f} s sim  parts {ex.parts_done():3d}  "
+                f"{ex.status}",
+                err=True,
+                nl=False,
+            )
+
+    report, _ = run_headless(
+        lib,
+        app,
+        c,
+        kinds,
+        parts=parts,
+        max_sim_time=max_sim_time,
+        seed=seed,
+        on_exception=on_exception,
+        progress=progress,
+    )
+    if as_json:
+        typer.echo(json.dumps(report))
+    else:
+        typer.echo("", err=True)
+        for line in summary_lines(report):
+            typer.echo(line, err=True)
+    raise typer.Exit(0 if report["status"] == "completed" else 1)
+
+
+def _missing(app: Any, cell: Any) -> list[str]:
+    kinds = plugin_host().kinds
+    have = {}
+    for entry in cell.elements:
+        for m in kinds[entry.kind].members:
+            have[m.element_name(entry.name)] = (entry.kind, m.machine.name)
+    out = []
+    for name, need in sorted(app.elements.items()):
+        got = have.get(name)
+        if got is None:
+            out.append(f"no element {name!r} ({need.kind})")
+        elif got != (need.kind, need.machine):
+            out.append(f"{name!r} is a {got[0]}, the app needs a {need.kind}")
+    return out

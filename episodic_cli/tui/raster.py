@@ -1,0 +1,195 @@
+"""Rasterise a world snapshot into a pixel buffer: plain Python, no Textual, no pymunk.
+
+The buffer is ``height`` rows of ``width`` colours (ints 0xRRGGBB). The cell view shows two
+pixel rows per terminal line with "▀" half blocks, so a buffer of width W and height 2·H fills
+W×H terminal cells with roughly square pixels. Shapes are filled span by span (one slice
+assignment per pixel row), which keeps a full frame to a few milliseconds in pure Python.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from episodic_cli.sim.snapshot import Circle, Label, Point, Polygon, Segment, Shape, Snapshot
+
+BACKDROP = 0x121216  # outside the table
+_colours: dict[str, int] = {}
+
+
+def colour(value: str) -> int:
+    """'#rrggbb' as an int; parsed once per distinct string (snapshots repeat them)."""
+    c = _colours.get(value)
+    if c is None:
+        text = value.lstrip("#")
+        c = int(text, 16) if len(text) == 6 else 0xFF00FF  # magenta: a plugin's bad colour
+        _colours[value] = c
+    return c
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """What the view adds on top of the world: the selected tool point, highlighted labels."""
+
+    selected_tool: tuple[float, float, float] | None = None  # x, y, yaw of the selected arm
+    active: frozenset[str] = frozenset()  # element names whose labels are highlighted
+
+
+@dataclass
+class Frame:
+    """A rasterised snapshot: pixels plus text labels placed on terminal cells."""
+
+    width: int
+    height: int  # pixel rows (twice the terminal lines)
+    pixels: list[list[int]]
+    labels: list[tuple[int, int, str, int]]  # line, column, text, colour
+
+
+class Rasteriser:
+    """Maps cell millimetres to pixels (keeping aspect, centred) and fills shapes."""
+
+    def __init__(self, width: int, height: int, size: Point) -> None:
+        self.width, self.height = width, height
+        cw, ch = max(size[0], 1.0), max(size[1], 1.0)
+        self.scale = min(width / cw, height / ch)
+        self.ox = (width - cw * self.scale) / 2
+        self.oy = (height - ch * self.scale) / 2
+        self.ch = ch
+        self.pixels = [[BACKDROP] * width for _ in range(height)]
+
+    def to_px(self, p: Point) -> tuple[float, float]:
+        # Cell +y points away from the robot, which sits at the bottom of the screen.
+        return self.ox + p[0] * self.scale, self.oy + (self.ch - p[1]) * self.scale
+
+    def span(self, py: int, x0: float, x1: float, c: int) -> None:
+        """Fill the pixels of row py whose centres lie in [x0, x1]."""
+        a = max(0, math.ceil(x0 - 0.5))
+        b = min(self.width, math.floor(x1 - 0.5) + 1)
+        if b > a:
+            self.pixels[py][a:b] = [c] * (b - a)
+
+    def rows(self, y0: float, y1: float) -> range:
+        return range(max(0, math.ceil(y0 - 0.5)), min(self.height, math.floor(y1 - 0.5) + 1))
+
+    def circle(self, centre: Point, radius: float, c: int, fill: bool) -> None:
+        cx, cy = self.to_px(centre)
+        r = max(radius * self.scale, 0.5)  # never vanish: a part is at least one pixel
+        inner = r - 1.0 if not fill and r > 1.5 else -1.0
+        for py in self.rows(cy - r, cy + r):
+            dy = py + 0.5 - cy
+            half = math.sqrt(max(r * r - dy * dy, 0.0))
+            if inner <= 0 or abs(dy) >= inner:
+                self.span(py, cx - half, cx + half, c)
+                continue
+            hole = math.sqrt(inner * inner - dy * dy)
+            self.span(py, cx - half, cx - hole, c)
+            self.span(py, cx + hole, cx + half, c)
+
+    def capsule(self, a: Point, b: Point, radius: float, c: int) -> None:
+        """All pixels within radius of segment a-b: convex, so one span per row."""
+        ax, ay = self.to_px(a)
+        bx, by = self.to_px(b)
+        r = max(radius * self.scale, 0.5)
+        dx, dy = bx - ax, by - ay
+        length = math.hypot(dx, dy)
+        for py in self.rows(min(ay, by) - r, max(ay, by) + r):
+            y = py + 0.5
+            lo, hi = math.inf, -math.inf
+            for px, pyy in ((ax, ay), (bx, by)):  # the round ends
+                d = y - pyy
+                if abs(d) <= r:
+                    h = math.sqrt(r * r - d * d)
+                    lo, hi = min(lo, px - h), max(hi, px + h)
+            if length > 1e-9:
+                band = _band(ax, ay, dx, dy, length, r, y)
+                if band is not None:
+                    lo, hi = min(lo, band[0]), max(hi, band[1])
+            if lo <= hi:
+                self.span(py, lo, hi, c)
+
+    def polygon(self, points: tuple[Point, ...], c: int, fill: bool) -> None:
+        if len(points) < 2:
+            return
+        pts = [self.to_px(p) for p in points]
+        if not fill:
+            edge = 0.5 / self.scale  # a one-pixel line whatever the zoom
+            for p, q in zip(points, points[1:] + points[:1], strict=True):
+                self.capsule(p, q, edge, c)
+            return
+        ys = [p[1] for p in pts]
+        edges = list(zip(pts, pts[1:] + pts[:1], strict=True))
+        for py in self.rows(min(ys), max(ys)):
+            y = py + 0.5
+            xs = sorted(
+                x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+                for (x0, y0), (x1, y1) in edges
+                if (y0 <= y < y1) or (y1 <= y < y0)
+            )
+            for k in range(0, len(xs) - 1, 2):
+                self.span(py, xs[k], xs[k + 1], c)
+
+
+def _band(
+    ax: float, ay: float, dx: float, dy: float, length: float, r: float, y: float
+) -> tuple[float, float] | None:
+    """On row y, the x interval of the rectangle part of a capsule (between its end caps)."""
+    lo, hi = -math.inf, math.inf
+    # perpendicular distance |dx·(y−ay) − dy·(x−ax)| ≤ r·length, linear in x
+    k = dx * (y - ay)
+    if abs(dy) < 1e-12:
+        if abs(k) > r * length:
+            return None
+    else:
+        x1 = ax + (k - r * length) / dy
+        x2 = ax + (k + r * length) / dy
+        lo, hi = max(lo, min(x1, x2)), min(hi, max(x1, x2))
+    # projection 0 ≤ (x−ax)·dx + (y−ay)·dy ≤ length², linear in x
+    m = (y - ay) * dy
+    if abs(dx) < 1e-12:
+        if not 0 <= m <= length * length:
+            return None
+    else:
+        x1 = ax - m / dx
+        x2 = ax + (length * length - m) / dx
+        lo, hi = max(lo, min(x1, x2)), min(hi, max(x1, x2))
+    return (lo, hi) if lo <= hi else None
+
+
+HIGHLIGHT = 0xFFD75F
+SELECTED = 0x5FD7FF
+
+
+def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None = None) -> Frame:
+    """Draw every shape of the snapshot, back to front, then the overlay."""
+    r = Rasteriser(width, height, snap.size)
+    labels: list[tuple[int, int, str, int]] = []
+    overlay = overlay or Overlay()
+    for shape in snap.shapes:
+        _draw(r, shape, labels, overlay.active)
+    if overlay.selected_tool is not None:
+        x, y, yaw = overlay.selected_tool
+        ring = max(22.0, 2.5 / r.scale)  # a ring the eye finds at any zoom
+        r.circle((x, y), ring, SELECTED, fill=False)
+        tip = (x + ring * 1.6 * math.cos(math.radians(yaw)),
+               y + ring * 1.6 * math.sin(math.radians(yaw)))
+        r.capsule((x, y), tip, 0.5 / r.scale, SELECTED)
+    return Frame(width, height, r.pixels, labels)
+
+
+def _draw(r: Rasteriser, shape: Shape, labels: list[tuple[int, int, str, int]],
+          active: Iterable[str]) -> None:
+    if isinstance(shape, Circle):
+        r.circle(shape.centre, shape.radius, colour(shape.colour), shape.fill)
+    elif isinstance(shape, Segment):
+        r.capsule(shape.a, shape.b, shape.radius, colour(shape.colour))
+    elif isinstance(shape, Polygon):
+        r.polygon(shape.points, colour(shape.colour), shape.fill)
+    elif isinstance(shape, Label):
+        px, py = r.to_px(shape.at)
+        line, col = int(py) // 2, int(px)
+        if 0 <= line < r.height // 2 and col < r.width:
+            name = shape.text.split(":", 1)[0]
+            hot = name in active
+            text = f"●{shape.text}" if hot else shape.text
+            labels.append((line, max(col, 0), text, HIGHLIGHT if hot else colour(shape.colour)))
