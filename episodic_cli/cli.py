@@ -3,7 +3,6 @@ so that `--help` and light commands start fast."""
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Annotated, NoReturn
@@ -11,7 +10,9 @@ from typing import Annotated, NoReturn
 import typer
 
 from episodic_cli import __version__, teach_run_cli
+from episodic_cli.apps_cli import apps_app
 from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.plugins_cli import plugins_app
 
 app = typer.Typer(
     name="episodic",
@@ -23,10 +24,10 @@ app = typer.Typer(
     # Plain click help: rich's help formatter alone costs ~250 ms of startup on every --help.
     rich_markup_mode=None,
 )
-plugins_app = typer.Typer(help="List, install and create element plugins.", no_args_is_help=True)
 cells_app = typer.Typer(help="Validate and inspect cell files.", no_args_is_help=True)
 app.add_typer(plugins_app, name="plugins")
 app.add_typer(cells_app, name="cells")
+app.add_typer(apps_app, name="apps")
 teach_run_cli.register(app)
 
 
@@ -43,43 +44,6 @@ def root(
     ] = False,
 ) -> None:
     """Teach a robot work cell a whole task from one demonstration, then run it."""
-
-
-@plugins_app.command("list")
-def plugins_list(
-    as_json: Annotated[bool, typer.Option("--json", help="One JSON document on stdout.")] = False,
-) -> None:
-    """Show installed plugins: distribution, version, element kinds, and errors."""
-    host = plugin_host()
-    rows = [
-        {
-            "name": p.name,
-            "distribution": p.distribution,
-            "version": p.version,
-            "kinds": list(p.kinds),
-            "error": p.error,
-            "disabled": p.disabled,
-        }
-        for p in host.plugins
-    ]
-    if as_json:
-        typer.echo(json.dumps({"plugins": rows}, indent=2))
-        return
-    if not rows:
-        typer.echo("no plugins installed (element kinds come from plugins: see docs/plugins.md)")
-        return
-    name_w = max(12, *(len(r["name"]) for r in rows))
-    dist_w = max(len(r["distribution"]) for r in rows)
-    version_w = max(8, *(len(r["version"]) for r in rows))
-    for r in rows:
-        status = "disabled" if r["disabled"] else ("BROKEN" if r["error"] else "ok")
-        kinds = ", ".join(r["kinds"]) or "-"
-        typer.echo(
-            f"{r['name']:<{name_w}} {r['distribution']:<{dist_w}} {r['version']:<{version_w}} "
-            f"{status:<8} kinds: {kinds}"
-        )
-        if r["error"]:
-            typer.echo(f"{'':<{name_w}} error: {r['error']}")
 
 
 @cells_app.command("validate")

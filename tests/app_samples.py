@@ -6,6 +6,9 @@ result into the good or the bad tray, both branches looping back to the pick.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from dataclasses import replace
+
 from episodic_cli.model.asm import (
     CMD,
     GM,
@@ -39,7 +42,13 @@ def when(*texts: str) -> Condition:
     return Condition(frozenset(Literal.parse(t) for t in texts))
 
 
-def move(sid: str, target: dict[str, object], label: str, t: float, via=()) -> AsmState:
+def move(
+    sid: str,
+    target: dict[str, object],
+    label: str,
+    t: float,
+    via: Iterable[tuple[float, float]] = (),
+) -> AsmState:
     """A robot-motion state of the left arm."""
     return AsmState(
         sid,
@@ -78,7 +87,7 @@ def machine_tending_asm() -> Asm:
             via=[(400.0, 300.0), (380.5, 350.0)],
         ),
         grip("s2", "close", 2.5),
-        move("s3", {"element": "tester", "interaction": "into"}, "move left arm → into tester", 3.0),
+        move("s3", {"element": "tester", "interaction": "into"}, "move → into tester", 3.0),
         grip("s4", "open", 5.5),
         AsmState(
             "s5",
@@ -136,20 +145,19 @@ def machine_tending(name: str = "machine_tending") -> App:
 
 
 def big(name: str = "big", cycles: int = 300) -> App:
-    """A long app (cycles × 9 states), so that a save takes long enough to be killed in."""
+    """A long app: `cycles` copies of the sample cycle chained into one loop."""
     base = machine_tending_asm()
+
+    def renumber(sid: str, cycle: int) -> str:
+        return f"s{cycle * 100 + int(sid[1:])}"
+
     states: list[AsmState] = []
     transitions: list[Transition] = []
     for c in range(cycles):
-
-        def sid(old: str, c: int = c) -> str:
-            return f"s{c * 100 + int(old[1:])}"
-
-        for s in base.states:
-            states.append(AsmState(sid(s.id), s.type, s.arm, s.actions, s.allowed,
-                                   s.provenance, s.duration_s, f"{s.label} #{c}"))
+        states += [replace(s, id=renumber(s.id, c), label=f"{s.label} #{c}") for s in base.states]
         for t in base.transitions:
-            dst = sid(t.dst) if t.dst != "s1" else f"s{((c + 1) % cycles) * 100 + 1}"
-            transitions.append(Transition(sid(t.src), dst, t.condition))
+            # The loop back to s1 goes on to the next copy; the last copy closes the loop.
+            dst = renumber(t.dst, c) if t.dst != "s1" else renumber("s1", (c + 1) % cycles)
+            transitions.append(Transition(renumber(t.src, c), dst, t.condition))
     asm = Asm(tuple(states), tuple(transitions), base.trigger, "s1")
     return App(name, "machine_tending", "cells/machine_tending.yaml", dict(NEEDS), asm)

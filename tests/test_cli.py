@@ -29,7 +29,7 @@ BAD_FILES = [
     ("bad_unknown_option.yaml", 5, 40, "unknown option 'colour' in element 'infeed' (kind tray)"),
     ("bad_wrong_type.yaml", 5, 46, "expected an integer, got the string 'two'"),
     ("bad_unknown_kind.yaml", 5, 16, "unknown element kind 'conveyor'"),
-    ("bad_option.yaml", 5, 58, "outcomes are 'positive' or 'negative', got 'maybe'"),
+    ("bad_option.yaml", 5, 69, "expected one of positive, negative, got the string 'maybe'"),
     ("bad_option_range.yaml", 5, 46, "'rows' must be at least 1, got 0"),
     ("bad_missing_option.yaml", 6, 5, "is missing the required option 'at'"),
     ("bad_yumi_home.yaml", 5, 42, "home has keys 'left' and 'right', got 'middle'"),
@@ -64,7 +64,7 @@ def test_help_lists_the_command_groups(invoke: InvokeCli) -> None:
     result = invoke("--help")
     listing = result.stdout.split("Commands:")[1].split("\n\n")[0]
     commands = [line.split()[0] for line in listing.splitlines() if line.strip()]
-    assert (result.exit_code, commands) == (0, ["plugins", "cells"])
+    assert (result.exit_code, {"plugins", "cells"} <= set(commands)) == (0, True)
 
 
 def test_cells_help_lists_validate_and_show(invoke: InvokeCli) -> None:

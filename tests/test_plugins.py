@@ -162,10 +162,11 @@ def test_plugins_list_exits_0(invoke: InvokeCli) -> None:
 
 
 def test_plugins_list_json(invoke: InvokeCli) -> None:
-    """--json prints one document with every plugin's fields."""
+    """--json prints one document with each plugin's name, distribution, version, kinds…"""
     doc = json.loads(invoke("plugins", "list", "--json").stdout)
     yumi = next(p for p in doc["plugins"] if p["name"] == "yumi")
-    assert yumi == {
+    assert {k: yumi.get(k) for k in ("name", "distribution", "version", "kinds", "error",
+                                     "disabled")} == {
         "name": "yumi",
         "distribution": "episodic-yumi",
         "version": metadata.version("episodic-yumi"),

@@ -122,7 +122,7 @@ class RabbitNode:
         self._reap_beam()
 
     def restart(self, timeout: float = 60.0) -> None:
-        """Stop and start again on the same ports: what a crashed and restarted broker looks like."""
+        """Stop, then start on the same ports and data: a broker that went away and came back."""
         self.stop()
         self.start(timeout)
 

@@ -32,6 +32,13 @@ def check_pattern(pattern: str) -> str:
     return pattern
 
 
+def check_word(word: str) -> str:
+    """One topic word (a client or cell name inside a topic), or BadTopic."""
+    if not isinstance(word, str) or len(word) > 100 or not _WORD.fullmatch(word):
+        raise BadTopic(f"{word!r} is not a topic word (letters, digits, _ and - only)")
+    return word
+
+
 def _check(text: object, wildcards: bool) -> None:
     what = "pattern" if wildcards else "topic"
     if not isinstance(text, str) or not text:
@@ -45,32 +52,22 @@ def _check(text: object, wildcards: bool) -> None:
             raise BadTopic(f"{what} {text!r}: bad word {word!r} (letters, digits, _ and - only)")
 
 
+@lru_cache(maxsize=4096)
 def matches(pattern: str, topic: str) -> bool:
     """Whether `topic` is routed to a queue bound with `pattern` (AMQP topic exchange rules)."""
-    return _compiled(pattern).fullmatch(topic) is not None
-
-
-@lru_cache(maxsize=1024)
-def _compiled(pattern: str) -> re.Pattern[str]:
-    # Build a regex word by word. `#` may match zero words, which also swallows the dot that
-    # would join it to its neighbour: `a.#` matches `a`, `#.b` matches `b`, `a.#.b` matches `a.b`.
-    words = pattern.split(".")
-    out = ""
-    for i, word in enumerate(words):
-        first = i == 0
+    pw, tw = pattern.split("."), topic.split(".")
+    # reach[j]: the first i pattern words can match the first j topic words. One row per
+    # pattern word; `#` may take any number of topic words, including none.
+    reach = [True] + [False] * len(tw)
+    for word in pw:
         if word == "#":
-            out += r"(?:[^.]+(?:\.[^.]+)*)?" if first else r"(?:\.[^.]+)*"
-            continue
-        piece = r"[^.]+" if word == "*" else re.escape(word)
-        if first:
-            out += piece
-        elif words[i - 1] == "#" and i == 1:
-            # after a leading `#`: a dot only if `#` matched something
-            out = rf"(?:{out}\.)?" if out else ""
-            out = rf"(?:[^.]+(?:\.[^.]+)*\.)?{piece}"
+            for j in range(1, len(tw) + 1):
+                reach[j] = reach[j] or reach[j - 1]
         else:
-            out += r"\." + piece
-    return re.compile(out)
+            reach = [False] + [
+                reach[j] and (word == "*" or word == tw[j]) for j in range(len(tw))
+            ]
+    return reach[len(tw)]
 
 
 # ---- the topics episodic uses
@@ -78,25 +75,25 @@ def _compiled(pattern: str) -> re.Pattern[str]:
 
 def state_topic(cell: str, element: str) -> str:
     """Where an element's state changes are published."""
-    return check_topic(f"cell.{cell}.state.{element}")
+    return check_topic(f"cell.{check_word(cell)}.state.{element}")
 
 
 def cmd_topic(cell: str, element: str) -> str:
     """Where commands for an element are sent (as requests)."""
-    return check_topic(f"cell.{cell}.cmd.{element}")
+    return check_topic(f"cell.{check_word(cell)}.cmd.{element}")
 
 
 def reply_topic(cell: str, client: str) -> str:
     """Where replies to one client's requests about one cell come back."""
-    return check_topic(f"cell.{cell}.reply.{client}")
+    return check_topic(f"cell.{check_word(cell)}.reply.{check_word(client)}")
 
 
 def reply_for(topic: str, client: str) -> str:
-    """The reply topic for a request sent to `topic`: its cell's reply topic, else `reply.<client>`."""
+    """Where replies to a request on `topic` go: its cell's reply topic, else `reply.<client>`."""
     words = topic.split(".")
     if len(words) >= 3 and words[0] == "cell":
         return reply_topic(words[1], client)
-    return check_topic(f"reply.{client}")
+    return check_topic(f"reply.{check_word(client)}")
 
 
 def reply_patterns(client: str) -> tuple[str, ...]:

@@ -85,7 +85,14 @@ class StateMachine:
     )
 
     def __post_init__(self) -> None:
-        own = {s.id for s in self.states}
+        ids = [s.id for s in self.states]
+        if len(ids) != len(set(ids)):
+            dup = sorted({i for i in ids if ids.count(i) > 1})
+            raise ValueError(f"{self.name}: states declared twice: {dup}")
+        names = [c.name for c in self.commands]
+        if len(names) != len(set(names)):
+            raise ValueError(f"{self.name}: commands declared twice: {sorted(set(names))}")
+        own = set(ids)
         clash = own.intersection(COMMON_STATES)
         if clash:
             raise ValueError(f"{self.name}: common states are added for you: {sorted(clash)}")
@@ -135,7 +142,12 @@ class StateMachine:
         for t in specs:
             if t.command == command:
                 return t
-        return specs[0] if specs else None
+        # A command's side effect that the ESM does not name as its output is still that
+        # transition, but never one credited to a different command.
+        for t in specs:
+            if t.command is None:
+                return t
+        return None if command is not None else (specs[0] if specs else None)
 
     def command(self, name: str) -> CommandSpec | None:
         for c in self.commands:
@@ -178,6 +190,13 @@ class ElementKind:
     description: str = ""
     bridge: str | None = None
     check: CrossCheck | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self.members:
+            raise ValueError(f"element kind {self.name!r} has no members")
+        suffixes = [m.suffix for m in self.members]
+        if len(suffixes) != len(set(suffixes)):
+            raise ValueError(f"element kind {self.name!r}: member suffixes repeat: {suffixes}")
 
     def option(self, name: str) -> OptionSpec | None:
         for o in self.options:

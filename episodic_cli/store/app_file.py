@@ -15,7 +15,7 @@ from types import MappingProxyType
 from typing import Any
 
 from episodic_cli.model.asm import Asm
-from episodic_cli.store.app_data import FORMAT, app_data
+from episodic_cli.store.app_write import FORMAT, app_to_yaml
 from episodic_cli.store.asm_read import Refs, need, pair_set, passes, read_asm
 from episodic_cli.store.yamlio import (
     FileError,
@@ -33,9 +33,17 @@ from episodic_cli.store.yamlio import (
     parse_file,
     parse_text,
 )
-from episodic_cli.store.yamlout import flow
 
-__all__ = ["FORMAT", "APP_NAME", "App", "ElementNeed", "app_to_yaml", "load_app", "load_app_text"]
+__all__ = [
+    "APP_NAME",
+    "FORMAT",
+    "App",
+    "ElementNeed",
+    "Fit",
+    "app_to_yaml",
+    "load_app",
+    "load_app_text",
+]
 
 APP_NAME = re.compile(r"[a-z][a-z0-9_-]*")
 _EPISODE = re.compile(r"episodes/[A-Za-z0-9][A-Za-z0-9_.-]*\.jsonl")
@@ -50,6 +58,26 @@ class ElementNeed:
 
     kind: str
     machine: str
+
+
+@dataclass(frozen=True)
+class Fit:
+    """Whether a cell has what an app needs: elements it lacks, and those of another kind."""
+
+    missing: tuple[tuple[str, str], ...] = ()  # (element, kind the app needs)
+    other_kind: tuple[tuple[str, str, str], ...] = ()  # (element, kind needed, kind in the cell)
+
+    @property
+    def ok(self) -> bool:
+        return not self.missing and not self.other_kind
+
+    def text(self) -> str:
+        """`missing good (tray); tester is a bin here, the app needs a test_machine`."""
+        parts = []
+        if self.missing:
+            parts.append("missing " + ", ".join(f"{e} ({k})" for e, k in self.missing))
+        parts += [f"{e} is a {have} here, the app needs a {k}" for e, k, have in self.other_kind]
+        return "; ".join(parts) or "has every element the app needs"
 
 
 @dataclass(frozen=True)
@@ -78,58 +106,22 @@ class App:
         """The events allowed in a state: learned ones plus the operator's."""
         return self.asm.state(state_id).allowed | self.allowed_extra.get(state_id, frozenset())
 
+    def fit(self, available: Mapping[str, str]) -> Fit:
+        """Check a cell's elements (runtime name → kind) against what the app needs."""
+        missing = tuple((n, e.kind) for n, e in sorted(self.elements.items()) if n not in available)
+        other = tuple(
+            (n, e.kind, available[n])
+            for n, e in sorted(self.elements.items())
+            if n in available and available[n] != e.kind
+        )
+        return Fit(missing, other)
+
     def with_allowed(self, state_id: str, element: str, state: str) -> App:
         """The app after an operator's "continue": the event is allowed in that state."""
         extra = dict(self.allowed_extra)
         extra[state_id] = extra.get(state_id, frozenset()) | {(element, state)}
         return replace(self, allowed_extra=extra)
 
-
-# ----------------------------------------------------------------------------- writing
-
-
-def app_to_yaml(app: App) -> str:
-    """The app file's text: same app, same bytes."""
-    lines: list[str] = []
-    for key, value in app_data(app).items():
-        layout = _LAYOUT.get(key)
-        lines.extend(layout(key, value) if layout else [f"{key}: {flow(value)}"])
-    return "\n".join(lines) + "\n"
-
-
-def _mapping_block(key: str, value: Mapping[str, Any]) -> list[str]:
-    if not value:
-        return [f"{key}: {{}}"]
-    return [f"{key}:"] + [f"  {flow(k)}: {flow(v)}" for k, v in value.items()]
-
-
-def _list_block(key: str, value: list[Any], indent: str = "") -> list[str]:
-    if not value:
-        return [f"{indent}{key}: []"]
-    return [f"{indent}{key}:"] + [f"{indent}  - {flow(v)}" for v in value]
-
-
-def _states_block(key: str, states: list[dict[str, Any]]) -> list[str]:
-    if not states:
-        return [f"{key}: []"]
-    lines = [f"{key}:"]
-    for state in states:
-        for n, (k, v) in enumerate(state.items()):
-            lead = "  - " if n == 0 else "    "
-            if k in ("do", "learned_from"):
-                lines.extend(_list_block(k, v, "    "))
-            else:
-                lines.append(f"{lead}{k}: {flow(v)}")
-    return lines
-
-
-_LAYOUT: Mapping[str, Callable[[str, Any], list[str]]] = {
-    "elements": _mapping_block,
-    "states": _states_block,
-    "transitions": _list_block,
-    "allowed_extra": _mapping_block,
-    "episodes": _list_block,
-}
 
 # ----------------------------------------------------------------------------- reading
 

@@ -46,8 +46,7 @@ _TARGET_SHAPES = (("element",), ("slot", "interaction")), (("pose",), ()), (("po
 def read_asm(root: Map, problems: Problems, refs: Refs) -> Asm:
     """Build the ASM from an app file's root; problems are recorded, never raised."""
     trigger = _condition(root.get("trigger"), "the trigger", problems, refs)
-    states = _states(root.get("states"), problems, refs)
-    ids = {s.id for s in states}
+    states, ids = _states(root.get("states"), problems, refs)
     first_node = root.get("first")
     first = None if first_node is None else problems.attempt(_first, first_node, ids)
     transitions = _transitions(root.get("transitions"), ids, problems, refs)
@@ -114,31 +113,28 @@ def _natural(sid: str) -> tuple[str, int]:
     return head, int(tail) if tail else -1
 
 
-def _states(node: Node | None, problems: Problems, refs: Refs) -> list[AsmState]:
+def _states(node: Node | None, problems: Problems, refs: Refs) -> tuple[list[AsmState], set[str]]:
+    """The valid states, and the id of every state written (valid or not)."""
     if node is None:
-        return []
+        return [], set()
     seq = problems.attempt(expect_seq, node, "states")
     out: list[AsmState] = []
     seen: dict[str, Node] = {}
     for item in seq or ():
+        id_node = item.get("id") if isinstance(item, Map) else None
+        sid = id_node.value if isinstance(id_node, Scalar) else None
+        if id_node is not None and isinstance(sid, str) and sid in seen:
+            first = seen[sid]
+            where = f"line {first.line}, column {first.col}"
+            problems.add(error_at(id_node, f"state id {sid!r} is already used at {where}"))
+            continue
+        if id_node is not None and isinstance(sid, str) and sid.strip() and sid not in FIXED_STATES:
+            # Known even if the state has other problems: the transitions to it are not wrong.
+            seen[sid] = id_node
         state = _state(item, problems, refs)
-        if state is None:
-            continue
-        id_node = expect_map(item, "a state").get("id")
-        assert id_node is not None
-        if state.id in seen:
-            first = seen[state.id]
-            problems.add(
-                error_at(
-                    id_node,
-                    f"state id {state.id!r} is already used at line {first.line}, "
-                    f"column {first.col}",
-                )
-            )
-            continue
-        seen[state.id] = id_node
-        out.append(state)
-    return out
+        if state is not None:
+            out.append(state)
+    return out, set(seen)
 
 
 def passes(problems: Problems, check: Any, *args: Any) -> bool:

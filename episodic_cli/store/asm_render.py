@@ -13,8 +13,8 @@ import re
 from collections.abc import Callable, Mapping
 
 from episodic_cli.model.asm import INIT, AsmState, Condition
-from episodic_cli.store.app_data import app_data
 from episodic_cli.store.app_file import App
+from episodic_cli.store.app_write import app_data
 
 FORMATS = ("tree", "mermaid", "dot", "json")
 _MERMAID_ID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")

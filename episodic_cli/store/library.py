@@ -28,15 +28,16 @@ class LibraryError(Exception):
 
 
 def resolve_root(
-    option: str | os.PathLike[str] | None = None,
-    env: Mapping[str, str] | None = None,
-    cwd: str | os.PathLike[str] | None = None,
+    option: str | os.PathLike[str] | None = None, env: Mapping[str, str] | None = None
 ) -> Path:
-    """The library folder: `--library DIR`, else $EPISODIC_LIBRARY, else ./apps_library."""
+    """The library folder: `--library DIR`, else $EPISODIC_LIBRARY, else ./apps_library.
+
+    A relative folder stays relative, so that messages show paths as the user typed them.
+    """
     environ = os.environ if env is None else env
-    chosen = option if option not in (None, "") else environ.get(ENV) or DEFAULT
-    root = Path(chosen).expanduser()  # type: ignore[arg-type]
-    return root if root.is_absolute() else Path(cwd or Path.cwd()) / root
+    if option is not None and str(option) != "":
+        return Path(option).expanduser()
+    return Path(environ.get(ENV) or DEFAULT).expanduser()
 
 
 def check_name(name: str) -> str:

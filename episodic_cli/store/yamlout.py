@@ -19,8 +19,9 @@ import yaml
 from episodic_cli.store.yamlio import resolve_plain
 
 DECIMALS = 6  # a micrometre, a microsecond: finer than anything we measure
-# Characters that mean something somewhere in YAML (flow collections, comments, keys, tags):
-# a string holding any of them is quoted rather than reasoned about.
+# Characters that mean something in YAML (flow collections, comments, keys, quotes), and those
+# that do only at the start (tags, anchors, block scalars): such strings are quoted rather than
+# reasoned about.
 _SPECIAL = frozenset(",[]{}#:\"'\\\t")
 _FIRST_SPECIAL = frozenset("-?!&*|>%@`")
 # A 1.1 reader (PyYAML, many other tools) reads these as booleans: quote them for its sake.

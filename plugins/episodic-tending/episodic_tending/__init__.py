@@ -3,7 +3,6 @@
 from collections.abc import Callable
 
 from episodic_cli.api import ElementKind, hookimpl
-
 from episodic_tending.kinds import KINDS
 
 API_VERSION = 1

@@ -10,7 +10,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from episodic_cli.api import (
-    ArgSpec,
     CommandSpec,
     ElementKind,
     Member,
@@ -26,10 +25,18 @@ _tray_states = (
     StateSpec("empty", "Empty", description="no part in any slot"),
     StateSpec("partial", "Partial", description="some slots hold a part"),
     StateSpec("full", "Full", description="every slot holds a part"),
-    StateSpec("giving_object", "Giving object", active=True,
-              description="an empty gripper is over the tray, ready to take a part"),
-    StateSpec("getting_object", "Getting object", active=True,
-              description="a gripper holding a part is over the tray, ready to put it"),
+    StateSpec(
+        "giving_object",
+        "Giving object",
+        active=True,
+        description="an empty gripper is over the tray, ready to take a part",
+    ),
+    StateSpec(
+        "getting_object",
+        "Getting object",
+        active=True,
+        description="a gripper holding a part is over the tray, ready to put it",
+    ),
 )
 
 
@@ -57,7 +64,7 @@ def _fill_transitions(giver: bool) -> tuple[TransitionSpec, ...]:
 TRAY = StateMachine(
     name="tray",
     role="container",
-    description="a grid of slots holding parts; gives the next part and takes into the next free slot",
+    description="a grid of slots holding parts; gives the next part, takes into the next free slot",
     states=_tray_states,
     transitions=_fill_transitions(giver=True)
     + (
@@ -65,10 +72,12 @@ TRAY = StateMachine(
         TransitionSpec("partial", "full", "filled by hand", "fill"),
     ),
     commands=(
-        CommandSpec("unload", ("partial", "full"), description="a person empties the tray",
-                    operator=True),
-        CommandSpec("fill", ("empty", "partial"), description="a person fills every slot",
-                    operator=True),
+        CommandSpec(
+            "unload", ("partial", "full"), description="a person empties the tray", operator=True
+        ),
+        CommandSpec(
+            "fill", ("empty", "partial"), description="a person fills every slot", operator=True
+        ),
     ),
 )
 
@@ -80,13 +89,18 @@ BIN = StateMachine(
         StateSpec("empty", "Empty"),
         StateSpec("partial", "Partial"),
         StateSpec("full", "Full"),
-        StateSpec("getting_object", "Getting object", active=True,
-                  description="a gripper holding a part is over the bin"),
+        StateSpec(
+            "getting_object",
+            "Getting object",
+            active=True,
+            description="a gripper holding a part is over the bin",
+        ),
     ),
     transitions=_fill_transitions(giver=False),
     commands=(
-        CommandSpec("unload", ("partial", "full"), description="a person empties the bin",
-                    operator=True),
+        CommandSpec(
+            "unload", ("partial", "full"), description="a person empties the bin", operator=True
+        ),
     ),
 )
 
@@ -98,16 +112,24 @@ TEST_MACHINE = StateMachine(
     states=(
         StateSpec("machine_empty", "Machine empty", description="door closed, no part inside"),
         StateSpec("ready_to_get", "Ready to get", description="door open, empty"),
-        StateSpec("getting_object", "Getting object", active=True,
-                  description="a loaded gripper is inside, ready to put the part"),
+        StateSpec(
+            "getting_object",
+            "Getting object",
+            active=True,
+            description="a loaded gripper is inside, ready to put the part",
+        ),
         StateSpec("part_loaded", "Part loaded", description="door open, a part inside"),
         StateSpec("machine_full", "Machine full", description="door closed, a part inside"),
         StateSpec("test_running", "Test running"),
         StateSpec("result_positive", "Result positive", description="test done: good part"),
         StateSpec("result_negative", "Result negative", description="test done: bad part"),
         StateSpec("ready_to_give", "Ready to give", description="door open, tested part inside"),
-        StateSpec("giving_object", "Giving object", active=True,
-                  description="an empty gripper is inside, ready to take the tested part"),
+        StateSpec(
+            "giving_object",
+            "Giving object",
+            active=True,
+            description="an empty gripper is inside, ready to take the tested part",
+        ),
         StateSpec("error", "Error", description="the door was blocked or the test failed"),
     ),
     transitions=(
@@ -133,8 +155,11 @@ TEST_MACHINE = StateMachine(
         TransitionSpec("error", "machine_full", "reset, a part inside", "reset"),
     ),
     commands=(
-        CommandSpec("open_door", ("machine_empty", "machine_full", "result_positive",
-                                  "result_negative"), description="open the door"),
+        CommandSpec(
+            "open_door",
+            ("machine_empty", "machine_full", "result_positive", "result_negative"),
+            description="open the door",
+        ),
         CommandSpec("close_door", ("ready_to_get", "part_loaded"), description="close the door"),
         CommandSpec("start_test", ("machine_full",), description="test the part inside"),
         CommandSpec("reset", ("error",), description="clear an error"),
@@ -161,10 +186,6 @@ PART = StateMachine(
 _AT = OptionSpec("at", "point", required=True, description="centre position in the cell, mm")
 
 
-def _tray_check(options: Mapping[str, Any]) -> list[tuple[str, str]]:
-    return []
-
-
 def _tester_check(options: Mapping[str, Any]) -> list[tuple[str, str]]:
     bad = [o for o in options.get("outcomes") or () if o not in ("positive", "negative")]
     if bad:
@@ -180,13 +201,23 @@ TRAY_KIND = ElementKind(
         _AT,
         OptionSpec("rows", "int", default=2, min=1, max=20),
         OptionSpec("cols", "int", default=3, min=1, max=20),
-        OptionSpec("pitch", "number", default=60.0, min=30.0, max=200.0,
-                   description="distance between slot centres, mm"),
-        OptionSpec("parts", "enum", default="empty", choices=("full", "empty"),
-                   description="whether the tray starts full or empty"),
+        OptionSpec(
+            "pitch",
+            "number",
+            default=60.0,
+            min=30.0,
+            max=200.0,
+            description="distance between slot centres, mm",
+        ),
+        OptionSpec(
+            "parts",
+            "enum",
+            default="empty",
+            choices=("full", "empty"),
+            description="whether the tray starts full or empty",
+        ),
     ),
     bridge="episodic_tending.sim:TrayBridge",
-    check=_tray_check,
 )
 
 BIN_KIND = ElementKind(
@@ -195,7 +226,7 @@ BIN_KIND = ElementKind(
     description="an open container; capacity 0 means unlimited",
     options=(
         _AT,
-        OptionSpec("size", "size", default=[120.0, 120.0]),
+        OptionSpec("size", "size", default=(120.0, 120.0)),
         OptionSpec("capacity", "int", default=0, min=0),
     ),
     bridge="episodic_tending.sim:BinBridge",
@@ -207,12 +238,22 @@ TEST_MACHINE_KIND = ElementKind(
     description="a test machine with a door; outcomes repeat in order, or are drawn with a seed",
     options=(
         _AT,
-        OptionSpec("size", "size", default=[140.0, 140.0]),
+        OptionSpec("size", "size", default=(140.0, 140.0)),
         OptionSpec("test_time", "number", default=3.0, min=0.0, max=3600.0),
-        OptionSpec("outcomes", "str_list", default=["positive", "negative"],
-                   description="results given in turn, repeating"),
-        OptionSpec("p_positive", "number", min=0.0, max=1.0,
-                   description="instead of outcomes: probability of a positive result"),
+        OptionSpec(
+            "outcomes",
+            "str_list",
+            default=("positive", "negative"),
+            choices=("positive", "negative"),
+            description="results given in turn, repeating",
+        ),
+        OptionSpec(
+            "p_positive",
+            "number",
+            min=0.0,
+            max=1.0,
+            description="instead of outcomes: probability of a positive result",
+        ),
         OptionSpec("seed", "int", default=0),
     ),
     bridge="episodic_tending.sim:TestMachineBridge",

@@ -81,7 +81,8 @@ class TestMachineBridge(Bridge):
         a, b = at(0, 0), at(side * half, depth)
         self.chamber = Rect(min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1]))
         self.load_point = self.chamber.centre
-        self.zone = Zone(self, self.name, self.chamber.grown(-ZONE_IN), self.chamber.grown(ZONE_OUT))
+        self.zone = Zone(self, self.name, self.chamber.grown(-ZONE_IN),
+                         self.chamber.grown(ZONE_OUT))
         world.add_zone(self.zone)
         self.blocked_area = self.chamber.grown(DOOR_CLEAR)
         space = world.space

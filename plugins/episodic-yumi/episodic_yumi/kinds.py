@@ -29,10 +29,16 @@ ARM = StateMachine(
         TransitionSpec("moving", "standstill", "tool speed stayed below the threshold"),
     ),
     commands=(
-        CommandSpec("move_to", (), (ArgSpec("target", "target"),
-                                    ArgSpec("speed", "float", required=False),
-                                    ArgSpec("via", "points", required=False)),
-                    description="move the tool point to a target"),
+        CommandSpec(
+            "move_to",
+            (),
+            (
+                ArgSpec("target", "target"),
+                ArgSpec("speed", "float", required=False),
+                ArgSpec("via", "points", required=False),
+            ),
+            description="move the tool point to a target",
+        ),
         CommandSpec("stop", (), description="stop the arm where it is"),
     ),
 )
@@ -91,12 +97,26 @@ YUMI_KIND = ElementKind(
     description="ABB YuMi IRB 14000: two arms with SmartGrippers",
     options=(
         OptionSpec("at", "point", required=True, description="body origin in the cell, mm"),
-        OptionSpec("heading", "number", default=90.0, min=-360.0, max=360.0,
-                   description="direction the robot faces, degrees from +x"),
-        OptionSpec("home", "map", default={}, description="home tool points {left: [x, y], right: [x, y]}"),
+        OptionSpec(
+            "heading",
+            "number",
+            default=90.0,
+            min=-360.0,
+            max=360.0,
+            description="direction the robot faces, degrees from +x",
+        ),
+        OptionSpec(
+            "home", "map", default={}, description="home tool points {left: [x, y], right: [x, y]}"
+        ),
         OptionSpec("jog_speed", "number", default=100.0, min=1.0, max=250.0),
-        OptionSpec("speed", "number", default=1000.0, min=1.0, max=1500.0,
-                   description="program (executor) tool speed, mm/s"),
+        OptionSpec(
+            "speed",
+            "number",
+            default=1000.0,
+            min=1.0,
+            max=1500.0,
+            description="program (executor) tool speed, mm/s",
+        ),
     ),
     bridge="episodic_yumi.sim:YumiBridge",
     check=_check,

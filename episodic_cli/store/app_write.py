@@ -1,17 +1,17 @@
-"""An app as plain data (dicts, lists, rounded floats) in the app file's key order.
+"""Writing an app: as plain data (dicts, lists, rounded floats), and as the app file's YAML.
 
-One shape for both outputs: the YAML writer lays it out, `apps show --format json` dumps it.
+One shape for both outputs: the YAML layout below writes it, `apps show --format json` dumps it.
 Sets are sorted, free-form mappings sorted by key, states and transitions kept in learned order:
 the same app always gives the same data, hence the same bytes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
 from episodic_cli.model.asm import Action, Asm, AsmState
-from episodic_cli.store.yamlout import compact_number, number
+from episodic_cli.store.yamlout import compact_number, flow, number
 
 if TYPE_CHECKING:
     from episodic_cli.store.app_file import App
@@ -99,3 +99,47 @@ def app_data(app: App) -> dict[str, Any]:
         },
         "episodes": list(app.episodes),
     }
+
+
+def app_to_yaml(app: App) -> str:
+    """The app file's text: same app, same bytes."""
+    lines: list[str] = []
+    for key, value in app_data(app).items():
+        layout = _LAYOUT.get(key)
+        lines.extend(layout(key, value) if layout else [f"{key}: {flow(value)}"])
+    return "\n".join(lines) + "\n"
+
+
+def _mapping_block(key: str, value: Mapping[str, Any]) -> list[str]:
+    if not value:
+        return [f"{key}: {{}}"]
+    return [f"{key}:"] + [f"  {flow(k)}: {flow(v)}" for k, v in value.items()]
+
+
+def _list_block(key: str, value: list[Any], indent: str = "") -> list[str]:
+    if not value:
+        return [f"{indent}{key}: []"]
+    return [f"{indent}{key}:"] + [f"{indent}  - {flow(v)}" for v in value]
+
+
+def _states_block(key: str, states: list[dict[str, Any]]) -> list[str]:
+    if not states:
+        return [f"{key}: []"]
+    lines = [f"{key}:"]
+    for state in states:
+        for n, (k, v) in enumerate(state.items()):
+            lead = "  - " if n == 0 else "    "
+            if k in ("do", "learned_from"):
+                lines.extend(_list_block(k, v, "    "))
+            else:
+                lines.append(f"{lead}{k}: {flow(v)}")
+    return lines
+
+
+_LAYOUT: Mapping[str, Callable[[str, Any], list[str]]] = {
+    "elements": _mapping_block,
+    "states": _states_block,
+    "transitions": _list_block,
+    "allowed_extra": _mapping_block,
+    "episodes": _list_block,
+}

@@ -1,0 +1,84 @@
+"""Cost of one World.step of the shipped cell against a bare pymunk step of the same space.
+
+The left arm runs a long move_to back and forth (stage point in front of the tester ↔ the bad
+tray) at the program speed, so every tick plans an arm step; issuing the commands is timed
+too. Figures are medians over several repeats, printed last as `name: value`:
+
+    tick_vs_step     World.step time / space.step time (target <= 2.0)
+    realtime_factor  sim seconds per wall second, headless (target >= 150)
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from episodic_cli.model.element import Command
+from episodic_cli.plugins import list_entry_points, load_plugins
+from episodic_cli.sim.world import World
+from episodic_cli.store.cell_file import load_cell
+
+CELL = Path(__file__).resolve().parents[1] / "cells" / "machine_tending.yaml"
+LEGS = ([275.0, 340.0], [800.0, 360.0])
+TICKS = 4000
+REPEATS = 7
+CHUNK = 10  # ticks between looks at the arm (a leg lasts about 55 ticks)
+
+
+def make_world() -> World:
+    eps = [ep for ep in list_entry_points()
+           if ep.dist is not None and ep.dist.metadata["Name"] in ("episodic-tending",
+                                                                   "episodic-yumi")]
+    kinds = load_plugins(entry_points=eps, report=False).kinds
+    return World(load_cell(CELL, kinds), kinds, seed=0)
+
+
+def run_world(world: World, ticks: int, leg: list[int]) -> float:
+    arm = "yumi.left_arm"
+    t0 = time.perf_counter()
+    done = 0
+    while done < ticks:
+        if not world.motion(arm).busy:
+            leg[0] ^= 1
+            refusal = world.command(Command(arm, "move_to", {"target": LEGS[leg[0]]}, "bench"))
+            if refusal:
+                raise SystemExit(f"bench: move refused: {refusal}")
+        world.step(CHUNK)
+        done += CHUNK
+    return (time.perf_counter() - t0) / done
+
+
+def run_space(world: World, ticks: int) -> float:
+    step, dt = world.space.step, world.dt
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        step(dt)
+    return (time.perf_counter() - t0) / ticks
+
+
+def main() -> int:
+    world = make_world()
+    leg = [1]
+    run_world(world, 500, leg)  # warm up
+    tick_times, step_times = [], []
+    for _ in range(REPEATS):
+        tick_times.append(run_world(world, TICKS, leg))
+        # The very same space, in the state the world left it (bodies moving).
+        step_times.append(run_space(world, TICKS))
+    tick = statistics.median(tick_times)
+    step = statistics.median(step_times)
+    moved = world.motion("yumi.left_arm")
+    print(f"cell {world.cell.name}: {len(world.space.bodies)} bodies, "
+          f"{len(world.space.shapes)} shapes, {len(world.space.constraints)} constraints; "
+          f"left arm busy={moved.busy} refusal={moved.refusal}")
+    print(f"world tick {tick * 1e6:.1f} us, space.step {step * 1e6:.1f} us "
+          f"(median of {REPEATS} x {TICKS} ticks)")
+    print(f"tick_vs_step: {tick / step:.2f}")
+    print(f"realtime_factor: {world.dt / tick:.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

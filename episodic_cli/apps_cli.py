@@ -1,0 +1,177 @@
+"""`episodic apps`: list the apps library (and which apps a cell can run), show an app's ASM.
+
+Every failure is a message on stderr and exit 2, never a traceback: a damaged app is listed with
+its error, an unknown one names the apps there are.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from episodic_cli.clihelp import fail_with, plugin_host
+
+if TYPE_CHECKING:
+    from episodic_cli.model.cell import Cell
+    from episodic_cli.store.library import AppSummary, Library
+
+apps_app = typer.Typer(
+    help="List the learned apps and show their state machines.", no_args_is_help=True
+)
+
+LibraryOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--library",
+        metavar="DIR",
+        help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library).",
+        show_default=False,
+    ),
+]
+
+
+class Format(StrEnum):
+    tree = "tree"
+    mermaid = "mermaid"
+    dot = "dot"
+    json = "json"
+
+
+def open_library(option: Path | None) -> Library:
+    """The library chosen by --library, $EPISODIC_LIBRARY or the default."""
+    from episodic_cli.store.library import Library, resolve_root
+
+    return Library(resolve_root(option))
+
+
+def shown(path: Path) -> str:
+    """A path as the user would type it: relative to the current folder when inside it."""
+    try:
+        return os.path.relpath(path)
+    except ValueError:  # another drive (Windows)
+        return str(path)
+
+
+@apps_app.command("list")
+def apps_list(
+    cell: Annotated[
+        Path | None,
+        typer.Option(
+            "--cell",
+            metavar="CELL",
+            help="A cell file (or the name of one in cells/): which apps can it run?",
+            show_default=False,
+        ),
+    ] = None,
+    library: LibraryOption = None,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON document on stdout.")] = False,
+) -> None:
+    """List the apps; with --cell, which of them the cell can run and what the others lack."""
+    lib = open_library(library)
+    loaded = load_cell(cell) if cell is not None else None
+    available = cell_elements(loaded) if loaded is not None else None
+    rows = [row(entry, available) for entry in lib.list()]
+    if as_json:
+        doc = {
+            "library": str(lib.root),
+            "cell": loaded.name if loaded is not None else None,
+            "apps": rows,
+        }
+        typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
+        return
+    if not rows:
+        why = "" if lib.root.is_dir() else " (the folder does not exist)"
+        typer.echo(f"no apps in {shown(lib.root)}{why}")
+        return
+    if loaded is not None:
+        typer.echo(f"apps in {shown(lib.root)} for cell {loaded.name} ({loaded.path}):")
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        typer.echo(f"{r['name']:<{width}}  {line(r)}")
+
+
+def row(entry: AppSummary, available: dict[str, str] | None) -> dict[str, Any]:
+    """One app as a JSON-able row; `runs` is None when no cell was given."""
+    out: dict[str, Any] = {"name": entry.name, "path": str(entry.path), "error": entry.error}
+    app = entry.app
+    if app is None:
+        return out | {"runs": False if available is not None else None}
+    out |= {
+        "cell": app.cell,
+        "states": len(app.asm.states),
+        "episodes": len(app.episodes),
+        "updated": app.updated,
+        "needs": {n: e.kind for n, e in sorted(app.elements.items())},
+    }
+    if available is None:
+        return out | {"runs": None}
+    fit = app.fit(available)
+    return out | {
+        "runs": fit.ok,
+        "missing": [{"element": e, "kind": k} for e, k in fit.missing],
+        "other_kind": [{"element": e, "kind": k, "cell_kind": c} for e, k, c in fit.other_kind],
+        "why_not": None if fit.ok else fit.text(),
+    }
+
+
+def line(r: dict[str, Any]) -> str:
+    """The text after an app's name in `apps list`."""
+    if r["error"] is not None:
+        first, _, more = r["error"].partition("\n")
+        extra = f" (and {more.count(chr(10)) + 1} more)" if more else ""
+        return f"DAMAGED     {first}{extra}"
+    n, e = r["states"], r["episodes"]
+    about = f"{n} state{'s' * (n != 1)}, {e} episode{'s' * (e != 1)}, taught in {r['cell']}"
+    if r["runs"] is None:
+        return about
+    return f"can run     {about}" if r["runs"] else f"cannot run  {r['why_not']}"
+
+
+def load_cell(option: Path) -> Cell:
+    """Load --cell: a path, or a name looked up as cells/<name>.yaml."""
+    from episodic_cli.store.cell_file import load_cell as load
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    path = option
+    if not path.exists() and not path.suffix and len(path.parts) == 1:
+        path = Path("cells") / f"{option}.yaml"
+    try:
+        return load(str(path), plugin_host().kinds)
+    except (FileError, FileErrors) as err:
+        fail_with(str(err))
+
+
+def cell_elements(cell: Cell) -> dict[str, str]:
+    """Every runtime element of a cell (a YuMi entry makes four) with its kind."""
+    kinds = plugin_host().kinds
+    return {
+        member.element_name(entry.name): entry.kind
+        for entry in cell.elements
+        for member in kinds[entry.kind].members
+    }
+
+
+@apps_app.command("show")
+def apps_show(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    fmt: Annotated[
+        Format, typer.Option("--format", "-f", help="tree (for people), mermaid, dot or json.")
+    ] = Format.tree,
+    library: LibraryOption = None,
+) -> None:
+    """Show an app's state machine: a tree from Init, a Mermaid or Graphviz drawing, or JSON."""
+    from episodic_cli.store.asm_render import render
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    lib = open_library(library)
+    try:
+        app = lib.load(name)
+    except (LibraryError, FileError, FileErrors) as err:
+        fail_with(str(err))
+    typer.echo(render(app, fmt.value), nl=False)

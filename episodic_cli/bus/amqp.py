@@ -1,0 +1,310 @@
+"""The Bus over RabbitMQ (aio-pika), behind the same synchronous facade as the in-process bus.
+
+aio-pika is asyncio; episodic's loops are not. So an event loop runs in a background thread and
+does all the AMQP work, and the owner's thread only ever blocks on it (`publish`, `request`) or
+takes what it received from a queue (`dispatch`, and while `request` waits). Handlers thus run
+in the owner's thread at the points it chooses, exactly as with `InProcessBus` (see base.py).
+
+On the broker: one durable topic exchange; per client one exclusive queue carrying every
+ordinary subscription (bound once per pattern, so the local subscriptions see each message in
+subscription order, as in process), one durable queue for `durable=True` subscriptions (it
+keeps persistent messages while the client is away and across broker restarts), and one
+exclusive reply queue bound to the client's reply topics.
+
+Publishes wait for the broker's confirm, so a returned `publish` means the broker has the
+message. A request is published `mandatory`: a topic nobody subscribes to fails at once as
+NoReply instead of running out the timeout.
+
+A lost broker: `connect_robust` reconnects every `reconnect_interval` s and restores the
+exchange, queues, bindings and consumers. Meanwhile `up` is false, `publish`/`request` raise
+BusDown at once, a request waiting when the connection dropped raises BusDown, and status
+handlers get `BusStatus(up=False)`, then `BusStatus(up=True)` once everything is restored.
+
+De-duplication: every message carries a unique message id; a durable subscription's message
+redelivered after a lost ack is recognised by it and not handed out again. Commands are also
+de-duplicated by command id at the Façade, which covers a client resending after BusDown.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import logging
+import queue
+import threading
+import time
+import uuid
+from collections import OrderedDict
+from typing import Any
+
+from episodic_cli.bus.amqp_link import Incoming, Link, Reply, Sent
+from episodic_cli.bus.base import (
+    DEFAULT_TIMEOUT,
+    BusDown,
+    BusError,
+    BusStatus,
+    Delivery,
+    Handler,
+    NoReply,
+    Registration,
+    StatusHandler,
+)
+from episodic_cli.bus.messages import Message, parse
+from episodic_cli.bus.topics import check_pattern, check_topic, check_word, matches, reply_for
+
+log = logging.getLogger("episodic.bus")
+
+SEEN_IDS = 8192  # message ids remembered against redelivery, per subscription queue
+
+
+class AmqpBus:
+    """A Bus on a RabbitMQ broker at `url`. Drive it from one thread (publish is thread-safe)."""
+
+    def __init__(
+        self,
+        url: str,
+        client: str | None = None,
+        *,
+        exchange: str = "episodic",
+        connect_timeout: float = 10.0,
+        publish_timeout: float = 5.0,
+        reconnect_interval: float = 0.5,
+    ) -> None:
+        self.client = check_word(client or f"c{uuid.uuid4().hex[:12]}")
+        self.publish_timeout = publish_timeout
+        self._inbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        self._subs: dict[bool, list[Registration]] = {False: [], True: []}
+        self._status: list[Registration] = []
+        self._seen: dict[bool, OrderedDict[str, bytes | None]] = {
+            False: OrderedDict(), True: OrderedDict()
+        }
+        self._replies: dict[str, bytes] = {}  # replies that came while an inner request waited
+        self._failed: dict[str, BaseException] = {}
+        self._waiting: set[str] = set()
+        self._downs = 0  # how often the link went down, as the owner thread has seen it
+        self._ids = itertools.count(1)
+        self._closed = False
+        self._loop = asyncio.new_event_loop()
+        self._thread = threading.Thread(
+            target=self._loop.run_forever, name=f"episodic-bus-{self.client}", daemon=True
+        )
+        self._thread.start()
+        self._link = Link(url, self.client, exchange, self._inbox.put, reconnect_interval)
+        try:
+            self._call(self._link.open(), connect_timeout)
+        except BaseException as e:
+            self._stop_loop()
+            raise BusDown(f"cannot reach the broker: {_describe(e)}") from None
+
+    @property
+    def up(self) -> bool:
+        return self._link.up and not self._closed
+
+    # ---- the Bus protocol
+    def publish(self, topic: str, message: Message | bytes) -> None:
+        body, kind = _body(message)
+        self._ensure_up()
+        sending = self._link.publish(check_topic(topic), body, self._id(), kind=kind)
+        try:
+            self._call(sending, self.publish_timeout)
+        except BusError:
+            raise
+        except BaseException as e:
+            raise BusDown(f"publish on {topic} failed: {_describe(e)}") from None
+
+    def subscribe(
+        self, pattern: str, handler: Handler, *, durable: bool = False
+    ) -> Registration:
+        check_pattern(pattern)
+        self._ensure_up()
+        reg = Registration(pattern, handler, self._cancel)
+        reg_list = self._subs[durable]
+        try:
+            self._call(self._link.bind(pattern, durable), self.publish_timeout)
+        except BaseException as e:
+            raise BusDown(f"subscribe to {pattern} failed: {_describe(e)}") from None
+        reg_list.append(reg)
+        return reg
+
+    def request(
+        self, topic: str, message: Message | bytes, timeout: float = DEFAULT_TIMEOUT
+    ) -> Message:
+        body, kind = _body(message)
+        check_topic(topic)
+        self._ensure_up()
+        cid = self._id()
+        downs = self._downs
+        self._waiting.add(cid)
+        reply_to = reply_for(topic, self.client)
+        sent = self._link.publish(topic, body, cid, kind=kind, reply_to=reply_to, cid=cid)
+        future = asyncio.run_coroutine_threadsafe(sent, self._loop)
+        future.add_done_callback(lambda f: self._inbox.put(Sent(cid, _error(f))))
+        deadline = time.monotonic() + timeout
+        try:
+            while True:
+                if cid in self._replies:
+                    return parse(self._replies.pop(cid))
+                if cid in self._failed:
+                    raise self._failed.pop(cid)
+                if self._downs != downs:
+                    raise BusDown(f"the broker went away before {topic} was answered")
+                try:
+                    item = self._inbox.get(timeout=max(0.0, deadline - time.monotonic()))
+                except queue.Empty:
+                    raise NoReply(f"no reply on {topic} within {timeout:g} s") from None
+                self._handle(item)
+        finally:
+            self._waiting.discard(cid)
+            self._failed.pop(cid, None)
+
+    def dispatch(self, timeout: float = 0.0) -> int:
+        try:
+            item = self._inbox.get(timeout=timeout) if timeout > 0 else self._inbox.get_nowait()
+        except queue.Empty:
+            return 0
+        handled = self._handle(item)
+        # Only what was there already: a steady stream must not keep the owner here for ever.
+        for _ in range(self._inbox.qsize()):
+            try:
+                handled += self._handle(self._inbox.get_nowait())
+            except queue.Empty:
+                break
+        return handled
+
+    def on_status(self, handler: StatusHandler) -> Registration:
+        reg = Registration("(status)", handler, self._status.remove)
+        self._status.append(reg)
+        return reg
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._call(self._link.close(), 10.0)
+        except BaseException as e:
+            log.debug("closing %s: %s", self.client, _describe(e))
+        finally:
+            self._stop_loop()
+        for reg in [*self._subs[False], *self._subs[True], *self._status]:
+            reg.cancel()
+
+    def __enter__(self) -> AmqpBus:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ---- the owner's side of the inbox
+    def _handle(self, item: Any) -> int:
+        if isinstance(item, Incoming):
+            self._deliver(item)
+            return 1
+        if isinstance(item, Reply):
+            if item.cid in self._waiting:
+                self._replies[item.cid] = item.body
+            else:
+                log.debug("%s: late reply %s dropped", self.client, item.cid)
+            return 0
+        if isinstance(item, Sent):
+            if item.error is not None and item.cid in self._waiting:
+                self._failed[item.cid] = _sent_error(item.error)
+            return 0
+        if isinstance(item, BusStatus):
+            if not item.up:
+                self._downs += 1
+            (log.info if item.up else log.warning)("bus %s: %s", self.client, item.reason)
+            for reg in list(self._status):
+                if reg.active:
+                    reg.handler(item)
+            return 1
+        return 0
+
+    def _deliver(self, item: Incoming) -> None:
+        d, seen = item.delivery, self._seen[item.durable]
+        try:
+            if d.message_id is not None and d.message_id in seen:
+                log.info("%s: message %s seen before, dropped", self.client, d.message_id)
+                if d.is_request and seen[d.message_id] is not None:
+                    self._reply(d, seen[d.message_id] or b"")
+                return
+            reply: Message | bytes | None = None
+            for reg in list(self._subs[item.durable]):
+                if reg.active and matches(reg.pattern, d.topic):
+                    answer = reg.handler(d)
+                    if reply is None:
+                        reply = answer
+            body = None if reply is None else _body(reply)[0]
+            if d.message_id is not None:
+                seen[d.message_id] = body
+                while len(seen) > SEEN_IDS:
+                    seen.popitem(last=False)
+            if d.is_request and body is not None:
+                self._reply(d, body)
+        finally:
+            # acked after handling, so a message being handled when the link dropped comes again
+            if item.ack is not None:
+                asyncio.run_coroutine_threadsafe(self._link.ack(item.ack), self._loop)
+
+    def _reply(self, d: Delivery, body: bytes) -> None:
+        assert d.reply_to is not None
+        coro = self._link.publish(d.reply_to, body, self._id(), cid=d.correlation_id, reply=True)
+        asyncio.run_coroutine_threadsafe(coro, self._loop)
+
+    def _cancel(self, reg: Registration) -> None:
+        durable = reg in self._subs[True]
+        self._subs[durable].remove(reg)
+        if self._closed or any(r.pattern == reg.pattern for r in self._subs[durable]):
+            return  # still wanted by another subscription of ours
+        try:
+            self._call(self._link.unbind(reg.pattern, durable), self.publish_timeout)
+        except BaseException as e:  # unbinding is tidiness: the handler is already gone
+            log.debug("unbind %s: %s", reg.pattern, _describe(e))
+
+    # ---- plumbing
+    def _call(self, coro: Any, timeout: float) -> Any:
+        if not self._thread.is_alive():
+            coro.close()
+            raise BusError("the bus is closed")
+        return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
+
+    def _ensure_up(self) -> None:
+        if self._closed:
+            raise BusError("the bus is closed")
+        if not self._link.up:
+            raise BusDown("the broker is not reachable (reconnecting)")
+
+    def _id(self) -> str:
+        return f"{self.client}-{next(self._ids)}"
+
+    def _stop_loop(self) -> None:
+        if self._thread.is_alive():
+            self._loop.call_soon_threadsafe(self._loop.stop)
+            self._thread.join(timeout=10)
+        if not self._thread.is_alive():
+            self._loop.close()
+
+
+def _body(message: Message | bytes) -> tuple[bytes, str | None]:
+    if isinstance(message, Message):
+        return message.encode(), message.TYPE
+    if isinstance(message, bytes | bytearray | memoryview):
+        return bytes(message), None
+    raise TypeError(f"publish a Message or bytes, not {type(message).__name__}")
+
+
+def _error(future: Any) -> BaseException | None:
+    return asyncio.CancelledError() if future.cancelled() else future.exception()
+
+
+def _sent_error(e: BaseException) -> BaseException:
+    from aio_pika.exceptions import PublishError
+
+    if isinstance(e, PublishError):
+        return NoReply("nobody subscribes to that topic (the broker returned the request)")
+    return BusDown(f"the request was not sent: {_describe(e)}")
+
+
+def _describe(e: BaseException) -> str:
+    text = str(e) or type(e).__name__
+    return text if len(text) < 300 else text[:297] + "..."

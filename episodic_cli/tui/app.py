@@ -1,0 +1,46 @@
+"""The one Textual app: it shows a teach screen or a run screen, both over a `Session`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, ClassVar
+
+from textual.app import App
+from textual.binding import Binding, BindingType
+from textual.screen import Screen
+
+from episodic_cli.tui.commands import ElementCommands
+
+
+class EpisodicApp(App[int]):
+    """Holds one screen made by `make_screen` (TeachScreen or RunScreen)."""
+
+    CSS_PATH = "episodic.tcss"
+    TITLE = "episodic"
+    COMMANDS: ClassVar[set[Any]] = App.COMMANDS | {ElementCommands}
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("ctrl+q", "quit", "quit", priority=True),
+    ]
+
+    def __init__(self, make_screen: Callable[[], Screen[Any]]) -> None:
+        super().__init__()
+        self._make_screen = make_screen
+
+    def on_mount(self) -> None:
+        self.push_screen(self._make_screen())
+
+
+def teach_app(session: Any, app_name: str, library: Any, *, autorun: bool = True) -> EpisodicApp:
+    from episodic_cli.tui.teach_screen import TeachScreen
+
+    return EpisodicApp(lambda: TeachScreen(session, app_name, library, autorun=autorun))
+
+
+def run_app(
+    session: Any, app: Any, library: Any, *, parts: int | None = None, autorun: bool = True
+) -> EpisodicApp:
+    from episodic_cli.tui.run_screen import RunScreen
+
+    return EpisodicApp(
+        lambda: RunScreen(session, app, library, parts=parts, autorun=autorun)
+    )

@@ -1,0 +1,175 @@
+"""The cell view: a top-down drawing of the world in "▀" half-block pixels, ~30 frames a second.
+
+It draws only from the world's plain ``Snapshot`` (never from pymunk objects): every frame it
+asks its source for a fresh snapshot, rasterises it at the widget's size (aspect kept) and turns
+each pair of pixel rows into one ``Strip``. ``render_line`` only hands out the prepared strips,
+so Textual's repaints cost nothing beyond the frame itself.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from rich.color import Color
+from rich.segment import Segment
+from rich.style import Style
+from textual.strip import Strip
+from textual.widget import Widget
+
+from episodic_cli.sim.snapshot import Snapshot
+from episodic_cli.tui.raster import Frame, Overlay, rasterise
+
+HALF = "▀"  # foreground paints the top pixel, background the bottom one
+FPS = 30
+
+
+def _rgb(c: int) -> Color:
+    return Color.from_rgb((c >> 16) & 0xFF, (c >> 8) & 0xFF, c & 0xFF)
+
+
+class SegmentCache:
+    """Segments by (top, bottom) colour pair and run length: a frame reuses nearly all of them."""
+
+    def __init__(self) -> None:
+        self._styles: dict[tuple[int, int], Style] = {}
+        self._segments: dict[tuple[int, int, int], Segment] = {}
+        self._text_styles: dict[tuple[int, int], Style] = {}
+
+    def style(self, top: int, bottom: int) -> Style:
+        key = (top, bottom)
+        s = self._styles.get(key)
+        if s is None:
+            s = self._styles[key] = Style(color=_rgb(top), bgcolor=_rgb(bottom))
+        return s
+
+    def run(self, top: int, bottom: int, n: int) -> Segment:
+        key = (top, bottom, n)
+        seg = self._segments.get(key)
+        if seg is None:
+            seg = self._segments[key] = Segment(HALF * n, self.style(top, bottom))
+        return seg
+
+    def text_style(self, fg: int, bg: int) -> Style:
+        key = (fg, bg)
+        s = self._text_styles.get(key)
+        if s is None:
+            s = self._text_styles[key] = Style(color=_rgb(fg), bgcolor=_rgb(bg), bold=True)
+        return s
+
+
+def frame_strips(frame: Frame, cache: SegmentCache) -> list[Strip]:
+    """One strip per terminal line: runs of equal pixel pairs, labels written over them."""
+    by_line: dict[int, list[tuple[int, str, int]]] = {}
+    for line, col, text, fg in frame.labels:
+        by_line.setdefault(line, []).append((col, text, fg))
+    strips = []
+    width = frame.width
+    for line in range(frame.height // 2):
+        top, bottom = frame.pixels[2 * line], frame.pixels[2 * line + 1]
+        labels = by_line.get(line)
+        segs = _label_line(top, bottom, labels, cache) if labels else _runs(top, bottom, cache)
+        strips.append(Strip(segs, width).simplify())
+    return strips
+
+
+def _runs(top: list[int], bottom: list[int], cache: SegmentCache) -> list[Segment]:
+    segs = []
+    start = 0
+    t0, b0 = top[0], bottom[0]
+    for x in range(1, len(top)):
+        t, b = top[x], bottom[x]
+        if t != t0 or b != b0:
+            segs.append(cache.run(t0, b0, x - start))
+            start, t0, b0 = x, t, b
+    segs.append(cache.run(t0, b0, len(top) - start))
+    return segs
+
+
+def _label_line(
+    top: list[int], bottom: list[int], labels: list[tuple[int, str, int]], cache: SegmentCache
+) -> list[Segment]:
+    width = len(top)
+    text_at: dict[int, tuple[str, int]] = {}
+    for col, text, fg in labels:
+        for i, ch in enumerate(text):
+            if 0 <= col + i < width:
+                text_at[col + i] = (ch, fg)
+    segs = []
+    for x in range(width):
+        hit = text_at.get(x)
+        if hit is None:
+            segs.append(cache.run(top[x], bottom[x], 1))
+        else:
+            segs.append(Segment(hit[0], cache.text_style(hit[1], bottom[x])))
+    return segs
+
+
+class CellView(Widget):
+    """Draws a snapshot source; the screen tells it which arm is selected and the speed level."""
+
+    DEFAULT_CSS = """
+    CellView { width: 1fr; height: 1fr; min-height: 6; }
+    """
+
+    def __init__(
+        self,
+        source: Callable[[], Snapshot],
+        *,
+        fps: float = FPS,
+        id: str | None = None,
+        classes: str | None = None,
+    ) -> None:
+        super().__init__(id=id, classes=classes)
+        self.source = source
+        self.fps = fps
+        self.selected_arm: str | None = None
+        self.speed_level: int | None = None
+        self.frames = 0  # frames rasterised (tests and the bench read it)
+        self._cache = SegmentCache()
+        self._strips: list[Strip] = []
+        self._key: object = None  # what the current strips were drawn from
+
+    def on_mount(self) -> None:
+        self.set_interval(1 / self.fps, self.redraw)
+
+    def on_resize(self) -> None:
+        self.redraw(force=True)
+
+    def overlay(self, snap: Snapshot) -> Overlay:
+        tool = None
+        for arm, x, y, yaw in snap.tools:
+            if arm == self.selected_arm:
+                tool = (x, y, yaw)
+        active = frozenset(e.name for e in snap.elements if e.active)
+        return Overlay(tool, active)
+
+    def redraw(self, force: bool = False) -> None:
+        """Take a fresh snapshot and repaint, unless nothing that shows has changed."""
+        width, lines = self.size.width, self.size.height
+        if width <= 0 or lines <= 0:
+            return
+        snap = self.source()
+        overlay = self.overlay(snap)
+        key = (width, lines, snap.shapes, overlay, self.speed_level)
+        if not force and key == self._key:
+            return
+        self._key = key
+        frame = rasterise(snap, width, lines * 2, overlay)
+        self._add_caption(frame, snap)
+        self._strips = frame_strips(frame, self._cache)
+        self.frames += 1
+        self.refresh()
+
+    def _add_caption(self, frame: Frame, snap: Snapshot) -> None:
+        parts = []
+        if self.selected_arm:
+            parts.append(f"◆ {self.selected_arm}")
+        if self.speed_level:
+            parts.append("jog " + "▮" * self.speed_level + "▯" * (3 - self.speed_level))
+        if parts:
+            frame.labels.append((0, 1, "  ".join(parts), 0x5FD7FF))
+
+    def render_line(self, y: int) -> Strip:
+        if 0 <= y < len(self._strips):
+            return self._strips[y]
+        return Strip.blank(self.size.width)

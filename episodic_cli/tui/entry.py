@@ -1,0 +1,24 @@
+"""What the CLI calls to open the TUI; each returns the process exit code."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from episodic_cli.tui.app import run_app, teach_app
+
+
+def run_teach_tui(session: Any, app_name: str, library: Any) -> int:
+    """Teach screen on a live session; saving writes `app_name` into the library."""
+    tui = teach_app(session, app_name, library)
+    tui.run()
+    return tui.return_code or 0
+
+
+def run_run_tui(session: Any, app: Any, library: Any, parts: int | None = None) -> int:
+    """Run screen for a learned app; exit code 1 when the run ended in an exception."""
+    tui = run_app(session, app, library, parts=parts)
+    tui.run()
+    ex = session.executor
+    if tui.return_code:
+        return tui.return_code
+    return 1 if ex is not None and ex.status == "exception" else 0

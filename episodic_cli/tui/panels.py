@@ -1,0 +1,134 @@
+"""The side panels: element states (active ones marked), the event log, the status bar.
+
+All three are fed by the screen from the session (snapshots, change events, commands); none of
+them reads the world itself, so what they show is what a headless run's report would say.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from rich.text import Text
+from textual.widgets import Log, Static
+
+from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.sim.snapshot import ElementView
+
+
+class ElementPanel(Static):
+    """Each element's state; active states marked ● and highlighted."""
+
+    DEFAULT_CSS = """
+    ElementPanel { height: auto; padding: 0 1; }
+    """
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__("", id=id, classes=classes)
+        self._shown: tuple[ElementView, ...] | None = None
+
+    def show(self, views: Sequence[ElementView]) -> None:
+        views = tuple(views)
+        if views == self._shown:
+            return  # most frames change nothing here: skip the relayout
+        self._shown = views
+        text = Text()
+        width = max((len(v.name) for v in views), default=0)
+        for v in views:
+            if v.machine == "part":
+                continue  # parts show in the cell view, coloured by result
+            mark, style = ("● ", "bold yellow") if v.active else ("  ", "")
+            text.append(mark + v.name.ljust(width) + "  ", style=style)
+            text.append(v.state_name + "\n", style=style or "dim")
+        text.rstrip()  # in place
+        self.update(text)
+
+    @property
+    def lines(self) -> list[str]:
+        """The panel's lines as plain text (what tests look at)."""
+        return [
+            f"{'● ' if v.active else '  '}{v.name} {v.state_name}"
+            for v in self._shown or ()
+            if v.machine != "part"
+        ]
+
+
+def event_line(time_s: float, ev: ChangeEvent) -> str:
+    why = f" ({ev.command})" if ev.command else ""
+    star = " *" if ev.active else ""
+    return f"{time_s:7.2f} s  {ev.element}: {ev.src} → {ev.dst}{star}{why}"
+
+
+def command_line(time_s: float, cmd: Command, refusal: str | None) -> str:
+    args = f" {dict(cmd.args)}" if cmd.args and cmd.name != "move_to" else ""
+    if refusal:
+        return f"{time_s:7.2f} s  {cmd.by}: {cmd.element}.{cmd.name}{args} REFUSED: {refusal}"
+    return f"{time_s:7.2f} s  {cmd.by}: {cmd.element}.{cmd.name}{args}"
+
+
+class EventLog(Log):
+    """The cell's change events and commands, newest last; fed in batches once per frame."""
+
+    DEFAULT_CSS = """
+    EventLog { height: 1fr; }
+    """
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__(max_lines=1000, auto_scroll=True, id=id, classes=classes)
+        self.history: list[str] = []  # everything written, for tests and copy-out
+
+    def add(self, lines: Sequence[str]) -> None:
+        if lines:
+            self.history.extend(lines)
+            del self.history[:-1000]
+            self.write_lines(lines)
+
+
+@dataclass(frozen=True)
+class Status:
+    mode: str = "teach"
+    time_s: float = 0.0
+    speed: str = "1×"
+    jog_level: int | None = None
+    arm: str | None = None
+    recording: bool = False
+    message: str = ""  # the last refusal or notice
+
+
+class StatusBar(Static):
+    """One line: mode, sim time, speed, recording indicator, the last refusal."""
+
+    DEFAULT_CSS = """
+    StatusBar { height: 1; background: $boost; padding: 0 1; }
+    """
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+        super().__init__("", id=id, classes=classes)
+        self.status = Status()
+        self._text = ""
+
+    def set(self, **changes: object) -> None:
+        self.status = replace(self.status, **changes)  # type: ignore[arg-type]
+        text = self.render_status()
+        if text.plain != self._text:
+            self._text = text.plain
+            self.update(text)
+
+    @property
+    def text(self) -> str:
+        return self._text
+
+    def render_status(self) -> Text:
+        s = self.status
+        out = Text()
+        out.append(f" {s.mode.upper()} ", style="bold reverse")
+        out.append(f"  t {s.time_s:8.2f} s   speed {s.speed}")
+        if s.arm:
+            out.append(f"   arm {s.arm}")
+        if s.jog_level:
+            out.append(f"   jog {s.jog_level}")
+        if s.recording:
+            out.append("   ● REC", style="bold red")
+        if s.message:
+            out.append(f"   {s.message}", style="yellow")
+        return out

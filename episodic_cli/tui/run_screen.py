@@ -1,0 +1,199 @@
+"""The run screen: watch the learned app work, step it, and answer its exceptions inline.
+
+The executor is the session's (`Session.start_run`); answers go to `allow_and_continue`,
+`Session.learn_fix` (through tui.fix) and `abort`, and what they change in the app is saved
+to the library the way `episodic run --headless --on-exception …` saves it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from datetime import UTC, datetime
+from typing import Any
+
+from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
+
+from episodic_cli.learn.recorder import new_episode_id
+from episodic_cli.run.executor import COMPLETED, EXCEPTION, INIT, RUNNING, STOPPED, Executor
+from episodic_cli.store.app_file import App as LearnedApp
+from episodic_cli.tui.exception_panel import Answer, ExceptionPanel
+from episodic_cli.tui.fix import FixDemonstration
+from episodic_cli.tui.screen_base import LEAD_BINDINGS, TEACH_ACTIONS, CellScreen
+
+RUN_ACTIONS = {"toggle_run", "single_step", "faster", "slower"}
+
+
+class RunScreen(CellScreen):
+    mode = "run"
+    BINDINGS: list[BindingType] = [
+        *LEAD_BINDINGS,  # enabled only while a fix is demonstrated
+        Binding("space", "toggle_run", "start/pause", priority=True),
+        Binding("n", "single_step", "step", priority=True),
+        Binding("plus", "faster", "speed", key_display="+/-", priority=True),
+        Binding("minus", "slower", "speed", show=False, priority=True),
+        Binding("c", "answer('continue')", "continue", priority=True),
+        Binding("l", "answer('learn')", "learn", priority=True),
+        Binding("a", "answer('abort')", "abort", priority=True),
+        Binding("f", "finish_fix", "finish fix", priority=True),
+    ]
+
+    def __init__(
+        self,
+        session: Any,
+        app: LearnedApp,
+        library: Any,
+        *,
+        parts: int | None = None,
+        autorun: bool = True,
+    ) -> None:
+        super().__init__(session, autorun=autorun)
+        self.learned = app
+        self.library = library
+        self.parts = parts
+        self.executor: Executor | None = None
+        self.fix: FixDemonstration | None = None
+        self._single_from: int | None = None  # history length when a single step began
+
+    def compose_extra(self) -> ComposeResult:
+        yield ExceptionPanel(id="exception")
+
+    @property
+    def panel(self) -> ExceptionPanel:
+        return self.query_one(ExceptionPanel)
+
+    def started(self) -> None:
+        extra = {k: set(v) for k, v in self.learned.allowed_extra.items()}
+        ex = self.session.start_run(self.learned.asm, extra, parts=self.parts)
+        ex.on_state_change(self._on_exec)
+        self.executor = ex
+        self.tree.show(ex.asm)
+        self.say("space starts the run, n steps one state, +/- speed")
+
+    # ---- following the executor
+    def _on_exec(self, ex: Executor) -> None:
+        # May run on the fix helper thread (learn_fix resumes the run): flags only, no widgets.
+        if ex.status in (EXCEPTION, COMPLETED, STOPPED):
+            self.halt()
+        elif self._single_from is not None and len(ex.history) > self._single_from:
+            self._single_from = None
+            self.halt()
+
+    def mode_text(self) -> str:
+        ex = self.executor
+        if self.fix is not None:
+            return "run · teaching the fix (f finishes)"
+        if ex is None:
+            return "run"
+        state = "paused" if ex.status in (INIT, RUNNING) and not self.clock.running else ex.status
+        return f"run · {state}"
+
+    def sync(self) -> None:
+        super().sync()
+        ex = self.executor
+        if ex is None or not self.is_mounted:
+            return
+        self.tree.set_current(ex.current)
+        exc = ex.exception if ex.status == EXCEPTION and self.fix is None else None
+        if exc is not None and self.panel.info is not exc:
+            self.panel.show(exc)
+            self.refresh_bindings()
+        elif exc is None and self.panel.shown:
+            self.panel.hide()
+            self.refresh_bindings()
+
+    # ---- keys
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        ex = self.executor
+        if action in TEACH_ACTIONS:
+            return self.fix is not None
+        if action in RUN_ACTIONS:
+            return self.fix is None and ex is not None and ex.status in (INIT, RUNNING)
+        if action == "answer":
+            return self.fix is None and ex is not None and ex.status == EXCEPTION
+        if action == "finish_fix":
+            return self.fix is not None
+        return True
+
+    def action_toggle_run(self) -> None:
+        self._single_from = None
+        self.clock.toggle()
+        self.sync()
+
+    def action_single_step(self) -> None:
+        assert self.executor is not None
+        self._single_from = len(self.executor.history)
+        self.clock.start()
+        self.sync()
+
+    def action_faster(self) -> None:
+        self.clock.faster()
+        self.sync()
+
+    def action_slower(self) -> None:
+        self.clock.slower()
+        self.sync()
+
+    def on_exception_panel_answered(self, event: ExceptionPanel.Answered) -> None:
+        self.action_answer(event.answer)
+
+    def action_answer(self, answer: Answer) -> None:
+        ex = self.executor
+        if ex is None or ex.status != EXCEPTION or ex.exception is None:
+            return
+        if answer == "continue":
+            where = ex.exception.asm_state
+            added = ex.allow_and_continue()
+            if added is not None:
+                self.learned = self.learned.with_allowed(where, added[0], added[1])
+                self.library.save(self.learned)
+            self.say(f"continued: {added[0]} {added[1]} allowed in {where}" if added else
+                     "continued")
+            self.clock.start()
+        elif answer == "abort":
+            ex.abort()
+            self.say("run aborted")
+        else:
+            self._begin_fix()
+        self.refresh_bindings()
+        self.sync()
+
+    # ---- learn: the tutor shows the fix with the teaching keys, f finishes
+    def _begin_fix(self) -> None:
+        app = self.learned
+        path = self.library.episode_path(app.name, new_episode_id())
+        episodes = [self.library.app_dir(app.name) / e for e in app.episodes]
+        fix = FixDemonstration(self.session, episodes, path)
+        fix.begin()
+        self.fix = fix
+        self.teaching = True
+        self.clock.start()
+        self.say("show what to do from here: teaching keys, ctrl+p for commands; f finishes")
+
+    def action_finish_fix(self) -> None:
+        fix = self.fix
+        if fix is None:
+            return
+        self.clock.pause()  # the helper thread has the session until finish() returns
+        self.fix, self.teaching = None, False
+        try:
+            asm, path = fix.finish()
+        except Exception as exc:  # noqa: BLE001 - the run stays stopped; say why
+            self.say(f"learning the fix failed: {type(exc).__name__}: {exc}")
+            self.refresh_bindings()
+            self.sync()
+            return
+        app = self.learned
+        rel = path.relative_to(self.library.app_dir(app.name)).as_posix()
+        self.learned = replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now())
+        self.library.save(self.learned)
+        self.tree.show(asm)
+        self.say(f"fix learned ({len(asm.states)} states), run resumed")
+        self.clock.start()
+        self.refresh_bindings()
+        self.sync()
+
+
+def _now() -> str:
+    # The app file's timestamp format (run.apps writes the same).
+    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")

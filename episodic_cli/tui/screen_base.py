@@ -1,0 +1,216 @@
+"""What the teach and run screens share: the layout, the sim clock, the feeds, lead-through keys.
+
+Everything here calls the session's public API (``session.step``, ``session.lead``,
+``session.world`` for snapshots and event subscriptions); no cell logic lives in the screen.
+The lead-through keys are bindings of this base class, enabled while ``teaching`` is true: the
+teach screen always, the run screen while the tutor demonstrates a fix.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Footer, Static
+
+from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.tui.asm_tree import AsmTree
+from episodic_cli.tui.cell_view import CellView
+from episodic_cli.tui.clock import SimClock, speed_text
+from episodic_cli.tui.commands import PaletteEntry, valid_entries
+from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
+
+PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks)
+GRIPPER_CLOSING = {"closing", "closed_empty", "holding"}
+
+TEACH_ACTIONS = {"select_arm", "jog", "grip", "speed", "stop_all"}
+
+LEAD_BINDINGS: list[BindingType] = [
+    Binding("tab", "select_arm", "arm", priority=True),
+    Binding("left", "jog(-1, 0)", "jog", key_display="←↑↓→", priority=True),
+    Binding("right", "jog(1, 0)", "jog", show=False, priority=True),
+    Binding("up", "jog(0, 1)", "jog", show=False, priority=True),
+    Binding("down", "jog(0, -1)", "jog", show=False, priority=True),
+    Binding("q", "jog(0, 0, 1)", "yaw", key_display="q/e", priority=True),
+    Binding("e", "jog(0, 0, -1)", "yaw", show=False, priority=True),
+    Binding("space", "grip", "grip", priority=True),
+    Binding("1", "speed(1)", "speed", key_display="1/2/3", priority=True),
+    Binding("2", "speed(2)", "speed", show=False, priority=True),
+    Binding("3", "speed(3)", "speed", show=False, priority=True),
+    Binding("escape", "stop_all", "stop", priority=True),
+]
+
+
+class CellScreen(Screen[None]):
+    """The shared layout; subclasses add their keys and what the tree shows."""
+
+    mode = "teach"
+
+    def __init__(self, session: Any, *, autorun: bool = True) -> None:
+        super().__init__()
+        self.session = session
+        self.autorun = autorun  # False in tests: they step the session themselves
+        self.teaching = False
+        self.clock = SimClock(self.advance, 1.0 / session.world.dt)
+        self._halt = False  # set mid-chunk to stop stepping at once (a stop, a single step)
+        self._lines: list[str] = []
+        self._message = ""
+        session.world.subscribe(self._on_event)
+        session.world.subscribe_commands(self._on_command)
+
+    # ---- layout
+    def compose(self) -> ComposeResult:
+        with Horizontal(id="main"):
+            with Vertical(id="left"):
+                yield CellView(self.session.world.snapshot, id="cell")
+            with Vertical(id="right"):
+                yield AsmTree(id="tree")
+                yield Static("", id="detail")
+                yield ElementPanel(id="elements")
+                yield EventLog(id="log")
+        yield from self.compose_extra()
+        yield StatusBar(id="status")
+        yield Footer()
+
+    def compose_extra(self) -> ComposeResult:
+        yield from ()
+
+    def on_mount(self) -> None:
+        if self.autorun:
+            self.set_interval(PUMP_S, self._pump)
+        for wid, title in (("#cell", "cell"), ("#tree", "ASM"), ("#elements", "elements"),
+                           ("#log", "events")):
+            self.query_one(wid).border_title = title
+        self.started()
+        self.sync()
+
+    def started(self) -> None:
+        """Subclasses set themselves up here (Textual calls every class's on_mount)."""
+
+    @property
+    def cell_view(self) -> CellView:
+        return self.query_one(CellView)
+
+    @property
+    def tree(self) -> AsmTree:
+        return self.query_one(AsmTree)
+
+    @property
+    def status_bar(self) -> StatusBar:
+        return self.query_one(StatusBar)
+
+    @property
+    def event_log(self) -> EventLog:
+        return self.query_one(EventLog)
+
+    # ---- the clock
+    def _pump(self) -> None:
+        if self.clock.pump():
+            self.sync()
+
+    def advance(self, ticks: int) -> int:
+        """Step the session up to `ticks` ticks (fewer if something asks to halt)."""
+        self._halt = False
+        step = self.session.step
+        done = 0
+        while done < ticks and not self._halt:
+            step(1)
+            done += 1
+        return done
+
+    def halt(self) -> None:
+        """Stop stepping after the current tick and pause the clock."""
+        self._halt = True
+        self.clock.pause()
+
+    # ---- feeds
+    def _on_event(self, ev: ChangeEvent) -> None:
+        self._lines.append(event_line(ev.tick * self.session.world.dt, ev))
+
+    def _on_command(self, cmd: Command, refusal: str | None) -> None:
+        self._lines.append(command_line(self.session.time, cmd, refusal))
+
+    def say(self, message: str) -> None:
+        """Show a refusal or notice in the status bar until the next one."""
+        self._message = message
+        self.sync()
+
+    def sync(self) -> None:
+        """Bring the panels up to date with the session (cheap: each skips what is unchanged)."""
+        if not self.is_mounted:
+            return
+        snap = self.session.world.snapshot()
+        self.query_one(ElementPanel).show(snap.elements)
+        if self._lines:
+            lines, self._lines = self._lines, []
+            self.event_log.add(lines)
+        lead = self.session.lead
+        view = self.cell_view
+        view.selected_arm = lead.arm().name if self.teaching else None
+        view.speed_level = lead.speed_level if self.teaching else None
+        self.status_bar.set(
+            mode=self.mode_text(),
+            time_s=self.session.time,
+            speed=speed_text(self.clock.speed),
+            arm=lead.selected if self.teaching else None,
+            jog_level=lead.speed_level if self.teaching else None,
+            recording=self.session.recorder is not None,
+            message=self._message,
+        )
+
+    def mode_text(self) -> str:
+        return self.mode
+
+    # ---- lead-through keys
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        if action in TEACH_ACTIONS:
+            return self.teaching
+        return True
+
+    def action_select_arm(self) -> None:
+        lead = self.session.lead
+        other = "right" if lead.selected == "left" else "left"
+        try:
+            lead.select_arm(other)
+        except ValueError as exc:  # a one-armed robot: say so, keep the arm
+            self.say(str(exc))
+            return
+        self.say(f"{lead.arm().name} selected")
+
+    def action_jog(self, dx: float, dy: float, dyaw: float = 0.0) -> None:
+        refusal = self.session.lead.jog(dx, dy, dyaw)
+        self.say(refusal or "")
+
+    def action_grip(self) -> None:
+        lead = self.session.lead
+        arm = lead.arm()
+        state = self.session.world.elements[arm.gripper].state
+        do = "open" if state in GRIPPER_CLOSING else "close"
+        self.say(lead.grip(lead.selected, do) or f"{arm.gripper}: {do}")
+
+    def action_speed(self, level: int) -> None:
+        self.session.lead.set_speed_level(level)
+        self.say(f"jog speed {level}: {self.session.lead.increment:g} mm per press")
+
+    def action_stop_all(self) -> None:
+        self.session.lead.stop_all()
+        self.say("all motion stopped")
+
+    # ---- the command palette
+    def palette_entries(self) -> Iterable[PaletteEntry]:
+        return valid_entries(self.session.world.elements, operator_only=not self.teaching)
+
+    def run_palette_entry(self, entry: PaletteEntry) -> None:
+        lead = self.session.lead
+        if entry.operator:
+            refusal = lead.operator(entry.element, entry.name)
+        else:
+            refusal = lead.command(entry.element, entry.name, None)
+        self.say(refusal or f"{entry.text}")
+
+    def on_asm_tree_state_selected(self, event: AsmTree.StateSelected) -> None:
+        self.query_one("#detail", Static).update(event.text)
