@@ -1,7 +1,24 @@
-"""The public plugin API: everything a plugin needs, from one module.
+"""The public plugin API: everything a plugin declares its element kinds with, from one module.
 
-A plugin declares ``API_VERSION`` (module attribute) for the version it was built against. The
-major number must match ours; see docs/plugins.md.
+Guide: docs/plugins.md. A plugin is a distribution with an entry point in group ``episodic``;
+its module implements hooks (see ``episodic_cli.hookspecs``) decorated with ``hookimpl``:
+
+- ``register_element_kinds(register)``: call ``register(kind)`` with each ``ElementKind``;
+- ``register_commands(app)``: add Typer commands to the root ``episodic`` app.
+
+An ``ElementKind`` has ``Member``s, each with a ``StateMachine`` of ``StateSpec``s (some
+active), ``TransitionSpec``s (with their output command) and ``CommandSpec``s (with
+``ArgSpec``s); ``COMMON_STATES`` are added to every machine. ``OptionSpec``s say what a cell
+entry of the kind may carry. At run time an ``Element`` changes state and emits
+``ChangeEvent``s; a ``Command`` says who gave it.
+
+Versioning. ``API_VERSION`` below is the version of this API. A plugin module declares the
+version it was built for, as a module attribute: ``API_VERSION = 1`` or ``API_VERSION =
+"1.2"`` (major.minor). When loading, episodic refuses a plugin whose major differs from ours
+(reported like an import failure, naming both versions; every other plugin still loads), warns
+in ``plugins list`` when its minor is newer than ours or when it declares no API_VERSION, and
+refuses a value that is neither an int nor "major.minor". The major changes when something
+here changes incompatibly; a minor bump only adds.
 """
 
 from episodic_cli import hookimpl

@@ -7,7 +7,6 @@ its error, an unknown one names the apps there are.
 from __future__ import annotations
 
 import json
-import os
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -49,14 +48,6 @@ def open_library(option: Path | None) -> Library:
     return Library(resolve_root(option))
 
 
-def shown(path: Path) -> str:
-    """A path as the user would type it: relative to the current folder when inside it."""
-    try:
-        return os.path.relpath(path)
-    except ValueError:  # another drive (Windows)
-        return str(path)
-
-
 @apps_app.command("list")
 def apps_list(
     cell: Annotated[
@@ -86,10 +77,10 @@ def apps_list(
         return
     if not rows:
         why = "" if lib.root.is_dir() else " (the folder does not exist)"
-        typer.echo(f"no apps in {shown(lib.root)}{why}")
+        typer.echo(f"no apps in {lib.root}{why}")
         return
     if loaded is not None:
-        typer.echo(f"apps in {shown(lib.root)} for cell {loaded.name} ({loaded.path}):")
+        typer.echo(f"apps in {lib.root} for cell {loaded.name} ({loaded.path}):")
     width = max(len(r["name"]) for r in rows)
     for r in rows:
         typer.echo(f"{r['name']:<{width}}  {line(r)}")

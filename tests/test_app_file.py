@@ -144,7 +144,7 @@ def test_float_noise_is_rounded_away() -> None:
         "'q'",
         '"q"',
         "back\\slash",
-        "",
+        "<<",
         " padded ",
         "tab\there",
         "line\nbreak",
@@ -160,9 +160,20 @@ def test_float_noise_is_rounded_away() -> None:
 def test_labels_survive_any_text(label: str) -> None:
     """A label that YAML would read as something else is quoted and comes back unchanged."""
     app = small_app()
-    state = replace(app.asm.states[0], label=label or "x")
+    state = replace(app.asm.states[0], label=label)
     app = replace(app, asm=replace(app.asm, states=(state,)))
     assert load_app_text(app_to_yaml(app)).asm.states[0].label == state.label
+
+
+def test_element_names_survive_as_keys() -> None:
+    """Element names are mapping keys: ones YAML would misread are quoted too."""
+    names = ["yes", "1", "null", "a: b", "<<", "x.y"]
+    app = replace(
+        small_app(),
+        elements={n: ElementNeed("tray", "tray") for n in names}
+        | {"arm": ElementNeed("yumi", "yumi_arm"), "tray": ElementNeed("tray", "tray")},
+    )
+    assert load_app_text(app_to_yaml(app)).elements == app.elements
 
 
 def test_args_keep_their_types() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 
 import pytest
@@ -55,11 +56,12 @@ def test_tree_of_the_sample_app() -> None:
 def test_tree_shows_each_state_once() -> None:
     """Every state has one line of its own, however many paths lead to it."""
     lines = render(machine_tending(), "tree").splitlines()
-    own = [w for line in lines for w in line.split() if w.startswith("s") and w[1:].isdigit()][::1]
-    shown = [
-        line.split()[1] for line in lines if line.split()[1:2] and line.split()[1][1:].isdigit()
+    app = machine_tending()
+    counts = [
+        sum(bool(re.search(rf"(^|\s){s.id} {s.type} ", line)) for line in lines)
+        for s in app.asm.states
     ]
-    assert sorted(shown, key=lambda s: int(s[1:])) == [f"s{n}" for n in range(1, 10)], own
+    assert counts == [1] * len(app.asm.states)
 
 
 def test_tree_joins_are_links_forward() -> None:
@@ -72,7 +74,7 @@ def test_tree_joins_are_links_forward() -> None:
         Transition("s3", "s4"),
     )
     lines = render(with_asm(states, transitions), "tree").splitlines()
-    assert lines[-1] == "   └─ ↪ on to s4 (step s4)"
+    assert lines[-2:] == ["   └─ s3 SS step s3  [when a=y]", "      ↪ on to s4 (step s4)"]
 
 
 def test_tree_lists_unreachable_states() -> None:

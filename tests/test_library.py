@@ -308,6 +308,7 @@ def kill_child(root: Path, point: str, target: int, rng: random.Random) -> int:
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL is POSIX")
 def test_kill_minus_nine_never_breaks_the_library(lib: Library) -> None:
     """SIGKILL at any moment of a save leaves the old or the new app; a sweep clears the rest."""
     rng = random.Random(7)

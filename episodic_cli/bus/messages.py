@@ -320,9 +320,8 @@ def _plain(value: Any, where: str, depth: int) -> Any:
 
 
 def _kind(value: Any) -> str:
-    return {dict: "an object", list: "a list", str: "text", bool: "a boolean"}.get(
-        type(value), type(value).__name__
-    )
+    names = {dict: "an object", list: "a list", str: "text", bool: "a boolean", int: "a number"}
+    return "null" if value is None else names.get(type(value), type(value).__name__)
 
 
 def _short(value: Any) -> str:

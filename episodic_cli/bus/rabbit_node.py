@@ -76,7 +76,12 @@ class RabbitNode:
             RABBITMQ_CONFIG_FILE=f"{d}/rabbitmq",
             ERL_EPMD_ADDRESS="127.0.0.1",
             ERL_EPMD_PORT=str(self.epmd_port),
-            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS="-kernel inet_dist_use_interface {127,0,0,1}",
+            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS=(
+                "-kernel inet_dist_use_interface {127,0,0,1} "
+                # no busy-waiting schedulers: on a small test machine they take the CPU
+                # the Python side needs, and round trips get slower, not faster
+                "+sbwt none +sbwtdcpu none +sbwtdio none"
+            ),
         )
         return env
 
@@ -125,6 +130,12 @@ class RabbitNode:
         """Stop, then start on the same ports and data: a broker that went away and came back."""
         self.stop()
         self.start(timeout)
+
+    def drop_connections(self, reason: str = "dropped by the test") -> None:
+        """Close every client connection, broker still up: a network blip, in a second."""
+        done = self._ctl("close_all_connections", reason, timeout=30)
+        if done.returncode != 0:
+            raise NodeError(f"close_all_connections failed: {done.stderr.decode()[-500:]}")
 
     def close(self) -> None:
         """Stop the node and the epmd started for it."""

@@ -37,9 +37,7 @@ def app_from_episodes(
     """Learn the ASM from the app's stored episodes (relative names) and build the App."""
     paths = [library.app_dir(name) / e for e in episodes]
     asm = learn([read_episode(p) for p in paths])
-    needs = {
-        n: ElementNeed(i.kind, i.machine) for n, i in session_infos.items() if i.role != "workpiece"
-    }
+    needs = needs_for(asm, session_infos)
     return App(
         name=name,
         cell=cell.name,
@@ -51,6 +49,27 @@ def app_from_episodes(
         created=previous.created if previous else _now(),
         updated=_now(),
     )
+
+
+def asm_elements(asm: Any) -> set[str]:
+    """The elements an ASM acts on or conditions on: what a cell must have to run it."""
+    used: set[str] = {lit.element for lit in asm.trigger.literals}
+    for st in asm.states:
+        if st.arm:
+            used.add(st.arm)
+        for a in st.actions:
+            if a.element:
+                used.add(a.element)
+            if a.target and a.target.get("element"):
+                used.add(a.target["element"])
+    for t in asm.transitions:
+        used |= {lit.element for lit in t.condition.literals}
+    return used
+
+
+def needs_for(asm: Any, infos: Mapping[str, Any]) -> dict[str, ElementNeed]:
+    used = asm_elements(asm)
+    return {n: ElementNeed(i.kind, i.machine) for n, i in sorted(infos.items()) if n in used}
 
 
 def teach_headless(
@@ -136,7 +155,8 @@ def _learn_fix(library: Library, app: App, session: Session, script: TutorScript
     episodes = [library.app_dir(app.name) / e for e in app.episodes]
     asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
     rel = path.relative_to(library.app_dir(app.name)).as_posix()
-    new = replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now())
+    new = replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now(),
+                  elements=needs_for(asm, session.infos))
     library.save(new)
     return new
 

@@ -67,6 +67,8 @@ class World:
         self._listeners: list[Callable[[ChangeEvent], None]] = []
         self._command_listeners: list[Callable[[Command, str | None], None]] = []
         self._held_events: list[ChangeEvent] | None = None
+        # The events of construction (every element's boot chain), before anyone could listen.
+        self.boot_events: list[ChangeEvent] = []
         self._active: list[Bridge] = []
         self._active_dirty = True
         self._batch = pymunk.batch.Buffer()
@@ -74,6 +76,7 @@ class World:
 
     # -- construction ----------------------------------------------------------------------
     def _build(self) -> None:
+        self._held_events = self.boot_events
         for entry in self.cell.elements:
             kind = self.kinds.get(entry.kind)
             if kind is None:
@@ -94,7 +97,9 @@ class World:
         for bridge in self.bridges:
             bridge.boot()
         for tool in self.tools:
-            self.tool_moved(tool, float("inf"))
+            for zone in self.zones.refresh(tool.index):
+                zone.owner.on_zone(zone)
+        self._held_events = None
 
     # -- what bridges use -------------------------------------------------------------------
     @property

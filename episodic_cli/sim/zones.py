@@ -8,6 +8,8 @@ that could change one of its flags; a tool that moves a little costs a subtracti
 
 from __future__ import annotations
 
+import heapq
+import math
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -62,38 +64,49 @@ class Zone:
 
 
 class ZoneIndex:
-    """Every zone of a world and, per tool, how far it may travel before a flag can change."""
+    """Every zone of a world and, per tool, when each zone's flag for it may change next.
+
+    Per tool an odometer sums the distance its point moved; a (tool, zone) pair whose point
+    was ``d`` from the boundary that would flip its flag is due again when the odometer has
+    grown by ``d``. A heap per tool keeps the earliest deadline on top.
+    """
 
     def __init__(self) -> None:
         self.zones: list[Zone] = []
-        self._slack: list[float] = []
         self._tools: list[Tool] = []
+        self._odo: list[float] = []
+        self._due: list[list[tuple[float, int]]] = []
 
     def add_zone(self, zone: Zone) -> None:
         zone.inside = [False] * len(self._tools)
         self.zones.append(zone)
-        self._slack = [0.0] * len(self._tools)  # re-test everything at the next move
+        n = len(self.zones) - 1
+        for heap in self._due:
+            heapq.heappush(heap, (-math.inf, n))
 
     def add_tool(self, tool: Tool) -> None:
         self._tools.append(tool)
-        self._slack.append(0.0)
+        self._odo.append(0.0)
+        self._due.append([(-math.inf, n) for n in range(len(self.zones))])
         for z in self.zones:
             z.inside.append(False)
 
     def moved(self, i: int, travel: float) -> list[Zone]:
         """Tool i moved by at most ``travel`` mm: the zones whose flag for it changed."""
-        slack = self._slack[i] - travel
-        if slack > 0.0:
-            self._slack[i] = slack
+        odo = self._odo[i] + travel
+        self._odo[i] = odo
+        heap = self._due[i]
+        if not heap or heap[0][0] > odo:
             return []
-        return self.evaluate(i)
-
-    def evaluate(self, i: int) -> list[Zone]:
         tool = self._tools[i]
         x, y = tool.x, tool.y
+        due = []
+        while heap and heap[0][0] <= odo:
+            due.append(heapq.heappop(heap)[1])
+        due.sort()  # zones are told in the order they were added
         changed: list[Zone] = []
-        slack = 1e9
-        for z in self.zones:
+        for n in due:
+            z = self.zones[n]
             if z.inside[i]:
                 d = z.exit.depth(x, y)
                 if d < 0.0:
@@ -106,11 +119,14 @@ class ZoneIndex:
                 d = z.exit.depth(x, y)
             else:
                 d = z.enter.gap(x, y)
-            if d < slack:
-                slack = d
-        # A flag flips only past a boundary, so travel below the nearest one changes nothing.
-        self._slack[i] = slack
+            # A flag flips only past a boundary, so travel below ``d`` changes nothing.
+            heapq.heappush(heap, (odo + d, n))
         return changed
+
+    def refresh(self, i: int) -> list[Zone]:
+        """Test every zone for tool i now (after a jump, at the start)."""
+        self._due[i] = [(-math.inf, n) for n in range(len(self.zones))]
+        return self.moved(i, 0.0)
 
     def zones_holding(self, i: int) -> list[Zone]:
         return [z for z in self.zones if z.inside[i]]

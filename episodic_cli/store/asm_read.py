@@ -40,7 +40,12 @@ Refs = list[tuple[str, Node]]
 _STATE_REQUIRED = ("id", "type", "do")
 _STATE_OPTIONAL = ("arm", "label", "allowed", "duration_s", "learned_from")
 _TR = "a transition"
-_TARGET_SHAPES = (("element",), ("slot", "interaction")), (("pose",), ()), (("point",), ())
+# A target is one of three shapes, told apart by its first key: (required keys, optional keys).
+_TARGET_SHAPES = (
+    (("element",), ("slot", "interaction")),  # semantic: resolved by the element at run time
+    (("pose",), ()),  # a named pose of the arm, e.g. home
+    (("point",), ()),  # a metric point [x, y] in mm
+)
 
 
 def read_asm(root: Map, problems: Problems, refs: Refs) -> Asm:

@@ -109,9 +109,12 @@ def _tree(app: App) -> str:
 # ----------------------------------------------------------------------------- drawings
 
 
+# Mermaid's entity codes, in one pass: quotes would end a label, ; and # would start syntax.
+_MERMAID_ESCAPES = str.maketrans({"#": "#35;", '"': "#quot;", ";": "#59;"})
+
+
 def _mermaid_text(text: str) -> str:
-    # Mermaid's entity codes: quotes would end the label, ; and # would start syntax.
-    return text.replace("#", "#35;").replace('"', "#quot;").replace(";", "#59;")
+    return text.translate(_MERMAID_ESCAPES)
 
 
 def _mermaid(app: App) -> str:

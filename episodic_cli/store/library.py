@@ -8,7 +8,9 @@ is validated before it is written: the library never holds a file it could not r
 from __future__ import annotations
 
 import builtins
+import contextlib
 import os
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -181,7 +183,15 @@ class Library:
         """Remove temp files left by killed writers; returns how many were removed."""
         if not self.root.is_dir():
             return 0
-        return sweep_temp_files(self.root, older_than)
+        removed = sweep_temp_files(self.root, older_than)
+        # a recording cut short by a kill stays `<id>.jsonl.partial`: it never became an episode
+        now = time.time()
+        for partial in self.root.glob(f"*/{EPISODES}/*.jsonl.partial"):
+            with contextlib.suppress(OSError):
+                if now - partial.stat().st_mtime >= older_than:
+                    partial.unlink()
+                    removed += 1
+        return removed
 
 
 def _copy_atomic(source: Path, dest: Path) -> None:

@@ -66,7 +66,8 @@ def _plain_ok(text: str) -> bool:
         return False
     if any(c in _SPECIAL or not c.isprintable() for c in text):
         return False
-    if text.lower() in _YAML11_BOOLS or resolve_plain(text) != text:
+    # `<<` is a merge key to YAML 1.1, and yamlio refuses it as a key.
+    if text == "<<" or text.lower() in _YAML11_BOOLS or resolve_plain(text) != text:
         return False
     # The 1.1 resolver also knows timestamps, sexagesimals and 1_000: ask it.
     try:

@@ -128,7 +128,8 @@ class AsmTree(Tree[str]):
         self.root.expand()
         target = next((n for n in self._walk() if n.data == cursor), None)
         if target is not None:
-            self.move_cursor(target)
+            # Node lines are laid out on the next refresh; the cursor can only move after it.
+            self.call_after_refresh(self.move_cursor, target, animate=False)
 
     def _chain(
         self, asm: Asm, parent: TreeNode[str], sid: str, placed: set[str], prev: str = ""

@@ -115,13 +115,13 @@ class CellView(Widget):
         self,
         source: Callable[[], Snapshot],
         *,
-        fps: float = FPS,
+        fps: float | None = FPS,
         id: str | None = None,
         classes: str | None = None,
     ) -> None:
         super().__init__(id=id, classes=classes)
         self.source = source
-        self.fps = fps
+        self.fps = fps  # None: no timer, the owner calls redraw() (tests stepping the sim)
         self.selected_arm: str | None = None
         self.speed_level: int | None = None
         self.frames = 0  # frames rasterised (tests and the bench read it)
@@ -130,7 +130,8 @@ class CellView(Widget):
         self._key: object = None  # what the current strips were drawn from
 
     def on_mount(self) -> None:
-        self.set_interval(1 / self.fps, self.redraw)
+        if self.fps:
+            self.set_interval(1 / self.fps, self.redraw)
 
     def on_resize(self) -> None:
         self.redraw(force=True)

@@ -14,6 +14,7 @@ from collections.abc import Callable
 SPEEDS: tuple[float | None, ...] = (1.0, 2.0, 5.0, None)  # None: as fast as possible
 MAX_LAG_S = 0.25  # after a stall (a suspended terminal) drop the backlog rather than race
 MAX_SPEED_BUDGET_S = 0.02  # "as fast as possible" still leaves the UI time to draw
+MAX_FLAT_OUT_TICKS = 2000
 
 
 def speed_text(speed: float | None) -> str:
@@ -75,7 +76,8 @@ class SimClock:
 
     def _flat_out(self, t0: float) -> int:
         done, chunk = 0, 20
-        while self.running and self.now() - t0 < MAX_SPEED_BUDGET_S:
+        # The chunk cap bounds a pump even when `now` does not move (a test's fake clock).
+        while self.running and done < MAX_FLAT_OUT_TICKS and self.now() - t0 < MAX_SPEED_BUDGET_S:
             self._advance(chunk)
             done += chunk
         self._last = self.now()

@@ -31,7 +31,9 @@ class PaletteEntry:
         return f"{who}{self.element} {self.name}"
 
 
-def valid_entries(elements: Mapping[str, Element], operator_only: bool = False) -> list[PaletteEntry]:
+def valid_entries(
+    elements: Mapping[str, Element], operator_only: bool = False
+) -> list[PaletteEntry]:
     """Argument-less commands each element accepts in its current state, machine ones first."""
     out = []
     for name, el in elements.items():

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from episodic_cli.sim.snapshot import Circle, Label, Point, Polygon, Segment, Shape, Snapshot
 
 BACKDROP = 0x121216  # outside the table
+# Never vanish: a disc this wide holds a pixel centre wherever it lies (half the diagonal).
+MIN_R = 0.7072
 _colours: dict[str, int] = {}
 
 
@@ -74,7 +76,7 @@ class Rasteriser:
 
     def circle(self, centre: Point, radius: float, c: int, fill: bool) -> None:
         cx, cy = self.to_px(centre)
-        r = max(radius * self.scale, 0.5)  # never vanish: a part is at least one pixel
+        r = max(radius * self.scale, MIN_R)
         inner = r - 1.0 if not fill and r > 1.5 else -1.0
         for py in self.rows(cy - r, cy + r):
             dy = py + 0.5 - cy
@@ -90,7 +92,7 @@ class Rasteriser:
         """All pixels within radius of segment a-b: convex, so one span per row."""
         ax, ay = self.to_px(a)
         bx, by = self.to_px(b)
-        r = max(radius * self.scale, 0.5)
+        r = max(radius * self.scale, MIN_R)
         dx, dy = bx - ax, by - ay
         length = math.hypot(dx, dy)
         for py in self.rows(min(ay, by) - r, max(ay, by) + r):

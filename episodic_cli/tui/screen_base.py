@@ -19,7 +19,7 @@ from textual.widgets import Footer, Static
 
 from episodic_cli.model.element import ChangeEvent, Command
 from episodic_cli.tui.asm_tree import AsmTree
-from episodic_cli.tui.cell_view import CellView
+from episodic_cli.tui.cell_view import FPS, CellView
 from episodic_cli.tui.clock import SimClock, speed_text
 from episodic_cli.tui.commands import PaletteEntry, valid_entries
 from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
@@ -66,7 +66,9 @@ class CellScreen(Screen[None]):
     def compose(self) -> ComposeResult:
         with Horizontal(id="main"):
             with Vertical(id="left"):
-                yield CellView(self.session.world.snapshot, id="cell")
+                # Without autorun the view draws when sync() says so, not on a timer.
+                fps = FPS if self.autorun else None
+                yield CellView(self.session.world.snapshot, fps=fps, id="cell")
             with Vertical(id="right"):
                 yield AsmTree(id="tree")
                 yield Static("", id="detail")
@@ -81,7 +83,7 @@ class CellScreen(Screen[None]):
 
     def on_mount(self) -> None:
         if self.autorun:
-            self.set_interval(PUMP_S, self._pump)
+            self.set_interval(PUMP_S, self.pump)
         for wid, title in (("#cell", "cell"), ("#tree", "ASM"), ("#elements", "elements"),
                            ("#log", "events")):
             self.query_one(wid).border_title = title
@@ -108,7 +110,8 @@ class CellScreen(Screen[None]):
         return self.query_one(EventLog)
 
     # ---- the clock
-    def _pump(self) -> None:
+    def pump(self) -> None:
+        """What the timer calls: step the sim by the wall time elapsed, then refresh panels."""
         if self.clock.pump():
             self.sync()
 
@@ -152,6 +155,8 @@ class CellScreen(Screen[None]):
         view = self.cell_view
         view.selected_arm = lead.arm().name if self.teaching else None
         view.speed_level = lead.speed_level if self.teaching else None
+        if not self.autorun:
+            view.redraw()
         self.status_bar.set(
             mode=self.mode_text(),
             time_s=self.session.time,

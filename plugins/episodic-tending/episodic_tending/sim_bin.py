@@ -51,7 +51,7 @@ class BinBridge(ZoneContainer):
     def resolve(self, element: Element, slot: str | None) -> Point | str:
         if slot in (None, "centre", "next_free"):
             if slot == "next_free" and self.cap and len(self.held) >= self.cap:
-                return f"{self.name} is full ({self.cap} parts)"
+                return f"{self.name} is full (capacity {self.cap})"
             return self.centre
         return f"{self.name}: unknown slot {slot!r} (slots: next_free)"
 

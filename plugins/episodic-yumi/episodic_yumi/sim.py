@@ -33,8 +33,11 @@ class YumiBridge(Bridge):
         heading = float(o.get("heading", 90.0))
         self.base, self.heading = base, heading
         home_opt: Mapping[str, Any] = o.get("home") or {}
-        # The gripper points back along the forearm toward the robot: the most compact pose.
-        yaw = math.remainder(heading + 180.0, 360.0)
+        # The tool yaw is kept in the cell frame while the arm translates, so the wrist angle
+        # q3 = yaw - forearm direction. These yaws (toward the robot's centre line, 45° from
+        # straight back) keep q3 well inside ±229° over the whole workspace of each arm.
+        yaws = {"left": math.remainder(heading - 135.0, 360.0),
+                "right": math.remainder(heading + 135.0, 360.0)}
         self.arms: list[ArmSim] = []
         self.grippers: list[GripperSim] = []
         for side in ("left", "right"):
@@ -47,7 +50,7 @@ class YumiBridge(Bridge):
                 home = (base[0] + c * bx - s * by, base[1] + s * bx + c * by)
             try:
                 arm = ArmSim(self, self.elements[f"{side}_arm"], self.elements[f"{side}_gripper"],
-                             kin, home, yaw, float(o.get("speed", 1000.0)),
+                             kin, home, yaws[side], float(o.get("speed", 1000.0)),
                              float(o.get("jog_speed", 100.0)))
             except ValueError as exc:
                 raise SimError(f"{self.name}: the {side} home {list(home)} is not a pose the "

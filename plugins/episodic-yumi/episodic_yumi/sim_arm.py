@@ -19,9 +19,15 @@ from typing import TYPE_CHECKING, Any
 import pymunk
 
 from episodic_cli.sim.bridge import MotionStatus, Point, Tool
-from episodic_yumi.collision import arm_capsules, body_box
-from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
-from episodic_yumi.sim_clearance import clearance, seg_of, seg_of_obstacle
+from episodic_yumi.collision import (
+    FOREARM_RADIUS,
+    GRIPPER_LENGTH,
+    UPPER_ARM_RADIUS,
+    WRIST_RADIUS,
+    body_box,
+)
+from episodic_yumi.kinematics import POS_TOL_MM, ArmKinematics, Joints, Pose, Refusal
+from episodic_yumi.sim_clearance import Clearance, Seg, full_check
 
 if TYPE_CHECKING:
     from episodic_cli.api import Element
@@ -29,9 +35,11 @@ if TYPE_CHECKING:
 
 SPEED_THRESHOLD = 2.0  # mm/s: above it the tool is moving
 DWELL = 0.15  # s the other state must last before the element follows
-# How far (mm) any point of an arm's capsules can move per radian of each joint.
-_R1, _R2, _R3 = 540.0, 290.0, 40.0
 _RAD = math.pi / 180.0
+_DEG = 180.0 / math.pi
+# Body writes through the property setters themselves (pymunk's __setattr__ hook costs more).
+_SET_V = pymunk.Body.velocity.fset
+_SET_W = pymunk.Body.angular_velocity.fset
 _CAUSES = {"out_of_reach": "out of reach", "too_close": "too close to its shoulder",
            "joint_limit": "joint limit", "collision": "collision ahead",
            "speed": "joint speed limit"}
@@ -81,10 +89,11 @@ class ArmSim:
         self._dwell = 0
         self._dwell_ticks = max(1, round(DWELL / self.world.dt))
         self.body = body_box(kin.base, kin.heading)
-        self.odo = 0.0  # summed motion bound of this arm's capsules, mm
-        self._gap = -1.0  # clearance at the last check; negative: check at the next step
-        self._at = (0.0, 0.0, 0.0)
-        self._segs = self._segments(self.joints)
+        # How far (mm) any point of this arm's capsules may have moved, summed over ticks.
+        self.travel = 0.0
+        self._clear: Clearance | None = None
+        self._segs: list[Seg] | None = None
+        self._fast_init()
         self._moving_bodies = False
         self._make_bodies()
 
@@ -192,53 +201,138 @@ class ArmSim:
         g = self.goal
         assert g is not None
         tx, ty = g.points[g.i]
-        res = self.kin.plan_step(self.joints, Pose(tx, ty, self.yaw if g.yaw is None else g.yaw),
-                                 self.world.dt, g.speed)
-        if res.refusal is not None:
-            self._fail(res.refusal)
-            return False
-        j, cur = res.joints, self.joints
+        fast = self._fast_step(tx, ty, g) if g.yaw is None or g.yaw == self.yaw else None
+        if fast is not None:
+            j, pose, reached = fast[0], fast[1], False
+        else:
+            res = self.kin.plan_step(self.joints, Pose(tx, ty, self.yaw if g.yaw is None
+                                                       else g.yaw), self.world.dt, g.speed)
+            if res.refusal is not None:
+                self._fail(res.refusal)
+                return False
+            j, pose, reached = res.joints, res.pose, res.reached
+        cur = self.joints
         moved = j != cur
         if moved:
-            delta = (abs(j.q1 - cur.q1) * _R1 + abs(j.q2 - cur.q2) * _R2
-                     + abs(j.q3 - cur.q3) * _R3) * _RAD
-            other = self.other
-            assert other is not None
-            used = (self.odo + delta - self._at[0]) + (other.odo - self._at[1]) + (
-                self.world.obstacle_travel - self._at[2])
-            if used >= self._gap:
-                gap, hit = self._clearance(j)
-                if hit is not None:
-                    self._fail(hit)
-                    return False
-                self._gap = gap
-                self._at = (self.odo + delta, other.odo, self.world.obstacle_travel)
-            self.odo += delta
-            self._commit(j, res.pose)
-        if res.reached:
+            # Points of a segment move no more than its ends: the elbow by at most the upper
+            # arm's arc, the wrist by the tool's step, the gripper tip by that and its turn.
+            wrist = math.hypot(pose.x - self.x, pose.y - self.y)
+            turn = abs(math.remainder(pose.yaw - self.yaw, 360.0)) * _RAD
+            step = max(self.kin.geometry.l1 * abs(j.q1 - cur.q1) * _RAD,
+                       wrist + GRIPPER_LENGTH * turn)
+            hit = self._check(j, self.travel + step)
+            if hit is not None:
+                self._fail(hit)
+                return False
+            self.travel += step
+            self._commit(j, pose, wrist)
+        if reached:
             g.i += 1
             if g.i >= len(g.points):
                 self.goal = None
                 self.status = MotionStatus(False, True, None)
         return moved
 
-    def _clearance(self, j: Joints) -> tuple[float, Refusal | None]:
+    def _check(self, j: Joints, travel: float) -> Refusal | None:
         other = self.other
         assert other is not None
-        obstacles = [seg_of_obstacle(o) for o in self.world.obstacles]
-        return clearance(self._segments(j), other._segs, self.body, obstacles)
+        world = self.world
+        clear = self._clear
+        if clear is None or len(clear.pairs) != 12 + 3 * len(world.obstacles):
+            clear = self._clear = Clearance(len(world.obstacles))
+        total = travel + other.travel + world.obstacle_travel
+        own = 2.0 * travel
+        if not clear.due(total, own):
+            return None  # nothing can have come close enough since the last look
+        return clear.check(self._segments(j), other.segs(), self.body, world.obstacles, total,
+                           own)
 
-    def _segments(self, j: Joints) -> list[tuple[float, float, float, float, float, str]]:
-        return [seg_of(c) for c in arm_capsules(self.kin, j)]
+    def _clearance(self, j: Joints) -> tuple[float, Refusal | None]:
+        """A one-off check of a pose (a jog's end, the home pose)."""
+        other = self.other
+        assert other is not None
+        return 0.0, full_check(self._segments(j), other.segs(), self.body, self.world.obstacles)
 
-    def _commit(self, j: Joints, pose: Pose) -> None:
+    def segs(self) -> list[Seg]:
+        if self._segs is None:
+            self._segs = self._segments(self.joints)
+        return self._segs
+
+    def _segments(self, j: Joints) -> list[Seg]:
+        (sx, sy), (ex, ey), (wx, wy) = self.kin.points(j)
+        yaw = (self.kin.heading + j.q1 + j.q2 + j.q3) * _RAD
+        tx, ty = wx + GRIPPER_LENGTH * math.cos(yaw), wy + GRIPPER_LENGTH * math.sin(yaw)
+        n = self._names
+        return [(sx, sy, ex, ey, UPPER_ARM_RADIUS, n[0]), (ex, ey, wx, wy, FOREARM_RADIUS, n[1]),
+                (wx, wy, tx, ty, WRIST_RADIUS, n[2])]
+
+    # -- the straight-line step without the general solver ------------------------------------
+    def _fast_init(self) -> None:
+        k, g = self.kin, self.kin.geometry
+        side = k.side
+        self._names = (f"{side} upper arm", f"{side} forearm", f"{side} wrist")
+        self._sx, self._sy = k.shoulder_point()
+        self._l1, self._l2 = g.l1, g.l2
+        # Stay a hair inside every limit; at the edges the general solver takes over.
+        self._r2_lo = (g.r_min + 1.0) ** 2
+        self._r2_hi = (g.r_max - 1.0) ** 2
+        self._q1_lo, self._q1_hi = g.q1_range[0] + 0.5, g.q1_range[1] - 0.5
+        self._q3_lo, self._q3_hi = g.q3_range[0] + 0.5, g.q3_range[1] - 0.5
+        self._lim = (g.q1_speed * self.world.dt * 0.99, g.q2_speed * self.world.dt * 0.99,
+                     g.q3_speed * self.world.dt * 0.99)
+
+    def _fast_step(self, tx: float, ty: float, g: Goal) -> tuple[Joints, Pose] | None:
+        """The same step as plan_step when it is plainly inside every limit, else None."""
+        x, y = self.x, self.y
+        dx, dy = tx - x, ty - y
+        dist = math.sqrt(dx * dx + dy * dy)
+        step = min(g.speed, self.kin.geometry.tcp_max) * self.world.dt
+        if dist <= step + POS_TOL_MM:
+            return None  # the last step: plan_step lands on the target and says so
+        f = step / dist
+        for _ in range(4):
+            sol = self._fast_solve(x + f * dx, y + f * dy)
+            if sol is None:
+                return None
+            j = sol[0]
+            cur = self.joints
+            lim1, lim2, lim3 = self._lim
+            ratio = min(lim1 / max(abs(j.q1 - cur.q1), 1e-12),
+                        lim2 / max(abs(j.q2 - cur.q2), 1e-12),
+                        lim3 / max(abs(j.q3 - cur.q3), 1e-12))
+            if ratio >= 1.0:
+                return sol
+            f *= ratio * 0.999  # a joint would be too fast: shorten the step on the line
+        return None
+
+    def _fast_solve(self, nx: float, ny: float) -> tuple[Joints, Pose] | None:
+        """Joints for the tool at (nx, ny), current yaw, continuous; None near any limit."""
+        wx, wy = nx - self._sx, ny - self._sy
+        r2 = wx * wx + wy * wy
+        if not self._r2_lo < r2 < self._r2_hi:
+            return None
+        l1, l2 = self._l1, self._l2
+        c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        s2 = self.kin.geometry.elbow_sign * math.sqrt(1.0 - c2 * c2)
+        q2 = math.atan2(s2, c2) * _DEG
+        heading = self.kin.heading
+        cur = self.joints
+        raw = (math.atan2(wy, wx) - math.atan2(l2 * s2, l1 + l2 * c2)) * _DEG - heading
+        q1 = cur.q1 + math.remainder(raw - cur.q1, 360.0)
+        if not self._q1_lo < q1 < self._q1_hi:
+            return None
+        yaw = self.yaw
+        q3 = cur.q3 + math.remainder(yaw - heading - q1 - q2 - cur.q3, 360.0)
+        if not self._q3_lo < q3 < self._q3_hi:
+            return None
+        return Joints(q1, q2, q3), Pose(nx, ny, yaw)
+
+    def _commit(self, j: Joints, pose: Pose, travel: float) -> None:
         dt = self.world.dt
         self.vx, self.vy = (pose.x - self.x) / dt, (pose.y - self.y) / dt
-        travel = abs(pose.x - self.x) + abs(pose.y - self.y)
         self.joints = j
         self.x, self.y, self.yaw = pose.x, pose.y, pose.yaw
-        self._segs = None  # type: ignore[assignment]
-        self._segs = self._segments(j)
+        self._segs = None
         self._drive_bodies(j)
         tool = self.tool
         tool.x, tool.y = pose.x, pose.y
@@ -249,11 +343,13 @@ class ArmSim:
 
     # -- bodies -------------------------------------------------------------------------------
     def _angles(self, j: Joints) -> tuple[float, float, float, Point, Point]:
+        """Link angles (rad), elbow and wrist; the wrist is the tool point (fk of j)."""
         a1 = (self.kin.heading + j.q1) * _RAD
         a2 = a1 + j.q2 * _RAD
         a3 = a2 + j.q3 * _RAD
-        _, elbow, wrist = self.kin.points(j)
-        return a1, a2, a3, elbow, wrist
+        l1 = self._l1
+        return a1, a2, a3, (self._sx + l1 * math.cos(a1), self._sy + l1 * math.sin(a1)), (
+            self.x, self.y)
 
     def _make_bodies(self) -> None:
         space = self.world.space
@@ -278,11 +374,11 @@ class ArmSim:
         a1, a2, a3, elbow, wrist = new = self._angles(j)
         o1, o2, o3, oe, ow = self._pose_now
         upper, fore, hand = self.bodies
-        upper.angular_velocity = (a1 - o1) / dt
-        fore.velocity = ((elbow[0] - oe[0]) / dt, (elbow[1] - oe[1]) / dt)
-        fore.angular_velocity = (a2 - o2) / dt
-        hand.velocity = ((wrist[0] - ow[0]) / dt, (wrist[1] - ow[1]) / dt)
-        hand.angular_velocity = (a3 - o3) / dt
+        _SET_W(upper, (a1 - o1) / dt)
+        _SET_V(fore, ((elbow[0] - oe[0]) / dt, (elbow[1] - oe[1]) / dt))
+        _SET_W(fore, (a2 - o2) / dt)
+        _SET_V(hand, ((wrist[0] - ow[0]) / dt, (wrist[1] - ow[1]) / dt))
+        _SET_W(hand, (a3 - o3) / dt)
         self._pose_now = new
         self._moving_bodies = True
 
@@ -299,4 +395,4 @@ class ArmSim:
         g = self.goal
         goal = None if g is None else (tuple(g.points), g.i, g.yaw, g.speed, g.by, g.jog)
         return (self.joints.q1, self.joints.q2, self.joints.q3, goal, self.status, self.cause,
-                self._dwell, self.odo, self._gap)
+                self._dwell, self.travel)

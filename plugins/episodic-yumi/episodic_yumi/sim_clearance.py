@@ -1,15 +1,15 @@
 """How far an arm is from hitting anything, kept up to date cheaply while it moves.
 
 The checks are those of ``collision.check_arm`` (the other arm, the body box, the wrist onto
-its own upper arm, the obstacles, in that order for the refusal), done pair by pair. Each pair
-remembers its gap and how far its two sides had moved when it was measured; a pair is measured
-again only once the motion since (a bound from the joint steps) could have closed its gap. Far
-pairs are bounded by their boxes' gap, near ones measured exactly. So a moving arm far from
-everything does a subtraction and a comparison per tick.
+its own upper arm, the obstacles, in that order for the refusal), done pair by pair. A pair is
+measured again only once the motion since (a bound) could have closed its gap. Far pairs are
+bounded by their boxes' gap, near ones measured exactly. So a moving arm far from everything
+does an addition and a comparison per tick.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -18,34 +18,41 @@ from episodic_yumi.collision import Box
 from episodic_yumi.kinematics import Refusal
 
 Seg = tuple[float, float, float, float, float, str]  # ax, ay, bx, by, radius, name
-EXACT_WITHIN = 60.0  # mm: pairs whose boxes are farther apart get the box gap as a bound
+EXACT_WITHIN = 30.0  # mm: pairs whose boxes are farther apart get the box gap as a bound
 _ARM, _BODY, _SELF, _OBS = range(4)
 
 
-def _seg_point(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    abx, aby = bx - ax, by - ay
+def _pt_seg2(px: float, py: float, ax: float, ay: float, abx: float, aby: float,
+             ab2: float) -> float:
+    """Squared distance from p to the segment from a along (abx, aby), |ab|^2 = ab2."""
     apx, apy = px - ax, py - ay
-    ab2 = abx * abx + aby * aby
-    t = 0.0 if ab2 == 0.0 else (apx * abx + apy * aby) / ab2
-    if t < 0.0:
-        t = 0.0
-    elif t > 1.0:
-        t = 1.0
-    dx, dy = apx - t * abx, apy - t * aby
-    return math.sqrt(dx * dx + dy * dy)
+    t = (apx * abx + apy * aby) / ab2 if ab2 > 0.0 else 0.0
+    if t <= 0.0:
+        return apx * apx + apy * apy
+    if t >= 1.0:
+        apx -= abx
+        apy -= aby
+        return apx * apx + apy * apy
+    apx -= t * abx
+    apy -= t * aby
+    return apx * apx + apy * apy
 
 
 def seg_distance(ax: float, ay: float, bx: float, by: float,
                  cx: float, cy: float, dx: float, dy: float) -> float:
     """Shortest distance between segments a-b and c-d (0 when they cross)."""
-    d1 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
-    d2 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
-    d3 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    d4 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    abx, aby, cdx, cdy = bx - ax, by - ay, dx - cx, dy - cy
+    d1 = cdx * (ay - cy) - cdy * (ax - cx)
+    d2 = cdx * (by - cy) - cdy * (bx - cx)
+    d3 = abx * (cy - ay) - aby * (cx - ax)
+    d4 = abx * (dy - ay) - aby * (dx - ax)
     if ((d1 > 0.0 > d2) or (d1 < 0.0 < d2)) and ((d3 > 0.0 > d4) or (d3 < 0.0 < d4)):
         return 0.0
-    return min(_seg_point(ax, ay, cx, cy, dx, dy), _seg_point(bx, by, cx, cy, dx, dy),
-               _seg_point(cx, cy, ax, ay, bx, by), _seg_point(dx, dy, ax, ay, bx, by))
+    ab2, cd2 = abx * abx + aby * aby, cdx * cdx + cdy * cdy
+    return math.sqrt(min(_pt_seg2(ax, ay, cx, cy, cdx, cdy, cd2),
+                         _pt_seg2(bx, by, cx, cy, cdx, cdy, cd2),
+                         _pt_seg2(cx, cy, ax, ay, abx, aby, ab2),
+                         _pt_seg2(dx, dy, ax, ay, abx, aby, ab2)))
 
 
 def capsule_gap(s: Seg, t: Seg) -> float:
@@ -78,11 +85,13 @@ def _hit(s: Seg, other: str, gap: float) -> Refusal:
 
 
 class Clearance:
-    """Pairs of one arm's three capsules against everything it may hit.
+    """Pairs of one arm's three capsules against everything it may hit, with deadlines.
 
-    ``odo`` arguments are motion odometers (mm): per capsule of this arm (upper arm, forearm,
-    wrist), the wrist relative to its own upper arm, per capsule of the other arm, and the
-    world's summed obstacle travel. They only grow.
+    ``total`` is a motion odometer (mm) that only grows and bounds how much any pair's gap
+    can have shrunk since: this arm's capsule travel plus the other arm's plus the
+    obstacles'; the wrist against its own upper arm uses twice this arm's travel. A pair
+    measured at ``total = T`` with gap ``g`` is due again at ``T + g``; a heap keeps the
+    earliest deadline on top, so a tick with nothing due costs one comparison.
     """
 
     def __init__(self, n_obstacles: int) -> None:
@@ -92,65 +101,55 @@ class Clearance:
         pairs.append((_SELF, 2, 0))
         pairs += [(_OBS, i, k) for k in range(n_obstacles) for i in range(3)]
         self.pairs = pairs
-        n = len(pairs)
-        self.gap = [-1.0] * n  # as measured; negative: measure at the next look
-        self.ref = [0.0] * n  # the pair's summed odometers when measured
-        self.slack = -1.0  # the smallest gap left over all pairs at the last look …
-        self.at = 0.0  # … and the total odometer then
+        self.reset()
 
     def reset(self) -> None:
-        self.gap = [-1.0] * len(self.pairs)
-        self.slack = -1.0
+        """Every pair due at once."""
+        self.heap: list[tuple[float, int]] = [(-math.inf, n) for n in range(len(self.pairs))
+                                              if self.pairs[n][0] != _SELF]
+        self.self_due = -math.inf
+        self._self_n = next(n for n, p in enumerate(self.pairs) if p[0] == _SELF)
 
-    @staticmethod
-    def _odo(kind: int, i: int, j: int, mine: Sequence[float], rel: float,
-             theirs: Sequence[float], obstacles: float) -> float:
-        if kind == _ARM:
-            return mine[i] + theirs[j]
-        if kind == _OBS:
-            return mine[i] + obstacles
-        if kind == _SELF:
-            return rel
-        return mine[i]
+    def due(self, total: float, own: float) -> bool:
+        """Whether any pair is due at these odometers."""
+        return total >= self.heap[0][0] or own >= self.self_due
 
     def check(self, segs: Sequence[Seg], other: Sequence[Seg], body: Box,
-              obstacles: Sequence[Any], mine: Sequence[float], rel: float,
-              theirs: Sequence[float], obs_travel: float) -> Refusal | None:
-        """Whether this arm, with these capsules and odometers, is clear; updates the pairs."""
-        total = mine[2] + theirs[2] + obs_travel  # the wrist bound covers every capsule
-        if total - self.at < self.slack:
-            return None
-        gaps, refs = self.gap, self.ref
-        slack = math.inf
-        for n, (kind, i, j) in enumerate(self.pairs):
-            odo = self._odo(kind, i, j, mine, rel, theirs, obs_travel)
-            left = gaps[n] - (odo - refs[n])
-            if left < EXACT_WITHIN:
-                s = segs[i]
-                if kind == _ARM:
-                    t = other[j]
-                    g, name = capsule_gap(s, t), t[5]
-                elif kind == _OBS:
-                    o = obstacles[j]
-                    t = (o.a[0], o.a[1], o.b[0], o.b[1], o.radius, o.name)
-                    g, name = capsule_gap(s, t), o.name
-                elif kind == _SELF:
-                    g, name = capsule_gap(s, segs[0]), segs[0][5]
-                else:
-                    g, name = box_gap(s, body), body.name
-                if g <= 0.0:
-                    self.reset()
-                    return _hit(s, name, g)
-                gaps[n], refs[n], left = g, odo, g
-            if left < slack:
-                slack = left
-        self.slack, self.at = slack, total
+              obstacles: Sequence[Any], total: float, own: float = 0.0) -> Refusal | None:
+        """Measure the pairs due at ``total`` (``own``: this arm's travel, counted twice for
+        the wrist against its own upper arm); the first collision, or None."""
+        heap = self.heap
+        due = []
+        if own >= self.self_due:
+            due.append(self._self_n)
+        while heap and heap[0][0] <= total:
+            due.append(heapq.heappop(heap)[1])
+        due.sort()  # the first collision named is the first in check_arm's order
+        for n in due:
+            kind, i, j = self.pairs[n]
+            s = segs[i]
+            if kind == _ARM:
+                t = other[j]
+                g, name = capsule_gap(s, t), t[5]
+            elif kind == _OBS:
+                o = obstacles[j]
+                g = capsule_gap(s, (o.a[0], o.a[1], o.b[0], o.b[1], o.radius, o.name))
+                name = o.name
+            elif kind == _SELF:
+                g, name = capsule_gap(s, segs[0]), segs[0][5]
+            else:
+                g, name = box_gap(s, body), body.name
+            if g <= 0.0:
+                self.reset()
+                return _hit(s, name, g)
+            if kind == _SELF:
+                self.self_due = own + g
+            else:
+                heapq.heappush(heap, (total + g, n))
         return None
 
 
 def full_check(segs: Sequence[Seg], other: Sequence[Seg], body: Box,
                obstacles: Sequence[Any]) -> Refusal | None:
     """A one-off check of a pose (jog targets, home poses)."""
-    c = Clearance(len(obstacles))
-    zeros = (0.0, 0.0, 0.0)
-    return c.check(segs, other, body, obstacles, zeros, 0.0, zeros, 0.0)
+    return Clearance(len(obstacles)).check(segs, other, body, obstacles, 0.0)

@@ -1,0 +1,111 @@
+"""Sample messages and a seeded fuzz-input generator, shared by the bus tests."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+from typing import Any
+
+from episodic_cli.bus.messages import (
+    TYPES,
+    CommandMsg,
+    CommandReply,
+    Message,
+    OperatorAnswer,
+    StateChanged,
+    StepDone,
+    StepRequest,
+)
+
+SAMPLES: list[Message] = [
+    StateChanged("yumi.left_gripper", "closing", "holding", True, 812, "sim", None),
+    StateChanged("tester", "testing", "done_good", True, 4000, "observed", "report"),
+    CommandMsg("exec-17", "yumi.left_arm", "move_to", {"target": [310.5, 120.0], "via": []}),
+    CommandMsg("op-3", "outfeed_good", "unload", {}, "operator"),
+    CommandReply("exec-17", True, None),
+    CommandReply("exec-18", False, "tester: close_door is not valid in closed"),
+    OperatorAnswer("continue", "s12"),
+    OperatorAnswer("learn", "s3"),
+    StepRequest("step-1", 5),
+    StepDone("step-1", 905),
+]
+
+
+def valid_wire(msg: Message) -> dict[str, Any]:
+    """The decoded JSON object of a message, to mutate."""
+    return json.loads(msg.encode())
+
+
+WORDS = ["v", "type", "id", "element", "args", "tick", "ok", "refusal", "", "é", "\x00", "1"]
+
+
+def random_json(rng: random.Random, depth: int = 0) -> Any:
+    pick = rng.randrange(9 if depth < 4 else 6)
+    if pick == 0:
+        return None
+    if pick == 1:
+        return rng.random() < 0.5
+    if pick == 2:
+        return rng.choice([0, 1, -1, 2**53, 2**64, rng.randrange(-10**6, 10**6)])
+    if pick == 3:
+        return rng.choice([0.5, -1e308, 1e-320, math.pi, rng.uniform(-1e6, 1e6)])
+    if pick in (4, 5):
+        return rng.choice(WORDS + list(TYPES) + ["continue", "yumi.left_arm", "x" * 3000])
+    if pick == 6:
+        return [random_json(rng, depth + 1) for _ in range(rng.randrange(4))]
+    return {rng.choice(WORDS): random_json(rng, depth + 1) for _ in range(rng.randrange(5))}
+
+
+def mutate_dict(rng: random.Random, wire: dict[str, Any]) -> Any:
+    out = dict(wire)
+    for _ in range(rng.randint(1, 3)):
+        op = rng.randrange(5)
+        key = rng.choice(list(out) or ["v"])
+        if op == 0:
+            out.pop(key, None)
+        elif op == 1:
+            out[rng.choice(WORDS)] = random_json(rng)
+        elif op == 2:
+            out[key] = random_json(rng)
+        elif op == 3:
+            out[key] = rng.choice([float("nan"), float("inf"), (1, 2), {1, 2}, b"raw", object()])
+        else:
+            return [out] if rng.random() < 0.5 else json.dumps(out, default=repr)
+    return out
+
+
+def mutate_bytes(rng: random.Random, raw: bytes) -> bytes:
+    data = bytearray(raw)
+    for _ in range(rng.randint(1, 4)):
+        i = rng.randrange(len(data) + 1)
+        op = rng.randrange(4)
+        if op == 0 and data:
+            data[min(i, len(data) - 1)] = rng.randrange(256)
+        elif op == 1:
+            data[i:i] = bytes([rng.randrange(256)])
+        elif op == 2:
+            del data[i : i + rng.randint(1, 8)]
+        else:
+            data = data[:i]
+    return bytes(data)
+
+
+def fuzz_inputs(seed: int, n: int) -> list[Any]:
+    """n inputs, a quarter each: random bytes, random JSON, mutated dicts, mutated bytes."""
+    rng = random.Random(seed)
+    out: list[Any] = []
+    for i in range(n):
+        sample = SAMPLES[i % len(SAMPLES)]
+        kind = i % 4
+        if kind == 0:
+            out.append(bytes(rng.randrange(256) for _ in range(rng.randrange(64))))
+        elif kind == 1:
+            out.append(json.dumps(random_json(rng)).encode())
+        elif kind == 2:
+            out.append(mutate_dict(rng, valid_wire(sample)))
+        else:
+            out.append(mutate_bytes(rng, sample.encode()))
+    return out
+
+

@@ -1,0 +1,59 @@
+"""A throwaway RabbitMQ node for the tests marked `amqp` (REFERENCE.md, "RabbitMQ").
+
+Import the fixtures into a test module (`from rabbit import rabbit_node, rabbit_url`). One node
+serves the whole session: it binds 127.0.0.1 only, on free ports, with its own epmd and data in
+a temporary folder, and both are stopped when the session ends. When the Debian package is not
+installed the tests skip — unless EPISODIC_REQUIRE_RABBITMQ=1 (CI sets it), where a missing
+broker is a failure, so CI cannot pass by skipping them.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+
+import pytest
+
+from episodic_cli.bus.rabbit_node import RabbitNode, installed
+
+REQUIRE_ENV = "EPISODIC_REQUIRE_RABBITMQ"
+
+_node: RabbitNode | None = None
+
+
+@pytest.fixture(scope="session")
+def rabbit_node(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RabbitNode]:
+    """The session's broker node, started on first use."""
+    global _node
+    if not installed():
+        message = "rabbitmq-server is not installed (apt-get install -y rabbitmq-server)"
+        if os.environ.get(REQUIRE_ENV) == "1":
+            pytest.fail(message)
+        pytest.skip(message)
+    node = RabbitNode(tmp_path_factory.mktemp("rabbit"))
+    node.start()
+    _node = node
+    try:
+        yield node
+    finally:
+        _node = None
+        node.close()
+
+
+@pytest.fixture(scope="session")
+def rabbit_url(rabbit_node: RabbitNode) -> str:
+    """`amqp://guest:guest@127.0.0.1:<port>/` of the session's node."""
+    return rabbit_node.url
+
+
+@pytest.fixture
+def rabbit_restart(rabbit_node: RabbitNode) -> Callable[[], None]:
+    """`restart()`: stop the broker and start it again on the same port (durable data kept)."""
+    return rabbit_node.restart
+
+
+def restart() -> None:
+    """Stop and start the session's broker mid-test (the node must be in use already)."""
+    if _node is None:
+        raise RuntimeError("no RabbitMQ node is running: use the rabbit_url fixture first")
+    _node.restart()

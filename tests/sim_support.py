@@ -1,0 +1,113 @@
+"""Helpers for the simulation tests: first-party kinds, the shipped cell, stepping on the sim clock.
+
+Test modules import the fixtures by name (``from tests.sim_support import sim_kinds``), so they
+live here and not in conftest.py.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.plugins import list_entry_points, load_plugins
+from episodic_cli.sim.leadthrough import LeadThrough
+from episodic_cli.sim.world import World
+from episodic_cli.store.cell_file import load_cell
+
+REPO = Path(__file__).resolve().parents[1]
+SHIPPED = REPO / "cells" / "machine_tending.yaml"
+FIRST_PARTY = ("episodic-tending", "episodic-yumi")
+LEFT, RIGHT = "yumi.left_arm", "yumi.right_arm"
+LEFT_GRIPPER = "yumi.left_gripper"
+STAGE = (275.0, 340.0)  # in front of the tester's door, clear of its walls
+
+
+def first_party_kinds() -> dict[str, ElementKind]:
+    eps = [ep for ep in list_entry_points()
+           if ep.dist is not None and ep.dist.metadata["Name"] in FIRST_PARTY]
+    return load_plugins(entry_points=eps, report=False).kinds
+
+
+@pytest.fixture(scope="session")
+def sim_kinds() -> dict[str, ElementKind]:
+    """Element kinds of the first-party plugins only, loaded through their entry points."""
+    return first_party_kinds()
+
+
+@pytest.fixture(scope="session")
+def shipped_cell(sim_kinds: dict[str, ElementKind]) -> Cell:
+    return load_cell(SHIPPED, sim_kinds)
+
+
+@pytest.fixture
+def world(shipped_cell: Cell, sim_kinds: dict[str, ElementKind]) -> World:
+    """A fresh world of the shipped cell, seed 0."""
+    return World(shipped_cell, sim_kinds, seed=0)
+
+
+def cell_from_text(text: str, kinds: dict[str, ElementKind], tmp: Path) -> Cell:
+    """A cell from YAML text (format, name and size are added)."""
+    path = tmp / "cell.yaml"
+    path.write_text("format: 1\nname: test_cell\nsize: [1200, 800]\nelements:\n" + text)
+    return load_cell(path, kinds)
+
+
+def events_of(world: World) -> list[ChangeEvent]:
+    """A list that fills with every change event of the world from now on."""
+    out: list[ChangeEvent] = []
+    world.subscribe(out.append)
+    return out
+
+
+def states(events: list[ChangeEvent], element: str) -> list[str]:
+    return [e.dst for e in events if e.element == element]
+
+
+def run_until(world: World, done: Callable[[], bool], limit: float = 30.0) -> None:
+    """Step the world until ``done()`` (checked every tick); fail after ``limit`` sim seconds."""
+    for _ in range(round(limit / world.dt)):
+        if done():
+            return
+        world.step()
+    raise AssertionError(f"not done after {limit} sim seconds (tick {world.tick})")
+
+
+def wait_state(world: World, element: str, *wanted: str, limit: float = 30.0) -> None:
+    run_until(world, lambda: world.elements[element].state in wanted, limit)
+
+
+def command(world: World, element: str, name: str, by: str = "tutor", **args: object) -> None:
+    """Give a command that must be accepted."""
+    refusal = world.command(Command(element, name, args, by))
+    assert refusal is None, refusal
+
+
+def move(world: World, arm: str, target: tuple[float, float], **args: object) -> None:
+    """move_to and wait until the goal ends; it must reach."""
+    command(world, arm, "move_to", target=list(target), **args)
+    run_until(world, lambda: not world.motion(arm).busy)
+    status = world.motion(arm)
+    assert status.reached, status
+
+
+def lead_to(lt: LeadThrough, side: str, point: tuple[float, float],
+            speed: float | None = None) -> None:
+    """jog_to and step until the arm is there."""
+    refusal = lt.jog_to(side, point, speed)
+    assert refusal is None, refusal
+    run_until(lt.world, lambda: not lt.busy(side))
+    assert lt.arm(side).motion().reached, lt.arm(side).motion()
+
+
+def grip(lt: LeadThrough, side: str, do: str) -> str:
+    """Open or close the gripper and wait until its fingers stop; the gripper's state."""
+    refusal = lt.grip(side, do)
+    assert refusal is None, refusal
+    gripper = lt.world.elements[lt.arm(side).gripper]
+    run_until(lt.world, lambda: gripper.state not in ("closing", "opening"), limit=5.0)
+    return gripper.state

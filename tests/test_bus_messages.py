@@ -1,0 +1,131 @@
+"""The bus's message schema: round trips, strict parsing, and a fuzz that nothing escapes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from bus_fuzz import SAMPLES, fuzz_inputs, valid_wire
+
+from episodic_cli.bus.messages import (
+    MAX_BYTES,
+    TYPES,
+    BadMessage,
+    CommandMsg,
+    Message,
+    StateChanged,
+    parse,
+)
+from episodic_cli.model.element import ChangeEvent, Command
+
+
+@pytest.mark.parametrize("msg", SAMPLES, ids=lambda m: m.TYPE)
+def test_every_type_survives_a_round_trip(msg: Message) -> None:
+    """Encoding a message and parsing it back gives an equal message."""
+    assert parse(msg.encode()) == msg
+
+
+def test_every_type_has_a_sample() -> None:
+    """The samples above cover every registered message type."""
+    assert {m.TYPE for m in SAMPLES} == set(TYPES)
+
+
+def test_parse_takes_bytes_text_and_dicts_alike() -> None:
+    """Bytes, str and an already decoded dict of the same message parse to the same value."""
+    msg = SAMPLES[2]
+    assert parse(msg.encode()) == parse(msg.encode().decode()) == parse(valid_wire(msg)) == msg
+
+
+def test_wire_form_is_versioned_and_typed() -> None:
+    """Every encoded message starts with its version and type."""
+    wire = valid_wire(SAMPLES[0])
+    assert (wire["v"], wire["type"]) == (1, "state_changed")
+
+
+def test_change_event_converts_both_ways() -> None:
+    """A model ChangeEvent becomes a state_changed message and comes back equal."""
+    ev = ChangeEvent(7, "tester", "open", "closed", False, "command", "close_door")
+    assert StateChanged.from_event(ev).to_event() == ev
+
+
+def test_command_converts_both_ways() -> None:
+    """A model Command becomes a command message with an id and comes back equal."""
+    cmd = Command("yumi.right_arm", "move_to", {"target": [1.0, 2.0]}, "executor")
+    msg = CommandMsg.from_command(cmd, "c-1")
+    assert (msg.id, msg.to_command()) == ("c-1", cmd)
+
+
+def test_command_args_are_copied_as_plain_json() -> None:
+    """Tuples in args become lists and later changes to the caller's dict do not leak in."""
+    args: dict[str, Any] = {"target": (1.0, 2.0)}
+    msg = CommandMsg("c", "tester", "go", args)
+    args["target"] = "changed"
+    assert msg.args == {"target": [1.0, 2.0]} and parse(msg.encode()) == msg
+
+
+REJECTIONS: list[tuple[str, Any, str]] = [
+    ("not json", b"{nope", "not JSON"),
+    ("not utf-8", b'{"v": 1, "type": "\xff"}', "not UTF-8"),
+    ("a list", b"[1, 2]", "JSON object"),
+    ("no version", {"type": "step_done", "id": "a", "tick": 1}, "version"),
+    ("version as bool", {"v": True, "type": "step_done", "id": "a", "tick": 1}, "version"),
+    ("future version", {"v": 2, "type": "step_done", "id": "a", "tick": 1}, "unsupported"),
+    ("unknown type", {"v": 1, "type": "tick", "tick": 1}, "unknown message type"),
+    ("extra field", {"v": 1, "type": "step_done", "id": "a", "tick": 1, "x": 0}, "unknown field"),
+    ("missing field", {"v": 1, "type": "step_done", "id": "a"}, "missing field"),
+    ("bool tick", {"v": 1, "type": "step_done", "id": "a", "tick": True}, "tick"),
+    ("negative tick", {"v": 1, "type": "step_done", "id": "a", "tick": -1}, "tick"),
+    ("float tick", {"v": 1, "type": "step_done", "id": "a", "tick": 1.0}, "tick"),
+    ("NaN", b'{"v":1,"type":"step_done","id":"a","tick":NaN}', "NaN"),
+    ("duplicate key", b'{"v":1,"v":1,"type":"step_done","id":"a","tick":1}', "duplicate"),
+    ("deep nesting", b"[" * 100_000 + b"]" * 100_000, "larger than"),
+    ("deep but small", b"[" * 20_000, "not JSON"),
+    ("too large", b" " * (MAX_BYTES + 1), "larger than"),
+    ("bad element", {**valid_wire(SAMPLES[0]), "element": "Yumi Left"}, "element"),
+    ("empty id", {**valid_wire(SAMPLES[4]), "id": ""}, "id"),
+    ("ok with refusal", {**valid_wire(SAMPLES[4]), "refusal": "why"}, "refusal"),
+    ("refused without reason", {**valid_wire(SAMPLES[5]), "refusal": None}, "refusal"),
+    ("bad answer", {**valid_wire(SAMPLES[6]), "answer": "maybe"}, "answer"),
+    ("args not an object", {**valid_wire(SAMPLES[2]), "args": [1]}, "args"),
+    ("infinite arg", {**valid_wire(SAMPLES[2]), "args": {"x": 1e999}}, "finite"),
+    ("huge int arg", {**valid_wire(SAMPLES[2]), "args": {"x": 2**60}}, "2**53"),
+    ("args too deep", {**valid_wire(SAMPLES[2]), "args": {"a": [[[[[[[[[1]]]]]]]]]}}, "deep"),
+    ("python object in a dict", {**valid_wire(SAMPLES[2]), "args": {"x": {1, 2}}}, "JSON"),
+    ("not text at all", 12345, "bytes, text or a JSON object"),
+]
+
+
+@pytest.mark.parametrize(
+    ("raw", "why"), [r[1:] for r in REJECTIONS], ids=[r[0] for r in REJECTIONS]
+)
+def test_malformed_input_is_rejected_with_its_reason(raw: Any, why: str) -> None:
+    """Each kind of malformed input raises BadMessage whose reason names the problem."""
+    with pytest.raises(BadMessage) as info:
+        parse(raw)
+    assert why in info.value.reason
+
+
+def test_invalid_message_cannot_be_built() -> None:
+    """Constructing a message with a bad field raises BadMessage, as parsing it would."""
+    with pytest.raises(BadMessage):
+        StateChanged("tester", "open", "closed", "yes", 3)  # type: ignore[arg-type]
+
+
+# ---- the fuzz: whatever comes in, parse returns a message or raises BadMessage
+
+
+def test_fuzzed_input_parses_or_raises_bad_message_only() -> None:
+    """8000 seeded random and mutated inputs: each parses (re-encoding equal) or is BadMessage."""
+    parsed = rejected = 0
+    for raw in fuzz_inputs(seed=20240611, n=8000):
+        try:
+            msg = parse(raw)
+        except BadMessage as e:
+            # every rejection comes from a deliberate check, none from parse's catch-all
+            assert e.reason and not e.reason.startswith("unreadable"), e.reason
+            rejected += 1
+            continue
+        assert parse(msg.encode()) == msg
+        parsed += 1
+    # the mutations must explore both sides, or this test proves nothing
+    assert parsed > 50 and rejected > 5000

@@ -1,0 +1,81 @@
+"""The shipped cell is laid out for the left arm: every target reachable, no wall in the way."""
+
+from __future__ import annotations
+
+import pytest
+
+from episodic_cli.model.cell import Cell
+from episodic_cli.sim.world import World
+from episodic_yumi.kinematics import Pose, Refusal
+from tests.sim_support import (  # noqa: F401 - fixtures
+    LEFT,
+    STAGE,
+    command,
+    move,
+    shipped_cell,
+    sim_kinds,
+    wait_state,
+)
+
+
+def _open_world(cell: Cell, kinds: dict) -> World:
+    world = World(cell, kinds, seed=0)
+    command(world, "tester", "open_door")
+    wait_state(world, "tester", "ready_to_get")
+    return world
+
+
+def _targets(world: World) -> dict[str, tuple[float, float]]:
+    """Every tray slot, a 3 × 3 grid over the bin's interior, the tester's load point."""
+    out: dict[str, tuple[float, float]] = {}
+    for bridge in world.bridges:
+        for i, slot in enumerate(getattr(bridge, "slots", ())):
+            out[f"{bridge.name}[{i}]"] = slot
+    bx, by = world.resolve("overflow")
+    for dx in (-30, 0, 30):
+        for dy in (-30, 0, 30):
+            out[f"overflow{dx:+d},{dy:+d}"] = (bx + dx, by + dy)
+    out["tester"] = world.resolve("tester")
+    return out
+
+
+def test_every_target_has_a_left_arm_pose_clear_of_walls_body_and_right_arm(
+    shipped_cell: Cell, sim_kinds: dict
+) -> None:
+    """IK succeeds for every target and the pose hits nothing (door open, right arm home)."""
+    world = _open_world(shipped_cell, sim_kinds)
+    arm = world.arms[LEFT]
+    shoulder = arm.kin.shoulder_point()
+    for name, (x, y) in _targets(world).items():
+        dist = ((x - shoulder[0]) ** 2 + (y - shoulder[1]) ** 2) ** 0.5
+        assert 120.0 <= dist <= 495.0, f"{name} is {dist:.0f} mm from the left shoulder"
+        joints = arm.kin.ik(Pose(x, y, arm.yaw), arm.joints)
+        assert not isinstance(joints, Refusal), f"{name}: {joints.reason}"
+        _, hit = arm._clearance(joints)
+        assert hit is None, f"{name}: {hit.reason}"
+
+
+@pytest.mark.parametrize("start", ["home", "stage"])
+def test_the_left_arm_moves_to_every_slot_and_the_bin_in_a_straight_line(
+    shipped_cell: Cell, sim_kinds: dict, start: str
+) -> None:
+    """From home and from the stage point, straight moves reach every slot and the bin."""
+    world = _open_world(shipped_cell, sim_kinds)
+    origin = world.resolve(LEFT, "home") if start == "home" else STAGE
+    move(world, LEFT, origin)
+    for name, target in _targets(world).items():
+        if name == "tester":
+            continue
+        move(world, LEFT, target)
+        move(world, LEFT, origin)
+
+
+def test_the_left_arm_reaches_into_the_tester_through_its_door(
+    shipped_cell: Cell, sim_kinds: dict
+) -> None:
+    """Home → stage → load point and back, with the door open, hits no wall."""
+    world = _open_world(shipped_cell, sim_kinds)
+    move(world, LEFT, STAGE)
+    move(world, LEFT, world.resolve("tester"))
+    move(world, LEFT, STAGE)
+    move(world, LEFT, world.resolve(LEFT, "home"))

@@ -1,0 +1,190 @@
+"""The test machine: a door that takes time, walls the arm cannot pass, a timed seeded test."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from episodic_cli.model.element import Command
+from episodic_cli.sim.world import World
+from tests.sim_support import (  # noqa: F401 - fixtures
+    LEFT,
+    LEFT_GRIPPER,
+    STAGE,
+    cell_from_text,
+    command,
+    events_of,
+    move,
+    run_until,
+    shipped_cell,
+    sim_kinds,
+    states,
+    wait_state,
+    world,
+)
+
+SMALL = ("  yumi: {kind: yumi, at: [600, 0], home: {left: [450, 330], right: [1000, 250]}}\n"
+         "  infeed: {kind: tray, at: [160, 280], parts: full}\n"
+         "  tester: {kind: test_machine, at: [185, 520], size: [360, 170], test_time: 0.5, "
+         "%s}\n")
+
+
+def _grip(world: World, do: str) -> None:
+    command(world, LEFT_GRIPPER, do, by="executor")
+    g = world.elements[LEFT_GRIPPER]
+    run_until(world, lambda: g.state not in ("closing", "opening"), 5.0)
+
+
+def _door(world: World, name: str, *wanted: str) -> None:
+    command(world, "tester", name)
+    wait_state(world, "tester", *wanted, limit=2.0)
+
+
+def _load(world: World) -> None:
+    """Take the next infeed part into the tester and close the door: machine_full."""
+    move(world, LEFT, world.resolve("infeed", "next_part"))
+    _grip(world, "close")
+    move(world, LEFT, STAGE)
+    if world.elements["tester"].state == "machine_empty":
+        _door(world, "open_door", "ready_to_get")
+    move(world, LEFT, world.resolve("tester"))
+    _grip(world, "open")
+    move(world, LEFT, STAGE)
+    _door(world, "close_door", "machine_full")
+
+
+def _test(world: World) -> str:
+    command(world, "tester", "start_test")
+    wait_state(world, "tester", "result_positive", "result_negative")
+    return world.elements["tester"].state.removeprefix("result_")
+
+
+def _unload(world: World) -> None:
+    """Open the door, take the tested part out to the stage, drop it on the table there."""
+    _door(world, "open_door", "ready_to_give")
+    move(world, LEFT, world.resolve("tester"))
+    _grip(world, "close")
+    move(world, LEFT, STAGE)
+    _grip(world, "open")
+
+
+def test_the_door_takes_half_a_second_and_the_state_follows_when_it_is_open(
+    world: World,
+) -> None:
+    """open_door: still machine_empty while it moves, ready_to_get 0.5 s later, by the tutor."""
+    events = events_of(world)
+    command(world, "tester", "open_door")
+    world.step(45)
+    assert world.elements["tester"].state == "machine_empty"
+    wait_state(world, "tester", "ready_to_get", limit=0.2)
+    assert world.tick == 50
+    assert [(e.dst, e.cause, e.command) for e in events] == [
+        ("ready_to_get", "tutor", "open_door")]
+
+
+def test_a_door_command_while_the_door_moves_is_refused(world: World) -> None:
+    """A second door command during the motion is refused: the door is still moving."""
+    command(world, "tester", "open_door")
+    world.step(10)
+    refusal = world.command(Command("tester", "open_door", {}, "tutor"))
+    assert refusal == "tester: the door is still moving"
+
+
+def test_the_closed_door_stops_an_arm_moving_in(world: World) -> None:
+    """A move into the closed tester stops at the door: collision ahead with the tester door."""
+    move(world, LEFT, STAGE)
+    command(world, LEFT, "move_to", target=list(world.resolve("tester")))
+    run_until(world, lambda: not world.motion(LEFT).busy)
+    refusal = world.motion(LEFT).refusal
+    assert refusal is not None
+    assert refusal.startswith(f"{LEFT}: collision ahead: ")
+    assert "tester door" in refusal
+    assert world.tool_pose(LEFT)[1] < 435.0  # still outside the door line
+
+
+def test_the_walls_stop_an_arm_even_when_the_door_is_open(world: World) -> None:
+    """With the door open, a move through the tester's side wall is still refused."""
+    _door(world, "open_door", "ready_to_get")
+    move(world, LEFT, (450.0, 400.0))
+    command(world, LEFT, "move_to", target=[300.0, 560.0])
+    run_until(world, lambda: not world.motion(LEFT).busy)
+    refusal = world.motion(LEFT).refusal
+    assert refusal is not None and "tester wall" in refusal
+
+
+def test_a_test_runs_test_time_then_gives_the_outcomes_in_turn(
+    sim_kinds: dict, tmp_path: Path
+) -> None:
+    """outcomes [positive, negative] give positive, negative, positive; each takes test_time."""
+    world = World(cell_from_text(SMALL % "outcomes: [positive, negative]", sim_kinds, tmp_path),
+                  sim_kinds)
+    results = []
+    for _ in range(3):
+        _load(world)
+        start = world.tick
+        results.append(_test(world))
+        assert world.tick - start == 50
+        _unload(world)
+    assert results == ["positive", "negative", "positive"]
+
+
+def test_the_tested_part_records_its_true_result(world: World) -> None:
+    """After the test the part inside carries the result the machine gave."""
+    _load(world)
+    result = _test(world)
+    inside = [p for p in world.parts() if p.where == "tester"]
+    assert [p.result for p in inside] == [result]
+
+
+def _drawn(sim_kinds: dict, tmp_path: Path, seed: int, n: int) -> list[str]:
+    world = World(cell_from_text(SMALL % "p_positive: 0.5, seed: 7", sim_kinds, tmp_path),
+                  sim_kinds, seed=seed)
+    out = []
+    for _ in range(n):
+        _load(world)
+        out.append(_test(world))
+        _unload(world)
+    return out
+
+
+def test_p_positive_draws_from_a_generator_seeded_by_world_and_element(
+    sim_kinds: dict, tmp_path: Path
+) -> None:
+    """The same world seed and element seed give the same results; another world seed others."""
+    a = _drawn(sim_kinds, tmp_path, seed=3, n=5)
+    assert a == _drawn(sim_kinds, tmp_path, seed=3, n=5)
+    assert set(a) <= {"positive", "negative"}
+    assert a != _drawn(sim_kinds, tmp_path, seed=4, n=5)
+
+
+def test_the_door_closing_on_the_gripper_is_an_error_until_reset(world: World) -> None:
+    """Closing with the tool inside: error; reset is refused until the tool is out."""
+    move(world, LEFT, world.resolve("infeed", "next_part"))
+    _grip(world, "close")
+    move(world, LEFT, STAGE)
+    _door(world, "open_door", "ready_to_get")
+    move(world, LEFT, world.resolve("tester"))
+    _grip(world, "open")
+    command(world, "tester", "close_door")
+    wait_state(world, "tester", "error", limit=0.1)
+    refusal = world.command(Command("tester", "reset", {}, "operator"))
+    assert refusal == f"tester: reset refused, {LEFT_GRIPPER} is still in the doorway"
+    move(world, LEFT, STAGE)
+    command(world, "tester", "reset", by="operator")
+    wait_state(world, "tester", "machine_full", limit=1.0)
+    assert states(events_of(world), "tester") == []
+
+
+def test_a_test_cannot_start_with_the_door_open(world: World) -> None:
+    """start_test outside machine_full is refused with the element's reason."""
+    _door(world, "open_door", "ready_to_get")
+    refusal = world.command(Command("tester", "start_test", {}, "tutor"))
+    assert refusal == ("tester: start_test is not valid in ready_to_get "
+                       "(valid in: machine_full)")
+
+
+@pytest.mark.parametrize("slot", [None, "load"])
+def test_the_load_point_is_the_chamber_centre(world: World, slot: str | None) -> None:
+    """The tester's target is the middle of its chamber, behind the door."""
+    assert world.resolve("tester", slot) == (275.0, 520.0)
