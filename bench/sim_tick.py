@@ -1,5 +1,8 @@
 """Cost of one World.step of the shipped cell against a bare pymunk step of the same space.
 
+Wall-clock figures (perf_counter) are the benchmark; CPU-time figures are printed too, as a
+check when other processes share the machine.
+
 The left arm runs a long move_to back and forth (stage point in front of the tester ↔ the bad
 tray) at the program speed, so every tick plans an arm step; issuing the commands is timed
 too. Figures are medians over several repeats, printed last as `name: value`:
@@ -35,9 +38,9 @@ def make_world() -> World:
     return World(load_cell(CELL, kinds), kinds, seed=0)
 
 
-def run_world(world: World, ticks: int, leg: list[int]) -> float:
+def run_world(world: World, ticks: int, leg: list[int], clock=time.perf_counter) -> float:
     arm = "yumi.left_arm"
-    t0 = time.perf_counter()
+    t0 = clock()
     done = 0
     while done < ticks:
         if not world.motion(arm).busy:
@@ -47,15 +50,15 @@ def run_world(world: World, ticks: int, leg: list[int]) -> float:
                 raise SystemExit(f"bench: move refused: {refusal}")
         world.step(CHUNK)
         done += CHUNK
-    return (time.perf_counter() - t0) / done
+    return (clock() - t0) / done
 
 
-def run_space(world: World, ticks: int) -> float:
+def run_space(world: World, ticks: int, clock=time.perf_counter) -> float:
     step, dt = world.space.step, world.dt
-    t0 = time.perf_counter()
+    t0 = clock()
     for _ in range(ticks):
         step(dt)
-    return (time.perf_counter() - t0) / ticks
+    return (clock() - t0) / ticks
 
 
 def main() -> int:
@@ -69,12 +72,19 @@ def main() -> int:
         step_times.append(run_space(world, TICKS))
     tick = statistics.median(tick_times)
     step = statistics.median(step_times)
+    # The same on CPU time: less disturbed by other processes on a shared machine.
+    cpu_tick = statistics.median(run_world(world, TICKS, leg, time.process_time)
+                                 for _ in range(REPEATS))
+    cpu_step = statistics.median(run_space(world, TICKS, time.process_time)
+                                 for _ in range(REPEATS))
     moved = world.motion("yumi.left_arm")
     print(f"cell {world.cell.name}: {len(world.space.bodies)} bodies, "
           f"{len(world.space.shapes)} shapes, {len(world.space.constraints)} constraints; "
           f"left arm busy={moved.busy} refusal={moved.refusal}")
     print(f"world tick {tick * 1e6:.1f} us, space.step {step * 1e6:.1f} us "
           f"(median of {REPEATS} x {TICKS} ticks)")
+    print(f"cpu time: world tick {cpu_tick * 1e6:.1f} us, space.step {cpu_step * 1e6:.1f} us, "
+          f"ratio {cpu_tick / cpu_step:.2f}, real-time factor {world.dt / cpu_tick:.0f}")
     print(f"tick_vs_step: {tick / step:.2f}")
     print(f"realtime_factor: {world.dt / tick:.0f}")
     return 0

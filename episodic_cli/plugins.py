@@ -175,19 +175,9 @@ def load_plugins(
         candidates.append((info, obj))
     candidates += [(PluginInfo(n, n, "test", ""), obj) for n, obj in (extra or {}).items()]
     for info, obj in candidates:
-        try:
-            declared = declared_api_version(obj)
-            refusal, warning = check_api_version(info.name, info.distribution, declared)
-            info = replace(info, api_version=_shown(declared), warning=warning)
-            if refusal is not None:
-                host.plugins.append(replace(info, error=refusal))
-                host.errors.append(f"episodic: {refusal}")
-                continue
-            pm.register(obj, name=info.name)
-        except Exception as exc:  # noqa: BLE001
-            _fail_import(host, info, f"{type(exc).__name__}: {exc}")
-            continue
-        pending.append((info, obj))
+        admitted = _admit(host, info, obj)
+        if admitted is not None:
+            pending.append((admitted, obj))
     for info, obj in pending:
         kinds, error = _collect_kinds(pm, obj, info.name, host)
         host.plugins.append(replace(info, kinds=tuple(kinds), error=error))
@@ -200,11 +190,30 @@ def load_plugins(
     return host
 
 
+def _admit(host: PluginHost, info: PluginInfo, obj: object) -> PluginInfo | None:
+    """Check a loaded plugin's API_VERSION and register it; None (and recorded) if refused."""
+    try:
+        declared = declared_api_version(obj)
+        refusal, warning = check_api_version(info.name, info.distribution, declared)
+        info = replace(info, api_version=_shown(declared), warning=warning)
+        if refusal is not None:
+            host.plugins.append(replace(info, error=refusal))
+            host.errors.append(f"episodic: {refusal}")
+            return None
+        host.manager.register(obj, name=info.name)
+    except Exception as exc:  # noqa: BLE001 - pluggy rejects malformed hookimpls by raising
+        _fail_import(host, info, f"{type(exc).__name__}: {exc}")
+        return None
+    return info
+
+
 def _fail_import(host: PluginHost, info: PluginInfo, message: str) -> None:
     host.plugins.append(replace(info, error=message))
     host.errors.append(
         f"episodic: plugin {info.name!r} ({info.distribution}) failed to load: {message}"
     )
+
+
 def _collect_kinds(
     pm: pluggy.PluginManager, obj: object, name: str, host: PluginHost
 ) -> tuple[list[str], str | None]:

@@ -47,7 +47,7 @@ def random_json(rng: random.Random, depth: int = 0) -> Any:
     if pick == 1:
         return rng.random() < 0.5
     if pick == 2:
-        return rng.choice([0, 1, -1, 2**53, 2**64, rng.randrange(-10**6, 10**6)])
+        return rng.choice([0, 1, -1, 2**53, 2**64, rng.randrange(-(10**6), 10**6)])
     if pick == 3:
         return rng.choice([0.5, -1e308, 1e-320, math.pi, rng.uniform(-1e6, 1e6)])
     if pick in (4, 5):
@@ -107,5 +107,3 @@ def fuzz_inputs(seed: int, n: int) -> list[Any]:
         else:
             out.append(mutate_bytes(rng, sample.encode()))
     return out
-
-

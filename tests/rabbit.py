@@ -18,13 +18,11 @@ from episodic_cli.bus.rabbit_node import RabbitNode, installed
 
 REQUIRE_ENV = "EPISODIC_REQUIRE_RABBITMQ"
 
-_node: RabbitNode | None = None
-
 
 @pytest.fixture(scope="session")
 def rabbit_node(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RabbitNode]:
-    """The session's broker node, started on first use."""
-    global _node
+    """The session's broker node, started on first use; `.restart()`, `.stop()`, `.start()`,
+    `.drop_connections()` act on it mid-test."""
     if not installed():
         message = "rabbitmq-server is not installed (apt-get install -y rabbitmq-server)"
         if os.environ.get(REQUIRE_ENV) == "1":
@@ -32,11 +30,9 @@ def rabbit_node(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RabbitNode
         pytest.skip(message)
     node = RabbitNode(tmp_path_factory.mktemp("rabbit"))
     node.start()
-    _node = node
     try:
         yield node
     finally:
-        _node = None
         node.close()
 
 
@@ -48,12 +44,6 @@ def rabbit_url(rabbit_node: RabbitNode) -> str:
 
 @pytest.fixture
 def rabbit_restart(rabbit_node: RabbitNode) -> Callable[[], None]:
-    """`restart()`: stop the broker and start it again on the same port (durable data kept)."""
+    """`restart()`: stop the broker and start it again on the same port (durable data kept);
+    returns once it accepts connections again (clients reconnect on their own, shortly after)."""
     return rabbit_node.restart
-
-
-def restart() -> None:
-    """Stop and start the session's broker mid-test (the node must be in use already)."""
-    if _node is None:
-        raise RuntimeError("no RabbitMQ node is running: use the rabbit_url fixture first")
-    _node.restart()

@@ -24,7 +24,7 @@ SHIPPED = REPO / "cells" / "machine_tending.yaml"
 FIRST_PARTY = ("episodic-tending", "episodic-yumi")
 LEFT, RIGHT = "yumi.left_arm", "yumi.right_arm"
 LEFT_GRIPPER = "yumi.left_gripper"
-STAGE = (275.0, 340.0)  # in front of the tester's door, clear of its walls
+STAGE = (275.0, 340.0)  # the tester's "front" slot: in front of its door, clear of its walls
 
 
 def first_party_kinds() -> dict[str, ElementKind]:
@@ -81,6 +81,12 @@ def wait_state(world: World, element: str, *wanted: str, limit: float = 30.0) ->
     run_until(world, lambda: world.elements[element].state in wanted, limit)
 
 
+def door_settled(world: World, tester: str = "tester") -> None:
+    """Step until the tester's door has finished sliding."""
+    variables = world.elements[tester].variables
+    run_until(world, lambda: variables["door"] in ("open", "closed"), limit=1.0)
+
+
 def command(world: World, element: str, name: str, by: str = "tutor", **args: object) -> None:
     """Give a command that must be accepted."""
     refusal = world.command(Command(element, name, args, by))
@@ -111,3 +117,59 @@ def grip(lt: LeadThrough, side: str, do: str) -> str:
     gripper = lt.world.elements[lt.arm(side).gripper]
     run_until(lt.world, lambda: gripper.state not in ("closing", "opening"), limit=5.0)
     return gripper.state
+
+
+def scripted_run(seed: int = 0, every: int = 25) -> list[str]:
+    """A fixed mix of lead-through, commands and loose physics; the state hash every few ticks.
+
+    Used in process and in a subprocess by the determinism tests, so it builds everything
+    itself.
+    """
+    kinds = first_party_kinds()
+    world = World(load_cell(SHIPPED, kinds), kinds, seed=seed)
+    lt = LeadThrough(world)
+    hashes: list[str] = []
+
+    def until(done: Callable[[], bool]) -> None:
+        for _ in range(3000):
+            if done():
+                return
+            world.step()
+            if world.tick % every == 0:
+                hashes.append(world.state_hash())
+        raise AssertionError("scripted run stuck")
+
+    def lead(point: tuple[float, float] | str, speed: float | None = None) -> None:
+        assert not isinstance(point, str), point
+        assert lt.jog_to("left", point, speed) is None
+        until(lambda: not lt.busy("left"))
+
+    def gripper(do: str) -> None:
+        assert lt.grip("left", do) is None
+        g = world.elements[LEFT_GRIPPER]
+        until(lambda: g.state not in ("closing", "opening"))
+
+    lead(world.resolve("infeed", "next_part"))
+    gripper("close")
+    assert lt.jog_to("left", STAGE, 250.0) is None
+    until(lambda: world.tick % 7 == 0)
+    assert lt.grip("left", "open") is None  # let go while moving: a part slides on the table
+    until(lambda: not lt.busy("left"))
+    command(world, RIGHT, "move_to", by="executor", target=[900.0, 300.0], speed=800.0)
+    lead(world.resolve("infeed", "next_part"))
+    gripper("close")
+    lead(STAGE)
+    assert lt.command("tester", "open_door") is None
+    until(lambda: world.elements["tester"].state == "ready_to_get")
+    lead(world.resolve("tester"))
+    gripper("open")
+    lead(STAGE)
+    assert lt.command("tester", "close_door") is None
+    until(lambda: world.elements["tester"].state == "machine_full")
+    assert lt.command("tester", "start_test") is None
+    until(lambda: world.elements["tester"].state.startswith("result_"))
+    for _ in range(5):
+        assert lt.jog(0, -1) is None
+        world.step(3)
+    until(lambda: not lt.busy("left") and world.tick % every == 0)
+    return hashes

@@ -15,7 +15,6 @@ from rabbit import rabbit_node, rabbit_url  # noqa: F401  (fixtures)
 
 from episodic_cli.bus import (
     BusDown,
-    BusStatus,
     Delivery,
     Facade,
     NoReply,
@@ -224,12 +223,14 @@ def test_broker_restart_is_reported_and_recovered(
     b.subscribe(f"cell.{c}.state.#", got.append)
     server.subscribe(f"cell.{c}.cmd.#", Facade(door, "door"))
     with serving(server):
-        rabbit_node.stop()
-        wait_for(a, lambda: BusStatus in map(type, statuses), "the down status")
-        assert not a.up and not statuses[0].up
-        with pytest.raises(BusDown):
-            a.publish(f"cell.{c}.state.door", b"{}")
-        rabbit_node.start()
+        try:
+            rabbit_node.stop()
+            wait_for(a, lambda: bool(statuses), "the down status")
+            assert not a.up and not statuses[0].up
+            with pytest.raises(BusDown):
+                a.publish(f"cell.{c}.state.door", b"{}")
+        finally:
+            rabbit_node.start()  # whatever happened, the next test needs its broker
         wait_for(a, lambda: a.up and b.up and server.up, "reconnection")
         a.publish(f"cell.{c}.state.door", StateChanged("door", "open", "closed", False, 1))
         wait_for(b, lambda: bool(got), "an event after recovery")

@@ -7,21 +7,23 @@ import pytest
 from episodic_cli.model.cell import Cell
 from episodic_cli.sim.world import World
 from episodic_yumi.kinematics import Pose, Refusal
-from tests.sim_support import (  # noqa: F401 - fixtures
+from tests import sim_support
+from tests.sim_support import (
     LEFT,
     STAGE,
     command,
+    door_settled,
     move,
-    shipped_cell,
-    sim_kinds,
-    wait_state,
 )
+
+# The fixtures of the shared sim support module.
+world, sim_kinds, shipped_cell = sim_support.world, sim_support.sim_kinds, sim_support.shipped_cell
 
 
 def _open_world(cell: Cell, kinds: dict) -> World:
     world = World(cell, kinds, seed=0)
     command(world, "tester", "open_door")
-    wait_state(world, "tester", "ready_to_get")
+    door_settled(world)
     return world
 
 

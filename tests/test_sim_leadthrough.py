@@ -8,7 +8,8 @@ import pytest
 
 from episodic_cli.sim.leadthrough import LEVELS, LeadThrough
 from episodic_cli.sim.world import World
-from tests.sim_support import (  # noqa: F401 - fixtures
+from tests import sim_support
+from tests.sim_support import (
     LEFT,
     RIGHT,
     STAGE,
@@ -16,11 +17,11 @@ from tests.sim_support import (  # noqa: F401 - fixtures
     grip,
     lead_to,
     run_until,
-    shipped_cell,
-    sim_kinds,
     wait_state,
-    world,
 )
+
+# The fixtures of the shared sim support module.
+world, sim_kinds, shipped_cell = sim_support.world, sim_support.sim_kinds, sim_support.shipped_cell
 
 
 def _cycle(world: World, lt: LeadThrough) -> tuple[str, str]:

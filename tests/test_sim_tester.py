@@ -8,21 +8,22 @@ import pytest
 
 from episodic_cli.model.element import Command
 from episodic_cli.sim.world import World
-from tests.sim_support import (  # noqa: F401 - fixtures
+from tests import sim_support
+from tests.sim_support import (
     LEFT,
     LEFT_GRIPPER,
     STAGE,
     cell_from_text,
     command,
+    door_settled,
     events_of,
     move,
     run_until,
-    shipped_cell,
-    sim_kinds,
-    states,
     wait_state,
-    world,
 )
+
+# The fixtures of the shared sim support module.
+world, sim_kinds, shipped_cell = sim_support.world, sim_support.sim_kinds, sim_support.shipped_cell
 
 SMALL = ("  yumi: {kind: yumi, at: [600, 0], home: {left: [450, 330], right: [1000, 250]}}\n"
          "  infeed: {kind: tray, at: [160, 280], parts: full}\n"
@@ -36,9 +37,10 @@ def _grip(world: World, do: str) -> None:
     run_until(world, lambda: g.state not in ("closing", "opening"), 5.0)
 
 
-def _door(world: World, name: str, *wanted: str) -> None:
+def _door(world: World, name: str, wanted: str) -> None:
     command(world, "tester", name)
-    wait_state(world, "tester", *wanted, limit=2.0)
+    assert world.elements["tester"].state == wanted
+    door_settled(world)
 
 
 def _load(world: World) -> None:
@@ -69,26 +71,45 @@ def _unload(world: World) -> None:
     _grip(world, "open")
 
 
-def test_the_door_takes_half_a_second_and_the_state_follows_when_it_is_open(
-    world: World,
-) -> None:
-    """open_door: still machine_empty while it moves, ready_to_get 0.5 s later, by the tutor."""
+def test_a_door_command_changes_the_state_at_once_by_who_gave_it(world: World) -> None:
+    """open_door: ready_to_get at the command's tick, with the command and the tutor as cause."""
     events = events_of(world)
     command(world, "tester", "open_door")
-    world.step(45)
-    assert world.elements["tester"].state == "machine_empty"
-    wait_state(world, "tester", "ready_to_get", limit=0.2)
-    assert world.tick == 50
-    assert [(e.dst, e.cause, e.command) for e in events] == [
-        ("ready_to_get", "tutor", "open_door")]
+    assert [(e.tick, e.dst, e.cause, e.command) for e in events] == [
+        (0, "ready_to_get", "tutor", "open_door")]
 
 
-def test_a_door_command_while_the_door_moves_is_refused(world: World) -> None:
-    """A second door command during the motion is refused: the door is still moving."""
+def test_the_door_slides_open_in_half_a_second(world: World) -> None:
+    """The door body takes 0.5 s; its variable goes opening → open."""
+    door = world.elements["tester"].variables
+    command(world, "tester", "open_door")
+    world.step(49)
+    assert door["door"] == "opening"
+    world.step(2)
+    assert door["door"] == "open"
+
+
+def test_an_arm_rushing_in_is_stopped_by_the_door_still_opening(world: World) -> None:
+    """Straight after open_door the door still blocks the way; once it is open the arm gets in."""
+    move(world, LEFT, STAGE)
+    command(world, "tester", "open_door")
+    command(world, LEFT, "move_to", target=list(world.resolve("tester")), speed=1500.0)
+    run_until(world, lambda: not world.motion(LEFT).busy)
+    refusal = world.motion(LEFT).refusal
+    assert refusal is not None and "tester door" in refusal
+    door_settled(world)
+    move(world, LEFT, world.resolve("tester"))
+
+
+def test_a_door_command_while_the_door_moves_turns_it_round(world: World) -> None:
+    """close_door 0.1 s into opening: the door is closed again 0.1 s later."""
+    door = world.elements["tester"].variables
     command(world, "tester", "open_door")
     world.step(10)
-    refusal = world.command(Command("tester", "open_door", {}, "tutor"))
-    assert refusal == "tester: the door is still moving"
+    command(world, "tester", "close_door")
+    assert world.elements["tester"].state == "machine_empty"
+    world.step(11)
+    assert door["door"] == "closed"
 
 
 def test_the_closed_door_stops_an_arm_moving_in(world: World) -> None:
@@ -159,21 +180,20 @@ def test_p_positive_draws_from_a_generator_seeded_by_world_and_element(
 
 
 def test_the_door_closing_on_the_gripper_is_an_error_until_reset(world: World) -> None:
-    """Closing with the tool inside: error; reset is refused until the tool is out."""
-    move(world, LEFT, world.resolve("infeed", "next_part"))
-    _grip(world, "close")
-    move(world, LEFT, STAGE)
+    """Closing with a tool in the doorway: error; reset is refused until the tool is out."""
     _door(world, "open_door", "ready_to_get")
+    move(world, LEFT, STAGE)
     move(world, LEFT, world.resolve("tester"))
-    _grip(world, "open")
+    events = events_of(world)
     command(world, "tester", "close_door")
-    wait_state(world, "tester", "error", limit=0.1)
+    assert [(e.dst, e.cause) for e in events] == [("error", "sim")]
     refusal = world.command(Command("tester", "reset", {}, "operator"))
     assert refusal == f"tester: reset refused, {LEFT_GRIPPER} is still in the doorway"
     move(world, LEFT, STAGE)
+    events.clear()
     command(world, "tester", "reset", by="operator")
-    wait_state(world, "tester", "machine_full", limit=1.0)
-    assert states(events_of(world), "tester") == []
+    assert [(e.dst, e.cause, e.command) for e in events if e.element == "tester"] == [
+        ("machine_empty", "operator", "reset")]
 
 
 def test_a_test_cannot_start_with_the_door_open(world: World) -> None:
@@ -188,3 +208,8 @@ def test_a_test_cannot_start_with_the_door_open(world: World) -> None:
 def test_the_load_point_is_the_chamber_centre(world: World, slot: str | None) -> None:
     """The tester's target is the middle of its chamber, behind the door."""
     assert world.resolve("tester", slot) == (275.0, 520.0)
+
+
+def test_the_front_slot_is_the_approach_point_before_the_door(world: World) -> None:
+    """`front` lies 95 mm in front of the door line, in line with the chamber's centre."""
+    assert world.resolve("tester", "front") == STAGE == (275.0, 435.0 - 95.0)

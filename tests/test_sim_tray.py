@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from episodic_cli.sim.world import World
-from tests.sim_support import (  # noqa: F401 - fixtures
+from tests import sim_support
+from tests.sim_support import (
     LEFT,
     LEFT_GRIPPER,
     STAGE,
@@ -16,11 +17,11 @@ from tests.sim_support import (  # noqa: F401 - fixtures
     events_of,
     move,
     run_until,
-    shipped_cell,
-    sim_kinds,
     states,
-    world,
 )
+
+# The fixtures of the shared sim support module.
+world, sim_kinds, shipped_cell = sim_support.world, sim_support.sim_kinds, sim_support.shipped_cell
 
 
 def _grip(world: World, do: str) -> str:

@@ -66,33 +66,26 @@ def test_bad_part_first_gives_an_asm_that_behaves_the_same(tmp_path):
 
 
 def test_extra_hesitation_halfway_behaves_the_same(tmp_path):
-    """The arm stopping halfway to the tester for a second is not a step of the task."""
+    """The arm stopping halfway home for a second is not a step of the task."""
     plain, _ = teach(tmp_path)
-    load = "  - command: {element: tester, do: open_door}\n"
-    load += "  - jog: {arm: left, to: {element: tester}}\n"
-    text = SCRIPT.read_text().replace(
-        load,
-        "  - command: {element: tester, do: open_door}\n  - jog: {arm: left, to: [560, 380]}\n"
-        "  - wait: {seconds: 1.0}\n  - jog: {arm: left, to: {element: tester}}\n",
-        1,
-    )
-    assert text != SCRIPT.read_text()
-    hesitant, _ = teach(tmp_path, script_variant(tmp_path, text))
+    home = "  - jog: {arm: left, to: home}\n"
+    halfway = "  - jog: {arm: left, to: [362, 335]}\n  - wait: {seconds: 1.0}\n" + home
+    text = SCRIPT.read_text()
+    assert home in text
+    hesitant, _ = teach(tmp_path, script_variant(tmp_path, text.replace(home, halfway, 1)))
     assert behaviour(hesitant) == behaviour(plain)
 
 
 def test_in_and_out_at_a_tray_edge_makes_no_loop(tmp_path):
-    """Entering the infeed's zone, backing out and coming in again is one motion."""
+    """Reaching into the infeed, backing out past its edge and coming in again is one motion."""
     plain, _ = teach(tmp_path)
-    first = "  - jog: {arm: left, to: {element: infeed, slot: next_part}}\n"
+    pick = "  - jog: {arm: left, to: {element: infeed, slot: next_part}}\n"
+    wobble = pick + "  - jog: {arm: left, to: [220, 350]}\n  - wait: {seconds: 0.5}\n" + pick
     text = SCRIPT.read_text()
-    assert text.startswith(text[: text.index(first)])
-    wobble = (
-        first + "  - wait: {seconds: 0.5}\n  - jog: {arm: left, to: home}\n"
-        "  - wait: {seconds: 0.5}\n" + first
-    )
-    text = text.replace(first, wobble, 1)
-    wobbly, _ = teach(tmp_path, script_variant(tmp_path, text))
+    assert pick in text
+    wobbly, path = teach(tmp_path, script_variant(tmp_path, text.replace(pick, wobble, 1)))
+    changes = [line for line in path.read_text().splitlines() if '"el":"infeed"' in line]
+    assert len(changes) > len([1 for _ in range(4)])  # the zone really was left and re-entered
     assert behaviour(wobbly) == behaviour(plain)
 
 
@@ -131,15 +124,19 @@ def test_teaching_by_lead_through_calls_gives_the_same_asm(tmp_path):
         jog("infeed", "next_part")
         grip("close")
         cmd("open_door")
+        jog("tester", "front")
         jog("tester")
         grip("open")
+        jog("tester", "front")
         jog(pose="home")
         cmd("close_door")
         cmd("start_test")
         until(lambda: w.elements["tester"].state.startswith("result_"), 30)
         cmd("open_door")
+        jog("tester", "front")
         jog("tester")
         grip("close")
+        jog("tester", "front")
         jog(out, "next_free")
         grip("open")
         cmd("close_door")

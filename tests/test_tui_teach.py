@@ -6,8 +6,11 @@ from pathlib import Path
 
 from textual.command import CommandPalette
 from textual.pilot import Pilot
-from tui_support import SimTime, run_pilot, settle, teach_tui
+from tui_support import SimTime, run_pilot, session, settle, teach_tui
 
+from episodic_cli.learn.tutor_script import load_script
+from episodic_cli.store.library import Library
+from episodic_cli.tui.app import teach_app
 from episodic_cli.tui.commands import valid_entries
 from episodic_cli.tui.teach_screen import TeachScreen
 
@@ -177,5 +180,39 @@ def test_r_records_and_l_learns_into_the_tree(tmp_path: Path) -> None:
         await settle(pilot)
         assert screen.learned is not None
         assert screen.tree.rebuilds == 1 and screen.tree.nodes
+
+    run_pilot(app, body)
+
+
+SHORT_SCRIPT = """format: 1
+steps:
+  - jog: {arm: left, to: [450, 300]}
+  - grip: {arm: left, do: close}
+  - grip: {arm: left, do: open}
+  - jog: {arm: left, to: home}
+"""
+
+
+def test_a_tutor_script_plays_at_the_clocks_pace_then_is_learned(tmp_path: Path) -> None:
+    """With --script the screen plays it tick by tick as the clock runs, then learns it."""
+    path = tmp_path / "short.yaml"
+    path.write_text(SHORT_SCRIPT)
+    app = teach_app(session(), "short", Library(tmp_path / "lib"), script=load_script(path),
+                    autorun=False)
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        clock = SimTime(screen)
+        assert "● REC" in screen.status_bar.text and "tutor script" in screen.status_bar.text
+        clock.wall(0.5)
+        assert screen.session.world.tick == 50  # the script waits for the clock
+        assert screen.player is not None
+        for _ in range(40):
+            clock.wall(0.5)
+            if screen.player is None:
+                break
+        await settle(pilot)
+        assert screen.player is None and screen.learned is not None
+        assert [s.type for s in screen.learned.asm.states][:3] == ["RM", "GM", "GM"]
 
     run_pilot(app, body)

@@ -42,14 +42,25 @@ def run_pilot(app: EpisodicApp, body: Callable[[Any], Awaitable[None]],
 
 
 class SimTime:
-    """A fake wall clock for a screen's SimClock: `wall(s)` pumps it as the timer would."""
+    """A fake wall clock for a screen's SimClock: `wall(s)` pumps it as the timer would.
 
-    def __init__(self, screen: CellScreen, pump_s: float = 0.02) -> None:
+    `SimTime(screen)` always gives the one fake clock of that screen.
+    """
+
+    _of: dict[int, SimTime] = {}
+
+    def __new__(cls, screen: CellScreen, pump_s: float = 0.02) -> SimTime:
+        known = cls._of.get(id(screen))
+        if known is not None and known.screen is screen:
+            return known
+        self = super().__new__(cls)
         self.t = 0.0
         self.screen = screen
         self.pump_s = pump_s
         screen.clock.now = lambda: self.t
         screen.clock._last = 0.0
+        cls._of[id(screen)] = self
+        return self
 
     def wall(self, seconds: float) -> None:
         for _ in range(max(1, round(seconds / self.pump_s))):
@@ -154,6 +165,8 @@ class KeyTutor:
         if from_below:
             await self.jog_to((where[0], where[1] - from_below))
         await self.jog_to(where)
+        arm = self.world.elements[self.arm()]
+        self.until(lambda: arm.state == "standstill", 2.0, "the arm coming to a standstill")
 
     async def grip(self) -> None:
         await self.press("space")

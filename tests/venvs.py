@@ -1,15 +1,15 @@
 """A fresh virtual environment for end-to-end plugin tests, shared by the whole test session.
 
 It holds episodic and its first-party plugins, installed editable from this checkout, and no
-other plugin: a plugin installed on the machine never shows up in it. Made offline in about
-five seconds:
+other plugin: a plugin installed on the machine never shows up in it. Made in about five
+seconds, offline once a setuptools >= 70.1 is at hand (third point):
 
 - ``python -m venv --without-pip`` (0.1 s). ``--system-site-packages`` would not help: a venv
   made from .venv's python gets the *base* interpreter's site-packages, not .venv's.
 - A ``.pth`` file adds a folder of symlinks to the packages installed in the venv running the
-  tests (typer, pymunk, pytest, pip …) *except* episodic and its plugins, whose dist-info would
-  make their entry points visible: that is the leak to avoid. pip comes along, so
-  ``python -m pip`` works in the new venv and installs into it.
+  tests (typer, pymunk, pytest, pip …) *except* episodic and every plugin (any dist-info with an
+  ``episodic`` entry point), which would make their entry points visible: the leak to avoid.
+  pip comes along, so ``python -m pip`` works in the new venv and installs into it.
 - Builds run without isolation (no index needed) and want setuptools >= 70.1, which builds
   wheels without the ``wheel`` package. The running venv's setuptools is used when it is that
   new; otherwise one is fetched once per session into a folder of its own.
@@ -60,9 +60,9 @@ class FreshVenv:
             stdin=subprocess.DEVNULL,
         )
 
-    def cli(self, *args: str | Path, **kw: object) -> subprocess.CompletedProcess[str]:
+    def cli(self, *args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
         """Run this venv's `episodic` console script."""
-        return self.run(self.episodic, *args, **kw)  # type: ignore[arg-type]
+        return self.run(self.episodic, *args, cwd=cwd)
 
     def pip(self, *args: str | Path) -> subprocess.CompletedProcess[str]:
         """Run pip in this venv, without build isolation (so without an index)."""
@@ -131,9 +131,15 @@ def _deps_folder(base: Path, skip_build: bool) -> Path:
     site = Path(sysconfig.get_paths()["purelib"])
     skip = _OWN + (_BUILD if skip_build else ())
     for entry in sorted(site.iterdir()):
-        if not entry.name.startswith(skip):
+        if not entry.name.startswith(skip) and not _declares_a_plugin(entry):
             (deps / entry.name).symlink_to(entry)
     return deps
+
+
+def _declares_a_plugin(entry: Path) -> bool:
+    """Whether a dist-info folder names an `episodic` entry point (any plugin, not just ours)."""
+    points = entry / "entry_points.txt"
+    return entry.suffix == ".dist-info" and points.is_file() and "[episodic]" in points.read_text()
 
 
 def make_venv(base: Path) -> FreshVenv:

@@ -5,11 +5,8 @@ does all the AMQP work, and the owner's thread only ever blocks on it (`publish`
 takes what it received from a queue (`dispatch`, and while `request` waits). Handlers thus run
 in the owner's thread at the points it chooses, exactly as with `InProcessBus` (see base.py).
 
-On the broker: one durable topic exchange; per client one exclusive queue carrying every
-ordinary subscription (bound once per pattern, so the local subscriptions see each message in
-subscription order, as in process), one durable queue for `durable=True` subscriptions (it
-keeps persistent messages while the client is away and across broker restarts), and one
-exclusive reply queue bound to the client's reply topics.
+On the broker (amqp_link.py has the layout), the local subscriptions share one queue per
+client, so they see each message in subscription order, as in process.
 
 Publishes wait for the broker's confirm, so a returned `publish` means the broker has the
 message. A request is published `mandatory`: a topic nobody subscribes to fails at once as
@@ -28,6 +25,7 @@ de-duplicated by command id at the Façade, which covers a client resending afte
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import itertools
 import logging
 import queue
@@ -37,7 +35,7 @@ import uuid
 from collections import OrderedDict
 from typing import Any
 
-from episodic_cli.bus.amqp_link import Incoming, Link, Reply, Sent
+from episodic_cli.bus.amqp_link import Incoming, Link, Reply, Sent, describe, send_error
 from episodic_cli.bus.base import (
     DEFAULT_TIMEOUT,
     BusDown,
@@ -48,13 +46,14 @@ from episodic_cli.bus.base import (
     NoReply,
     Registration,
     StatusHandler,
+    body_of,
 )
 from episodic_cli.bus.messages import Message, parse
 from episodic_cli.bus.topics import check_pattern, check_topic, check_word, matches, reply_for
 
 log = logging.getLogger("episodic.bus")
 
-SEEN_IDS = 8192  # message ids remembered against redelivery, per subscription queue
+SEEN_IDS = 8192  # durable message ids remembered against redelivery
 
 
 class AmqpBus:
@@ -75,13 +74,15 @@ class AmqpBus:
         self._inbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self._subs: dict[bool, list[Registration]] = {False: [], True: []}
         self._status: list[Registration] = []
-        self._seen: dict[bool, OrderedDict[str, bytes | None]] = {
-            False: OrderedDict(), True: OrderedDict()
-        }
+        # durable messages handled, by message id, with the reply sent (None: no reply)
+        self._seen: OrderedDict[str, bytes | None] = OrderedDict()
         self._replies: dict[str, bytes] = {}  # replies that came while an inner request waited
         self._failed: dict[str, BaseException] = {}
         self._waiting: set[str] = set()
         self._downs = 0  # how often the link went down, as the owner thread has seen it
+        # ids unique across runs too: a durable subscriber must not take a restarted
+        # client's first message for the redelivery of the old run's first one
+        self._run = uuid.uuid4().hex[:8]
         self._ids = itertools.count(1)
         self._closed = False
         self._loop = asyncio.new_event_loop()
@@ -93,8 +94,10 @@ class AmqpBus:
         try:
             self._call(self._link.open(), connect_timeout)
         except BaseException as e:
+            with contextlib.suppress(BaseException):  # whatever part of the link got opened
+                self._call(self._link.close(), 5.0)
             self._stop_loop()
-            raise BusDown(f"cannot reach the broker: {_describe(e)}") from None
+            raise BusDown(f"cannot reach the broker: {describe(e)}") from None
 
     @property
     def up(self) -> bool:
@@ -110,11 +113,9 @@ class AmqpBus:
         except BusError:
             raise
         except BaseException as e:
-            raise BusDown(f"publish on {topic} failed: {_describe(e)}") from None
+            raise BusDown(f"publish on {topic} failed: {describe(e)}") from None
 
-    def subscribe(
-        self, pattern: str, handler: Handler, *, durable: bool = False
-    ) -> Registration:
+    def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Registration:
         check_pattern(pattern)
         self._ensure_up()
         reg = Registration(pattern, handler, self._cancel)
@@ -122,7 +123,7 @@ class AmqpBus:
         try:
             self._call(self._link.bind(pattern, durable), self.publish_timeout)
         except BaseException as e:
-            raise BusDown(f"subscribe to {pattern} failed: {_describe(e)}") from None
+            raise BusDown(f"subscribe to {pattern} failed: {describe(e)}") from None
         reg_list.append(reg)
         return reg
 
@@ -183,7 +184,7 @@ class AmqpBus:
         try:
             self._call(self._link.close(), 10.0)
         except BaseException as e:
-            log.debug("closing %s: %s", self.client, _describe(e))
+            log.debug("closing %s: %s", self.client, describe(e))
         finally:
             self._stop_loop()
         for reg in [*self._subs[False], *self._subs[True], *self._status]:
@@ -208,7 +209,7 @@ class AmqpBus:
             return 0
         if isinstance(item, Sent):
             if item.error is not None and item.cid in self._waiting:
-                self._failed[item.cid] = _sent_error(item.error)
+                self._failed[item.cid] = send_error(item.error)
             return 0
         if isinstance(item, BusStatus):
             if not item.up:
@@ -221,12 +222,15 @@ class AmqpBus:
         return 0
 
     def _deliver(self, item: Incoming) -> None:
-        d, seen = item.delivery, self._seen[item.durable]
+        d, seen = item.delivery, self._seen
+        # Only a durable queue can redeliver: the transient one is consumed without acks.
+        remember = item.durable and d.message_id is not None
         try:
-            if d.message_id is not None and d.message_id in seen:
+            if remember and d.message_id in seen:
                 log.info("%s: message %s seen before, dropped", self.client, d.message_id)
-                if d.is_request and seen[d.message_id] is not None:
-                    self._reply(d, seen[d.message_id] or b"")
+                earlier = seen[d.message_id]
+                if d.is_request and earlier is not None:
+                    self._reply(d, earlier)
                 return
             reply: Message | bytes | None = None
             for reg in list(self._subs[item.durable]):
@@ -235,8 +239,8 @@ class AmqpBus:
                     if reply is None:
                         reply = answer
             body = None if reply is None else _body(reply)[0]
-            if d.message_id is not None:
-                seen[d.message_id] = body
+            if remember:
+                seen[d.message_id] = body  # type: ignore[index]
                 while len(seen) > SEEN_IDS:
                     seen.popitem(last=False)
             if d.is_request and body is not None:
@@ -259,7 +263,7 @@ class AmqpBus:
         try:
             self._call(self._link.unbind(reg.pattern, durable), self.publish_timeout)
         except BaseException as e:  # unbinding is tidiness: the handler is already gone
-            log.debug("unbind %s: %s", reg.pattern, _describe(e))
+            log.debug("unbind %s: %s", reg.pattern, describe(e))
 
     # ---- plumbing
     def _call(self, coro: Any, timeout: float) -> Any:
@@ -275,7 +279,7 @@ class AmqpBus:
             raise BusDown("the broker is not reachable (reconnecting)")
 
     def _id(self) -> str:
-        return f"{self.client}-{next(self._ids)}"
+        return f"{self.client}-{self._run}-{next(self._ids)}"
 
     def _stop_loop(self) -> None:
         if self._thread.is_alive():
@@ -286,25 +290,8 @@ class AmqpBus:
 
 
 def _body(message: Message | bytes) -> tuple[bytes, str | None]:
-    if isinstance(message, Message):
-        return message.encode(), message.TYPE
-    if isinstance(message, bytes | bytearray | memoryview):
-        return bytes(message), None
-    raise TypeError(f"publish a Message or bytes, not {type(message).__name__}")
+    return body_of(message), message.TYPE if isinstance(message, Message) else None
 
 
 def _error(future: Any) -> BaseException | None:
     return asyncio.CancelledError() if future.cancelled() else future.exception()
-
-
-def _sent_error(e: BaseException) -> BaseException:
-    from aio_pika.exceptions import PublishError
-
-    if isinstance(e, PublishError):
-        return NoReply("nobody subscribes to that topic (the broker returned the request)")
-    return BusDown(f"the request was not sent: {_describe(e)}")
-
-
-def _describe(e: BaseException) -> str:
-    text = str(e) or type(e).__name__
-    return text if len(text) < 300 else text[:297] + "..."

@@ -1,7 +1,12 @@
 """The asyncio half of the AMQP bus: everything that talks to aio-pika, on the bus's loop thread.
 
-It owns the robust connection, one channel with publisher confirms, the exchange and the three
-queues (amqp.py's docstring says which), and it reports what arrives — deliveries, replies,
+It owns the robust connection and one channel with publisher confirms. On the broker: one
+durable topic exchange; per client an exclusive queue for all its ordinary subscriptions (bound
+once per pattern), a durable queue for its `durable=True` subscriptions (it keeps persistent
+messages while the client is away and across broker restarts; named by client, so the same
+client finds it again), and an exclusive reply queue bound to the client's reply topics.
+
+It reports what arrives — deliveries, replies,
 send failures, the link going down and coming back — by putting plain values into the owner's
 inbox. It never calls a handler: those run in the owner's thread.
 
@@ -16,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from episodic_cli.bus.base import BusStatus, Delivery
+from episodic_cli.bus.base import BusDown, BusStatus, Delivery, NoReply
 from episodic_cli.bus.topics import reply_patterns
 
 log = logging.getLogger("episodic.bus")
@@ -189,3 +194,18 @@ def _delivery(message: Any) -> Delivery:
         redelivered=bool(message.redelivered),
         message_id=message.message_id or None,
     )
+
+
+def send_error(e: BaseException) -> BaseException:
+    """What a failed request publish means to the caller."""
+    from aio_pika.exceptions import PublishError
+
+    if isinstance(e, PublishError):  # returned as unroutable: nobody is bound to the topic
+        return NoReply("nobody subscribes to that topic (the broker returned the request)")
+    return BusDown(f"the request was not sent: {describe(e)}")
+
+
+def describe(e: BaseException) -> str:
+    """An exception as one short line for a BusDown reason or a log."""
+    text = str(e) or type(e).__name__
+    return text if len(text) < 300 else text[:297] + "..."

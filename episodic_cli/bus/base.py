@@ -74,6 +74,17 @@ class BusStatus:
 
 
 Handler = Callable[[Delivery], "Message | bytes | None"]
+
+
+def body_of(message: Message | bytes) -> bytes:
+    """What goes on the wire: a message's JSON, or bytes exactly as given (relays, tests)."""
+    if isinstance(message, Message):
+        return message.encode()
+    if isinstance(message, bytes | bytearray | memoryview):
+        return bytes(message)
+    raise TypeError(f"send a Message or bytes, not {type(message).__name__}")
+
+
 StatusHandler = Callable[[BusStatus], None]
 
 

@@ -28,6 +28,7 @@ from episodic_cli.bus.base import (
     NoReply,
     Registration,
     StatusHandler,
+    body_of,
 )
 from episodic_cli.bus.messages import Message, parse
 from episodic_cli.bus.topics import check_pattern, check_topic, check_word, matches, reply_for
@@ -53,12 +54,10 @@ class InProcessBus:
 
     def publish(self, topic: str, message: Message | bytes) -> None:
         self._check_open()
-        self._queue.append(Delivery(check_topic(topic), _body(message), message_id=self._id()))
+        self._queue.append(Delivery(check_topic(topic), body_of(message), message_id=self._id()))
         self._drain()
 
-    def subscribe(
-        self, pattern: str, handler: Handler, *, durable: bool = False
-    ) -> Registration:
+    def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Registration:
         self._check_open()
         sub = Registration(check_pattern(pattern), handler, self._subs.remove)
         self._subs.append(sub)
@@ -70,7 +69,7 @@ class InProcessBus:
         self._check_open()
         cid = self._id()
         reply_to = reply_for(check_topic(topic), self.client)
-        delivery = Delivery(topic, _body(message), reply_to, cid, message_id=cid)
+        delivery = Delivery(topic, body_of(message), reply_to, cid, message_id=cid)
         reply: Message | bytes | None = None
         for sub in list(self._subs):
             if sub.active and matches(sub.pattern, topic):
@@ -81,7 +80,7 @@ class InProcessBus:
                     log.debug("second reply to %s on %s ignored", cid, topic)
         if reply is None:
             raise NoReply(f"nobody answers requests on {topic}")
-        body = _body(reply)
+        body = body_of(reply)
         self._queue.append(Delivery(reply_to, body, correlation_id=cid, message_id=self._id()))
         self._drain()
         return parse(body)
@@ -136,11 +135,3 @@ class InProcessBus:
     def _check_open(self) -> None:
         if self._closed:
             raise BusError("the bus is closed")
-
-
-def _body(message: Message | bytes) -> bytes:
-    if isinstance(message, Message):
-        return message.encode()
-    if isinstance(message, bytes | bytearray | memoryview):
-        return bytes(message)
-    raise TypeError(f"publish a Message or bytes, not {type(message).__name__}")

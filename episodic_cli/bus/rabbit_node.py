@@ -76,12 +76,7 @@ class RabbitNode:
             RABBITMQ_CONFIG_FILE=f"{d}/rabbitmq",
             ERL_EPMD_ADDRESS="127.0.0.1",
             ERL_EPMD_PORT=str(self.epmd_port),
-            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS=(
-                "-kernel inet_dist_use_interface {127,0,0,1} "
-                # no busy-waiting schedulers: on a small test machine they take the CPU
-                # the Python side needs, and round trips get slower, not faster
-                "+sbwt none +sbwtdcpu none +sbwtdio none"
-            ),
+            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS="-kernel inet_dist_use_interface {127,0,0,1}",
         )
         return env
 
@@ -103,11 +98,19 @@ class RabbitNode:
         with open(self.root / "server.out", "ab") as out:
             # Its own session, so a Ctrl-C meant for pytest does not reach the broker first.
             self._server = subprocess.Popen(
-                [str(SERVER)], env=env, stdout=out, stderr=subprocess.STDOUT,
+                [str(SERVER)],
+                env=env,
+                stdout=out,
+                stderr=subprocess.STDOUT,
                 start_new_session=True,
             )
-        wait = self._ctl("wait", "--timeout", str(int(timeout)), str(self.root / "rabbit.pid"),
-                         timeout=timeout + 10)
+        wait = self._ctl(
+            "wait",
+            "--timeout",
+            str(int(timeout)),
+            str(self.root / "rabbit.pid"),
+            timeout=timeout + 10,
+        )
         if wait.returncode != 0 or not self.running:
             self._kill_server()
             raise NodeError(f"rabbitmq-server did not start:\n{self._tail()}")

@@ -20,12 +20,14 @@ class BadTopic(ValueError):
     """A topic or pattern that is not dot-separated words."""
 
 
+@lru_cache(maxsize=4096)
 def check_topic(topic: str) -> str:
     """The topic itself, or BadTopic: non-empty words of letters, digits, `_` and `-`."""
     _check(topic, wildcards=False)
     return topic
 
 
+@lru_cache(maxsize=1024)
 def check_pattern(pattern: str) -> str:
     """The pattern itself, or BadTopic; words may also be `*` or `#`."""
     _check(pattern, wildcards=True)
@@ -64,9 +66,7 @@ def matches(pattern: str, topic: str) -> bool:
             for j in range(1, len(tw) + 1):
                 reach[j] = reach[j] or reach[j - 1]
         else:
-            reach = [False] + [
-                reach[j] and (word == "*" or word == tw[j]) for j in range(len(tw))
-            ]
+            reach = [False] + [reach[j] and (word == "*" or word == tw[j]) for j in range(len(tw))]
     return reach[len(tw)]
 
 

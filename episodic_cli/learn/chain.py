@@ -171,7 +171,7 @@ def _action(episode: Episode, seg: Segment) -> tuple[Action, str]:
         args = seg.args or None
         return Action(seg.command or "", seg.element, args=args), f"{seg.element}: {seg.command}"
     target, what = _target(episode, seg)
-    via = _via(seg.path)
+    via = _anchored(episode, _via(seg.path))
     return Action("move_to", seg.element, target=target, via=via), (
         f"move {_arm_word(seg.element)} → {what}"
     )
@@ -203,6 +203,26 @@ def _via(path: list[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
     end = path[-1]
     inner = [p for p in keep[1:-1] if math.dist(p, end) > VIA_NEAR_END_MM]
     return tuple((round(x, 1), round(y, 1)) for x, y in inner)
+
+
+ANCHOR_RADIUS_MM = 250.0
+
+
+def _anchored(
+    episode: Episode, via: tuple[tuple[float, float], ...]
+) -> tuple[tuple[float, float] | tuple[float, float, str], ...]:
+    """A via-point near an element is kept as an offset from it: the detour is that element's
+    (the way in through a door), and it moves with the element on another cell."""
+    anchors = episode.header.get("anchors") or {}
+    out: list[tuple[float, float] | tuple[float, float, str]] = []
+    for p in via:
+        best = min(anchors.items(), key=lambda kv: math.dist(p, kv[1]), default=None)
+        if best is not None and math.dist(p, best[1]) <= ANCHOR_RADIUS_MM:
+            el, (ax, ay) = best
+            out.append((round(p[0] - ax, 1), round(p[1] - ay, 1), el))
+        else:
+            out.append(p)
+    return tuple(out)
 
 
 def _simplify(path: list[tuple[float, float]], eps: float) -> list[tuple[float, float]]:

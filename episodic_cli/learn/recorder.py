@@ -87,8 +87,15 @@ class Recorder:
             home = self.port.resolve(arm, "home")
             if not isinstance(home, str):
                 poses[arm] = {"home": [round(home[0], 3), round(home[1], 3)]}
+        anchors: dict[str, list[float]] = {}
+        for name, info in self.infos.items():
+            if info.role in ("robot_arm", "gripper", "workpiece"):
+                continue
+            where = self.port.resolve(name, None)
+            if not isinstance(where, str):
+                anchors[name] = [round(where[0], 3), round(where[1], 3)]
         head = header_for(self.id, self.cell_name, self.port.dt, self.infos, poses, self.fix,
-                          **self.header_extra)
+                          anchors=anchors, **self.header_extra)
         self._writer = EpisodeWriter(self.path, head)
         if not self._subscribed:
             self.port.subscribe(self._on_event)

@@ -130,6 +130,9 @@ class Tutor:
                 continue
             self._ok(self.lead.jog_to(arm, point, script.jog_speed))
             self._until(lambda: not self.lead.busy(arm), 120.0, f"{arm} did not arrive")
+            motion = self.world.motion(arm)
+            if motion.refusal:
+                raise TutorError(motion.refusal)
 
     def _hand_path(
         self, arm: str, goal: tuple[float, float], jitter: float, rng: random.Random

@@ -32,7 +32,6 @@ from episodic_cli.store.yamlio import (
 
 FORMAT = 1
 ARMS = ("left", "right")
-SLOTS = ("next_part", "next_free")
 
 
 @dataclass(frozen=True)
@@ -205,5 +204,7 @@ def _target(node: Node | None) -> Target:
         return Target(point=as_point(node))
     m = expect_map(node, "a jog target")
     _keys(m, {"element"}, {"slot"}, "jog target")
-    slot = as_enum(m.get("slot"), SLOTS) if m.get("slot") is not None else None
+    # slots are the element's own (a tray's next_part / next_free, the tester's front):
+    # the cell checks them when the script runs
+    slot = as_str(m.get("slot")) if m.get("slot") is not None else None
     return Target(element=as_str(m.get("element")), slot=slot)

@@ -107,7 +107,9 @@ class Action:
     element: str | None = None
     target: Mapping[str, Any] | None = None
     args: Mapping[str, Any] | None = None
-    via: tuple[tuple[float, float], ...] = ()
+    # via-points: (x, y) in the cell, or (dx, dy, element): an offset from that element's point,
+    # so a detour around a machine moves with the machine
+    via: tuple[tuple[float, float] | tuple[float, float, str], ...] = ()
 
     def key(self) -> str:
         # via-points are the path, not the meaning: two moves to the same target are one step.

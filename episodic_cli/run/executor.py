@@ -234,7 +234,14 @@ class Executor:
             return []
         x0, y0, _ = self.port.tool_pose(st.arm)
         keep = []
-        for p in a.via:
+        for v in a.via:
+            if len(v) == 3:
+                base = self.port.resolve(v[2], None)
+                if isinstance(base, str):
+                    continue
+                p = (base[0] + v[0], base[1] + v[1])
+            else:
+                p = (v[0], v[1])
             if _dist_to_line(p, (x0, y0), goal) > VIA_MIN_DETOUR_MM:
                 keep.append([p[0], p[1]])
         return keep

@@ -82,9 +82,18 @@ class Session:
         self.recorder = rec
         return rec
 
+    def settle(self, max_s: float = 2.0) -> None:
+        """Step until no arm or gripper is still in motion (the last standstill is recorded)."""
+        moving = ("moving", "closing", "opening")
+        for _ in range(round(max_s / self.world.dt)):
+            if not any(e.state in moving for e in self.world.elements.values()):
+                return
+            self.step()
+
     def stop_recording(self) -> Path:
         if self.recorder is None:
             raise RuntimeError("not recording")
+        self.settle()
         rec, self.recorder = self.recorder, None
         return rec.stop()
 

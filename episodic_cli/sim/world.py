@@ -13,26 +13,22 @@ bodies both show the new tick.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import random
 from collections.abc import Callable, Mapping
-from typing import Any
 
 import pymunk
-import pymunk.batch
 
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
+from episodic_cli.sim.digest import draw_snapshot, state_hash
 from episodic_cli.sim.parts import PartInfo, PartRegistry
-from episodic_cli.sim.snapshot import ElementView, Snapshot
+from episodic_cli.sim.snapshot import Snapshot
 from episodic_cli.sim.zones import Zone, ZoneIndex
 
 RESULTS = ("positive", "negative", "untested")
-_BODY_FIELDS = (pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.ANGLE
-                | pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY)
 
 
 class SimError(Exception):
@@ -71,7 +67,6 @@ class World:
         self.boot_events: list[ChangeEvent] = []
         self._active: list[Bridge] = []
         self._active_dirty = True
-        self._batch = pymunk.batch.Buffer()
         self._build()
 
     # -- construction ----------------------------------------------------------------------
@@ -284,58 +279,12 @@ class World:
         return out
 
     def snapshot(self) -> Snapshot:
-        from episodic_cli.sim.snapshot import Canvas
-
-        canvas = Canvas()
-        w, h = self.cell.size
-        canvas.polygon([(0, 0), (w, 0), (w, h), (0, h)], "#3a3a3a", fill=True, layer=0)
-        for bridge in self.bridges:
-            bridge.draw(canvas)
-        for info in self.part_registry.info():
-            colour = {"positive": "#3cb371", "negative": "#e05050"}.get(info.result or "",
-                                                                       "#d8c060")
-            canvas.circle((info.x, info.y), 14.0, colour)
-        views = tuple(
-            ElementView(name, e.machine.name, e.state, e.active, e.machine.state(e.state).name)
-            for name, e in self.elements.items()
-        )
-        tools = tuple((name, *arm.pose()) for name, arm in self.arms.items())
-        return Snapshot(self.tick, self.time, (float(w), float(h)), canvas.shapes(), views, tools)
+        """A plain-data picture of the scene for drawing (no pymunk objects)."""
+        return draw_snapshot(self)
 
     def state_hash(self) -> str:
         """A hash of every element state and variable, bridge state, part and body (1e-6)."""
-        h = hashlib.sha256()
-        h.update(str(self.tick).encode())
-        for name, e in self.elements.items():
-            h.update(repr((name, e.state, _plain(sorted(e.variables.items())))).encode())
-        for bridge in self.bridges:
-            h.update(repr(_plain(bridge.digest())).encode())
-        for part in self.part_registry.parts.values():
-            h.update(repr(_plain((part.id, part.mode, part.where, part.slot, part.result,
-                                  part.x, part.y))).encode())
-        buf = self._batch
-        buf.clear()
-        pymunk.batch.get_space_bodies(self.space, _BODY_FIELDS, buf)
-        floats = memoryview(buf.float_buf()).cast("d")
-        h.update(",".join(_num(v) for v in floats).encode())
-        return h.hexdigest()
-
-
-def _num(v: float) -> str:
-    r = round(v, 6)
-    return "0" if r == 0 else repr(r)
-
-
-def _plain(value: Any) -> Any:
-    """Floats rounded to 1e-6 (and -0 made 0), containers walked."""
-    if isinstance(value, float):
-        r = round(value, 6)
-        return 0.0 if r == 0 else r
-    if isinstance(value, list | tuple):
-        return tuple(_plain(v) for v in value)
-    if isinstance(value, dict):
-        return tuple((k, _plain(v)) for k, v in value.items())
-    return value
+        return state_hash(self)
 
 
 def _bridge_class(kind: ElementKind) -> type[Bridge]:

@@ -24,6 +24,7 @@ from episodic_cli.store.yamlio import (
     Node,
     Problems,
     Scalar,
+    Seq,
     as_enum,
     as_number,
     as_point,
@@ -226,8 +227,18 @@ def _action(node: Node, refs: Refs) -> Action:
     target_node, args_node, via_node = m.get("target"), m.get("args"), m.get("via")
     target = None if target_node is None else _target(target_node, refs)
     args = None if args_node is None else _args(args_node)
-    via = () if via_node is None else tuple(as_point(p) for p in expect_seq(via_node, "via"))
+    via = () if via_node is None else tuple(_via_point(p) for p in expect_seq(via_node, "via"))
     return Action(do, element, target, args, via)
+
+
+def _via_point(node: Node) -> tuple[float, float] | tuple[float, float, str]:
+    """`[x, y]` in the cell, or `[dx, dy, element]`: an offset from an element's point."""
+    seq = expect_seq(node, "a via point")
+    if len(seq) == 3:
+        items = list(seq)
+        x, y = as_point(Seq(tuple(items[:2]), seq.line, seq.col, path=seq.path))
+        return (x, y, as_str(items[2]))
+    return as_point(node)
 
 
 def _is_null(node: Node) -> bool:

@@ -30,10 +30,14 @@ class EpisodicApp(App[int]):
         self.push_screen(self._make_screen())
 
 
-def teach_app(session: Any, app_name: str, library: Any, *, autorun: bool = True) -> EpisodicApp:
+def teach_app(
+    session: Any, app_name: str, library: Any, *, script: Any = None, autorun: bool = True
+) -> EpisodicApp:
     from episodic_cli.tui.teach_screen import TeachScreen
 
-    return EpisodicApp(lambda: TeachScreen(session, app_name, library, autorun=autorun))
+    return EpisodicApp(
+        lambda: TeachScreen(session, app_name, library, script=script, autorun=autorun)
+    )
 
 
 def run_app(

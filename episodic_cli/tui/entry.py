@@ -7,9 +7,12 @@ from typing import Any
 from episodic_cli.tui.app import run_app, teach_app
 
 
-def run_teach_tui(session: Any, app_name: str, library: Any) -> int:
-    """Teach screen on a live session; saving writes `app_name` into the library."""
-    tui = teach_app(session, app_name, library)
+def run_teach_tui(session: Any, app_name: str, library: Any, script: Any = None) -> int:
+    """Teach screen on a live session; saving writes `app_name` into the library.
+
+    With a tutor script, the screen plays it (recording) at the sim clock's pace, then learns.
+    """
+    tui = teach_app(session, app_name, library, script=script)
     tui.run()
     return tui.return_code or 0
 

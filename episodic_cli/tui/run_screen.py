@@ -17,6 +17,7 @@ from textual.binding import Binding, BindingType
 from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.run.executor import COMPLETED, EXCEPTION, INIT, RUNNING, STOPPED, Executor
 from episodic_cli.store.app_file import App as LearnedApp
+from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.exception_panel import Answer, ExceptionPanel
 from episodic_cli.tui.fix import FixDemonstration
 from episodic_cli.tui.screen_base import LEAD_BINDINGS, TEACH_ACTIONS, CellScreen
@@ -54,6 +55,8 @@ class RunScreen(CellScreen):
         self.executor: Executor | None = None
         self.fix: FixDemonstration | None = None
         self._single_from: int | None = None  # history length when a single step began
+        self._save_error = ""
+        self._shown_status = INIT
 
     def compose_extra(self) -> ComposeResult:
         yield ExceptionPanel(id="exception")
@@ -91,9 +94,19 @@ class RunScreen(CellScreen):
     def sync(self) -> None:
         super().sync()
         ex = self.executor
-        if ex is None or not self.is_mounted:
+        if ex is None or not self._ready:
             return
         self.tree.set_current(ex.current)
+        if ex.status != self._shown_status:
+            self._shown_status = ex.status
+            note = {
+                COMPLETED: f"run completed: {ex.parts_done()} parts done",
+                STOPPED: "run stopped",
+                EXCEPTION: "protective stop: c continue, l learn, a abort",
+            }.get(ex.status)
+            if note:
+                self._message = note
+                self.status_bar.set(message=note)
         exc = ex.exception if ex.status == EXCEPTION and self.fix is None else None
         if exc is not None and self.panel.info is not exc:
             self.panel.show(exc)
@@ -144,11 +157,13 @@ class RunScreen(CellScreen):
         if answer == "continue":
             where = ex.exception.asm_state
             added = ex.allow_and_continue()
+            note = "continued"
             if added is not None:
                 self.learned = self.learned.with_allowed(where, added[0], added[1])
-                self.library.save(self.learned)
-            self.say(f"continued: {added[0]} {added[1]} allowed in {where}" if added else
-                     "continued")
+                note = f"continued: {added[0]} {added[1]} allowed in {where}"
+                if not self._save():
+                    note += f"; NOT SAVED: {self._save_error}"
+            self.say(note)
             self.clock.start()
         elif answer == "abort":
             ex.abort()
@@ -183,15 +198,33 @@ class RunScreen(CellScreen):
             self.refresh_bindings()
             self.sync()
             return
-        app = self.learned
-        rel = path.relative_to(self.library.app_dir(app.name)).as_posix()
-        self.learned = replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now())
-        self.library.save(self.learned)
+        self.learned = self._with_fix(asm, path)
         self.tree.show(asm)
-        self.say(f"fix learned ({len(asm.states)} states), run resumed")
+        saved = self._save()
+        self.say(f"fix learned ({len(asm.states)} states), run resumed"
+                 + ("" if saved else f"; NOT SAVED: {self._save_error}"))
         self.clock.start()
         self.refresh_bindings()
         self.sync()
+
+
+    def _save(self) -> bool:
+        """Save the app; a refusal (the library validates) is shown, it must not end the run."""
+        try:
+            self.library.save(self.learned)
+        except (OSError, ValueError, LibraryError) as exc:
+            self._save_error = str(exc).splitlines()[-1]
+            return False
+        return True
+
+    def _with_fix(self, asm: Any, path: Any) -> LearnedApp:
+        """The app after a fix: what `run.apps._learn_fix` builds for a headless run."""
+        from episodic_cli.run.apps import needs_for
+
+        app = self.learned
+        rel = path.relative_to(self.library.app_dir(app.name)).as_posix()
+        return replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now(),
+                       elements=needs_for(asm, self.session.infos))
 
 
 def _now() -> str:

@@ -59,6 +59,7 @@ class CellScreen(Screen[None]):
         self._halt = False  # set mid-chunk to stop stepping at once (a stop, a single step)
         self._lines: list[str] = []
         self._message = ""
+        self._ready = False
         session.world.subscribe(self._on_event)
         session.world.subscribe_commands(self._on_command)
 
@@ -82,6 +83,7 @@ class CellScreen(Screen[None]):
         yield from ()
 
     def on_mount(self) -> None:
+        self._ready = True  # widgets exist from here on: sync() may touch them
         if self.autorun:
             self.set_interval(PUMP_S, self.pump)
         for wid, title in (("#cell", "cell"), ("#tree", "ASM"), ("#elements", "elements"),
@@ -144,7 +146,7 @@ class CellScreen(Screen[None]):
 
     def sync(self) -> None:
         """Bring the panels up to date with the session (cheap: each skips what is unchanged)."""
-        if not self.is_mounted:
+        if not self._ready:
             return
         snap = self.session.world.snapshot()
         self.query_one(ElementPanel).show(snap.elements)

@@ -14,7 +14,9 @@ from textual.binding import Binding, BindingType
 
 from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.store.app_file import App as LearnedApp
+from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.screen_base import LEAD_BINDINGS, CellScreen
+from episodic_cli.tui.script_player import ScriptPlayer
 
 
 class TeachScreen(CellScreen):
@@ -25,20 +27,59 @@ class TeachScreen(CellScreen):
         Binding("s", "save", "save", priority=True),
     ]
 
-    def __init__(self, session: Any, app_name: str, library: Any, *, autorun: bool = True) -> None:
+    def __init__(
+        self,
+        session: Any,
+        app_name: str,
+        library: Any,
+        *,
+        script: Any = None,
+        autorun: bool = True,
+    ) -> None:
         super().__init__(session, autorun=autorun)
         self.app_name = app_name
         self.library = library
-        self.teaching = True
+        self.teaching = script is None  # a tutor script has the robot until it ends
+        self.player = ScriptPlayer(session, script) if script is not None else None
         self.episodes: list[str] = []  # this session's recordings, "episodes/<id>.jsonl"
         self.learned: LearnedApp | None = None
         self.learning = False
 
     def started(self) -> None:
         self.clock.start()
+        if self.player is not None:
+            self.action_record()
+            self.say("playing the tutor script (recording); it is learned when it ends")
+            return
         self.say("lead the robot: tab arm, arrows jog, space grip, r record, l learn, s save")
 
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        if action in ("record", "learn") and self.player is not None:
+            return False  # the script's recording ends with the script
+        return super().check_action(action, parameters)
+
+    def advance(self, ticks: int) -> int:
+        player = self.player
+        if player is None:
+            return super().advance(ticks)
+        taken = player.run(ticks)
+        if player.finished:
+            self.player = None
+            self._script_ended(player)
+        return taken
+
+    def _script_ended(self, player: ScriptPlayer) -> None:
+        self.teaching = True
+        if player.error is not None:
+            self.session.stop_recording()  # not kept: a failed script is no demonstration
+            self.say(f"the tutor script failed: {player.error}")
+            return
+        self._stop_recording()
+        self.action_learn()
+
     def mode_text(self) -> str:
+        if self.player is not None:
+            return "teach · tutor script"
         if self.learning:
             return "teach · learning…"
         if self.learned is not None:
@@ -103,7 +144,11 @@ class TeachScreen(CellScreen):
         if self.learned is None:
             self.say("nothing learned yet: l learns the recorded episodes")
             return
-        path = self.library.save(self.learned)
+        try:
+            path = self.library.save(self.learned)
+        except (OSError, ValueError, LibraryError) as exc:  # the library validates before writing
+            self.say(f"not saved: {str(exc).splitlines()[-1]}")
+            return
         self.say(f"saved {path}")
 
     def on_unmount(self) -> None:

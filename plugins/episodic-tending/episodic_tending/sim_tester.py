@@ -4,10 +4,15 @@ Geometry (``size`` is the footprint): the door side is the side facing the neare
 of that side, toward the robot, is the opening into the chamber; the other half is solid and
 hides the door when it is open (the door slides along the front into that pocket). The walls
 and the door are static / kinematic pymunk segments and obstacles the arms must not pass; the
-chamber is a sensor and the interaction zone. The load point is the chamber's centre.
+chamber is a sensor and the interaction zone. The load point is the chamber's centre; the
+``front`` slot is the approach point in front of the door: a straight line from the front
+to the load point passes the doorway, a straight line from most other places hits a wall.
 
-Door commands complete when the door has moved (``DOOR_TIME``): the state changes then, with
-the command and who gave it. A tool inside the doorway stops a closing door: ``error``.
+A door command changes the state at once (the ESM transition is the command's output), and the
+door body then takes ``DOOR_TIME`` to slide; until it has moved it still blocks the arm. The
+element variable ``door`` tells where it is: closed, opening, open, closing (or stuck). A
+close_door with a tool in the doorway is ``error`` (the door closes on it); reset needs the
+doorway clear.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ WALL_R = 5.0  # walls and door are 10 mm thick
 ZONE_IN = 15.0  # the tool must be this far inside the door line to be in …
 ZONE_OUT = 15.0  # … and this far out of it to have left
 DOOR_CLEAR = 50.0  # a tool this close to the chamber blocks the closing door
+FRONT_OUT = 95.0  # the approach point's distance in front of the door line
 CAPACITY = 1
 _STATE_FILL = {"test_running": "#c8b040", "result_positive": "#3c8c50",
                "result_negative": "#a04040", "error": "#ff4040"}
@@ -74,13 +80,16 @@ class TestMachineBridge(Bridge):
         ]
         self.door_closed = (at(0, 0), at(side * half, 0))
         self.travel = half  # the door slides this far into the pocket
+        self.door_ticks = max(1, round(DOOR_TIME / world.dt))
+        self.door_k = 0  # ticks of opening done: 0 closed … door_ticks open
         self.open_mm = 0.0
         self.door_dir = 0  # +1 opening, -1 closing
-        self.door_by = "sim"
-        self.door_cmd: str | None = None
         a, b = at(0, 0), at(side * half, depth)
         self.chamber = Rect(min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1]))
         self.load_point = self.chamber.centre
+        # The approach point: in front of the opening's middle, far enough out that a wrist
+        # there is clear of the door line. Go through it in and out of the chamber.
+        self.front = at(side * half / 2, -FRONT_OUT)
         self.zone = Zone(self, self.name, self.chamber.grown(-ZONE_IN),
                          self.chamber.grown(ZONE_OUT))
         world.add_zone(self.zone)
@@ -114,34 +123,44 @@ class TestMachineBridge(Bridge):
         self.next_outcome = 0
 
     def boot(self) -> None:
+        self.element.variables["door"] = "closed"
         self.element.boot("machine_empty")
 
     # -- commands ---------------------------------------------------------------------------
     def command(self, element: Element, cmd: Command) -> str | None:
-        if cmd.name in ("open_door", "close_door", "reset") and self.door_dir:
-            return f"{self.name}: the door is still moving"
+        tick = self.world.tick
         if cmd.name == "open_door":
-            self._move_door(+1, cmd)
+            element.enter(_DOOR_OPENED[element.state], tick, cmd.by, "open_door")
+            self._move_door(+1)
             return None
-        if cmd.name in ("close_door", "reset"):
+        if cmd.name == "close_door":
+            if self._blocker() is not None:
+                element.enter("error", tick, "sim")  # the door closes on the tool at once
+                return None
+            element.enter(_DOOR_CLOSED[element.state], tick, cmd.by, "close_door")
+            self._move_door(-1)
+            return None
+        if cmd.name == "reset":
             blocker = self._blocker()
-            if cmd.name == "reset" and blocker is not None:
+            if blocker is not None:
                 return f"{self.name}: reset refused, {blocker} is still in the doorway"
-            self._move_door(-1, cmd)
+            element.enter("machine_full" if self.inside else "machine_empty", tick, cmd.by,
+                          "reset")
+            self._move_door(-1)
             return None
         if cmd.name == "start_test":
             self.test_left = max(1, round(self.test_time / self.world.dt))
-            element.enter("test_running", self.world.tick, cmd.by, "start_test")
+            element.enter("test_running", tick, cmd.by, "start_test")
             for pid in self.inside:
                 mark_testing(self.world, pid)
             self.world.wake(self)
             return None
         return f"{self.name}: unknown command {cmd.name!r}"
 
-    def _move_door(self, direction: int, cmd: Command) -> None:
+    def _move_door(self, direction: int) -> None:
+        """Start the door moving (or turn it round); it takes DOOR_TIME for the full way."""
         self.door_dir = direction
-        self.door_by = cmd.by
-        self.door_cmd = cmd.name
+        self.element.variables["door"] = "opening" if direction > 0 else "closing"
         self.world.wake(self)
 
     def _blocker(self) -> str | None:
@@ -155,7 +174,7 @@ class TestMachineBridge(Bridge):
         tick = self.world.tick
         el = self.element
         if self.door_dir:
-            self._door_tick(tick, el)
+            self._door_tick()
         if self.test_left:
             self.test_left -= 1
             if self.test_left == 0:
@@ -166,15 +185,17 @@ class TestMachineBridge(Bridge):
         if not self.door_dir and not self.test_left:
             self.world.wake(self, False)
 
-    def _door_tick(self, tick: int, el: Element) -> None:
+    def _door_tick(self) -> None:
         dt = self.world.dt
         if self.door_dir < 0 and self._blocker() is not None:
-            self._door_stop()
-            if el.state != "error":
-                el.enter("error", tick, "sim")
+            # A tool got into the doorway while the door was closing: it stops there. (The
+            # ESM has no closed-state → error transition; the door stays part open.)
+            self.door_dir = 0
+            self.door_body.velocity = (0.0, 0.0)
+            self.element.variables["door"] = "stuck"
             return
-        speed = self.travel / DOOR_TIME
-        new = min(max(self.open_mm + self.door_dir * speed * dt, 0.0), self.travel)
+        self.door_k = min(max(self.door_k + self.door_dir, 0), self.door_ticks)
+        new = self.travel * self.door_k / self.door_ticks
         step = new - self.open_mm
         v = -self.side * step / dt
         self.door_body.velocity = (v * self.u[0], v * self.u[1])
@@ -184,24 +205,12 @@ class TestMachineBridge(Bridge):
         self.door.a = (p[0] + off * self.u[0], p[1] + off * self.u[1])
         self.door.b = (q[0] + off * self.u[0], q[1] + off * self.u[1])
         self.world.obstacle_moved(abs(step))
-        opening = self.door_dir > 0
-        if (opening and new >= self.travel) or (not opening and new <= 0.0):
-            self.door_dir = 0
-            self._after_door(opening, tick, el)
-
-    def _door_stop(self) -> None:
-        self.door_dir = 0
-        self.door_body.velocity = (0.0, 0.0)
-
-    def _after_door(self, opened: bool, tick: int, el: Element) -> None:
-        by, cmd = self.door_by, self.door_cmd
-        if opened:
-            el.enter(_DOOR_OPENED[el.state], tick, by, cmd)
-            self.on_zone(self.zone)
-        elif el.state == "error":
-            el.enter("machine_full" if self.inside else "machine_empty", tick, by, cmd)
-        else:
-            el.enter(_DOOR_CLOSED[el.state], tick, by, cmd)
+        if self.door_k in (0, self.door_ticks) and step == 0.0:
+            self.door_dir = 0  # the tick after the last step: the door body comes to rest
+            self.door_body.velocity = (0.0, 0.0)
+            self.element.variables["door"] = "open" if self.door_k else "closed"
+            if self.door_k == self.door_ticks:
+                self.on_zone(self.zone)
 
     def _outcome(self) -> str:
         if self.p_positive is not None:
@@ -212,7 +221,7 @@ class TestMachineBridge(Bridge):
 
     # -- the chamber and the tools -----------------------------------------------------------
     def _door_open(self) -> bool:
-        return self.door_dir == 0 and self.open_mm >= self.travel
+        return self.door_dir == 0 and self.door_k == self.door_ticks
 
     def on_zone(self, zone: Any) -> None:
         el = self.element
@@ -262,7 +271,9 @@ class TestMachineBridge(Bridge):
     def resolve(self, element: Element, slot: str | None) -> Point | str:
         if slot in (None, "load", "next_free", "next_part"):
             return self.load_point
-        return f"{self.name}: unknown slot {slot!r} (its target is the load point)"
+        if slot == "front":
+            return self.front
+        return f"{self.name}: unknown slot {slot!r} (slots: load, front)"
 
     def draw(self, canvas: Canvas) -> None:
         state = self.element.state
@@ -276,5 +287,5 @@ class TestMachineBridge(Bridge):
         canvas.label((self.chamber.x0, self.chamber.y1 + 12), f"{self.name}: {state}")
 
     def digest(self) -> tuple[Any, ...]:
-        return (self.open_mm, self.door_dir, self.door_by, self.door_cmd, tuple(self.inside),
+        return (self.door_k, self.door_dir, tuple(self.inside),
                 self.engaged, self.test_left, self.next_outcome, self.rng.getstate()[1][:3])

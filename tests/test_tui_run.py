@@ -1,0 +1,118 @@
+"""The run screen: start, pause, step, speed; the current state moves through the tree."""
+
+from __future__ import annotations
+
+import pytest
+from teach_support import CELL, SCRIPT, kinds
+from textual.pilot import Pilot
+from tui_support import SimTime, run_pilot, run_tui
+
+from episodic_cli.learn.tutor_script import load_script
+from episodic_cli.run.apps import teach_headless
+from episodic_cli.store.app_file import App
+from episodic_cli.store.cell_file import load_cell
+from episodic_cli.store.library import Library
+from episodic_cli.tui.run_screen import RunScreen
+
+
+@pytest.fixture(scope="module")
+def shipped(tmp_path_factory: pytest.TempPathFactory) -> tuple[App, Library]:
+    """The app learned from the shipped script, in a library of its own."""
+    lib = Library(tmp_path_factory.mktemp("run") / "library")
+    k = kinds()
+    app = teach_headless(lib, "machine_tending", load_cell(str(CELL), k), k, load_script(SCRIPT))
+    return app, lib
+
+
+def screen_of(pilot: Pilot) -> RunScreen:
+    screen = pilot.app.screen
+    assert isinstance(screen, RunScreen)
+    return screen
+
+
+def test_run_waits_paused_until_space(shipped: tuple[App, Library]) -> None:
+    """The run screen opens paused; the sim does not move until space starts it."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        SimTime(screen).wall(1.0)
+        assert screen.session.world.tick == 0
+        assert "paused" in screen.status_bar.text
+        await pilot.press("space")
+        SimTime(screen).wall(1.0)
+        assert screen.session.world.tick == 100
+
+    run_pilot(run_tui(app, lib), body)
+
+
+def test_current_state_moves_through_the_tree(shipped: tuple[App, Library]) -> None:
+    """While running, the highlighted state follows the executor from state to state."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        clock = SimTime(screen)
+        await pilot.press("space")
+        seen: list[str] = []
+        for _ in range(60):
+            clock.wall(0.5)
+            current = screen.tree.current
+            if current and (not seen or seen[-1] != current):
+                seen.append(current)
+                assert str(screen.tree.nodes[current].label).startswith("▶")
+        assert len(seen) >= 8
+        assert seen[0] == app.asm.first
+        assert screen.tree.rebuilds == 1
+
+    run_pilot(run_tui(app, lib), body)
+
+
+def test_n_steps_exactly_one_state(shipped: tuple[App, Library]) -> None:
+    """n runs until the executor enters the next ASM state, then pauses."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        clock = SimTime(screen)
+        ex = screen.executor
+        assert ex is not None
+        for expected in (1, 2, 3):
+            await pilot.press("n")
+            clock.wall(10.0)
+            assert len(ex.history) == expected
+            assert not screen.clock.running
+
+    run_pilot(run_tui(app, lib), body)
+
+
+def test_plus_and_minus_change_the_speed(shipped: tuple[App, Library]) -> None:
+    """+ goes 1× → 2× → 5× → max, − comes back; 2× runs two sim seconds a wall second."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        await pilot.press("plus")
+        assert "speed 2×" in screen.status_bar.text
+        await pilot.press("space")
+        SimTime(screen).wall(1.0)
+        assert screen.session.world.tick == 200
+        await pilot.press("plus", "plus")
+        assert "speed max" in screen.status_bar.text
+        await pilot.press("minus")
+        assert "speed 5×" in screen.status_bar.text
+
+    run_pilot(run_tui(app, lib), body)
+
+
+def test_answer_keys_do_nothing_without_an_exception(shipped: tuple[App, Library]) -> None:
+    """c / l / a are inactive while the run is fine; the panel stays hidden."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        await pilot.press("a", "c", "l")
+        assert screen.executor is not None and screen.executor.status == "init"
+        assert not screen.panel.shown
+
+    run_pilot(run_tui(app, lib), body)
