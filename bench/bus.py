@@ -4,8 +4,10 @@ A client sends `command` requests to a driver's Façade and waits for each `comm
 In process, both ends share an InProcessBus. Over AMQP, the bench starts its own throwaway
 RabbitMQ node on loopback (episodic_cli.bus.rabbit_node, as the tests do) and the driver runs
 in a separate process, as a served cell's driver would. Reported: median and p99 of the round
-trip for each. (The `amqp_vs_inprocess_run` figure, a whole headless run over the broker
-against in process, comes with the drivers.)
+trip for each, and for reference the same round trip in bare aio-pika (both ends on one event
+loop, no threads, no validation): the gap is the price of the synchronous facade. (The
+`amqp_vs_inprocess_run` figure, a whole headless run over the broker against in process,
+comes with the drivers.)
 
 Usage: python bench/bus.py [--requests N]
 Prints its figures last, one per line, as `name: value`.
@@ -65,7 +67,46 @@ def serve(url: str) -> None:
     bus.close()
 
 
-def amqp_round_trips(n: int) -> list[float]:
+async def bare_round_trips(url: str, n: int) -> list[float]:
+    """Milliseconds of n round trips in plain aio-pika: one loop plays client and driver."""
+    import asyncio
+
+    import aio_pika
+
+    conns = [await aio_pika.connect(url) for _ in range(2)]
+    chans = [await c.channel() for c in conns]
+    exs = [await ch.declare_exchange("bare", aio_pika.ExchangeType.TOPIC) for ch in chans]
+    requests, replies = (await ch.declare_queue(exclusive=True) for ch in chans[::-1])
+    await requests.bind(exs[1], "req")
+    await replies.bind(exs[0], "rep")
+    waiting: dict[str, asyncio.Future[bytes]] = {}
+
+    async def answer(m: aio_pika.abc.AbstractIncomingMessage) -> None:
+        await exs[1].publish(aio_pika.Message(m.body, correlation_id=m.correlation_id), "rep")
+
+    async def arrived(m: aio_pika.abc.AbstractIncomingMessage) -> None:
+        waiting.pop(m.correlation_id or "").set_result(m.body)
+
+    await requests.consume(answer, no_ack=True)
+    await replies.consume(arrived, no_ack=True)
+    times = []
+    body = CommandMsg("bare-0", "door", "close_door").encode()
+    for i in range(WARMUP + n):
+        start = time.perf_counter()
+        waiting[str(i)] = asyncio.get_running_loop().create_future()
+        await exs[0].publish(aio_pika.Message(body, correlation_id=str(i)), "req")
+        await waiting[str(i)]
+        if i >= WARMUP:
+            times.append((time.perf_counter() - start) * 1000.0)
+    for c in conns:
+        await c.close()
+    return times
+
+
+def amqp_round_trips(n: int) -> tuple[list[float], list[float]]:
+    """(AmqpBus round trips against a driver process, bare aio-pika round trips)."""
+    import asyncio
+
     from episodic_cli.bus.amqp import AmqpBus
 
     with tempfile.TemporaryDirectory(prefix="bench-rabbit-") as tmp, RabbitNode(Path(tmp)) as node:
@@ -79,7 +120,8 @@ def amqp_round_trips(n: int) -> list[float]:
             if driver.stdout is None or driver.stdout.readline().strip() != "ready":
                 raise SystemExit("the driver process did not start")
             with AmqpBus(node.url, "bench_client") as bus:
-                return round_trips(bus, n, "amqp")
+                ours = round_trips(bus, n, "amqp")
+            return ours, asyncio.run(bare_round_trips(node.url, n))
         finally:
             if driver.stdin is not None:
                 driver.stdin.close()
@@ -101,7 +143,7 @@ def main() -> None:
     inproc = round_trips(local, n, "local")
     if not installed():
         raise SystemExit("rabbitmq-server is not installed: apt-get install -y rabbitmq-server")
-    amqp = amqp_round_trips(n)
+    amqp, bare = amqp_round_trips(n)
 
     med_in, med_amqp = statistics.median(inproc), statistics.median(amqp)
     print(f"{n} round trips each; AMQP driver in a separate process, broker on loopback")
@@ -110,6 +152,7 @@ def main() -> None:
     print(f"inprocess_rtt_p99_ms: {p99(inproc):.4f}")
     print(f"amqp_rtt_median_ms: {med_amqp:.3f}")
     print(f"amqp_rtt_p99_ms: {p99(amqp):.3f}")
+    print(f"bare_aiopika_rtt_median_ms: {statistics.median(bare):.3f}")
     print(f"amqp_vs_inprocess_rtt: {med_amqp / med_in:.0f}")
 
 

@@ -53,5 +53,5 @@ def add_plugin_commands(app: typer.Typer) -> None:
             continue
         try:
             hook(app=app)
-        except Exception as exc:  # noqa: BLE001 - a plugin must never lock the user out
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - never lock the user out
             typer.echo(f"episodic: plugin {name!r} register_commands failed: {exc}", err=True)

@@ -65,9 +65,19 @@ def new_manager() -> pluggy.PluginManager:
     return pm
 
 
+def normalise(name: str) -> str:
+    """Names compare the way pip compares distributions: case and -_. don't matter."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
 def disabled_names() -> set[str]:
     raw = os.environ.get(DISABLE_ENV, "")
-    return {n.strip() for n in raw.split(",") if n.strip()}
+    return {normalise(n.strip()) for n in raw.split(",") if n.strip()}
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line: a plugin's multi-line message must not break the listing."""
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
 
 
 def list_entry_points() -> list[metadata.EntryPoint]:
@@ -164,13 +174,13 @@ def load_plugins(
     for ep in entry_points if entry_points is not None else list_entry_points():
         dist, version = _dist_of(ep)
         info = PluginInfo(ep.name, dist, version, ep.value)
-        if ep.name in blocked or dist in blocked:
+        if normalise(ep.name) in blocked or normalise(dist) in blocked:
             host.plugins.append(replace(info, disabled=True))
             continue
         try:
             obj = ep.load()
-        except Exception as exc:  # noqa: BLE001 - any plugin failure must stay contained
-            _fail_import(host, info, f"{type(exc).__name__}: {exc}")
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - contain any plugin failure
+            _fail_import(host, info, one_line(exc))
             continue
         candidates.append((info, obj))
     candidates += [(PluginInfo(n, n, "test", ""), obj) for n, obj in (extra or {}).items()]
@@ -201,8 +211,8 @@ def _admit(host: PluginHost, info: PluginInfo, obj: object) -> PluginInfo | None
             host.errors.append(f"episodic: {refusal}")
             return None
         host.manager.register(obj, name=info.name)
-    except Exception as exc:  # noqa: BLE001 - pluggy rejects malformed hookimpls by raising
-        _fail_import(host, info, f"{type(exc).__name__}: {exc}")
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - pluggy rejects bad hookimpls
+        _fail_import(host, info, one_line(exc))
         return None
     return info
 
@@ -223,19 +233,23 @@ def _collect_kinds(
     found: list[ElementKind] = []
     try:
         hook(register=found.append)
-    except Exception as exc:  # noqa: BLE001
-        return [], f"register_element_kinds raised {type(exc).__name__}: {exc}"
+    except (Exception, SystemExit) as exc:  # noqa: BLE001
+        return [], f"register_element_kinds raised {one_line(exc)}"
     names: list[str] = []
+    problems: list[str] = []
     for kind in found:
         if not isinstance(kind, ElementKind):
-            return names, f"registered {kind!r}, which is not an ElementKind"
+            problems.append(f"registered {kind!r}, which is not an ElementKind")
+            continue
         owner = host.kind_owner.get(kind.name)
         if owner is not None:
-            return names, (
+            # the first provider keeps the name; every clash is reported, none is silent
+            problems.append(
                 f"element kind {kind.name!r} is provided by both {owner!r} and {name!r}"
             )
+            continue
         host.kinds[kind.name] = kind
         host.kind_owner[kind.name] = name
         names.append(kind.name)
-    return names, None
+    return names, "; ".join(problems) or None
 

@@ -340,10 +340,6 @@ def test_cells_commands_work_with_a_plugin_broken_on_import(
     assert got == (0, [BROKEN_LINE], True, True)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plugins.py keeps a multi-line exception message as is (see the report to the lead)",
-)
 def test_a_multi_line_import_error_is_still_one_line(run_cli: RunCli, tmp_path: Path) -> None:
     """An import error whose message spans lines is reported on one stderr line."""
     body = 'raise ImportError("first line\\nsecond line")\n'
@@ -353,10 +349,6 @@ def test_a_multi_line_import_error_is_still_one_line(run_cli: RunCli, tmp_path: 
     assert (done.returncode, len(done.stderr.splitlines())) == (0, 1)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plugins.py catches Exception only: SystemExit at import ends the CLI (see report)",
-)
 def test_a_plugin_exiting_on_import_does_not_end_the_cli(run_cli: RunCli, tmp_path: Path) -> None:
     """A plugin calling sys.exit() while imported is reported; the command still runs."""
     body = "import sys\nsys.exit(3)\n"

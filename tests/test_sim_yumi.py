@@ -188,3 +188,26 @@ def test_a_goal_with_a_yaw_turns_the_tool_on_the_way(world: World) -> None:
     run_until(world, lambda: not world.motion(LEFT).busy)
     x, y, yaw = world.tool_pose(LEFT)
     assert (x, y) == pytest.approx(STAGE, abs=0.01) and yaw == pytest.approx(0.0, abs=0.01)
+
+
+def test_a_part_let_go_after_the_arm_arrived_stays_where_it_was_let_go(world: World) -> None:
+    """Opened once the move has ended: the part lies still at the tool point."""
+    move(world, LEFT, world.resolve("infeed", "next_part"))
+    _grip(world, "close")
+    move(world, LEFT, (450.0, 300.0))
+    _grip(world, "open")
+    world.step(50)
+    part = next(p for p in world.parts() if p.where is None)
+    assert (part.x, part.y) == pytest.approx((450.0, 300.0), abs=1e-6)
+
+
+def test_a_loose_part_can_be_picked_up_again(world: World) -> None:
+    """A part on the table is grasped like any other: holding, and it leaves the table."""
+    move(world, LEFT, world.resolve("infeed", "next_part"))
+    _grip(world, "close")
+    move(world, LEFT, (450.0, 300.0))
+    _grip(world, "open")
+    move(world, LEFT, STAGE)
+    move(world, LEFT, (450.0, 300.0))
+    assert _grip(world, "close") == "holding"
+    assert [p.where for p in world.parts() if p.id == 1] == [LEFT_GRIPPER]

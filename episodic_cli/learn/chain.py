@@ -171,7 +171,10 @@ def _action(episode: Episode, seg: Segment) -> tuple[Action, str]:
         args = seg.args or None
         return Action(seg.command or "", seg.element, args=args), f"{seg.element}: {seg.command}"
     target, what = _target(episode, seg)
-    via = _anchored(episode, _via(seg.path))
+    near = [str(target["element"])] if "element" in target else []
+    near += [el for el, st in seg.vector.items()
+             if el in episode.elements and st in episode.elements[el].active]
+    via = _anchored(episode, _via(seg.path), near)
     return Action("move_to", seg.element, target=target, via=via), (
         f"move {_arm_word(seg.element)} → {what}"
     )
@@ -209,19 +212,22 @@ ANCHOR_RADIUS_MM = 250.0
 
 
 def _anchored(
-    episode: Episode, via: tuple[tuple[float, float], ...]
+    episode: Episode, via: tuple[tuple[float, float], ...], near: list[str]
 ) -> tuple[tuple[float, float] | tuple[float, float, str], ...]:
     """A via-point near an element is kept as an offset from it: the detour is that element's
-    (the way in through a door), and it moves with the element on another cell."""
+    (the way in or out through a door), and it moves with the element on another cell. The
+    motion's target comes first, then what the arm left, then whatever is nearest."""
     anchors = episode.header.get("anchors") or {}
     out: list[tuple[float, float] | tuple[float, float, str]] = []
     for p in via:
-        best = min(anchors.items(), key=lambda kv: math.dist(p, kv[1]), default=None)
-        if best is not None and math.dist(p, best[1]) <= ANCHOR_RADIUS_MM:
-            el, (ax, ay) = best
-            out.append((round(p[0] - ax, 1), round(p[1] - ay, 1), el))
-        else:
+        order = [(el, anchors[el]) for el in near if el in anchors]
+        order += sorted(anchors.items(), key=lambda kv: math.dist(p, kv[1]))
+        chosen = next(((el, a) for el, a in order if math.dist(p, a) <= ANCHOR_RADIUS_MM), None)
+        if chosen is None:
             out.append(p)
+        else:
+            el, (ax, ay) = chosen
+            out.append((round(p[0] - ax, 1), round(p[1] - ay, 1), el))
     return tuple(out)
 
 

@@ -68,7 +68,9 @@ def frame_strips(frame: Frame, cache: SegmentCache) -> list[Strip]:
         top, bottom = frame.pixels[2 * line], frame.pixels[2 * line + 1]
         labels = by_line.get(line)
         segs = _label_line(top, bottom, labels, cache) if labels else _runs(top, bottom, cache)
-        strips.append(Strip(segs, width).simplify())
+        # Runs are maximal already, so simplify() has nothing to join: it would cost a
+        # third of the frame. Strip.simplify() stays the tool for strips made cell by cell.
+        strips.append(Strip(segs, width))
     return strips
 
 
@@ -88,6 +90,7 @@ def _runs(top: list[int], bottom: list[int], cache: SegmentCache) -> list[Segmen
 def _label_line(
     top: list[int], bottom: list[int], labels: list[tuple[int, str, int]], cache: SegmentCache
 ) -> list[Segment]:
+    """Runs as in `_runs`, with label text in place of the half blocks it covers."""
     width = len(top)
     text_at: dict[int, tuple[str, int]] = {}
     for col, text, fg in labels:
@@ -95,12 +98,26 @@ def _label_line(
             if 0 <= col + i < width:
                 text_at[col + i] = (ch, fg)
     segs = []
-    for x in range(width):
+    x = 0
+    while x < width:
         hit = text_at.get(x)
+        n = 1
         if hit is None:
-            segs.append(cache.run(top[x], bottom[x], 1))
+            t, b = top[x], bottom[x]
+            while x + n < width and x + n not in text_at and top[x + n] == t and bottom[x + n] == b:
+                n += 1
+            segs.append(cache.run(t, b, n))
         else:
-            segs.append(Segment(hit[0], cache.text_style(hit[1], bottom[x])))
+            fg, bg = hit[1], bottom[x]
+            chars = [hit[0]]
+            while x + n < width:
+                nxt = text_at.get(x + n)
+                if nxt is None or nxt[1] != fg or bottom[x + n] != bg:
+                    break
+                chars.append(nxt[0])
+                n += 1
+            segs.append(Segment("".join(chars), cache.text_style(fg, bg)))
+        x += n
     return segs
 
 

@@ -51,7 +51,9 @@ class GripperSim:
             if held is not None:
                 tool.holding = None
                 arm = self.arm
-                self.world.release(held, (arm.x, arm.y), (arm.vx, arm.vy))
+                # Let go while the arm still moves and the part flies off with the tool.
+                v = (arm.vx, arm.vy) if arm.goal is not None else (0.0, 0.0)
+                self.world.release(held, (arm.x, arm.y), v)
                 self.world.tool_changed(tool)
         else:
             return f"{el.name}: unknown command {cmd.name!r}"
