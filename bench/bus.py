@@ -76,7 +76,8 @@ async def bare_round_trips(url: str, n: int) -> list[float]:
     conns = [await aio_pika.connect(url) for _ in range(2)]
     chans = [await c.channel() for c in conns]
     exs = [await ch.declare_exchange("bare", aio_pika.ExchangeType.TOPIC) for ch in chans]
-    requests, replies = (await ch.declare_queue(exclusive=True) for ch in chans[::-1])
+    requests = await chans[1].declare_queue(exclusive=True)
+    replies = await chans[0].declare_queue(exclusive=True)
     await requests.bind(exs[1], "req")
     await replies.bind(exs[0], "rep")
     waiting: dict[str, asyncio.Future[bytes]] = {}

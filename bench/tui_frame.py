@@ -1,9 +1,13 @@
 """TUI: one full frame of the cell view at 160×48 cells, and the sim's pace while it draws.
 
-frame_ms        a cell-view frame of the shipped cell at 160×48 cells, median: a fresh snapshot,
-                rasterised, turned into strips, then rendered by Textual (`render_lines`).
-frame_vs_static that frame against rendering a plain `Static` holding 160×48 characters of text
-                in the same run (content updated, then `render_lines`); target ≤ 3.
+frame_ms        a cell-view frame of the shipped cell at 160×48 cells while the left arm is jogged
+                (as when teaching), median: a fresh snapshot, rasterised (the table and tray
+                outlines copied from the view's background cache when unchanged, as in the
+                app), turned into strips, then every line rendered by Textual (`render_lines`
+                with its line cache cleared).
+frame_vs_static that frame against rendering a plain `Static` of the same size holding 160×48
+                characters of text (content replaced, then `render_lines`), the two measured
+                alternately in the same run; target ≤ 3.
 realtime_at_1x  sim seconds per wall second on the real teach screen at 1×, its timers running
                 (sim pump 50 Hz, cell view 30 fps) while the arm is jogged back and forth so that
                 every frame has something new to draw; target ≥ 0.98.
@@ -46,7 +50,9 @@ def session() -> Session:
 
 
 class Frames(App[None]):
-    """A cell view and a Static, each the whole 160×48 screen in turn."""
+    """A cell view and a Static, each 160×48, one below the other."""
+
+    CSS = "Screen { overflow-y: auto; } CellView, Static { width: 160; height: 48; }"
 
     def __init__(self, s: Session) -> None:
         super().__init__()
@@ -55,12 +61,6 @@ class Frames(App[None]):
     def compose(self) -> ComposeResult:
         yield CellView(self.s.world.snapshot, fps=None, id="view")
         yield Static("", id="static")
-
-    CSS = "CellView, Static { width: 100%; height: 100%; }"
-
-
-def _median_ms(samples: list[float]) -> float:
-    return statistics.median(samples) * 1000
 
 
 async def frame_times(frames: int) -> tuple[float, float]:
@@ -71,25 +71,25 @@ async def frame_times(frames: int) -> tuple[float, float]:
     async with app.run_test(size=(W, H)) as pilot:
         view = app.query_one(CellView)
         static = app.query_one(Static)
-        static.display = False
         await pilot.pause()
+        assert view.size == (W, H) and static.size == (W, H)
+        s.lead.set_speed_level(3)
         cell, plain = [], []
-        for _ in range(frames):
-            s.step(1)  # the arm need not move: redraw(force) does the whole frame regardless
+        for k in range(frames):
+            s.lead.jog(1 if (k // 12) % 2 == 0 else -1, 0)
+            s.step(3)  # a 30 fps frame is 3⅓ ticks of 10 ms
             t0 = time.perf_counter()
             view.redraw(force=True)
             view._styles_cache.clear()
             view.render_lines(region)
-            cell.append(time.perf_counter() - t0)
-        view.display, static.display = False, True
-        await pilot.pause()
-        for k in range(frames):
-            t0 = time.perf_counter()
+            t1 = time.perf_counter()
             static.update(text[k % 2])
             static._styles_cache.clear()
             static.render_lines(region)
-            plain.append(time.perf_counter() - t0)
-    return _median_ms(cell), _median_ms(plain)
+            t2 = time.perf_counter()
+            cell.append(t1 - t0)
+            plain.append(t2 - t1)
+    return statistics.median(cell) * 1000, statistics.median(plain) * 1000
 
 
 async def realtime(seconds: float) -> tuple[float, float]:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -209,9 +208,7 @@ def plugin_distribution(name: str) -> tuple[str, str, list[str]]:
             ) from None
     assert dist is not None
     dist_name = dist.metadata["Name"] or name
-    names = sorted(
-        ep.name for ep in eps if ep.dist is not None and _same_dist(ep.dist, dist_name)
-    )
+    names = sorted(ep.name for ep in eps if ep.dist is not None and _same_dist(ep.dist, dist_name))
     if not names:
         raise LookupError(
             f"{dist_name} is installed but is no episodic plugin (it has no entry point in group "
@@ -280,6 +277,8 @@ def plugins_new(
 
 def run_pip(argv: list[str]) -> int:
     """Run pip with this terminal (its progress, prompts and errors are the user's); its code."""
+    import subprocess  # only when pip runs: keeps startup fast
+
     return subprocess.run(argv, check=False).returncode
 
 

@@ -283,6 +283,10 @@ class AmqpBus:
 
     def _stop_loop(self) -> None:
         if self._thread.is_alive():
+            # let aio-pika's close callbacks finish first: a loop closed under pending tasks
+            # makes Python print "Task was destroyed" tracebacks at exit
+            with contextlib.suppress(BaseException):
+                self._call(_settle(), 5.0)
             self._loop.call_soon_threadsafe(self._loop.stop)
             self._thread.join(timeout=10)
         if not self._thread.is_alive():
@@ -295,3 +299,14 @@ def _body(message: Message | bytes) -> tuple[bytes, str | None]:
 
 def _error(future: Any) -> BaseException | None:
     return asyncio.CancelledError() if future.cancelled() else future.exception()
+
+
+async def _settle(timeout: float = 2.0) -> None:
+    """Wait for the loop's other tasks, then cancel whatever is still running."""
+    me = asyncio.current_task()
+    tasks = [t for t in asyncio.all_tasks() if t is not me]
+    if tasks:
+        _, pending = await asyncio.wait(tasks, timeout=timeout)
+        for t in pending:
+            t.cancel()
+        await asyncio.gather(*pending, return_exceptions=True)

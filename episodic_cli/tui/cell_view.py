@@ -17,7 +17,7 @@ from textual.strip import Strip
 from textual.widget import Widget
 
 from episodic_cli.sim.snapshot import Snapshot
-from episodic_cli.tui.raster import Frame, Overlay, rasterise
+from episodic_cli.tui.raster import Background, Frame, Overlay, rasterise
 
 HALF = "▀"  # foreground paints the top pixel, background the bottom one
 FPS = 30
@@ -143,6 +143,7 @@ class CellView(Widget):
         self.speed_level: int | None = None
         self.frames = 0  # frames rasterised (tests and the bench read it)
         self._cache = SegmentCache()
+        self._background = Background()
         self._strips: list[Strip] = []
         self._key: object = None  # what the current strips were drawn from
 
@@ -172,7 +173,7 @@ class CellView(Widget):
         if not force and key == self._key:
             return
         self._key = key
-        frame = rasterise(snap, width, lines * 2, overlay)
+        frame = rasterise(snap, width, lines * 2, overlay, self._background)
         self._add_caption(frame, snap)
         self._strips = frame_strips(frame, self._cache)
         self.frames += 1

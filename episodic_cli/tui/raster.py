@@ -12,7 +12,16 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from episodic_cli.sim.snapshot import Circle, Label, Point, Polygon, Segment, Shape, Snapshot
+from episodic_cli.sim.snapshot import (
+    OUTLINE,
+    Circle,
+    Label,
+    Point,
+    Polygon,
+    Segment,
+    Shape,
+    Snapshot,
+)
 
 BACKDROP = 0x121216  # outside the table
 # Never vanish: a disc this wide holds a pixel centre wherever it lies (half the diagonal).
@@ -162,12 +171,41 @@ HIGHLIGHT = 0xFFD75F
 SELECTED = 0x5FD7FF
 
 
-def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None = None) -> Frame:
+class Background:
+    """The floor and outline layers of the last frame: while only the robot and the parts
+    move (most frames), they are copied instead of drawn again."""
+
+    def __init__(self) -> None:
+        self.key: object = None
+        self.pixels: list[list[int]] = []
+        self.labels: list[tuple[int, int, str, int]] = []
+
+    def draw(self, r: Rasteriser, shapes: tuple[Shape, ...], active: frozenset[str],
+             labels: list[tuple[int, int, str, int]]) -> None:
+        key = (r.width, r.height, r.scale, shapes, active)
+        if key != self.key:
+            for shape in shapes:
+                _draw(r, shape, labels, active)
+            self.key, self.pixels, self.labels = key, [row[:] for row in r.pixels], labels[:]
+            return
+        r.pixels = [row[:] for row in self.pixels]
+        labels.extend(self.labels)
+
+
+def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None = None,
+              background: Background | None = None) -> Frame:
     """Draw every shape of the snapshot, back to front, then the overlay."""
     r = Rasteriser(width, height, snap.size)
     labels: list[tuple[int, int, str, int]] = []
     overlay = overlay or Overlay()
-    for shape in snap.shapes:
+    shapes = snap.shapes
+    if background is not None:
+        n = 0
+        while n < len(shapes) and shapes[n].layer <= OUTLINE:
+            n += 1  # shapes come sorted by layer: the static ones first
+        background.draw(r, shapes[:n], overlay.active, labels)
+        shapes = shapes[n:]
+    for shape in shapes:
         _draw(r, shape, labels, overlay.active)
     if overlay.selected_tool is not None:
         x, y, yaw = overlay.selected_tool

@@ -213,11 +213,12 @@ class TestMachineBridge(Bridge):
                 self.on_zone(self.zone)
 
     def _outcome(self) -> str:
+        """The next result: drawn with the seeded generator, or the next of the outcomes."""
+        n = self.next_outcome
+        self.next_outcome += 1  # with the seed, this count fixes the generator's state too
         if self.p_positive is not None:
             return "positive" if self.rng.random() < float(self.p_positive) else "negative"
-        result = self.outcomes[self.next_outcome % len(self.outcomes)]
-        self.next_outcome += 1
-        return result
+        return self.outcomes[n % len(self.outcomes)]
 
     # -- the chamber and the tools -----------------------------------------------------------
     def _door_open(self) -> bool:
@@ -288,4 +289,4 @@ class TestMachineBridge(Bridge):
 
     def digest(self) -> tuple[Any, ...]:
         return (self.door_k, self.door_dir, tuple(self.inside),
-                self.engaged, self.test_left, self.next_outcome, self.rng.getstate()[1][:3])
+                self.engaged, self.test_left, self.next_outcome)

@@ -193,8 +193,9 @@ class ArmSim:
         g = self.goal
         assert g is not None
         tx, ty = g.points[g.i]
-        fast = (self.line.step(self.joints, self.x, self.y, self.yaw, tx, ty, g.speed)
-                if g.yaw is None or g.yaw == self.yaw else None)
+        turning = g.yaw is not None and abs(math.remainder(g.yaw - self.yaw, 360.0)) > 1e-9
+        fast = None if turning else self.line.step(self.joints, self.x, self.y, self.yaw, tx, ty,
+                                                   g.speed)
         if fast is not None:
             j, pose, reached = fast[0], fast[1], False
         else:
