@@ -101,16 +101,21 @@ async def realtime(seconds: float) -> tuple[float, float]:
         screen = app.screen
         view = screen.query_one(CellView)
         await pilot.press("3")
-        tick0, frames0, t0 = s.world.tick, view.frames, time.perf_counter()
+        await asyncio.sleep(0.5)  # let the timers settle
+        clock = screen.clock
+        # The window runs from one pump of the sim clock to another, so that it holds whole
+        # pumps only (a pump steps what the wall time since the last one is worth).
+        tick0, frames0, t0 = s.world.tick, view.frames, clock.last_pump
         k = 0
         while time.perf_counter() - t0 < seconds:
             # a held key: the terminal's auto-repeat sends ~30 presses a second
             screen.action_jog(1 if (k // 12) % 2 == 0 else -1, 0)
             k += 1
             await asyncio.sleep(1 / 30)
-        wall = time.perf_counter() - t0
-        sim = (s.world.tick - tick0) * s.world.dt
-        fps = (view.frames - frames0) / wall
+        tick1, frames1, t1 = s.world.tick, view.frames, clock.last_pump
+        wall = t1 - t0
+        sim = (tick1 - tick0) * s.world.dt
+        fps = (frames1 - frames0) / wall
     return sim / wall, fps
 
 

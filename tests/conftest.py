@@ -175,3 +175,7 @@ def run_python() -> RunPython:
         )
 
     return run
+
+
+# Fixtures of the execution tests (a taught app in a temporary library).
+from run_support import library, taught  # noqa: E402, F401

@@ -115,6 +115,24 @@ def test_handlers_run_in_the_thread_that_dispatches(buses: Callable[..., AmqpBus
     assert threads == [threading.get_ident()]
 
 
+def test_cancelled_subscriptions_stop_getting_messages(buses: Callable[..., AmqpBus]) -> None:
+    """Of two subscriptions to one pattern, the one left gets messages; with both gone, none."""
+    c, first, second, marks = cell(), [], [], []
+    a, b = buses(), buses()
+    one = b.subscribe(f"cell.{c}.state.#", first.append)
+    two = b.subscribe(f"cell.{c}.state.#", second.append)
+    b.subscribe(f"cell.{c}.mark", marks.append)
+    one.cancel()
+    a.publish(f"cell.{c}.state.door", b"1")
+    a.publish(f"cell.{c}.mark", b"m")  # published after, so it arrives after
+    wait_for(b, lambda: len(marks) == 1, "the first mark")
+    two.cancel()
+    a.publish(f"cell.{c}.state.door", b"2")
+    a.publish(f"cell.{c}.mark", b"m")
+    wait_for(b, lambda: len(marks) == 2, "the second mark")
+    assert first == [] and [d.body for d in second] == [b"1"]
+
+
 def test_request_is_answered_by_a_remote_facade(rabbit_url: str) -> None:  # noqa: F811
     """connect(url) gives a bus whose request gets the Façade's reply from another client."""
     c, door = cell(), Door()

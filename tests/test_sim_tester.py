@@ -39,8 +39,8 @@ def _grip(world: World, do: str) -> None:
 
 def _door(world: World, name: str, wanted: str) -> None:
     command(world, "tester", name)
-    assert world.elements["tester"].state == wanted
     door_settled(world)
+    assert world.elements["tester"].state == wanted
 
 
 def _load(world: World) -> None:
@@ -71,22 +71,29 @@ def _unload(world: World) -> None:
     _grip(world, "open")
 
 
-def test_a_door_command_changes_the_state_at_once_by_who_gave_it(world: World) -> None:
-    """open_door: ready_to_get at the command's tick, with the command and the tutor as cause."""
+def test_open_door_takes_effect_when_the_door_is_fully_open(world: World) -> None:
+    """open_door: machine_empty while the door slides, ready_to_get 0.5 s later, by the tutor."""
     events = events_of(world)
     command(world, "tester", "open_door")
-    assert [(e.tick, e.dst, e.cause, e.command) for e in events] == [
-        (0, "ready_to_get", "tutor", "open_door")]
-
-
-def test_the_door_slides_open_in_half_a_second(world: World) -> None:
-    """The door body takes 0.5 s; its variable goes opening → open."""
-    door = world.elements["tester"].variables
-    command(world, "tester", "open_door")
     world.step(49)
-    assert door["door"] == "opening"
-    world.step(2)
-    assert door["door"] == "open"
+    assert world.elements["tester"].state == "machine_empty"
+    assert world.elements["tester"].variables["door"] == "opening"
+    world.step()
+    assert [(e.tick, e.dst, e.cause, e.command) for e in events] == [
+        (50, "ready_to_get", "tutor", "open_door")]
+    assert world.elements["tester"].variables["door"] == "open"
+
+
+def test_close_door_takes_effect_at_once_while_the_door_slides_shut(world: World) -> None:
+    """close_door: machine_empty at the command's tick; the door is closed 0.5 s later."""
+    _door(world, "open_door", "ready_to_get")
+    events = events_of(world)
+    command(world, "tester", "close_door")
+    assert [(e.dst, e.cause, e.command) for e in events] == [
+        ("machine_empty", "tutor", "close_door")]
+    assert world.elements["tester"].variables["door"] == "closing"
+    door_settled(world)
+    assert world.elements["tester"].variables["door"] == "closed"
 
 
 def test_an_arm_rushing_in_is_stopped_by_the_door_still_opening(world: World) -> None:
@@ -101,15 +108,22 @@ def test_an_arm_rushing_in_is_stopped_by_the_door_still_opening(world: World) ->
     move(world, LEFT, world.resolve("tester"))
 
 
-def test_a_door_command_while_the_door_moves_turns_it_round(world: World) -> None:
-    """close_door 0.1 s into opening: the door is closed again 0.1 s later."""
-    door = world.elements["tester"].variables
+def test_open_door_while_the_door_closes_turns_it_round(world: World) -> None:
+    """open_door 0.1 s into closing: the door is open again 0.1 s later: ready_to_get."""
+    _door(world, "open_door", "ready_to_get")
+    command(world, "tester", "close_door")
+    world.step(10)
     command(world, "tester", "open_door")
     world.step(10)
-    command(world, "tester", "close_door")
-    assert world.elements["tester"].state == "machine_empty"
-    world.step(11)
-    assert door["door"] == "closed"
+    assert world.elements["tester"].state == "ready_to_get"
+
+
+def test_a_test_cannot_start_while_the_door_opens(world: World) -> None:
+    """start_test right after open_door (still machine_full) is refused: the door is opening."""
+    _load(world)
+    command(world, "tester", "open_door")
+    refusal = world.command(Command("tester", "start_test", {}, "tutor"))
+    assert refusal == "tester: start_test refused, the door is opening"
 
 
 def test_the_closed_door_stops_an_arm_moving_in(world: World) -> None:

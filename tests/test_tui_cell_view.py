@@ -12,7 +12,7 @@ from tui_support import run_pilot, session
 from episodic_cli.sim.snapshot import Circle, Label, Polygon, Segment, Snapshot
 from episodic_cli.tui.app import EpisodicApp
 from episodic_cli.tui.cell_view import CellView, SegmentCache, frame_strips
-from episodic_cli.tui.raster import BACKDROP, SELECTED, Overlay, colour, rasterise
+from episodic_cli.tui.raster import BACKDROP, SELECTED, Background, Overlay, colour, rasterise
 
 GREY, RED = "#404040", "#ff0000"
 
@@ -117,3 +117,16 @@ def test_world_snapshot_draws_parts_in_their_colours() -> None:
     s = session()
     frame = rasterise(s.world.snapshot(), 160, 96)
     assert any(colour("#d8c060") in row for row in frame.pixels)
+
+
+def test_background_cache_draws_the_same_frame() -> None:
+    """Copying the unchanged floor and outlines gives exactly the pixels of a full draw."""
+    s = session()
+    bg = Background()
+    first = rasterise(s.world.snapshot(), 160, 96, background=bg)
+    s.lead.jog(1, 0)
+    s.step(20)
+    snap = s.world.snapshot()
+    again = rasterise(snap, 160, 96, background=bg)
+    assert bg.key is not None and again.pixels != first.pixels  # the arm moved
+    assert again.pixels == rasterise(snap, 160, 96).pixels

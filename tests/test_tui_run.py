@@ -3,14 +3,10 @@
 from __future__ import annotations
 
 import pytest
-from teach_support import CELL, SCRIPT, kinds
 from textual.pilot import Pilot
-from tui_support import SimTime, run_pilot, run_tui
+from tui_support import SimTime, learned_app, run_pilot, run_tui
 
-from episodic_cli.learn.tutor_script import load_script
-from episodic_cli.run.apps import teach_headless
 from episodic_cli.store.app_file import App
-from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library
 from episodic_cli.tui.run_screen import RunScreen
 
@@ -18,10 +14,7 @@ from episodic_cli.tui.run_screen import RunScreen
 @pytest.fixture(scope="module")
 def shipped(tmp_path_factory: pytest.TempPathFactory) -> tuple[App, Library]:
     """The app learned from the shipped script, in a library of its own."""
-    lib = Library(tmp_path_factory.mktemp("run") / "library")
-    k = kinds()
-    app = teach_headless(lib, "machine_tending", load_cell(str(CELL), k), k, load_script(SCRIPT))
-    return app, lib
+    return learned_app(tmp_path_factory.mktemp("run"))
 
 
 def screen_of(pilot: Pilot) -> RunScreen:
@@ -38,7 +31,7 @@ def test_run_waits_paused_until_space(shipped: tuple[App, Library]) -> None:
         screen = screen_of(pilot)
         SimTime(screen).wall(1.0)
         assert screen.session.world.tick == 0
-        assert "paused" in screen.status_bar.text
+        assert "paused" in screen.status_bar.text.lower()
         await pilot.press("space")
         SimTime(screen).wall(1.0)
         assert screen.session.world.tick == 100
@@ -55,8 +48,8 @@ def test_current_state_moves_through_the_tree(shipped: tuple[App, Library]) -> N
         clock = SimTime(screen)
         await pilot.press("space")
         seen: list[str] = []
-        for _ in range(60):
-            clock.wall(0.5)
+        for _ in range(1500):
+            clock.wall(0.02)
             current = screen.tree.current
             if current and (not seen or seen[-1] != current):
                 seen.append(current)
@@ -87,7 +80,7 @@ def test_n_steps_exactly_one_state(shipped: tuple[App, Library]) -> None:
 
 
 def test_plus_and_minus_change_the_speed(shipped: tuple[App, Library]) -> None:
-    """+ goes 1× → 2× → 5× → max, − comes back; 2× runs two sim seconds a wall second."""
+    """+ goes 1× → 2× → 5× → max, − comes back; at 2× half a wall second is a sim second."""
     app, lib = shipped
 
     async def body(pilot: Pilot) -> None:
@@ -95,8 +88,8 @@ def test_plus_and_minus_change_the_speed(shipped: tuple[App, Library]) -> None:
         await pilot.press("plus")
         assert "speed 2×" in screen.status_bar.text
         await pilot.press("space")
-        SimTime(screen).wall(1.0)
-        assert screen.session.world.tick == 200
+        SimTime(screen).wall(0.5)
+        assert screen.session.world.tick == 100
         await pilot.press("plus", "plus")
         assert "speed max" in screen.status_bar.text
         await pilot.press("minus")

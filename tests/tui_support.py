@@ -68,6 +68,19 @@ class SimTime:
             self.screen.pump()
 
 
+def learned_app(tmp: Path, name: str = "machine_tending") -> tuple[Any, Library]:
+    """The app learned headless from the shipped script, in a fresh library."""
+    from teach_support import SCRIPT
+
+    from episodic_cli.learn.tutor_script import load_script
+    from episodic_cli.run.apps import teach_headless
+
+    lib = Library(tmp / "library")
+    k = kinds()
+    app = teach_headless(lib, name, load_cell(str(CELL), k), k, load_script(SCRIPT))
+    return app, lib
+
+
 def teach_tui(tmp: Path, name: str = "demo", cell: Path = CELL) -> tuple[EpisodicApp, Library]:
     lib = Library(tmp / "library")
     return teach_app(session(cell), name, lib, autorun=False), lib

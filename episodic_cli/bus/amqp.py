@@ -1,25 +1,22 @@
 """The Bus over RabbitMQ (aio-pika), behind the same synchronous facade as the in-process bus.
 
-aio-pika is asyncio; episodic's loops are not. So an event loop runs in a background thread and
-does all the AMQP work, and the owner's thread only ever blocks on it (`publish`, `request`) or
-takes what it received from a queue (`dispatch`, and while `request` waits). Handlers thus run
-in the owner's thread at the points it chooses, exactly as with `InProcessBus` (see base.py).
+aio-pika is asyncio; episodic's loops are not. So an event loop in a background thread does all
+the AMQP work (amqp_link.py), and the owner's thread only blocks on it (`publish`, `request`) or
+takes what arrived from a queue (`dispatch`, and while `request` waits). Handlers thus run in
+the owner's thread at points it chooses, as with `InProcessBus`; the local subscriptions share
+one broker queue, so they too see each message in subscription order.
 
-On the broker (amqp_link.py has the layout), the local subscriptions share one queue per
-client, so they see each message in subscription order, as in process.
+Publishes wait for the broker's confirm: a returned `publish` means the broker has it. Requests
+are `mandatory`: a topic nobody subscribes to fails at once as NoReply, not after the timeout.
 
-Publishes wait for the broker's confirm, so a returned `publish` means the broker has the
-message. A request is published `mandatory`: a topic nobody subscribes to fails at once as
-NoReply instead of running out the timeout.
+A lost broker: `connect_robust` reconnects every `reconnect_interval` s and restores exchange,
+queues, bindings and consumers. Meanwhile `up` is false, `publish`/`request` raise BusDown at
+once, a request waiting when the link dropped raises BusDown, and status handlers get
+`BusStatus(up=False)`, then `BusStatus(up=True)` once everything is restored.
 
-A lost broker: `connect_robust` reconnects every `reconnect_interval` s and restores the
-exchange, queues, bindings and consumers. Meanwhile `up` is false, `publish`/`request` raise
-BusDown at once, a request waiting when the connection dropped raises BusDown, and status
-handlers get `BusStatus(up=False)`, then `BusStatus(up=True)` once everything is restored.
-
-De-duplication: every message carries a unique message id; a durable subscription's message
-redelivered after a lost ack is recognised by it and not handed out again. Commands are also
-de-duplicated by command id at the Façade, which covers a client resending after BusDown.
+De-duplication: a durable subscription's message redelivered after a lost ack is known by its
+message id and not handed out again; commands are also de-duplicated by command id at the
+Façade, which covers a client resending after BusDown.
 """
 
 from __future__ import annotations
@@ -35,7 +32,16 @@ import uuid
 from collections import OrderedDict
 from typing import Any
 
-from episodic_cli.bus.amqp_link import Incoming, Link, Reply, Sent, describe, send_error
+from episodic_cli.bus.amqp_link import (
+    Incoming,
+    Link,
+    Reply,
+    Sent,
+    describe,
+    outcome,
+    send_error,
+    settle,
+)
 from episodic_cli.bus.base import (
     DEFAULT_TIMEOUT,
     BusDown,
@@ -110,21 +116,18 @@ class AmqpBus:
         sending = self._link.publish(check_topic(topic), body, self._id(), kind=kind)
         try:
             self._call(sending, self.publish_timeout)
-        except BusError:
-            raise
-        except BaseException as e:
+        except BaseException as e:  # a lost link, or no confirm in time
             raise BusDown(f"publish on {topic} failed: {describe(e)}") from None
 
     def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Registration:
         check_pattern(pattern)
         self._ensure_up()
-        reg = Registration(pattern, handler, self._cancel)
-        reg_list = self._subs[durable]
         try:
             self._call(self._link.bind(pattern, durable), self.publish_timeout)
         except BaseException as e:
             raise BusDown(f"subscribe to {pattern} failed: {describe(e)}") from None
-        reg_list.append(reg)
+        reg = Registration(pattern, handler, self._cancel)
+        self._subs[durable].append(reg)
         return reg
 
     def request(
@@ -139,7 +142,7 @@ class AmqpBus:
         reply_to = reply_for(topic, self.client)
         sent = self._link.publish(topic, body, cid, kind=kind, reply_to=reply_to, cid=cid)
         future = asyncio.run_coroutine_threadsafe(sent, self._loop)
-        future.add_done_callback(lambda f: self._inbox.put(Sent(cid, _error(f))))
+        future.add_done_callback(lambda f: self._inbox.put(Sent(cid, outcome(f))))
         deadline = time.monotonic() + timeout
         try:
             while True:
@@ -258,9 +261,9 @@ class AmqpBus:
     def _cancel(self, reg: Registration) -> None:
         durable = reg in self._subs[True]
         self._subs[durable].remove(reg)
-        if self._closed or any(r.pattern == reg.pattern for r in self._subs[durable]):
-            return  # still wanted by another subscription of ours
-        try:
+        if self._closed:
+            return
+        try:  # the link counts bindings per pattern and unbinds with the last one
             self._call(self._link.unbind(reg.pattern, durable), self.publish_timeout)
         except BaseException as e:  # unbinding is tidiness: the handler is already gone
             log.debug("unbind %s: %s", reg.pattern, describe(e))
@@ -286,7 +289,7 @@ class AmqpBus:
             # let aio-pika's close callbacks finish first: a loop closed under pending tasks
             # makes Python print "Task was destroyed" tracebacks at exit
             with contextlib.suppress(BaseException):
-                self._call(_settle(), 5.0)
+                self._call(settle(), 5.0)
             self._loop.call_soon_threadsafe(self._loop.stop)
             self._thread.join(timeout=10)
         if not self._thread.is_alive():
@@ -295,18 +298,3 @@ class AmqpBus:
 
 def _body(message: Message | bytes) -> tuple[bytes, str | None]:
     return body_of(message), message.TYPE if isinstance(message, Message) else None
-
-
-def _error(future: Any) -> BaseException | None:
-    return asyncio.CancelledError() if future.cancelled() else future.exception()
-
-
-async def _settle(timeout: float = 2.0) -> None:
-    """Wait for the loop's other tasks, then cancel whatever is still running."""
-    me = asyncio.current_task()
-    tasks = [t for t in asyncio.all_tasks() if t is not me]
-    if tasks:
-        _, pending = await asyncio.wait(tasks, timeout=timeout)
-        for t in pending:
-            t.cancel()
-        await asyncio.gather(*pending, return_exceptions=True)

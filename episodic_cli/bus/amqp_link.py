@@ -15,6 +15,7 @@ aio-pika is imported here, on first use, so that `import episodic_cli.bus` stays
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from collections import Counter
 from collections.abc import Callable
@@ -209,3 +210,19 @@ def describe(e: BaseException) -> str:
     """An exception as one short line for a BusDown reason or a log."""
     text = str(e) or type(e).__name__
     return text if len(text) < 300 else text[:297] + "..."
+
+
+def outcome(future: Any) -> BaseException | None:
+    """The exception a finished future ended with (None: it succeeded)."""
+    return asyncio.CancelledError() if future.cancelled() else future.exception()
+
+
+async def settle(timeout: float = 2.0) -> None:
+    """Wait for the loop's other tasks, then cancel whatever is still running."""
+    me = asyncio.current_task()
+    tasks = [t for t in asyncio.all_tasks() if t is not me]
+    if tasks:
+        _, pending = await asyncio.wait(tasks, timeout=timeout)
+        for t in pending:
+            t.cancel()
+        await asyncio.gather(*pending, return_exceptions=True)

@@ -114,7 +114,8 @@ class Facade:
         self._remember(msg.id, _IN_FLIGHT)
         try:
             refusal = method(msg)
-            reply = CommandReply(msg.id, refusal is None, None if refusal is None else str(refusal))
+            text = None if refusal is None else str(refusal)[:2000]  # a reply field's limit
+            reply = CommandReply(msg.id, text is None, text)
         except Exception as e:
             log.exception("%s: command %s (%s) failed", self.name, msg.id, msg.name)
             self._count(failed=1)

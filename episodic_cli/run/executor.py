@@ -84,6 +84,8 @@ class Executor:
         self.stats = RunStats()
         self.history: list[str] = []
         self._cmd_done = False
+        self._detoured = False
+        self._last_target: tuple[float, float] | None = None
         self._listeners: list[Any] = []
         port.subscribe(self.on_event)
 
@@ -122,6 +124,8 @@ class Executor:
         if st.type == RM:
             m = self.port.motion(st.arm)
             if m.refusal:
+                if not self._detoured and "collision" in m.refusal and self._detour(st):
+                    return False
                 self._stop(ExceptionInfo(st.id, st.arm, None, m.refusal, kind="command"))
                 return False
             return m.reached and not m.busy
@@ -169,6 +173,7 @@ class Executor:
                 return
             self.stats.picks.append(self.port.tick * self.port.dt)
         self.current, self.done, self._cmd_done = sid, False, False
+        self._detoured, self._last_target = False, None
         self.entered_tick = self.port.tick
         self.history.append(sid)
         for action in st.actions:
@@ -192,6 +197,7 @@ class Executor:
             where = self._resolve(st, target)
             if where is None:
                 return False
+            self._last_target = where
             args: dict[str, Any] = {"target": [where[0], where[1]]}
             via = self._via(st, a, where)
             if via:
@@ -202,6 +208,19 @@ class Executor:
         if st.type == GM:
             return self._command(st, Command(a.element or "", a.do, {}, "executor"))
         return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), "executor"))
+
+    def _detour(self, st: AsmState) -> bool:
+        """A straight path blocked on the way: try once more through the arm's home pose,
+        the way a robot programmer routes a move around the cell."""
+        self._detoured = True
+        home = self.port.resolve(st.arm, "home")
+        target = self._last_target
+        if isinstance(home, str) or target is None:
+            return False
+        args: dict[str, Any] = {"target": list(target), "via": [list(home)]}
+        if self.speed:
+            args["speed"] = self.speed
+        return self.port.command(Command(st.arm or "", "move_to", args, "executor")) is None
 
     def _resolve(self, st: AsmState, target: Mapping[str, Any]) -> tuple[float, float] | None:
         if "point" in target:

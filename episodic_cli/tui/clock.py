@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable
 
 SPEEDS: tuple[float | None, ...] = (1.0, 2.0, 5.0, None)  # None: as fast as possible
-MAX_LAG_S = 0.25  # after a stall (a suspended terminal) drop the backlog rather than race
+MAX_LAG_S = 1.0  # after a longer stall (a suspended terminal) drop the backlog, don't race
 MAX_SPEED_BUDGET_S = 0.02  # "as fast as possible" still leaves the UI time to draw
 MAX_FLAT_OUT_TICKS = 2000
 
@@ -36,7 +36,7 @@ class SimClock:
         self.speed: float | None = 1.0
         self.running = False
         self.ticks = 0  # ticks stepped by this clock
-        self._last = now()
+        self._last = now()  # when pump() last ran (the bench reads it to align its window)
         self._owed = 0.0
 
     def start(self) -> None:
@@ -58,6 +58,10 @@ class SimClock:
     def slower(self) -> None:
         self.speed = SPEEDS[max(SPEEDS.index(self.speed) - 1, 0)]
 
+    @property
+    def last_pump(self) -> float:
+        return self._last
+
     def pump(self) -> int:
         """Step what the wall time since the last call is worth; returns the ticks stepped."""
         t = self.now()
@@ -68,7 +72,7 @@ class SimClock:
             return self._flat_out(t)
         self._owed = min(self._owed + elapsed * self.speed * self.ticks_per_s,
                          MAX_LAG_S * self.speed * self.ticks_per_s)
-        n = int(self._owed)
+        n = int(self._owed + 1e-9)  # 0.02 s × 100 is 1.9999…: that is two ticks
         if n:
             self._owed -= n
             self._advance(n)

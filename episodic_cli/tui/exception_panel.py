@@ -23,9 +23,11 @@ def reason_text(info: ExceptionInfo) -> str:
 
 
 def expected_text(info: ExceptionInfo) -> str:
-    if not info.expected:
-        return "Expected: nothing else in this state"
-    return "Expected: " + "; ".join(info.expected)
+    if info.expected:
+        return "Expected: " + "; ".join(info.expected)
+    if info.kind == "command":
+        return "Expected: the step to be carried out"
+    return "Expected: nothing else to change in this state"
 
 
 class ExceptionPanel(Vertical):

@@ -7,6 +7,7 @@ to the library the way `episodic run --headless --on-exception …` saves it.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import replace
 from datetime import UTC, datetime
 from typing import Any
@@ -207,6 +208,14 @@ class RunScreen(CellScreen):
         self.refresh_bindings()
         self.sync()
 
+
+    def on_unmount(self) -> None:
+        # Quitting mid-fix: let learn_fix end so the recording closes as a whole episode file
+        # (the helper thread would otherwise hold it open); nothing is saved to the app.
+        fix, self.fix = self.fix, None
+        if fix is not None:
+            with contextlib.suppress(Exception):  # the app is closing either way
+                fix.finish()
 
     def _save(self) -> bool:
         """Save the app; a refusal (the library validates) is shown, it must not end the run."""

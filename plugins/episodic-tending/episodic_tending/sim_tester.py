@@ -8,9 +8,11 @@ chamber is a sensor and the interaction zone. The load point is the chamber's ce
 ``front`` slot is the approach point in front of the door: a straight line from the front
 to the load point passes the doorway, a straight line from most other places hits a wall.
 
-A door command changes the state at once (the ESM transition is the command's output), and the
-door body then takes ``DOOR_TIME`` to slide; until it has moved it still blocks the arm. The
-element variable ``door`` tells where it is: closed, opening, open, closing (or stuck). A
+The door body takes ``DOOR_TIME`` to slide and blocks the arm wherever it is. Closed is the
+safe side: close_door changes the state at once (nothing may go in from then on), while
+open_door changes it only once the door is fully open, so "ready_to_get" really means an arm
+can go in. The element variable ``door`` tells where the door is: closed, opening, open,
+closing (or stuck). A
 close_door with a tool in the doorway is ``error`` (the door closes on it); reset needs the
 doorway clear.
 """
@@ -84,6 +86,7 @@ class TestMachineBridge(Bridge):
         self.door_k = 0  # ticks of opening done: 0 closed … door_ticks open
         self.open_mm = 0.0
         self.door_dir = 0  # +1 opening, -1 closing
+        self._open_by = "sim"  # who asked for the opening under way
         a, b = at(0, 0), at(side * half, depth)
         self.chamber = Rect(min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1]))
         self.load_point = self.chamber.centre
@@ -130,7 +133,9 @@ class TestMachineBridge(Bridge):
     def command(self, element: Element, cmd: Command) -> str | None:
         tick = self.world.tick
         if cmd.name == "open_door":
-            element.enter(_DOOR_OPENED[element.state], tick, cmd.by, "open_door")
+            # The state follows when the door is fully open (_door_tick): only then may an
+            # arm go in. Asked again while it opens, nothing changes.
+            self._open_by = cmd.by
             self._move_door(+1)
             return None
         if cmd.name == "close_door":
@@ -149,6 +154,8 @@ class TestMachineBridge(Bridge):
             self._move_door(-1)
             return None
         if cmd.name == "start_test":
+            if self.door_dir > 0:
+                return f"{self.name}: start_test refused, the door is opening"
             self.test_left = max(1, round(self.test_time / self.world.dt))
             element.enter("test_running", tick, cmd.by, "start_test")
             for pid in self.inside:
@@ -194,7 +201,8 @@ class TestMachineBridge(Bridge):
             self.door_body.velocity = (0.0, 0.0)
             self.element.variables["door"] = "stuck"
             return
-        self.door_k = min(max(self.door_k + self.door_dir, 0), self.door_ticks)
+        was = self.door_k
+        self.door_k = min(max(was + self.door_dir, 0), self.door_ticks)
         new = self.travel * self.door_k / self.door_ticks
         step = new - self.open_mm
         v = -self.side * step / dt
@@ -205,11 +213,14 @@ class TestMachineBridge(Bridge):
         self.door.a = (p[0] + off * self.u[0], p[1] + off * self.u[1])
         self.door.b = (q[0] + off * self.u[0], q[1] + off * self.u[1])
         self.world.obstacle_moved(abs(step))
-        if self.door_k in (0, self.door_ticks) and step == 0.0:
+        if was == self.door_k:
             self.door_dir = 0  # the tick after the last step: the door body comes to rest
             self.door_body.velocity = (0.0, 0.0)
+        elif self.door_k in (0, self.door_ticks):  # there at the end of this tick
             self.element.variables["door"] = "open" if self.door_k else "closed"
-            if self.door_k == self.door_ticks:
+            el = self.element
+            if self.door_k and el.state in _DOOR_OPENED:
+                el.enter(_DOOR_OPENED[el.state], self.world.tick, self._open_by, "open_door")
                 self.on_zone(self.zone)
 
     def _outcome(self) -> str:
@@ -222,7 +233,7 @@ class TestMachineBridge(Bridge):
 
     # -- the chamber and the tools -----------------------------------------------------------
     def _door_open(self) -> bool:
-        return self.door_dir == 0 and self.door_k == self.door_ticks
+        return self.door_k == self.door_ticks and self.door_dir >= 0
 
     def on_zone(self, zone: Any) -> None:
         el = self.element

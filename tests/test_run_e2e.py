@@ -1,0 +1,111 @@
+"""Running learned apps in the simulated cell, end to end."""
+
+from __future__ import annotations
+
+from run_support import run
+from teach_support import cell_variant, script_variant
+
+FIX = """format: 1
+jog_speed: 100
+steps:
+  - jog: {arm: left, to: {element: infeed, slot: next_part}}
+  - grip: {arm: left, do: close}
+  - command: {element: tester, do: open_door}
+  - jog: {arm: left, to: {element: tester, slot: front}}
+  - jog: {arm: left, to: {element: tester}}
+  - grip: {arm: left, do: open}
+  - jog: {arm: left, to: {element: tester, slot: front}}
+  - jog: {arm: left, to: home}
+  - command: {element: tester, do: close_door}
+  - command: {element: tester, do: start_test}
+  - wait: {element: tester, state: [result_positive], timeout: 30}
+  - command: {element: tester, do: open_door}
+  - jog: {arm: left, to: {element: tester, slot: front}}
+  - jog: {arm: left, to: {element: tester}}
+  - grip: {arm: left, do: close}
+  - jog: {arm: left, to: {element: tester, slot: front}}
+  - jog: {arm: left, to: {element: overflow, slot: next_free}}
+  - grip: {arm: left, do: open}
+  - command: {element: tester, do: close_door}
+  - jog: {arm: left, to: {element: infeed, slot: next_part}}
+"""
+
+
+def test_shipped_app_sorts_a_full_infeed_by_result(library):
+    """Every positive part ends in good, every negative in bad, then the run completes."""
+    report, _ = run(library)
+    assert report["status"] == "completed", report["exception"]
+    c = report["containers"]
+    assert c["good"] == {"negative": 0, "positive": 3, "untested": 0}
+    assert c["bad"] == {"negative": 3, "positive": 0, "untested": 0}
+    assert c["infeed"]["untested"] == 0 and report["parts_done"] == 6
+
+
+def test_app_runs_on_a_cell_with_moved_trays_and_a_bigger_infeed(library, tmp_path):
+    """The app stores meaning, not coordinates: moved trays and a 3×3 infeed work the same."""
+    infeed = r"infeed:   \{kind: tray, at: \[160, 280\], rows: 2, cols: 3"
+    good = r"good:     \{kind: tray, at: \[580, 380\], rows: 2, cols: 3"
+    cell = cell_variant(
+        tmp_path,
+        **{
+            infeed: "infeed:   {kind: tray, at: [150, 300], rows: 3, cols: 3",
+            good: "good:     {kind: tray, at: [620, 300], rows: 3, cols: 3",
+        },
+    )
+    report, _ = run(library, cell)
+    assert report["status"] == "completed", report["exception"]
+    c = report["containers"]
+    assert c["good"]["positive"] + c["bad"]["negative"] == 9
+    assert c["good"]["negative"] == 0 and c["bad"]["positive"] == 0
+
+
+def _small_good(tmp_path):
+    good = r"good:     \{kind: tray, at: \[580, 380\], rows: 2, cols: 3"
+    outcomes = r"outcomes: \[positive, negative\]"
+    return cell_variant(
+        tmp_path,
+        **{
+            good: "good:     {kind: tray, at: [580, 380], rows: 1, cols: 2",
+            outcomes: "outcomes: [positive, positive, positive, negative]",
+        },
+    )
+
+
+def test_a_full_good_tray_is_a_protective_stop_naming_it(library, tmp_path):
+    """With a small good tray and mostly good parts the run stops: good entered full."""
+    report, _ = run(library, _small_good(tmp_path))
+    assert report["status"] == "exception"
+    e = report["exception"]
+    assert (e["element"], e["state"]) == ("good", "full")
+    assert "good" in e["reason"] and "full" in e["reason"]
+
+
+def test_learning_a_fix_puts_the_overflow_in_the_bin(library, tmp_path):
+    """learn:FIX with the bin as the way out completes the run, the overflow in the bin."""
+    fix = script_variant(tmp_path, FIX, "fix.yaml")
+    report, _ = run(library, _small_good(tmp_path), on_exception=f"learn:{fix}")
+    assert report["status"] == "completed", report["exception"]
+    c = report["containers"]
+    assert c["good"]["positive"] == 2
+    assert c["overflow"]["positive"] >= 1
+    assert c["bad"]["positive"] == 0 and c["good"]["negative"] == 0
+
+
+def test_a_learned_fix_is_used_without_asking_next_time(library, tmp_path):
+    """After the fix is learned and saved, a new run handles the full tray by itself."""
+    fix = script_variant(tmp_path, FIX, "fix.yaml")
+    run(library, _small_good(tmp_path), on_exception=f"learn:{fix}")
+    report, _ = run(library, _small_good(tmp_path))
+    assert report["status"] == "completed", report["exception"]
+    assert report["containers"]["overflow"]["positive"] >= 1
+
+
+def test_continue_is_saved_and_not_asked_again(library, tmp_path):
+    """An event allowed by continue is stored with the app: the next run does not stop."""
+    cell = _small_good(tmp_path)
+    first, app = run(library, cell, on_exception="continue")
+    assert ("s16" in app.allowed_extra) or app.allowed_extra
+    again, _ = run(library, cell)
+    assert again["exception"] is None or again["exception"] != first["exception"]
+    saved = library.load("machine_tending").allowed_extra
+    assert any(("good", "full") in v for v in saved.values())

@@ -1,0 +1,145 @@
+"""Exceptions on the run screen: the inline panel, and continue / learn / abort by keys."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from teach_support import cell_variant
+from textual.app import ComposeResult
+from textual.pilot import Pilot
+from textual.screen import Screen
+from tui_support import KeyTutor, SimTime, learned_app, run_pilot, run_tui
+
+from episodic_cli.run.executor import ExceptionInfo
+from episodic_cli.store.app_file import App
+from episodic_cli.store.library import Library
+from episodic_cli.tui.app import EpisodicApp
+from episodic_cli.tui.exception_panel import ExceptionPanel
+from episodic_cli.tui.run_screen import RunScreen
+
+FULL = ExceptionInfo("s14", "good", "full", "good entered full during 'open left gripper' (s14); "
+                     "expected good to be getting_object or partial",
+                     ("good getting_object", "good partial"))
+
+
+class PanelScreen(Screen[None]):
+    def __init__(self) -> None:
+        super().__init__()
+        self.answers: list[str] = []
+
+    def compose(self) -> ComposeResult:
+        yield ExceptionPanel()
+
+    def on_exception_panel_answered(self, event: ExceptionPanel.Answered) -> None:
+        self.answers.append(event.answer)
+
+
+def test_panel_shows_reason_and_expected_and_buttons_answer() -> None:
+    """The panel says why and what was expected; its buttons post the answer."""
+
+    async def body(pilot: Pilot) -> None:
+        screen = pilot.app.screen
+        assert isinstance(screen, PanelScreen)
+        panel = screen.query_one(ExceptionPanel)
+        assert not panel.shown
+        panel.show(FULL)
+        await pilot.pause()
+        text = " ".join(str(w.render()) for w in panel.query("Static"))
+        assert "good entered full" in text and "Expected: good getting_object" in text
+        await pilot.click("#exc-abort")
+        await pilot.click("#exc-continue")
+        await pilot.pause()
+        assert screen.answers == ["abort", "continue"]
+
+    run_pilot(EpisodicApp(PanelScreen), body)
+
+
+@pytest.fixture(scope="module")
+def shipped(tmp_path_factory: pytest.TempPathFactory) -> tuple[App, Library]:
+    return learned_app(tmp_path_factory.mktemp("exc"))
+
+
+def small_good_cell(tmp: Path) -> Path:
+    """The shipped cell with a good tray of two slots and every test positive."""
+    return cell_variant(tmp, **{
+        r"(good: +\{kind: tray, at: \[[0-9]+, [0-9]+\]), rows: 2, cols: 3": r"\1, rows: 1, cols: 2",
+        r"outcomes: \[positive, negative\]": "outcomes: [positive]",
+    })
+
+
+def run_until_stopped(screen: RunScreen, seconds: float = 300.0) -> str:
+    ex = screen.executor
+    assert ex is not None
+    clock = SimTime(screen)
+    for _ in range(round(seconds / 0.5)):
+        clock.wall(0.5)
+        if ex.status not in ("init", "running"):
+            break
+    return ex.status
+
+
+def screen_of(pilot: Pilot) -> RunScreen:
+    screen = pilot.app.screen
+    assert isinstance(screen, RunScreen)
+    return screen
+
+
+def test_full_tray_stops_the_run_with_the_panel_inline(
+    shipped: tuple[App, Library], tmp_path: Path
+) -> None:
+    """A good tray that fills up is a protective stop naming good and full; a aborts."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        await pilot.press("space")
+        assert run_until_stopped(screen) == "exception"
+        await pilot.pause()
+        assert screen.panel.shown
+        info = screen.panel.info
+        assert info is not None and info.element == "good" and "full" in info.reason
+        assert "protective stop" in screen.status_bar.text
+        await pilot.press("a")
+        assert screen.executor is not None and screen.executor.status == "stopped"
+        assert not screen.panel.shown
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
+
+
+@pytest.mark.slow
+def test_learning_the_full_tray_fix_by_keys_completes_the_run(
+    shipped: tuple[App, Library], tmp_path: Path
+) -> None:
+    """c, then l + a fix into the overflow bin shown by keys + f: new branch, run completes."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        ex = screen.executor
+        assert ex is not None
+        await pilot.press("space")
+        assert run_until_stopped(screen) == "exception"
+        if ex.exception is not None and ex.exception.kind == "event":
+            await pilot.press("c")  # the tray filling up is fine; a part with no room is not
+            assert run_until_stopped(screen) == "exception"
+        assert ex.exception is not None and ex.exception.element == "good"
+        await pilot.press("l")
+        assert screen.teaching and not screen.panel.shown
+        assert "● REC" in screen.status_bar.text
+        tutor = KeyTutor(pilot, screen)
+        await tutor.jog_to_target("overflow")
+        await tutor.grip()
+        await tutor.command("tester", "close_door")
+        await tutor.jog_to_target("infeed", "next_part")
+        await pilot.press("f")
+        assert not screen.teaching and screen.tree.rebuilds == 2
+        assert any(a.target and a.target.get("element") == "overflow"
+                   for s in ex.asm.states for a in s.actions)
+        assert run_until_stopped(screen, 600.0) == "completed", ex.exception
+        contents = screen.session.world.container_contents()
+        assert contents["overflow"]["positive"] == 4 and contents["good"]["positive"] == 2
+        saved = lib.load(app.name)
+        assert saved.asm == ex.asm and len(saved.episodes) == len(app.episodes) + 1
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
