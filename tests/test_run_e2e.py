@@ -44,18 +44,18 @@ def test_shipped_app_sorts_a_full_infeed_by_result(library):
 def test_app_runs_on_a_cell_with_moved_trays_and_a_bigger_infeed(library, tmp_path):
     """The app stores meaning, not coordinates: moved trays and a 3×3 infeed work the same."""
     infeed = r"infeed:   \{kind: tray, at: \[160, 280\], rows: 2, cols: 3"
-    good = r"good:     \{kind: tray, at: \[580, 380\], rows: 2, cols: 3"
+    bad = r"bad:      \{kind: tray, at: \[800, 330\]"
     cell = cell_variant(
         tmp_path,
         **{
             infeed: "infeed:   {kind: tray, at: [150, 300], rows: 3, cols: 3",
-            good: "good:     {kind: tray, at: [620, 300], rows: 3, cols: 3",
+            bad: "bad:      {kind: tray, at: [780, 360]",
         },
     )
     report, _ = run(library, cell)
     assert report["status"] == "completed", report["exception"]
     c = report["containers"]
-    assert c["good"]["positive"] + c["bad"]["negative"] == 9
+    assert (c["good"]["positive"], c["bad"]["negative"]) == (5, 4)
     assert c["good"]["negative"] == 0 and c["bad"]["positive"] == 0
 
 
@@ -102,10 +102,20 @@ def test_a_learned_fix_is_used_without_asking_next_time(library, tmp_path):
 
 def test_continue_is_saved_and_not_asked_again(library, tmp_path):
     """An event allowed by continue is stored with the app: the next run does not stop."""
-    cell = _small_good(tmp_path)
-    first, app = run(library, cell, on_exception="continue")
-    assert ("s16" in app.allowed_extra) or app.allowed_extra
-    again, _ = run(library, cell)
-    assert again["exception"] is None or again["exception"] != first["exception"]
+    good = r"good:     \{kind: tray, at: \[580, 380\], rows: 2, cols: 3"
+    outcomes = r"outcomes: \[positive, negative\]"
+    cell = cell_variant(
+        tmp_path,
+        **{
+            good: "good:     {kind: tray, at: [580, 380], rows: 1, cols: 2",
+            outcomes: "outcomes: [positive, positive, negative, negative, negative, negative]",
+        },
+    )
+    stopped, _ = run(library, cell)
+    assert (stopped["exception"]["element"], stopped["exception"]["state"]) == ("good", "full")
+    first, _ = run(library, cell, on_exception="continue")
+    assert first["status"] == "completed", first["exception"]
     saved = library.load("machine_tending").allowed_extra
-    assert any(("good", "full") in v for v in saved.values())
+    assert saved[stopped["exception"]["asm_state"]] == frozenset({("good", "full")})
+    again, _ = run(library, cell)
+    assert again["status"] == "completed", again["exception"]

@@ -122,7 +122,13 @@ def _build(
     timeline: list[tuple[int, int, str, Any]] = [(e.tick, 1, "state", e) for e in events]
     timeline += [(c["t"], 0, "cmd", c) for c in cmds]
     timeline.sort(key=lambda x: (x[0], x[1]))
+    ending: list[Segment] = []  # motions that ended this tick: their outcome is known after it
     for tick, _, kind, item in timeline:
+        if ending and tick > ending[0].t1:
+            for seg in ending:
+                # the correlation: a motion's target is what is active when it ends
+                seg.outcome = dict(active)
+            ending = []
         if kind == "cmd":
             el = item["el"]
             if item.get("by") == "operator" or roles.get(el) in ("robot_arm", "gripper"):
@@ -167,8 +173,9 @@ def _build(
         if role == "robot_arm" and ev.dst == "standstill":
             done = _last(segs, RM, ev.element)
             if done is not None and done.t1 == tick:
-                # the correlation: a motion's target is what is active when it ends
-                done.outcome = dict(active)
+                ending.append(done)
+    for seg in ending:
+        seg.outcome = dict(active)
     return segs
 
 

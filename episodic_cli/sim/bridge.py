@@ -100,7 +100,7 @@ class MotionStatus:
 class Tool:
     """A gripper's tool point as containers see it; the robot bridge keeps it current."""
 
-    __slots__ = ("name", "arm", "x", "y", "open_empty", "holding", "index")
+    __slots__ = ("name", "arm", "x", "y", "open_empty", "holding", "settled", "index")
 
     def __init__(self, name: str, arm: str, x: float = 0.0, y: float = 0.0) -> None:
         self.name = name  # the gripper element
@@ -109,6 +109,9 @@ class Tool:
         self.y = y
         self.open_empty = True  # fully open and holding nothing: ready to take
         self.holding: int | None = None  # the part id held
+        # Not moving: a tool only interacts with what it stops at. Passing over a tray on the
+        # way elsewhere (the hand is above it, not in it) makes no active state.
+        self.settled = True
         self.index = -1  # set by the world
 
 

@@ -77,6 +77,8 @@ class ZoneContainer(Bridge):
         fill = fill_state(n, cap)
         free = cap == 0 or n < cap
         for tool in self.world.tools_in(self.zone):
+            if not tool.settled:
+                continue
             if self.gives and tool.open_empty and n > 0:
                 active = GIVING
             elif tool.holding is not None and free:

@@ -249,6 +249,8 @@ class TestMachineBridge(Bridge):
         if not self._door_open():
             return
         for tool in self.world.tools_in(self.zone):
+            if not tool.settled:
+                continue
             if el.state == "ready_to_get" and tool.holding is not None:
                 self.engaged = tool.index
                 el.enter("getting_object", tick, "sim")

@@ -177,7 +177,12 @@ class ArmSim:
                 self.links.stop()
         el = self.element
         tick = self.world.tick
-        if self.vx * self.vx + self.vy * self.vy > SPEED_THRESHOLD * SPEED_THRESHOLD:
+        slow = self.vx * self.vx + self.vy * self.vy <= SPEED_THRESHOLD * SPEED_THRESHOLD
+        settled = slow or self.goal is None  # at the goal it stops: it is there this tick
+        if settled != self.tool.settled:
+            self.tool.settled = settled
+            self.world.tool_changed(self.tool)
+        if not slow:
             self._still = 0
             if el.state == "standstill" and tick - self._changed >= self._dwell_ticks:
                 el.enter("moving", tick, self.cause)
