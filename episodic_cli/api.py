@@ -21,6 +21,8 @@ refuses a value that is neither an int nor "major.minor". The major changes when
 here changes incompatibly; a minor bump only adds.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from episodic_cli import hookimpl
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import (
@@ -35,11 +37,47 @@ from episodic_cli.model.esm import (
     TransitionSpec,
 )
 
+if TYPE_CHECKING:
+    from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, Tool
+    from episodic_cli.sim.snapshot import Canvas
+    from episodic_cli.sim.zones import Rect, Zone
+
 API_VERSION = 1
+
+# The simulation half of the API (a kind's bridge) imports pymunk, so it is loaded only when a
+# plugin's sim module asks for it: registering kinds and `--help` stay fast.
+_SIM_NAMES = {
+    "Bridge": "episodic_cli.sim.bridge",
+    "MotionStatus": "episodic_cli.sim.bridge",
+    "Obstacle": "episodic_cli.sim.bridge",
+    "Tool": "episodic_cli.sim.bridge",
+    "Point": "episodic_cli.sim.bridge",
+    "Rect": "episodic_cli.sim.zones",
+    "Zone": "episodic_cli.sim.zones",
+    "Canvas": "episodic_cli.sim.snapshot",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _SIM_NAMES.get(name)
+    if module is None:
+        raise AttributeError(f"module 'episodic_cli.api' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(module), name)
+
 
 __all__ = [
     "API_VERSION",
     "COMMON_STATES",
+    "Bridge",
+    "Canvas",
+    "MotionStatus",
+    "Obstacle",
+    "Point",
+    "Rect",
+    "Tool",
+    "Zone",
     "ArgSpec",
     "ChangeEvent",
     "Command",

@@ -9,7 +9,7 @@ from teach_support import cell_variant
 from textual.app import ComposeResult
 from textual.pilot import Pilot
 from textual.screen import Screen
-from tui_support import KeyTutor, SimTime, learned_app, run_pilot, run_tui
+from tui_support import KeyTutor, SimTime, learned_app, one_cycle, run_pilot, run_tui
 
 from episodic_cli.run.executor import ExceptionInfo
 from episodic_cli.store.app_file import App
@@ -61,10 +61,10 @@ def shipped(tmp_path_factory: pytest.TempPathFactory) -> tuple[App, Library]:
 
 
 def small_good_cell(tmp: Path) -> Path:
-    """The shipped cell with a good tray of two slots and every test positive."""
+    """The shipped cell with a good tray of two slots and mostly positive results."""
     return cell_variant(tmp, **{
         r"(good: +\{kind: tray, at: \[[0-9]+, [0-9]+\]), rows: 2, cols: 3": r"\1, rows: 1, cols: 2",
-        r"outcomes: \[positive, negative\]": "outcomes: [positive]",
+        r"outcomes: \[positive, negative\]": "outcomes: [positive, positive, positive, negative]",
     })
 
 
@@ -111,7 +111,7 @@ def test_full_tray_stops_the_run_with_the_panel_inline(
 def test_learning_the_full_tray_fix_by_keys_completes_the_run(
     shipped: tuple[App, Library], tmp_path: Path
 ) -> None:
-    """c, then l + a fix into the overflow bin shown by keys + f: new branch, run completes."""
+    """l, the next part into the overflow bin shown by keys, f: new branch, run completes."""
     app, lib = shipped
 
     async def body(pilot: Pilot) -> None:
@@ -120,17 +120,14 @@ def test_learning_the_full_tray_fix_by_keys_completes_the_run(
         assert ex is not None
         await pilot.press("space")
         assert run_until_stopped(screen) == "exception"
-        if ex.exception is not None and ex.exception.kind == "event":
-            await pilot.press("c")  # the tray filling up is fine; a part with no room is not
-            assert run_until_stopped(screen) == "exception"
-        assert ex.exception is not None and ex.exception.element == "good"
+        assert ex.exception is not None and (ex.exception.element, ex.exception.state) == (
+            "good", "full")
         await pilot.press("l")
         assert screen.teaching and not screen.panel.shown
         assert "● REC" in screen.status_bar.text
+        # As the headless FIX script of tests/test_run_e2e.py: the next part, into the bin.
         tutor = KeyTutor(pilot, screen)
-        await tutor.jog_to_target("overflow")
-        await tutor.grip()
-        await tutor.command("tester", "close_door")
+        await one_cycle(tutor, "overflow", {"result_positive"})
         await tutor.jog_to_target("infeed", "next_part")
         await pilot.press("f")
         assert not screen.teaching and screen.tree.rebuilds == 2
@@ -138,7 +135,8 @@ def test_learning_the_full_tray_fix_by_keys_completes_the_run(
                    for s in ex.asm.states for a in s.actions)
         assert run_until_stopped(screen, 600.0) == "completed", ex.exception
         contents = screen.session.world.container_contents()
-        assert contents["overflow"]["positive"] == 4 and contents["good"]["positive"] == 2
+        assert contents["good"]["positive"] == 2 and contents["overflow"]["positive"] >= 1
+        assert contents["bad"]["positive"] == 0 and contents["good"]["negative"] == 0
         saved = lib.load(app.name)
         assert saved.asm == ex.asm and len(saved.episodes) == len(app.episodes) + 1
 

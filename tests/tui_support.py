@@ -97,7 +97,6 @@ async def settle(pilot: Any) -> None:
 
 
 GRIPPER_DONE = {"open", "holding", "closed_empty"}
-DOOR_APPROACH_MM = 150.0  # line up in front of the tester's door, then go in
 LEVELS = ((3, 25.0), (2, 5.0), (1, 1.0))  # jog level, its increment in mm
 
 
@@ -170,13 +169,10 @@ class KeyTutor:
                     message = self.screen.status_bar.status.message
                     raise AssertionError(f"jog towards {goal} refused: {message}")
 
-    async def jog_to_target(self, element: str, slot: str | None = None,
-                            from_below: float = 0.0) -> None:
-        """Jog to an element's point; `from_below` mm: line up under it first (a door)."""
+    async def jog_to_target(self, element: str, slot: str | None = None) -> None:
+        """Jog to the point of an element's slot, and wait until the arm stands still."""
         where = self.world.resolve(element, slot)
         assert not isinstance(where, str), where
-        if from_below:
-            await self.jog_to((where[0], where[1] - from_below))
         await self.jog_to(where)
         arm = self.world.elements[self.arm()]
         self.until(lambda: arm.state == "standstill", 2.0, "the arm coming to a standstill")
@@ -212,22 +208,32 @@ class KeyTutor:
         self.until(lambda: el.state in states, seconds, f"{element} in {states}")
 
 
+async def one_cycle(t: KeyTutor, place: str, results: set[str]) -> None:
+    """Pick, load the tester (in and out through its front), test, take out, put in `place`,
+    close the door: one part of the shipped script (cells/machine_tending.teach.yaml)."""
+    await t.jog_to_target("infeed", "next_part")
+    await t.grip()
+    await t.command("tester", "open_door")
+    await t.jog_to_target("tester", "front")
+    await t.jog_to_target("tester")
+    await t.grip()
+    await t.jog_to_target("tester", "front")
+    await t.jog_to_target("yumi.left_arm", "home")
+    await t.command("tester", "close_door")
+    await t.command("tester", "start_test")
+    t.wait_for("tester", results)
+    await t.command("tester", "open_door")
+    await t.jog_to_target("tester", "front")
+    await t.jog_to_target("tester")
+    await t.grip()
+    await t.jog_to_target("tester", "front")
+    await t.jog_to_target(place, "next_free")
+    await t.grip()
+    await t.command("tester", "close_door")
+
+
 async def teach_shipped_task(t: KeyTutor) -> None:
-    """The shipped tutor script (cells/machine_tending.teach.yaml), done by key presses."""
+    """The shipped tutor script, done by key presses: a good part, a bad one, back to the pick."""
     for tray in ("good", "bad"):
-        await t.jog_to_target("infeed", "next_part")
-        await t.grip()
-        await t.command("tester", "open_door")
-        await t.jog_to_target("tester", from_below=DOOR_APPROACH_MM)
-        await t.grip()
-        await t.jog_to_target("yumi.left_arm", "home")
-        await t.command("tester", "close_door")
-        await t.command("tester", "start_test")
-        t.wait_for("tester", {"result_positive", "result_negative"})
-        await t.command("tester", "open_door")
-        await t.jog_to_target("tester", from_below=DOOR_APPROACH_MM)
-        await t.grip()
-        await t.jog_to_target(tray, "next_free")
-        await t.grip()
-        await t.command("tester", "close_door")
+        await one_cycle(t, tray, {"result_positive", "result_negative"})
     await t.jog_to_target("infeed", "next_part")

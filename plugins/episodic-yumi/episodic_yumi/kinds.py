@@ -34,6 +34,7 @@ ARM = StateMachine(
             (),
             (
                 ArgSpec("target", "target"),
+                ArgSpec("yaw", "float", required=False),
                 ArgSpec("speed", "float", required=False),
                 ArgSpec("via", "points", required=False),
             ),
