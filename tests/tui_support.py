@@ -97,6 +97,7 @@ async def settle(pilot: Any) -> None:
 
 
 GRIPPER_DONE = {"open", "holding", "closed_empty"}
+POLL_S = 0.05  # how often the tutor looks at the cell while waiting (sim time)
 LEVELS = ((3, 25.0), (2, 5.0), (1, 1.0))  # jog level, its increment in mm
 
 
@@ -118,10 +119,10 @@ class KeyTutor:
         return self.lead.arm().name
 
     def until(self, done: Callable[[], bool], seconds: float, what: str) -> None:
-        for _ in range(round(seconds / 0.02)):
+        for _ in range(round(seconds / POLL_S)):
             if done():
                 return
-            self.clock.wall(0.02)
+            self.clock.wall(POLL_S)
         assert done(), f"{what} did not happen within {seconds} s"
 
     async def press(self, *keys: str) -> None:

@@ -85,6 +85,8 @@ class Executor:
         self.history: list[str] = []
         self._cmd_done = False
         self._detoured = False
+        self._dirty = True
+        self._deadline = 0
         self._last_target: tuple[float, float] | None = None
         self._listeners: list[Any] = []
         port.subscribe(self.on_event)
@@ -115,10 +117,14 @@ class Executor:
             self.done = self._finished(st)
             if self.status != RUNNING:
                 return
-        if self.done:
+            self._dirty = True
+        if self.done and self._dirty:
+            # conditions are on element states: they can only change with an event
+            self._dirty = False
             self._advance(st)
             return
-        self._check_timeout(st)
+        if self.port.tick > self._deadline:
+            self._check_timeout(st)
 
     def _finished(self, st: AsmState) -> bool:
         if st.type == RM:
@@ -147,8 +153,11 @@ class Executor:
             return
         self._check_timeout(st)
 
+    def _limit(self, st: AsmState) -> float:
+        return st.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S
+
     def _check_timeout(self, st: AsmState) -> None:
-        limit = st.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S
+        limit = self._limit(st)
         waited = (self.port.tick - self.entered_tick) * self.port.dt
         if waited > limit:
             self._stop(
@@ -171,8 +180,13 @@ class Executor:
             if self.parts_goal is not None and self.parts_done() >= self.parts_goal:
                 self._finish()
                 return
+            target = st.actions[0].target or {}
+            if isinstance(self.port.resolve(target["element"], target.get("slot")), str):
+                self._finish()  # the source ran out: the batch is done, back to Init
+                return
             self.stats.picks.append(self.port.tick * self.port.dt)
         self.current, self.done, self._cmd_done = sid, False, False
+        self._deadline = self.port.tick + round(self._limit(st) / self.port.dt)
         self._detoured, self._last_target = False, None
         self.entered_tick = self.port.tick
         self.history.append(sid)
@@ -285,6 +299,7 @@ class Executor:
     def on_event(self, ev: ChangeEvent) -> None:
         if self.status != RUNNING or self.current is None:
             return
+        self._dirty = True
         role = self.roles.get(ev.element)
         if role == "workpiece" or (role in ("robot_arm", "gripper") and ev.dst in OWN_MOTION):
             return
@@ -359,6 +374,8 @@ class Executor:
         st = self.by_id[sid]
         self.current = sid
         self.entered_tick = self.port.tick
+        self._deadline = self.port.tick + round(self._limit(st) / self.port.dt)
+        self._dirty = True
         self.done = done
         if redo and not done and st.type == RM:
             self._do(st, st.actions[0])

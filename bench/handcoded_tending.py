@@ -1,0 +1,118 @@
+"""The reference program: machine tending written by hand, the conventional way.
+
+A robot programmer's fixed sequence against the cell's API — direct moves at program speed,
+the tester entered through its front, the result read to choose the tray — with no learning.
+`bench/executor.py` compares the learned app's cycle time against this program's.
+
+Run alone: `python bench/handcoded_tending.py` sorts the shipped cell's infeed and prints the
+mean cycle time.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+from episodic_cli.model.element import Command  # noqa: E402
+
+ARM, GRIPPER = "yumi.left_arm", "yumi.left_gripper"
+
+
+class HandcodedTending:
+    """`world` is a running cell (the sim World); `step` advances it one tick."""
+
+    def __init__(self, world: Any, step: Callable[[], None], speed: float = 1000.0) -> None:
+        self.world = world
+        self.step = step
+        self.speed = speed
+        self.cycle_starts: list[float] = []
+        self.end_time: float | None = None
+
+    def _until(self, done: Callable[[], bool], limit_s: float = 60.0) -> None:
+        for _ in range(round(limit_s / self.world.dt)):
+            if done():
+                return
+            self.step()
+        raise RuntimeError("the cell did not respond in time")
+
+    def move(self, *points: tuple[float, float]) -> None:
+        *via, target = points
+        args: dict[str, Any] = {"target": list(target), "speed": self.speed}
+        if via:
+            args["via"] = [list(p) for p in via]
+        refusal = self.world.command(Command(ARM, "move_to", args, "program"))
+        if refusal:
+            raise RuntimeError(refusal)
+        self._until(lambda: not self.world.motion(ARM).busy)
+        if self.world.motion(ARM).refusal:
+            raise RuntimeError(self.world.motion(ARM).refusal)
+
+    def grip(self, do: str) -> None:
+        self.world.command(Command(GRIPPER, do, {}, "program"))
+        self._until(lambda: self.world.elements[GRIPPER].state in ("open", "holding",
+                                                                    "closed_empty"))
+
+    def tester(self, do: str, then: tuple[str, ...]) -> None:
+        refusal = self.world.command(Command("tester", do, {}, "program"))
+        if refusal:
+            raise RuntimeError(refusal)
+        self._until(lambda: self.world.elements["tester"].state in then)
+
+    def run(self, parts: int | None = None) -> None:
+        w = self.world
+        front = w.resolve("tester", "front")
+        load = w.resolve("tester")
+        home = w.resolve(ARM, "home")
+        done = 0
+        while parts is None or done < parts:
+            pick = w.resolve("infeed", "next_part")
+            if isinstance(pick, str):
+                break  # the infeed is empty: the batch is done
+            self.cycle_starts.append(w.tick * w.dt)
+            self.move(pick)
+            self.grip("close")
+            self.tester("open_door", ("ready_to_get",))
+            self.move(front, load)
+            self.grip("open")
+            self.move(front, home)
+            self.tester("close_door", ("machine_full",))
+            self.tester("start_test", ("test_running",))
+            self._until(lambda: w.elements["tester"].state.startswith("result_"))
+            tray = "good" if w.elements["tester"].state == "result_positive" else "bad"
+            self.tester("open_door", ("ready_to_give",))
+            self.move(front, load)
+            self.grip("close")
+            self.move(front, w.resolve(tray, "next_free"))
+            self.grip("open")
+            self.tester("close_door", ("machine_empty",))
+            done += 1
+        self.end_time = w.tick * w.dt
+
+    def mean_cycle(self) -> float:
+        ends = [*self.cycle_starts[1:], self.end_time]
+        spans = [b - a for a, b in zip(self.cycle_starts, ends, strict=True) if b is not None]
+        return sum(spans) / len(spans)
+
+
+def main() -> None:
+    from teach_support import CELL, kinds
+
+    from episodic_cli.sim.world import World
+    from episodic_cli.store.cell_file import load_cell
+
+    k = kinds()
+    world = World(load_cell(str(CELL), k), k)
+    prog = HandcodedTending(world, world.step)
+    prog.run()
+    print(f"parts: {len(prog.cycle_starts)}")
+    print(f"contents: {world.container_contents()}")
+    print(f"handcoded_mean_cycle_s: {prog.mean_cycle():.2f}")
+
+
+if __name__ == "__main__":
+    main()
