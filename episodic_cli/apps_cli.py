@@ -166,3 +166,35 @@ def apps_show(
     except (LibraryError, FileError, FileErrors) as err:
         fail_with(str(err))
     typer.echo(render(app, fmt.value), nl=False)
+
+
+@apps_app.command("verify")
+def apps_verify(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    cell: Annotated[
+        Path | None, typer.Option("--cell", help="Replay on another cell (default: the app's).")
+    ] = None,
+    library: LibraryOption = None,
+) -> None:
+    """Replay the app against its own demonstrations; exit 1 when one is not reproduced."""
+    from episodic_cli.learn.episode import EpisodeError
+    from episodic_cli.run.verify import verify_app
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    lib = open_library(library)
+    try:
+        app = lib.load(name)
+        c = load_cell(cell) if cell is not None else load_cell(lib.cell_path(app))
+        paths = [lib.app_dir(name) / e for e in app.episodes]
+        verdicts = verify_app(app, paths, c, plugin_host().kinds)
+    except (LibraryError, FileError, FileErrors, EpisodeError) as err:
+        fail_with(str(err))
+    for v in verdicts:
+        typer.echo(f"{v.episode}: {'reproduced' if v.ok else 'NOT reproduced'} ({v.status})")
+        for d in v.differences:
+            typer.echo(f"  {d}")
+    if not verdicts:
+        fail_with(f"{name} has no demonstration to replay", code=1)
+    if not all(v.ok for v in verdicts):
+        raise typer.Exit(1)
