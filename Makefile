@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml plugins/episodic-tending/pyproject.toml plugins/episodic-yumi/pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip "setuptools>=70.1"
-	$(BIN)/python -m pip install -q -e ".[test,amqp]" -e plugins/episodic-tending -e plugins/episodic-yumi
+	$(BIN)/python -m pip install -q -e ".[test,amqp]" -e plugins/episodic-tending -e plugins/episodic-yumi -e plugins/episodic-conveyor
 	touch $(STAMP)
 
 # Teach the shipped cell by keyboard (the TUI); save with `s` into ./apps_library/my_tending.

@@ -43,15 +43,19 @@ def cycle(out: str) -> list:
         Jog("left", t(element="infeed", slot="next_part")),
         Grip("left", "close"),
         ElementCommand("tester", "open_door"),
+        Jog("left", t(element="tester", slot="front")),
         Jog("left", t(element="tester")),
         Grip("left", "open"),
+        Jog("left", t(element="tester", slot="front")),
         Jog("left", t(pose="home")),
         ElementCommand("tester", "close_door"),
         ElementCommand("tester", "start_test"),
         Wait(element="tester", states=("result_positive", "result_negative"), timeout=30),
         ElementCommand("tester", "open_door"),
+        Jog("left", t(element="tester", slot="front")),
         Jog("left", t(element="tester")),
         Grip("left", "close"),
+        Jog("left", t(element="tester", slot="front")),
         Jog("left", t(element=out, slot="next_free")),
         Grip("left", "open"),
         ElementCommand("tester", "close_door"),
@@ -75,6 +79,7 @@ def record(minutes: float, folder: Path) -> Path:
                 break
         n += 1
         if n % 6 == 0:
+            tutor.do(Jog("left", Target(pose="home")), script, rng)  # out of the operator's way
             for el, act in (("infeed", "fill"), ("good", "unload"), ("bad", "unload")):
                 tutor.do(Operator(el, act), script, rng)
     session.stop_recording()

@@ -7,7 +7,11 @@ anything else, whatever the input: a driver turns that reason into a log line an
 A message can only be constructed valid, so what a sender builds is what a receiver accepts.
 
 There is deliberately no per-tick message: elements publish state *changes*; lock-step driving
-of a remote world uses a `step_request`/`step_done` pair, not a message per element per tick.
+of a remote world uses a `step_request`/`step_done` pair, or the cell protocol's `step_until`
+(cell_messages.py), not a message per element per tick.
+
+A type with `ONCE` set changes the world and carries an `id`: the Façade runs it at most once
+and answers a resend with the first reply.
 """
 
 from __future__ import annotations
@@ -55,6 +59,7 @@ class Message:
     """Base of every message type; `TYPE` is its `type` on the wire."""
 
     TYPE: ClassVar[str] = ""
+    ONCE: ClassVar[bool] = False  # de-duplicated by `id` at the Façade (see the module doc)
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"v": VERSION, "type": self.TYPE}
@@ -104,6 +109,7 @@ class CommandMsg(Message):
     """Do `name` with `args` on `element`; `id` is unique per command, so resends are spotted."""
 
     TYPE: ClassVar[str] = "command"
+    ONCE: ClassVar[bool] = True
     id: str
     element: str
     name: str
@@ -164,6 +170,7 @@ class StepRequest(Message):
     """Advance a remote world by `ticks` fixed steps (lock-step driving)."""
 
     TYPE: ClassVar[str] = "step_request"
+    ONCE: ClassVar[bool] = True
     id: str
     ticks: int = 1
 
@@ -189,6 +196,14 @@ TYPES: dict[str, type[Message]] = {
     cls.TYPE: cls
     for cls in (StateChanged, CommandMsg, CommandReply, OperatorAnswer, StepRequest, StepDone)
 }
+
+
+def register(cls: type[Message]) -> type[Message]:
+    """Make `parse` know a message type defined in another module (a class decorator)."""
+    if not cls.TYPE or TYPES.get(cls.TYPE, cls) is not cls:
+        raise ValueError(f"message type {cls.TYPE!r} is empty or taken")
+    TYPES[cls.TYPE] = cls
+    return cls
 
 
 def parse(raw: bytes | bytearray | memoryview | str | Mapping[str, Any]) -> Message:
@@ -243,3 +258,7 @@ def _parse(raw: Any) -> Message:
 @cache
 def _field_names(cls: type[Message]) -> tuple[str, ...]:
     return tuple(f.name for f in fields(cls))
+
+
+# The cell protocol's types register themselves; imported last, as it builds on this module.
+from episodic_cli.bus import cell_messages as _cell_messages  # noqa: E402,F401

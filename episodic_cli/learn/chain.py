@@ -202,13 +202,14 @@ def _target(episode: Episode, seg: Segment) -> tuple[dict[str, object], str]:
 def _via(path: list[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
     if len(path) < 3:
         return ()
-    keep = _simplify(path, VIA_TOLERANCE_MM)
+    keep = _simplify(_decimate(path, VIA_TOLERANCE_MM / 3), VIA_TOLERANCE_MM)
     end = path[-1]
     inner = [p for p in keep[1:-1] if math.dist(p, end) > VIA_NEAR_END_MM]
     return tuple((round(x, 1), round(y, 1)) for x, y in inner)
 
 
 ANCHOR_RADIUS_MM = 250.0
+Pt = tuple[float, float]
 
 
 def _anchored(
@@ -231,6 +232,21 @@ def _anchored(
     return tuple(out)
 
 
+def _decimate(path: list[Pt], step: float) -> list[Pt]:
+    """Drop samples closer than `step` to the last kept one (a 100 Hz path is dense), in one
+    pass, so the simplification after it works on what the path's shape needs."""
+    out = [path[0]]
+    lx, ly = path[0]
+    s2 = step * step
+    for p in path[1:-1]:
+        dx, dy = p[0] - lx, p[1] - ly
+        if dx * dx + dy * dy >= s2:
+            out.append(p)
+            lx, ly = p
+    out.append(path[-1])
+    return out
+
+
 def _simplify(path: list[tuple[float, float]], eps: float) -> list[tuple[float, float]]:
     """Douglas–Peucker, iterative so a 60-minute recording cannot hit the recursion limit."""
     keep = [False] * len(path)
@@ -248,9 +264,6 @@ def _simplify(path: list[tuple[float, float]], eps: float) -> list[tuple[float, 
             stack.append((a, idx))
             stack.append((idx, b))
     return [p for p, k in zip(path, keep, strict=True) if k]
-
-
-Pt = tuple[float, float]
 
 
 def _dist_to_segment(p: Pt, a: Pt, b: Pt) -> float:

@@ -6,7 +6,9 @@ start and completion tick, its outcome (the element states it led to), and the e
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import math
+from bisect import bisect_left, bisect_right
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,7 +105,7 @@ def segment(episode: Episode) -> tuple[list[Segment], list[Observed], dict[str, 
     segs = _build(events, cmds, roles, boot)
     for s in segs:
         if s.type == RM:
-            s.path = _path(poses.get(s.element, ()), s.t0, s.t1)
+            s.path = _path(poses.get(s.element, []), s.t0, s.t1)
     return segs, events, boot
 
 
@@ -187,6 +189,9 @@ def _last(segs: list[Segment], typ: str, element: str) -> Segment | None:
 
 
 def _path(
-    samples: Iterable[tuple[int, float, float]], t0: int, t1: int
+    samples: list[tuple[int, float, float]], t0: int, t1: int
 ) -> list[tuple[float, float]]:
-    return [(x, y) for t, x, y in samples if t0 <= t <= t1]
+    # samples are in tick order: bisect, so a long recording stays linear in its length
+    lo = bisect_left(samples, (t0, -math.inf, -math.inf))
+    hi = bisect_right(samples, (t1, math.inf, math.inf))
+    return [(x, y) for _, x, y in samples[lo:hi]]

@@ -1,8 +1,9 @@
-"""episodic-conveyor: the conveyor element kind for episodic.
+"""episodic-conveyor: a belt conveyor element kind for episodic.
 
 episodic imports this module through the entry point in pyproject.toml and calls the hooks
-marked with ``@hookimpl``. Keep it light: every command that loads plugins imports it, so the
-simulation code lives in ``sim.py``, which episodic imports only to run a cell.
+marked with ``@hookimpl``. It stays light (every command that loads plugins imports it): the
+simulation lives in ``sim.py`` and ``belt.py``, which episodic imports only to run a cell.
+Everything episodic-specific comes from ``episodic_cli.api``, the public plugin API.
 """
 
 from collections.abc import Callable

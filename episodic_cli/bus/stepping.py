@@ -1,0 +1,128 @@
+"""How far a remote cell may be stepped before the executor must look again (lock-step).
+
+In process the executor's `tick()` runs after every world tick. Over a bus that is a round trip
+per tick, so the served cell is stepped in *batches*: "step until something the executor cares
+about happens, or n ticks pass". The batch is exact — the executor does what it would have done
+tick by tick — because `Executor.tick()` is a function of the element states, the arms' motion
+status and the tick, and the tick only matters through its timeout. So a batch may run on:
+
+- while no event happens that is not *quiet*: an event the executor ignores in its current ASM
+  state (`quiet_events`) on an element none of its next conditions reads;
+- while no arm's motion status changes (the server stops on that by itself);
+- up to the tick its timeout fires, and no further (`deadline`);
+- and only when the executor would not act on the unchanged cell at the next tick
+  (`acts_next`): right after it entered a state, for example, it may finish at once.
+
+This reads the executor's public attributes and mirrors the early returns of
+`Executor.on_event`; if the executor's rules change, this must change with them (the
+equivalence tests compare a batched run with the direct one, tick for tick). Where in doubt it
+answers "stop", which costs a round trip and never correctness.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from episodic_cli.model.asm import CMD, GM, RM
+from episodic_cli.run.executor import (
+    GRIPPER_DONE,
+    INIT,
+    OWN_MOTION,
+    RUNNING,
+    TIMEOUT_FACTOR,
+    TIMEOUT_MARGIN_S,
+)
+
+ANY = "*"
+Quiet = list[list[str]]  # [[element or "*", state or "*"], ...]
+
+
+def plan(ex: Any, limit: int) -> tuple[int, Quiet]:
+    """(ticks at most, quiet events) for the next batch; `limit` >= 1 caps the ticks."""
+    if ex is None or ex.status not in (INIT, RUNNING):
+        # nothing to drive: a stopped or finished executor ignores every event
+        return limit, [[ANY, ANY]] if ex is not None else []
+    if acts_next(ex):
+        return 1, []
+    until = deadline(ex)
+    n = limit if until is None else max(1, min(limit, until - ex.port.tick))
+    return n, quiet_events(ex)
+
+
+def acts_next(ex: Any) -> bool:
+    """Whether `ex.tick()` may act at the next tick even if nothing in the cell changes."""
+    port = ex.port
+    if ex.status == INIT:
+        return ex.asm.first is not None and ex.asm.trigger.holds(ex.states())
+    st = ex.state
+    if ex.status != RUNNING or st is None:
+        return False
+    if not ex.done:
+        if st.type == RM:
+            m = port.motion(st.arm)
+            return bool(m.refusal) or (m.reached and not m.busy)
+        if st.type == GM:
+            return port.elements[st.actions[0].element].state in GRIPPER_DONE
+        if st.type == CMD:
+            # done once the command's own event came; the executor keeps that in a private
+            # flag, read here with "may act" as the answer should it ever be renamed
+            return bool(getattr(ex, "_cmd_done", True))
+        return True  # SS: done at once
+    succ = ex.succ[st.id]
+    vector = ex.states()
+    return not succ or any(t.condition.holds(vector) for t in succ)
+
+
+def deadline(ex: Any) -> int | None:
+    """The first tick at which the current state's timeout fires (None: no timeout runs)."""
+    st = ex.state
+    if ex.status != RUNNING or st is None:
+        return None
+    limit = st.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S
+    dt, entered = ex.port.dt, ex.entered_tick
+    # the executor's own test, `(tick - entered) * dt > limit`, evaluated the same way
+    t = entered + max(0, math.floor(limit / dt) - 1)
+    while not (t - entered) * dt > limit:
+        t += 1
+    return t
+
+
+def quiet_events(ex: Any) -> Quiet:
+    """The (element, state) changes that cannot change what the executor does next."""
+    names = list(ex.port.elements)
+    if ex.status == INIT:
+        # on_event ignores everything before the start; tick() reads the trigger only
+        return [[e, ANY] for e in names if e not in ex.trigger_elements]
+    st = ex.state
+    if ex.status != RUNNING or st is None:
+        return [[ANY, ANY]]
+    read = {lit.element for t in ex.succ[st.id] for lit in t.condition.literals}
+    if st.type in (GM, CMD):
+        # the gripper's state finishes a GM; a CMD's own event is told by its command name
+        read.add(st.actions[0].element)
+    allowed = set(st.allowed) | set(ex.allowed_extra.get(st.id, ()))
+    out: Quiet = []
+    for e in names:
+        if e in read:
+            continue
+        role = ex.roles.get(e)
+        if role == "workpiece":
+            out.append([e, ANY])
+            continue
+        if e in ex.trigger_elements and any(el == e for el, _ in st.allowed):
+            out.append([e, ANY])  # the source running empty is no exception
+            continue
+        states = {s for el, s in allowed if el == e}
+        if role in ("robot_arm", "gripper"):
+            states |= OWN_MOTION
+        out.extend([e, s] for s in sorted(states))
+    return out
+
+
+def is_quiet(quiet: Quiet, element: str, state: str) -> bool:
+    """Whether an event matches one of the quiet pairs (`*` matches anything)."""
+    for e, s in quiet:
+        if (e == ANY or e == element) and (s == ANY or s == state):
+            return True
+    return False
