@@ -7,6 +7,16 @@ import math
 import random
 from typing import Any
 
+from episodic_cli.bus.cell_messages import (
+    CellHello,
+    CellInfo,
+    CellUpdate,
+    LeadRequest,
+    Shutdown,
+    StepUntil,
+    event_frame,
+    sample_frame,
+)
 from episodic_cli.bus.messages import (
     TYPES,
     CommandMsg,
@@ -29,6 +39,32 @@ SAMPLES: list[Message] = [
     OperatorAnswer("learn", "s3"),
     StepRequest("step-1", 5),
     StepDone("step-1", 905),
+    CellHello("hello-1", True, 7),
+    CellInfo(
+        "hello-1", "machine_tending", 7, 0, 0.01,
+        {"tester": {"kind": "test_machine", "machine": "test_machine", "state": "machine_empty"}},
+        {"yumi.left_arm": {"robot": "yumi", "side": "left", "gripper": "yumi.left_gripper"}},
+        ["tester"],
+    ),
+    StepUntil(
+        "step-2", 1000, True, [["infeed", "*"], ["*", "moving"]], [["good", "next_free"]], 5,
+        ["exec-17"], [["tester", "*"]],
+    ),
+    LeadRequest("lead-1", "yumi.left_arm", "jog_to", [310.0, 120.5], 100.0),
+    Shutdown("bye-1", "tests are done"),
+    CellUpdate(
+        "step-2", True, None, 812,
+        [
+            event_frame(
+                StateChanged("yumi.left_arm", "moving", "standstill", False, 811), (1, 2, 3)
+            ),
+            sample_frame(810, {"yumi.left_arm": (300.0, 118.25, -45.0)}),
+        ],
+        {"yumi.left_arm": [300.0, 118.25, -45.0, False, True, None]},
+        {"good": {"positive": 1, "negative": 0, "untested": 0}},
+        [["good", "next_free", [640.0, 350.0]], ["infeed", "next_part", "infeed is empty"]],
+    ),
+    CellUpdate("cmd-9", False, "tester: start_test is not valid in machine_empty", 3),
 ]
 
 

@@ -242,7 +242,7 @@ def test_show_lists_commands_with_their_arguments(invoke: InvokeCli) -> None:
     """Commands are listed with their argument names; hand actions are marked."""
     commands = {line.strip() for line in show_lines(invoke) if "commands:" in line}
     assert {
-        "commands: move_to(target, speed, via), stop",
+        "commands: move_to(target, yaw, speed, via), stop",
         "commands: open_door, close_door, start_test, reset",
         "commands: hand: unload, hand: fill",
     } <= commands

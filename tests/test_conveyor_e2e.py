@@ -88,6 +88,7 @@ def cell_variant(tmp: Path, **replace: str) -> Path:
 
 @pytest.fixture(scope="module")
 def shipped_run(taught: tuple[Library, App]) -> tuple[dict[str, Any], World]:
+    """The taught app run once on the shipped cell."""
     return run(taught)
 
 
@@ -175,6 +176,7 @@ def test_every_target_of_the_cell_is_within_the_left_arms_reach() -> None:
 
 
 def _without_conveyor(disabled: str) -> Mapping[str, str]:
+    """EPISODIC_DISABLE_PLUGINS for the CLI: every foreign plugin but the conveyor."""
     names = [n for n in disabled.split(",") if n and n != "conveyor"]
     return {DISABLE_ENV: ",".join(names)}
 

@@ -151,3 +151,20 @@ def test_motion_target_is_the_element_active_at_its_end():
     assert {"infeed", "tester", "good", "bad"} <= targets
     assert any(s.actions[0].target == {"pose": "home"} for s in moves)
     assert all(s.arm == ARM for s in moves)
+
+
+def test_a_demonstration_cut_mid_cycle_learns_the_same_loop():
+    """Stopping the recording halfway through a repeated cycle drops the ragged end."""
+    whole = paper_training()
+    cut = paper_training()
+    cut.cycle("positive", "good")
+    del cut.records[-40:]  # the tutor stopped in the middle of the third part
+    assert behaviour(learn([cut.episode()])) == behaviour(learn([whole.episode()]))
+
+
+def test_a_one_off_demonstration_is_kept_whole():
+    """A demonstration that never repeats a step is learned step for step."""
+    d = Demo()
+    d.cycle("positive", "good", first=True)
+    asm = learn([d.episode()])
+    assert len(asm.states) == 15 and all(len(asm.successors(s.id)) <= 1 for s in asm.states)

@@ -7,32 +7,46 @@ only when a broker URL is given, so nothing here slows the CLI down.
 
 from __future__ import annotations
 
-from episodic_cli.bus.base import (
-    DEFAULT_TIMEOUT,
-    Bus,
-    BusDown,
-    BusError,
-    BusStatus,
-    Delivery,
-    Handler,
-    NoReply,
-    StatusHandler,
-    Subscription,
-)
-from episodic_cli.bus.facade import Facade, FacadeStats
-from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.messages import (
-    BadMessage,
-    CommandMsg,
-    CommandReply,
-    Message,
-    OperatorAnswer,
-    StateChanged,
-    StepDone,
-    StepRequest,
-    parse,
-)
-from episodic_cli.bus.topics import BadTopic, cmd_topic, matches, reply_topic, state_topic
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+# Names are loaded on first use (PEP 562), so that importing `episodic_cli.bus.cli` — which the
+# `episodic` command does at every start — costs nothing until a bus is really used.
+_WHERE = {
+    **dict.fromkeys(
+        ("DEFAULT_TIMEOUT", "Bus", "BusDown", "BusError", "BusStatus", "Delivery", "Handler",
+         "NoReply", "Pending", "StatusHandler", "Subscription"),
+        "base",
+    ),
+    "Facade": "facade",
+    "FacadeStats": "facade",
+    "InProcessBus": "inprocess",
+    **dict.fromkeys(
+        ("BadMessage", "CommandMsg", "CommandReply", "Message", "OperatorAnswer", "StateChanged",
+         "StepDone", "StepRequest", "parse"),
+        "messages",
+    ),
+    **dict.fromkeys(
+        ("CellHello", "CellInfo", "CellUpdate", "LeadRequest", "Shutdown", "StepUntil"),
+        "cell_messages",
+    ),
+    **dict.fromkeys(
+        ("BadTopic", "cmd_topic", "matches", "reply_topic", "state_topic"), "topics"
+    ),
+}
+
+if TYPE_CHECKING:
+    from episodic_cli.bus.base import Bus
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "DEFAULT_TIMEOUT",
@@ -42,6 +56,9 @@ __all__ = [
     "BusDown",
     "BusError",
     "BusStatus",
+    "CellHello",
+    "CellInfo",
+    "CellUpdate",
     "CommandMsg",
     "CommandReply",
     "Delivery",
@@ -49,13 +66,17 @@ __all__ = [
     "FacadeStats",
     "Handler",
     "InProcessBus",
+    "LeadRequest",
     "Message",
     "NoReply",
     "OperatorAnswer",
+    "Pending",
+    "Shutdown",
     "StateChanged",
     "StatusHandler",
     "StepDone",
     "StepRequest",
+    "StepUntil",
     "Subscription",
     "cmd_topic",
     "connect",
@@ -71,6 +92,8 @@ def connect(url: str | None = None, client: str | None = None) -> Bus:
 
     Raises BusDown when the broker cannot be reached, ValueError for any other kind of URL."""
     if url is None:
+        from episodic_cli.bus.inprocess import InProcessBus
+
         return InProcessBus(client or "local")
     if not url.startswith(("amqp://", "amqps://")):
         raise ValueError(f"not a broker URL: {url!r} (expected amqp://user:pass@host:port/)")

@@ -32,37 +32,25 @@ import uuid
 from collections import OrderedDict
 from typing import Any
 
-from episodic_cli.bus.amqp_link import (
-    Incoming,
-    Link,
-    Reply,
-    Sent,
-    describe,
-    outcome,
-    send_error,
-    settle,
-)
+from episodic_cli.bus.amqp_inbox import Inbox, body_and_type
+from episodic_cli.bus.amqp_link import Link, describe, settle
 from episodic_cli.bus.base import (
     DEFAULT_TIMEOUT,
     BusDown,
     BusError,
-    BusStatus,
-    Delivery,
     Handler,
     NoReply,
+    Pending,
     Registration,
     StatusHandler,
-    body_of,
 )
 from episodic_cli.bus.messages import Message, parse
-from episodic_cli.bus.topics import check_pattern, check_topic, check_word, matches, reply_for
+from episodic_cli.bus.topics import check_pattern, check_topic, check_word, reply_for
 
 log = logging.getLogger("episodic.bus")
 
-SEEN_IDS = 8192  # durable message ids remembered against redelivery
 
-
-class AmqpBus:
+class AmqpBus(Inbox):
     """A Bus on a RabbitMQ broker at `url`. Drive it from one thread (publish is thread-safe)."""
 
     def __init__(
@@ -86,6 +74,8 @@ class AmqpBus:
         self._failed: dict[str, BaseException] = {}
         self._waiting: set[str] = set()
         self._downs = 0  # how often the link went down, as the owner thread has seen it
+        self._posts: list[tuple[str, bytes, str, str | None]] = []
+        self._handling = 0  # deliveries being handled (nested while a handler waits)
         # ids unique across runs too: a durable subscriber must not take a restarted
         # client's first message for the redelivery of the old run's first one
         self._run = uuid.uuid4().hex[:8]
@@ -111,13 +101,19 @@ class AmqpBus:
 
     # ---- the Bus protocol
     def publish(self, topic: str, message: Message | bytes) -> None:
-        body, kind = _body(message)
+        body, kind = body_and_type(message)
         self._ensure_up()
         sending = self._link.publish(check_topic(topic), body, self._id(), kind=kind)
         try:
             self._call(sending, self.publish_timeout)
         except BaseException as e:  # a lost link, or no confirm in time
             raise BusDown(f"publish on {topic} failed: {describe(e)}") from None
+
+    def post(self, topic: str, message: Message | bytes) -> None:
+        body, kind = body_and_type(message)
+        self._posts.append((check_topic(topic), body, self._id(), kind))
+        if not self._handling:  # posts made by a handler go out after its reply
+            self._flush_posts()
 
     def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Registration:
         check_pattern(pattern)
@@ -133,16 +129,21 @@ class AmqpBus:
     def request(
         self, topic: str, message: Message | bytes, timeout: float = DEFAULT_TIMEOUT
     ) -> Message:
-        body, kind = _body(message)
+        return self.begin(topic, message).result(timeout)
+
+    def begin(self, topic: str, message: Message | bytes) -> Pending:
+        body, kind = body_and_type(message)
         check_topic(topic)
         self._ensure_up()
         cid = self._id()
-        downs = self._downs
         self._waiting.add(cid)
         reply_to = reply_for(topic, self.client)
         sent = self._link.publish(topic, body, cid, kind=kind, reply_to=reply_to, cid=cid)
         future = asyncio.run_coroutine_threadsafe(sent, self._loop)
-        future.add_done_callback(lambda f: self._inbox.put(Sent(cid, outcome(f))))
+        future.add_done_callback(lambda f: self._sent(cid, f))
+        return Pending(lambda timeout, downs=self._downs: self._result(cid, topic, downs, timeout))
+
+    def _result(self, cid: str, topic: str, downs: int, timeout: float) -> Message:
         deadline = time.monotonic() + timeout
         try:
             while True:
@@ -199,65 +200,6 @@ class AmqpBus:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    # ---- the owner's side of the inbox
-    def _handle(self, item: Any) -> int:
-        if isinstance(item, Incoming):
-            self._deliver(item)
-            return 1
-        if isinstance(item, Reply):
-            if item.cid in self._waiting:
-                self._replies[item.cid] = item.body
-            else:
-                log.debug("%s: late reply %s dropped", self.client, item.cid)
-            return 0
-        if isinstance(item, Sent):
-            if item.error is not None and item.cid in self._waiting:
-                self._failed[item.cid] = send_error(item.error)
-            return 0
-        if isinstance(item, BusStatus):
-            if not item.up:
-                self._downs += 1
-            (log.info if item.up else log.warning)("bus %s: %s", self.client, item.reason)
-            for reg in list(self._status):
-                if reg.active:
-                    reg.handler(item)
-            return 1
-        return 0
-
-    def _deliver(self, item: Incoming) -> None:
-        d, seen = item.delivery, self._seen
-        # Only a durable queue can redeliver: the transient one is consumed without acks.
-        remember = item.durable and d.message_id is not None
-        try:
-            if remember and d.message_id in seen:
-                log.info("%s: message %s seen before, dropped", self.client, d.message_id)
-                earlier = seen[d.message_id]
-                if d.is_request and earlier is not None:
-                    self._reply(d, earlier)
-                return
-            reply: Message | bytes | None = None
-            for reg in list(self._subs[item.durable]):
-                if reg.active and matches(reg.pattern, d.topic):
-                    answer = reg.handler(d)
-                    if reply is None:
-                        reply = answer
-            body = None if reply is None else _body(reply)[0]
-            if remember:
-                seen[d.message_id] = body  # type: ignore[index]
-                while len(seen) > SEEN_IDS:
-                    seen.popitem(last=False)
-            if d.is_request and body is not None:
-                self._reply(d, body)
-        finally:
-            # acked after handling, so a message being handled when the link dropped comes again
-            if item.ack is not None:
-                asyncio.run_coroutine_threadsafe(self._link.ack(item.ack), self._loop)
-
-    def _reply(self, d: Delivery, body: bytes) -> None:
-        assert d.reply_to is not None
-        coro = self._link.publish(d.reply_to, body, self._id(), cid=d.correlation_id, reply=True)
-        asyncio.run_coroutine_threadsafe(coro, self._loop)
-
     def _cancel(self, reg: Registration) -> None:
         durable = reg in self._subs[True]
         self._subs[durable].remove(reg)
@@ -295,6 +237,3 @@ class AmqpBus:
         if not self._thread.is_alive():
             self._loop.close()
 
-
-def _body(message: Message | bytes) -> tuple[bytes, str | None]:
-    return body_of(message), message.TYPE if isinstance(message, Message) else None

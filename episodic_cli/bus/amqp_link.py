@@ -1,6 +1,8 @@
 """The asyncio half of the AMQP bus: everything that talks to aio-pika, on the bus's loop thread.
 
-It owns the robust connection and one channel with publisher confirms. On the broker: one
+It owns the robust connection, one channel with publisher confirms and one without, for posts
+(state-change news that nobody waits for; a confirm per post would cost the loop a round trip
+each). On the broker: one
 durable topic exchange; per client an exclusive queue for all its ordinary subscriptions (bound
 once per pattern), a durable queue for its `durable=True` subscriptions (it keeps persistent
 messages while the client is away and across broker restarts; named by client, so the same
@@ -68,6 +70,7 @@ class Link:
         self._closing = False
         self._conn: Any = None
         self._channel: Any = None
+        self._post_exchange: Any = None
         self._exchange: Any = None
         self._queues: dict[bool, Any] = {}
         self._bound: dict[bool, Counter[str]] = {False: Counter(), True: Counter()}
@@ -88,6 +91,10 @@ class Link:
             self.exchange_name, aio_pika.ExchangeType.TOPIC, durable=True
         )
         self._channel = channel
+        posts = await self._conn.channel(publisher_confirms=False)
+        self._post_exchange = await posts.declare_exchange(
+            self.exchange_name, aio_pika.ExchangeType.TOPIC, durable=True
+        )
         replies = await channel.declare_queue(f"episodic.{self.client}.replies", exclusive=True)
         for pattern in reply_patterns(self.client):
             await replies.bind(self._exchange, pattern)
@@ -123,6 +130,17 @@ class Link:
         )
         # mandatory only for requests: an unroutable request is an error, an unheard event not
         await self._exchange.publish(message, topic, mandatory=reply_to is not None)
+
+    async def post_many(self, items: list[tuple[str, bytes, str, str | None]]) -> None:
+        """Publish (topic, body, message id, type) in order, on the channel without confirms."""
+        import aio_pika
+
+        for topic, body, message_id, kind in items:
+            message = aio_pika.Message(
+                body, content_type="application/json", message_id=message_id, type=kind,
+                app_id=self.client, delivery_mode=aio_pika.DeliveryMode.NOT_PERSISTENT,
+            )
+            await self._post_exchange.publish(message, topic, mandatory=False)
 
     async def bind(self, pattern: str, durable: bool) -> None:
         q = await self._queue(durable)

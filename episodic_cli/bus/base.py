@@ -88,6 +88,32 @@ def body_of(message: Message | bytes) -> bytes:
 StatusHandler = Callable[[BusStatus], None]
 
 
+class Pending:
+    """A request on its way (`Bus.begin`): `result(timeout)` waits for its reply, raising what
+    `Bus.request` would. Replies are kept in the order they come, so several can be in flight
+    and their results taken in any order."""
+
+    __slots__ = ("_wait",)
+
+    def __init__(self, wait: Callable[[float], Message]) -> None:
+        self._wait = wait
+
+    def result(self, timeout: float = DEFAULT_TIMEOUT) -> Message:
+        return self._wait(timeout)
+
+
+def settled(reply: Message | None = None, error: BaseException | None = None) -> Pending:
+    """A Pending that is already answered (or failed)."""
+
+    def wait(timeout: float) -> Message:
+        if error is not None:
+            raise error
+        assert reply is not None
+        return reply
+
+    return Pending(wait)
+
+
 @runtime_checkable
 class Subscription(Protocol):
     pattern: str
@@ -139,6 +165,11 @@ class Bus(Protocol):
 
         Raises BusDown when the broker is unreachable; returns once the broker has it."""
 
+    def post(self, topic: str, message: Message | bytes) -> None:
+        """Publish without waiting for the broker (state-change news sent from inside a world
+        step, which must not wait a round trip per message). Best effort: when the broker is
+        away the message is dropped and logged; never raises BusDown."""
+
     def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Subscription:
         """Call `handler(delivery)` for every message whose topic matches `pattern`
         (`*` one word, `#` zero or more). Subscriptions get a message in the order they
@@ -153,6 +184,10 @@ class Bus(Protocol):
         Raises NoReply (no replier, or `timeout` seconds passed), BusDown (broker lost before
         the reply), or messages.BadMessage (the reply was malformed). Other deliveries that
         arrive meanwhile are dispatched while waiting, so a reply that needs them still comes."""
+
+    def begin(self, topic: str, message: Message | bytes) -> Pending:
+        """Send a request and return at once; `.result(timeout)` is `request`'s answer. Lets a
+        client have a command and the step after it in flight together (one round trip)."""
 
     def dispatch(self, timeout: float = 0.0) -> int:
         """Run the handlers of what has arrived; wait up to `timeout` s for the first if none

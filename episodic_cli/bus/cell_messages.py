@@ -17,7 +17,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from episodic_cli.bus.messages import Message, StateChanged, parse, register
+from episodic_cli.bus.cell_checks import (
+    arm_view,
+    frame_of,
+    keep,
+    names,
+    obj,
+    plain_frame,
+    quiet_pair,
+    seq,
+    target,
+    target_key,
+    xy,
+)
+from episodic_cli.bus.messages import Message, StateChanged, register
 from episodic_cli.bus.wire import (
     BadMessage,
     check_bool,
@@ -26,64 +39,13 @@ from episodic_cli.bus.wire import (
     check_name,
     check_text,
     fail,
-    plain,
+    is_element,
+    is_name,
+    is_number,
 )
 
 MAX_TICKS = 100_000  # one request steps at most this far: a hostile input cannot hang the world
-MAX_ITEMS = 512  # entries in a list or map field
 MAX_FRAMES = 600  # the server cuts a batch short well before this
-ANY = "*"
-
-
-def _items(msg: Any, name: str, limit: int = MAX_ITEMS) -> Any:
-    value = plain(getattr(msg, name), f"{msg.TYPE}.{name}")
-    if len(value) > limit:
-        raise BadMessage(f"{msg.TYPE}: {name} has more than {limit} entries")
-    object.__setattr__(msg, name, value)
-    return value
-
-
-def _list(msg: Any, name: str, limit: int = MAX_ITEMS) -> list[Any]:
-    if not isinstance(getattr(msg, name), list | tuple):
-        raise fail(msg, name, "a list")
-    return _items(msg, name, limit)
-
-
-def _map(msg: Any, name: str) -> dict[str, Any]:
-    if not isinstance(getattr(msg, name), Mapping):
-        raise fail(msg, name, "an object")
-    return _items(msg, name)
-
-
-def _is_element(value: Any) -> bool:
-    try:
-        check_element(_Probe(value), "value")
-    except BadMessage:
-        return False
-    return True
-
-
-def _is_name(value: Any) -> bool:
-    try:
-        check_name(_Probe(value), "value")
-    except BadMessage:
-        return False
-    return True
-
-
-@dataclass(frozen=True)
-class _Probe:
-    TYPE: ClassVar[str] = "value"
-    value: Any
-
-
-def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _pose(value: Any) -> bool:
-    return isinstance(value, list) and len(value) == 3 and all(_number(v) for v in value)
-
 
 @register
 @dataclass(frozen=True)
@@ -124,20 +86,24 @@ class CellInfo(Message):
         check_name(self, "cell")
         check_int(self, "seed", -(2**53))
         check_int(self, "tick", 0)
-        if not _number(self.dt) or not 0 < self.dt <= 10:
+        if not is_number(self.dt) or not 0 < self.dt <= 10:
             raise fail(self, "dt", "a number of seconds in (0, 10]")
-        for name, entry in _map(self, "elements").items():
-            if not _is_element(name) or not isinstance(entry, dict) or sorted(entry) != [
-                "kind", "machine", "state"
-            ] or not all(_is_name(v) for v in entry.values()):
+        elements = obj(self, "elements")
+        for name, entry in elements.items():
+            elements[name] = names(entry, ["kind", "machine", "state"], is_name)
+            if not is_element(name) or elements[name] is None:
                 raise fail(self, "elements", "element → {kind, machine, state}")
-        for name, entry in _map(self, "arms").items():
-            if not _is_element(name) or not isinstance(entry, dict) or sorted(entry) != [
-                "gripper", "robot", "side"
-            ] or not all(_is_element(v) for v in entry.values()):
+        arms = obj(self, "arms")
+        for name, entry in arms.items():
+            arms[name] = names(entry, ["gripper", "robot", "side"], is_element)
+            if not is_element(name) or arms[name] is None:
                 raise fail(self, "arms", "arm → {robot, side, gripper}")
-        if not all(_is_element(e) for e in _list(self, "external")):
+        external = seq(self, "external")
+        if not all(map(is_element, external)):
             raise fail(self, "external", "a list of element names")
+        keep(self, "elements", elements)
+        keep(self, "arms", arms)
+        keep(self, "external", external)
 
 
 @register
@@ -147,7 +113,13 @@ class StepUntil(Message):
     element changed in a way not listed in `quiet` ([element, state] pairs, `*` for any) or an
     arm's motion status changed. `ticks` 0 only answers. `targets` ([element, slot]) are
     resolved into this and later updates; `sample_every` > 0 adds the pose of every moving arm
-    at ticks divisible by it (the recorder's tool paths)."""
+    at ticks divisible by it (the recorder's tool paths).
+
+    Pipelining: `after` names commands sent just before without waiting for their replies; if
+    the world refused one of them, it does not step at all (the refusal comes first, at the
+    tick it was given). And if, since this client's last step, an element entered one of the
+    `first` pairs, the batch is one tick long: what the commands did may already finish a
+    state, as an executor would see at the next tick."""
 
     TYPE: ClassVar[str] = "step_until"
     ONCE: ClassVar[bool] = True
@@ -157,6 +129,8 @@ class StepUntil(Message):
     quiet: list[Any] = ()  # type: ignore[assignment]
     targets: list[Any] = ()  # type: ignore[assignment]
     sample_every: int = 0
+    after: list[str] = ()  # type: ignore[assignment]
+    first: list[Any] = ()  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         check_name(self, "id")
@@ -164,15 +138,22 @@ class StepUntil(Message):
         if self.ticks > MAX_TICKS:
             raise fail(self, "ticks", f"at most {MAX_TICKS}")
         check_bool(self, "until_change")
-        for pair in _list(self, "quiet"):
-            if not (isinstance(pair, list) and len(pair) == 2
-                    and (pair[0] == ANY or _is_element(pair[0]))
-                    and (pair[1] == ANY or _is_name(pair[1]))):
-                raise fail(self, "quiet", "a list of [element or *, state or *]")
-        for pair in _list(self, "targets"):
-            if not (isinstance(pair, list) and len(pair) == 2 and _is_element(pair[0])
-                    and (pair[1] is None or _is_name(pair[1]))):
-                raise fail(self, "targets", "a list of [element, slot or null]")
+        quiet = [quiet_pair(p) for p in seq(self, "quiet")]
+        if None in quiet:
+            raise fail(self, "quiet", "a list of [element or *, state or *]")
+        targets = [target_key(p) for p in seq(self, "targets")]
+        if None in targets:
+            raise fail(self, "targets", "a list of [element, slot or null]")
+        after = seq(self, "after", 64)
+        if not all(map(is_name, after)):
+            raise fail(self, "after", "a list of command ids")
+        first = [quiet_pair(p) for p in seq(self, "first")]
+        if None in first:
+            raise fail(self, "first", "a list of [element or *, state or *]")
+        keep(self, "quiet", quiet)
+        keep(self, "targets", targets)
+        keep(self, "after", after)
+        keep(self, "first", first)
         check_int(self, "sample_every", 0)
 
 
@@ -195,12 +176,13 @@ class LeadRequest(Message):
         if self.op not in ("jog_to", "stop"):
             raise fail(self, "op", "jog_to or stop")
         if self.point is not None:
-            p = _list(self, "point")
-            if len(p) != 2 or not all(_number(v) for v in p):
+            point = xy(self.point)
+            if point is None:
                 raise fail(self, "point", "[x, y]")
+            keep(self, "point", point)
         if (self.op == "jog_to") != (self.point is not None):
             raise BadMessage("lead: a point is given exactly for jog_to")
-        if self.speed is not None and (not _number(self.speed) or not 0 < self.speed <= 1e4):
+        if self.speed is not None and (not is_number(self.speed) or not 0 < self.speed <= 1e4):
             raise fail(self, "speed", "a speed in mm/s")
 
 
@@ -223,8 +205,9 @@ class Shutdown(Message):
 @dataclass(frozen=True)
 class CellUpdate(Message):
     """The answer to request `id` (refused when not `ok`) and the world after it; see the
-    module docstring. `frames` are `{"ev": <state_changed>, "pose": [x, y, yaw] | null}` (the
-    arm's pose when an arm changed) or `{"tick": t, "poses": {arm: [x, y, yaw]}}` samples;
+    module docstring; the view holds what changed since this client's last update. `frames`
+    are `{"ev": <state_changed>, "pose": [x, y, yaw] | null}` (the arm's pose when an arm
+    changed) or `{"tick": t, "poses": {arm: [x, y, yaw]}}` samples;
     `arms` arm → [x, y, yaw, busy, reached, refusal]; `contents` container → {result: count};
     `targets` [element, slot, [x, y] or the reason there is no point]."""
 
@@ -247,47 +230,32 @@ class CellUpdate(Message):
         check_int(self, "tick", 0)
         for name in ("arms", "contents"):
             if getattr(self, name) is None:
-                object.__setattr__(self, name, {})
-        events: list[tuple[StateChanged | None, Any]] = []
-        for frame in _list(self, "frames", MAX_FRAMES):
-            events.append(_frame(self, frame))
-        object.__setattr__(self, "_events", events)
-        for arm, a in _map(self, "arms").items():
-            if not (_is_element(arm) and isinstance(a, list) and len(a) == 6
-                    and _pose(a[:3]) and isinstance(a[3], bool) and isinstance(a[4], bool)
-                    and (a[5] is None or isinstance(a[5], str))):
+                keep(self, name, {})
+        frames = seq(self, "frames", MAX_FRAMES)
+        keep(self, "_events", [frame_of(self, f) for f in frames])
+        keep(self, "frames", [plain_frame(f) for f in frames])
+        arms = obj(self, "arms")
+        for arm, a in arms.items():
+            arms[arm] = arm_view(a)
+            if not is_element(arm) or arms[arm] is None:
                 raise fail(self, "arms", "arm → [x, y, yaw, busy, reached, refusal]")
-        for el, counts in _map(self, "contents").items():
-            if not (_is_element(el) and isinstance(counts, dict) and all(
-                    _is_name(k) and type(n) is int and n >= 0 for k, n in counts.items())):
+        contents = obj(self, "contents")
+        for el, counts in contents.items():
+            ok = is_element(el) and isinstance(counts, Mapping) and all(
+                is_name(k) and type(n) is int and 0 <= n <= 2**53 for k, n in counts.items())
+            if not ok:
                 raise fail(self, "contents", "container → {result: count}")
-        for t in _list(self, "targets"):
-            if not (isinstance(t, list) and len(t) == 3 and _is_element(t[0])
-                    and (t[1] is None or _is_name(t[1]))
-                    and (isinstance(t[2], str) or (isinstance(t[2], list) and len(t[2]) == 2
-                                                   and all(_number(v) for v in t[2])))):
-                raise fail(self, "targets", "[element, slot, [x, y] or reason]")
+            contents[el] = dict(counts)
+        targets = [target(t) for t in seq(self, "targets")]
+        if None in targets:
+            raise fail(self, "targets", "[element, slot, [x, y] or reason]")
+        keep(self, "arms", arms)
+        keep(self, "contents", contents)
+        keep(self, "targets", targets)
 
     def replay(self) -> list[tuple[StateChanged | None, Any]]:
         """The frames in order: (change, pose or None), or (None, (tick, {arm: pose}))."""
         return self._events  # type: ignore[attr-defined,no-any-return]
-
-
-def _frame(msg: CellUpdate, frame: Any) -> tuple[StateChanged | None, Any]:
-    if isinstance(frame, dict) and sorted(frame) == ["ev", "pose"]:
-        try:
-            ev = parse(frame["ev"])
-        except BadMessage as e:
-            raise BadMessage(f"cell_update: a frame's change: {e.reason}") from None
-        pose = frame["pose"]
-        if isinstance(ev, StateChanged) and (pose is None or _pose(pose)):
-            return ev, pose
-    elif isinstance(frame, dict) and sorted(frame) == ["poses", "tick"]:
-        tick, poses = frame["tick"], frame["poses"]
-        if type(tick) is int and tick >= 0 and isinstance(poses, dict) and all(
-                _is_element(a) and _pose(p) for a, p in poses.items()):
-            return None, (tick, poses)
-    raise fail(msg, "frames", "{ev, pose} changes and {tick, poses} samples")
 
 
 def event_frame(ev: StateChanged, pose: tuple[float, float, float] | None) -> dict[str, Any]:

@@ -7,9 +7,14 @@ type, no handler for the type, an element this driver does not serve — is logg
 "episodic.bus" logger with the reason and dropped. No input, and no exception in the handler,
 gets out of it: a driver that crashed on a bad message would be a cell stopped by one sender.
 
-Commands are de-duplicated by id. A command seen before is not run again; its first reply is
-sent again, because a resend means the sender did not get it (a redelivery after a lost
-connection, or a client retrying after BusDown). So a command is executed at most once.
+Commands — and every other type marked `ONCE` (a step, a lead-through move: whatever changes
+the world) — are de-duplicated by id. One seen before is not run again; its first reply is sent
+again, because a resend means the sender did not get it (a redelivery after a lost connection,
+or a client retrying after BusDown). So each is executed at most once.
+
+`on_command` returns the refusal (a str) or None, as `Element.refusal` does, or a whole reply
+Message when the driver says more than yes or no. With `with_delivery`, handlers are called as
+`on_<type>(message, delivery)`, for drivers that answer each sender differently.
 """
 
 from __future__ import annotations
@@ -26,6 +31,12 @@ from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Mess
 log = logging.getLogger("episodic.bus")
 
 _IN_FLIGHT = object()  # the command is being run right now (a resend arrived re-entrantly)
+_NO_REPLY = object()  # it ran and had nothing to answer
+
+
+class Retry(Exception):
+    """A handler could not finish for a passing reason (its own link to a device is down): no
+    reply is sent and the id is not remembered, so the sender's resend runs it again."""
 
 
 @dataclass(frozen=True)
@@ -51,11 +62,13 @@ class Facade:
         *,
         elements: Collection[str] | None = None,
         remember: int = 4096,
+        with_delivery: bool = False,
     ) -> None:
         self.handler = handler
         self.name = name
         self.elements = frozenset(elements) if elements is not None else None
         self.remember = remember
+        self.with_delivery = with_delivery
         self._replies: OrderedDict[str, object] = OrderedDict()
         self._counts = {"accepted": 0, "rejected": 0, "duplicates": 0, "failed": 0}
         self.last_rejection: str | None = None
@@ -90,38 +103,52 @@ class Facade:
         method = getattr(self.handler, f"on_{msg.TYPE}", None)
         if not callable(method):
             return self._reject(delivery, f"{self.name} takes no {msg.TYPE} messages")
-        if isinstance(msg, CommandMsg):
-            return self._command(delivery, msg, method)
+        if msg.ONCE:
+            return self._once(delivery, msg, method)
         self._count(accepted=1)
         try:
-            result = method(msg)
+            result = self._call(method, msg, delivery)
         except Exception:
             log.exception("%s: handler failed on %s from %s", self.name, msg.TYPE, _where(delivery))
             self._count(failed=1)
             return None
         return result if delivery.is_request and isinstance(result, Message) else None
 
-    def _command(self, delivery: Delivery, msg: CommandMsg, method: Any) -> CommandReply | None:
+    def _once(self, delivery: Delivery, msg: Any, method: Any) -> Message | None:
         seen = self._replies.get(msg.id)
         if seen is not None:
             self._count(duplicates=1)
-            log.info("%s: command %s seen before, not run again", self.name, msg.id)
-            if seen is _IN_FLIGHT or not delivery.is_request:
+            log.info("%s: %s %s seen before, not run again", self.name, msg.TYPE, msg.id)
+            if seen is _IN_FLIGHT or seen is _NO_REPLY or not delivery.is_request:
                 return None
-            assert isinstance(seen, CommandReply)
+            assert isinstance(seen, Message)
             return seen
         self._count(accepted=1)
         self._remember(msg.id, _IN_FLIGHT)
+        reply: Message | None = None
         try:
-            refusal = method(msg)
-            text = None if refusal is None else str(refusal)[:2000]  # a reply field's limit
-            reply = CommandReply(msg.id, text is None, text)
+            result = self._call(method, msg, delivery)
+        except Retry as e:
+            log.warning("%s: %s %s not done now (%s); a resend will run it", self.name,
+                        msg.TYPE, msg.id, e)
+            self._replies.pop(msg.id, None)
+            return None
         except Exception as e:
-            log.exception("%s: command %s (%s) failed", self.name, msg.id, msg.name)
+            log.exception("%s: %s %s failed", self.name, msg.TYPE, msg.id)
             self._count(failed=1)
-            reply = CommandReply(msg.id, False, f"{self.name} failed on {msg.name}: {e}"[:2000])
-        self._remember(msg.id, reply)
+            if isinstance(msg, CommandMsg):
+                reply = CommandReply(msg.id, False, f"{self.name} failed on {msg.name}: {e}"[:2000])
+        else:
+            if isinstance(result, Message):
+                reply = result
+            elif isinstance(msg, CommandMsg):
+                text = None if result is None else str(result)[:2000]  # a reply field's limit
+                reply = CommandReply(msg.id, text is None, text)
+        self._remember(msg.id, _NO_REPLY if reply is None else reply)
         return reply if delivery.is_request else None
+
+    def _call(self, method: Any, msg: Message, delivery: Delivery) -> Any:
+        return method(msg, delivery) if self.with_delivery else method(msg)
 
     def _remember(self, command_id: str, reply: object) -> None:
         self._replies[command_id] = reply

@@ -26,11 +26,13 @@ from episodic_cli.bus.base import (
     Delivery,
     Handler,
     NoReply,
+    Pending,
     Registration,
     StatusHandler,
     body_of,
+    settled,
 )
-from episodic_cli.bus.messages import Message, parse
+from episodic_cli.bus.messages import BadMessage, Message, parse
 from episodic_cli.bus.topics import check_pattern, check_topic, check_word, matches, reply_for
 
 log = logging.getLogger("episodic.bus")
@@ -44,7 +46,7 @@ class InProcessBus:
         self._subs: list[Registration] = []
         self._status: list[Registration] = []
         self._queue: deque[Delivery] = deque()
-        self._draining = False
+        self._draining = [False]  # shared with peers: one delivery queue for all of them
         self._seq = 0  # message and correlation ids: a counter, so runs repeat exactly
         self._closed = False
 
@@ -56,6 +58,18 @@ class InProcessBus:
         self._check_open()
         self._queue.append(Delivery(check_topic(topic), body_of(message), message_id=self._id()))
         self._drain()
+
+    def post(self, topic: str, message: Message | bytes) -> None:
+        """As `publish`: nothing here is ever waited for."""
+        self.publish(topic, message)
+
+    def peer(self, client: str) -> InProcessBus:
+        """Another participant on this same bus, under its own name (replies come back by
+        name: a served cell keeps one cursor per client). Closing a peer closes the bus."""
+        other = InProcessBus(client)
+        other._subs, other._status, other._queue = self._subs, self._status, self._queue
+        other._draining = self._draining
+        return other
 
     def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Registration:
         self._check_open()
@@ -85,6 +99,13 @@ class InProcessBus:
         self._drain()
         return parse(body)
 
+    def begin(self, topic: str, message: Message | bytes) -> Pending:
+        """Answered at once, as `request` is: in process nothing is ever in flight."""
+        try:
+            return settled(self.request(topic, message))
+        except (BusError, BadMessage) as e:
+            return settled(error=e)
+
     def dispatch(self, timeout: float = 0.0) -> int:
         """Deliver what a failed handler left queued; nothing else can be waiting here."""
         return self._drain()
@@ -111,9 +132,9 @@ class InProcessBus:
 
     # ---- internals
     def _drain(self) -> int:
-        if self._draining:
+        if self._draining[0]:
             return 0  # an outer publish is delivering; it will get to this message in turn
-        self._draining = True
+        self._draining[0] = True
         delivered = 0
         try:
             while self._queue:
@@ -125,7 +146,7 @@ class InProcessBus:
                     if sub.active and matches(sub.pattern, delivery.topic):
                         sub.handler(delivery)
         finally:
-            self._draining = False
+            self._draining[0] = False
         return delivered
 
     def _id(self) -> str:

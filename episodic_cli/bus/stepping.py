@@ -38,16 +38,35 @@ ANY = "*"
 Quiet = list[list[str]]  # [[element or "*", state or "*"], ...]
 
 
-def plan(ex: Any, limit: int) -> tuple[int, Quiet]:
-    """(ticks at most, quiet events) for the next batch; `limit` >= 1 caps the ticks."""
+def plan(ex: Any, limit: int, ahead: bool = False) -> tuple[int, Quiet, Quiet]:
+    """(ticks at most, quiet events, first) for the next batch; `limit` >= 1 caps the ticks.
+
+    `ahead`: the current state's command went out without its answer (pipelining), so the
+    mirror does not show its effects yet. The executor only sends it right after entering the
+    state, and then, with those effects, it would act at the next tick only if they already
+    finish the state: which is what `first` asks the server to look at (see StepUntil)."""
     if ex is None or ex.status not in (INIT, RUNNING):
         # nothing to drive: a stopped or finished executor ignores every event
-        return limit, [[ANY, ANY]] if ex is not None else []
-    if acts_next(ex):
-        return 1, []
+        return limit, [[ANY, ANY]] if ex is not None else [], []
+    first: Quiet = []
+    if ahead:
+        first = finishing(ex)
+    elif acts_next(ex):
+        return 1, [], []
     until = deadline(ex)
     n = limit if until is None else max(1, min(limit, until - ex.port.tick))
-    return n, quiet_events(ex)
+    return n, quiet_events(ex), first
+
+
+def finishing(ex: Any) -> Quiet:
+    """The changes that finish the current state at once (its own command's effects)."""
+    st = ex.state
+    if st is None or st.type == RM:
+        return []  # a move just accepted is under way: its end is a motion change
+    element = st.actions[0].element
+    if st.type == GM:
+        return [[element, s] for s in sorted(GRIPPER_DONE)]
+    return [[element, ANY]]  # CMD: its event (any change of it, to be safe)
 
 
 def acts_next(ex: Any) -> bool:
@@ -122,7 +141,4 @@ def quiet_events(ex: Any) -> Quiet:
 
 def is_quiet(quiet: Quiet, element: str, state: str) -> bool:
     """Whether an event matches one of the quiet pairs (`*` matches anything)."""
-    for e, s in quiet:
-        if (e == ANY or e == element) and (s == ANY or s == state):
-            return True
-    return False
+    return any(e in (ANY, element) and s in (ANY, state) for e, s in quiet)

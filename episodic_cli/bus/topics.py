@@ -107,3 +107,24 @@ def element_of(topic: str) -> str | None:
     if len(words) >= 4 and words[0] == "cell":
         return ".".join(words[3:])
     return None
+
+
+def ctl_topic(cell: str, what: str) -> str:
+    """Where a served cell takes its cell-wide requests (hello, step_until, shutdown)."""
+    return check_topic(f"cell.{check_word(cell)}.ctl.{check_word(what)}")
+
+
+def lead_topic(cell: str, arm: str) -> str:
+    """Where lead-through (hand guidance) for one arm goes: to its robot's driver."""
+    return check_topic(f"cell.{check_word(cell)}.lead.{arm}")
+
+
+def device_topic(cell: str, element: str) -> str:
+    """The world's side of an element whose driver runs in a process of its own: the driver's
+    Bridge sends it the commands its Decorator accepted."""
+    return check_topic(f"cell.{check_word(cell)}.device.{element}")
+
+
+def device_state_topic(cell: str, element: str) -> str:
+    """Where the world posts such an element's raw state changes, for its driver to publish."""
+    return check_topic(f"cell.{check_word(cell)}.device_state.{element}")

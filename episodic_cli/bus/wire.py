@@ -66,6 +66,21 @@ def fail(msg: Any, name: str, what: str) -> BadMessage:
     return BadMessage(f"{msg.TYPE}: {name} must be {what}, got {short(getattr(msg, name))}")
 
 
+def is_name(value: Any) -> bool:
+    return isinstance(value, str) and len(value) <= 200 and _NAME.fullmatch(value) is not None
+
+
+def is_element(value: Any) -> bool:
+    return isinstance(value, str) and len(value) <= 200 and _ELEMENT.fullmatch(value) is not None
+
+
+def is_number(value: Any) -> bool:
+    """A finite JSON number a double-based reader keeps exactly (not a boolean)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    return math.isfinite(value) if isinstance(value, float) else abs(value) <= MAX_INT
+
+
 def check_name(msg: Any, name: str, optional: bool = False) -> None:
     value = getattr(msg, name)
     if value is None and optional:

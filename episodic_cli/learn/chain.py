@@ -190,12 +190,10 @@ def _target(episode: Episode, seg: Segment) -> tuple[dict[str, object], str]:
         if slot:
             target["slot"] = slot
         return target, f"{verb} {el}"
-    end = seg.path[-1] if seg.path else None
+    end = seg.path[-1] if seg.path else (0.0, 0.0)
     for name, point in sorted(episode.poses.get(seg.element, {}).items()):
-        if end is not None and math.dist(end, point) <= HOME_TOLERANCE_MM:
+        if math.dist(end, point) <= HOME_TOLERANCE_MM:
             return {"pose": name}, name
-    if end is None:
-        return {"pose": "home"}, "home"
     return {"point": [round(end[0], 1), round(end[1], 1)]}, f"({end[0]:.0f}, {end[1]:.0f})"
 
 

@@ -36,6 +36,7 @@ def learn(episodes: Sequence[Episode]) -> Asm:
     trigger = Condition()
     for k, ep in enumerate(episodes):
         steps, trig = chain_of(ep)
+        steps = trim_ragged_end(steps)
         if k == 0:
             trigger = trig
         chains.append(Chain(steps, dict(ep.fix) if ep.fix else None))
@@ -43,6 +44,24 @@ def learn(episodes: Sequence[Episode]) -> Asm:
     prune(g, chains)
     link_ends(g, chains)
     return to_asm(g, trigger)
+
+
+def trim_ragged_end(steps: list[Step]) -> list[Step]:
+    """A demonstration stopped halfway through a cycle ends in steps the task never took
+    before; when the recording repeats itself, those last steps are dropped back to a step
+    it knows, where the end links up (DESIGN.md §6: the end links to the state it matches)."""
+    seen: dict[tuple[str, str | None, str, Condition], int] = {}
+    for k, st in enumerate(steps):
+        seen.setdefault((st.type, st.arm, st.action.key(), st.condition), k)
+    if len(seen) == len(steps):
+        return steps  # nothing repeats: a one-off demonstration is taken whole
+    end = len(steps)
+    while end > 1:
+        st = steps[end - 1]
+        if seen[(st.type, st.arm, st.action.key(), st.condition)] < end - 1:
+            break  # the last step was done before: the end joins the loop there
+        end -= 1
+    return steps[:end] if end > 1 else steps
 
 
 def to_asm(g: Graph, trigger: Condition) -> Asm:

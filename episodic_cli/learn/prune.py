@@ -36,6 +36,7 @@ class Graph:
     edges: dict[int, list[Edge]] = field(default_factory=dict)
     incoming: dict[int, set[Condition]] = field(default_factory=dict)
     preds: list[list[int]] = field(default_factory=list)  # predecessors in the chains
+    ident: list[tuple[str, str | None, str]] = field(default_factory=list)  # identity of each
     group: dict[int, list[int]] = field(default_factory=dict)  # root → its merged steps
     fix_element: dict[int, str] = field(default_factory=dict)  # chain → the exception's element
     _log: list[tuple] = field(default_factory=list)
@@ -97,6 +98,7 @@ def build_graph(chains: Sequence[Chain]) -> Graph:
         for k, st in enumerate(ch.steps):
             i = len(g.steps)
             g.steps.append(st)
+            g.ident.append(identity(st))
             g.chain_of.append(ci)
             g.parent.append(i)
             g.group[i] = [i]
@@ -121,7 +123,7 @@ def prune(g: Graph, chains: Sequence[Chain]) -> None:
             _splice_fix(g, fix_starts[j], j)
         if g.find(j) != j:
             continue  # already folded in by an earlier merge
-        key = identity(st)
+        key = g.ident[j]
         for i in reps.get(key, []):
             ri = g.find(i)
             if ri == j or st.condition not in g.incoming[ri]:
@@ -140,7 +142,7 @@ def _splice_fix(g: Graph, ch: Chain, j: int) -> None:
     if not sid.startswith("s") or not sid[1:].isdigit() or int(sid[1:]) - 1 >= j:
         return
     x = g.find(int(sid[1:]) - 1)
-    if identity(g.steps[x]) == identity(g.steps[j]) and try_merge(g, x, j):
+    if g.ident[x] == g.ident[j] and try_merge(g, x, j):
         return
     g._set_edges(x, g.edges.get(x, []) + [(g.steps[j].condition, j)])
     if not _deterministic(g, x) and not _guard(g, x):
@@ -159,7 +161,7 @@ def link_ends(g: Graph, chains: Sequence[Chain]) -> None:
         outcome = g.steps[last].outcome
         for x in sorted({g.find(i) for i in range(len(g.steps))}):
             if outcome in g.incoming[x] and any(
-                p != r and identity(g.steps[p]) == identity(g.steps[r])
+                p != r and g.ident[p] == g.ident[r]
                 for p in g.predecessors(x)
             ):
                 g._set_edges(r, g.edges[r] + [(outcome, x)])
@@ -177,13 +179,15 @@ def try_merge(g: Graph, i: int, j: int) -> bool:
         a, b = g.find(a), g.find(b)
         if a == b:
             continue
-        if identity(g.steps[a]) != identity(g.steps[b]):
+        if g.ident[a] != g.ident[b]:
             g._undo(mark)
             return False
         if b < a:
             a, b = b, a
         g._set_parent(b, a)
-        g._set_edges(a, g.edges.get(a, []) + g.edges.get(b, []))
+        # one edge per (condition, step): a loop taken a hundred times is still one edge
+        merged = dict.fromkeys((c, g.find(d)) for c, d in g.edges.get(a, []) + g.edges.get(b, []))
+        g._set_edges(a, list(merged))
         g._set_incoming(a, g.incoming[a] | g.incoming[b])
         touched.append(a)
         by_cond: dict[Condition, int] = {}
@@ -193,7 +197,7 @@ def try_merge(g: Graph, i: int, j: int) -> bool:
             if other is not None and other != d:
                 # duplicates fold; different steps on one condition are a clash, which only a
                 # learned fix's guard can settle (checked below)
-                if identity(g.steps[other]) == identity(g.steps[d]):
+                if g.ident[other] == g.ident[d]:
                     work.append((other, d))
             else:
                 by_cond[cond] = d

@@ -1,0 +1,116 @@
+"""Field checks for the cell protocol's messages (cell_messages.py), kept apart so that the
+messages read as a schema.
+
+Each check walks a field once and returns a plain copy (lists, not tuples), so that a message
+equals its round trip, or None when the value is not what the field holds. They are on the hot
+path — every step of a served cell is answered with an update — so they test types directly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from episodic_cli.bus.messages import StateChanged, parse
+from episodic_cli.bus.wire import BadMessage, fail, is_element, is_name, is_number
+
+MAX_ITEMS = 512  # entries in a list or map field
+ANY = "*"
+
+
+
+
+def seq(msg: Any, name: str, limit: int = MAX_ITEMS) -> list[Any]:
+    value = getattr(msg, name)
+    if not isinstance(value, list | tuple):
+        raise fail(msg, name, "a list")
+    if len(value) > limit:
+        raise BadMessage(f"{msg.TYPE}: {name} has more than {limit} entries")
+    return list(value)
+
+
+def obj(msg: Any, name: str) -> dict[str, Any]:
+    value = getattr(msg, name)
+    if not isinstance(value, Mapping):
+        raise fail(msg, name, "an object")
+    if len(value) > MAX_ITEMS:
+        raise BadMessage(f"{msg.TYPE}: {name} has more than {MAX_ITEMS} entries")
+    return dict(value)
+
+
+def keep(msg: Any, name: str, value: Any) -> None:
+    object.__setattr__(msg, name, value)
+
+
+def xy(value: Any) -> list[float] | None:
+    if isinstance(value, list | tuple) and len(value) == 2 and all(map(is_number, value)):
+        return [value[0], value[1]]
+    return None
+
+
+def pose(value: Any) -> list[float] | None:
+    if isinstance(value, list | tuple) and len(value) == 3 and all(map(is_number, value)):
+        return [value[0], value[1], value[2]]
+    return None
+
+
+def names(entry: Any, keys: list[str], test: Any) -> dict[str, str] | None:
+    if isinstance(entry, Mapping) and sorted(entry) == keys and all(map(test, entry.values())):
+        return dict(entry)
+    return None
+
+
+def quiet_pair(pair: Any) -> list[str] | None:
+    if isinstance(pair, list | tuple) and len(pair) == 2 and (
+            pair[0] == ANY or is_element(pair[0])) and (pair[1] == ANY or is_name(pair[1])):
+        return [pair[0], pair[1]]
+    return None
+
+
+def target_key(pair: Any) -> list[Any] | None:
+    if isinstance(pair, list | tuple) and len(pair) == 2 and is_element(pair[0]) and (
+            pair[1] is None or is_name(pair[1])):
+        return [pair[0], pair[1]]
+    return None
+
+
+def target(t: Any) -> list[Any] | None:
+    if not (isinstance(t, list | tuple) and len(t) == 3 and target_key(t[:2])):
+        return None
+    where = t[2] if isinstance(t[2], str) and len(t[2]) <= 2000 else xy(t[2])
+    return None if where is None else [t[0], t[1], where]
+
+
+def arm_view(a: Any) -> list[Any] | None:
+    if isinstance(a, list | tuple) and len(a) == 6 and pose(a[:3]) is not None and isinstance(
+            a[3], bool) and isinstance(a[4], bool) and (a[5] is None or (
+            isinstance(a[5], str) and len(a[5]) <= 2000)):
+        return list(a)
+    return None
+
+
+def frame_of(msg: Any, frame: Any) -> tuple[StateChanged | None, Any]:
+    """The checked (change, pose) or (None, (tick, poses)) of one frame of a cell_update."""
+    if isinstance(frame, Mapping) and sorted(frame) == ["ev", "pose"]:
+        try:
+            ev = parse(frame["ev"])
+        except BadMessage as e:
+            raise BadMessage(f"cell_update: a frame's change: {e.reason}") from None
+        at = None if frame["pose"] is None else pose(frame["pose"])
+        if isinstance(ev, StateChanged) and (at is not None or frame["pose"] is None):
+            return ev, at
+    elif isinstance(frame, Mapping) and sorted(frame) == ["poses", "tick"]:
+        tick, poses = frame["tick"], frame["poses"]
+        if type(tick) is int and 0 <= tick <= 2**53 and isinstance(poses, Mapping):
+            copy = {a: pose(p) for a, p in poses.items()}
+            if all(is_element(a) and p is not None for a, p in copy.items()):
+                return None, (tick, copy)
+    raise fail(msg, "frames", "{ev, pose} changes and {tick, poses} samples")
+
+
+def plain_frame(frame: Mapping[str, Any]) -> dict[str, Any]:
+    """The frame as JSON (checked by `frame_of` already): lists for poses."""
+    if "ev" in frame:
+        at = frame["pose"]
+        return {"ev": dict(frame["ev"]), "pose": None if at is None else list(at)}
+    return {"tick": frame["tick"], "poses": {a: list(p) for a, p in frame["poses"].items()}}

@@ -1,0 +1,196 @@
+"""`episodic cell serve`: a simulated cell, its element drivers and its clock, on a bus.
+
+The server owns the world. On the bus it offers:
+
+- one driver per cell entry (driver.py) on `cell.<cell>.cmd.<element>` (and `…lead.<arm>` for
+  a robot), whose Decorator checks each command against the element's state machine and
+  publishes every state change on `cell.<cell>.state.<element>`;
+- the cell's own Façade on `cell.<cell>.ctl.*`: `cell_hello` (optionally rebuilding the world
+  from its seed, as a fresh in-process run would start), `step_until` (the lock-step clock,
+  world_view.py), `step_request` (plain n ticks) and `shutdown`;
+- for the entries named `external`, no driver but a device endpoint, `cell.<cell>.device.<el>`,
+  and their raw state changes on `cell.<cell>.device_state.<el>`: their drivers run in processes
+  of their own (remote_driver.py) and reach the world's half of the element through those.
+
+The world only moves when a client asks, so runs stay on the sim clock and repeat exactly. A
+driving client is answered with `cell_update`s built for it (the changes it has not seen and
+the view); a client that never said hello gets plain `command_reply`s.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Collection, Mapping
+from typing import Any
+
+from episodic_cli.bus.base import Bus, Delivery, Subscription
+from episodic_cli.bus.cell_messages import (
+    MAX_TICKS,
+    CellHello,
+    CellInfo,
+    CellUpdate,
+    Shutdown,
+    StepUntil,
+)
+from episodic_cli.bus.driver import world_driver
+from episodic_cli.bus.facade import Facade, Retry
+from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, StepDone, StepRequest
+from episodic_cli.bus.topics import (
+    check_word,
+    cmd_topic,
+    device_state_topic,
+    device_topic,
+    lead_topic,
+)
+from episodic_cli.bus.world_view import WorldView
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.element import ChangeEvent
+from episodic_cli.model.esm import ElementKind
+
+log = logging.getLogger("episodic.bus")
+
+
+class DeviceSide:
+    """The world's half of an element whose driver is elsewhere: it only carries out commands
+    (the world still refuses what its own state machine does not allow, as a device would)."""
+
+    def __init__(self, world: Any) -> None:
+        self.world = world
+
+    def on_command(self, msg: CommandMsg, delivery: Delivery) -> str | None:
+        return self.world.command(msg.to_command())  # type: ignore[no-any-return]
+
+
+class CellServer:
+    """Serve `cell` on `bus`; call `serve()` (or `bus.dispatch()` yourself) to answer."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        cell: Cell,
+        kinds: Mapping[str, ElementKind],
+        seed: int = 0,
+        external: Collection[str] = (),
+    ) -> None:
+        self.bus = bus
+        self.cell = cell
+        self.name = check_word(cell.name)
+        self.kinds = kinds
+        self.seed = int(seed)
+        entries = {e.name for e in cell.elements}
+        unknown = sorted(set(external) - entries)
+        if unknown:
+            raise ValueError(f"cell {cell.name!r} has no entry {', '.join(unknown)} to serve "
+                             f"elsewhere (entries: {', '.join(sorted(entries))})")
+        self.external = frozenset(external)
+        self.stopping = False
+        self.control = Facade(self, f"{cell.name} cell", with_delivery=True)
+        self._subs: list[Subscription] = []
+        self._build(self.seed)
+        self._subscribe()
+
+    # ---- the world and its drivers (rebuilt on a reset)
+    def _build(self, seed: int) -> None:
+        from episodic_cli.sim.world import World
+
+        self.world = world = World(self.cell, self.kinds, seed=seed)
+        self.view = WorldView(world)
+        self.drivers: dict[str, Facade] = {}
+        self.devices: dict[str, Facade] = {}
+        for entry in self.cell.elements:
+            names = [m.element_name(entry.name) for m in self.kinds[entry.kind].members]
+            if entry.name in self.external:
+                for n in names:
+                    self.devices[n] = Facade(DeviceSide(world), f"{n} device", elements={n},
+                                             with_delivery=True)
+                continue
+            driver = world_driver(self.bus, self.name, world, entry, names, self._answer)
+            self.drivers.update(dict.fromkeys(names, driver))
+        world.subscribe(self._post_device_state)
+
+    def _subscribe(self) -> None:
+        def route(table: dict[str, Facade], name: str) -> Any:
+            # looked up at delivery time: a reset replaces the drivers, not the subscriptions
+            return lambda d: getattr(self, table)[name](d)
+
+        for name in self.drivers:
+            topic = cmd_topic(self.name, name)
+            self._subs.append(self.bus.subscribe(topic, route("drivers", name)))
+        for arm in self.world.arms:
+            if arm in self.drivers:
+                self._subs.append(self.bus.subscribe(lead_topic(self.name, arm),
+                                                     route("drivers", arm)))
+        for name in self.devices:
+            self._subs.append(self.bus.subscribe(device_topic(self.name, name),
+                                                 route("devices", name)))
+        self._subs.append(self.bus.subscribe(f"cell.{self.name}.ctl.*", self.control))
+
+    def _answer(self, request_id: str, refusal: str | None, delivery: Delivery) -> Any:
+        client = self.view.client(delivery.reply_to)
+        if client is None:
+            return refusal  # the Façade turns it into a plain command_reply
+        client.answered[request_id] = refusal is not None  # a step sent after it checks
+        return self.view.update(request_id, client, refusal)
+
+    def _post_device_state(self, ev: ChangeEvent) -> None:
+        if ev.element in self.devices:
+            try:
+                self.bus.post(device_state_topic(self.name, ev.element),
+                              StateChanged.from_event(ev))
+            except Exception as e:  # the world must go on whatever the bus does
+                log.warning("device state of %s not posted: %s", ev.element, e)
+
+    # ---- the cell's own requests (the control Façade calls these)
+    def on_cell_hello(self, msg: CellHello, delivery: Delivery) -> CellInfo:
+        if msg.reset:
+            self._build(self.seed if msg.seed is None else msg.seed)
+            log.info("%s: world rebuilt (seed %d) for %s", self.name, self.world.seed,
+                     delivery.reply_to)
+        if delivery.reply_to is not None:
+            self.view.hello(delivery.reply_to)
+        return self.info(msg.id)
+
+    def on_step_until(self, msg: StepUntil, delivery: Delivery) -> CellUpdate:
+        client = self.view.client(delivery.reply_to)
+        if client is None:
+            return CellUpdate(msg.id, False, "say cell_hello first", self.world.tick)
+        try:
+            return self.view.step(msg, client)
+        except Retry:
+            raise  # not now: the Façade neither answers nor remembers it
+        except Exception as e:  # a bridge bug: say so, keep serving
+            log.exception("%s: step_until %s failed", self.name, msg.id)
+            return CellUpdate(msg.id, False, f"the world failed: {e}"[:2000], self.world.tick)
+
+    def on_step_request(self, msg: StepRequest, delivery: Delivery) -> StepDone:
+        self.world.step(min(msg.ticks, MAX_TICKS))
+        return StepDone(msg.id, self.world.tick)
+
+    def on_shutdown(self, msg: Shutdown, delivery: Delivery) -> Message:
+        log.info("%s: shutting down (%s)", self.name, msg.reason)
+        self.stopping = True
+        return CellUpdate(msg.id, True, None, self.world.tick)
+
+    def info(self, request_id: str) -> CellInfo:
+        world = self.world
+        elements = {}
+        for entry in self.cell.elements:
+            for m in self.kinds[entry.kind].members:
+                name = m.element_name(entry.name)
+                elements[name] = {"kind": entry.kind, "machine": m.machine.name,
+                                  "state": world.elements[name].state}
+        arms = {a.name: {"robot": a.robot, "side": a.side, "gripper": a.gripper}
+                for a in world.arms.values()}
+        return CellInfo(request_id, self.name, world.seed, world.tick, world.dt, elements, arms,
+                        sorted(self.devices))
+
+    # ---- running
+    def serve(self, poll: float = 0.2) -> None:
+        """Answer until a shutdown message (or an interrupt: KeyboardInterrupt propagates)."""
+        while not self.stopping:
+            self.bus.dispatch(poll)
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.cancel()
+        self._subs.clear()

@@ -1,0 +1,135 @@
+"""Element drivers as the paper builds them: Façade + Decorator + Bridge ("Software Platform").
+
+- The Façade (`facade.Facade`) is the driver's door to the bus: it validates every message,
+  de-duplicates commands by id and hands the rest to the Decorator by type.
+- The Decorator (here) is the element's logic and its representation: a command is checked
+  against the element's state machine (`Element.refusal`) before the device sees it, and each
+  state change becomes one `state_changed` on the element's state topic — a change, never a
+  message per tick.
+- The Bridge is the link to the device: `WorldBridge` is the simulated world in this process;
+  `DeviceBridge` reaches the world's half of an element whose driver runs in a process of its
+  own (its commands go to the device topic, its state comes back from the world).
+
+One driver serves one cell entry: a YuMi's driver carries both arms and both grippers, "packed
+in one driver" as the paper has it, and also takes their lead-through.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Collection
+from typing import Any, Protocol
+
+from episodic_cli.bus.base import Bus, BusError, Delivery
+from episodic_cli.bus.cell_messages import LeadRequest
+from episodic_cli.bus.facade import Facade
+from episodic_cli.bus.messages import CommandMsg, Message, StateChanged
+from episodic_cli.bus.topics import state_topic
+from episodic_cli.model.element import ChangeEvent, Command, Element
+
+log = logging.getLogger("episodic.bus")
+
+# How the world-side drivers answer: (request id, refusal, delivery) → the reply to send.
+Answer = Callable[[str, "str | None", Delivery], "Message | str | None"]
+
+
+class Bridge(Protocol):
+    """What a Decorator needs from its device."""
+
+    def element(self, name: str) -> Element:
+        """The element as the device has it now (its state is what commands are checked on)."""
+
+    def carry_out(self, cmd: Command, command_id: str) -> str | None:
+        """Make the device do an accepted command; the reason when it cannot."""
+
+    def on_change(self, fn: Callable[[ChangeEvent], None]) -> None:
+        """Call `fn` with every state change of the device's elements, in order."""
+
+
+class Decorator:
+    """The element logic of one driver; use it as a Façade's handler (`with_delivery`)."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        cell: str,
+        names: Collection[str],
+        bridge: Bridge,
+        answer: Answer | None = None,
+    ) -> None:
+        self.bus = bus
+        self.cell = cell
+        self.names = frozenset(names)
+        self.bridge = bridge
+        self.answer = answer
+        self.published = 0
+        bridge.on_change(self.publish)
+
+    def on_command(self, msg: CommandMsg, delivery: Delivery) -> Message | str | None:
+        cmd = msg.to_command()
+        refusal = self.bridge.element(cmd.element).refusal(cmd.name, cmd.args)
+        if refusal is None:
+            refusal = self.bridge.carry_out(cmd, msg.id)
+        return self.answer(msg.id, refusal, delivery) if self.answer else refusal
+
+    def publish(self, ev: ChangeEvent) -> None:
+        """One state change, out on the element's state topic; never raises into the world."""
+        if ev.element not in self.names:
+            return
+        try:
+            self.bus.post(state_topic(self.cell, ev.element), StateChanged.from_event(ev))
+            self.published += 1
+        except (BusError, ValueError) as e:  # the world must go on whatever the bus does
+            log.warning("%s: state change of %s not published: %s", self.cell, ev.element, e)
+
+
+class RobotDecorator(Decorator):
+    """A robot's driver also takes lead-through for its arms (paper: the robot driver gives
+    "lead through programming support")."""
+
+    def on_lead(self, msg: LeadRequest, delivery: Delivery) -> Message | str | None:
+        lead = getattr(self.bridge, "lead", None)
+        refusal = lead(msg) if lead is not None else f"{msg.element}: no lead-through here"
+        return self.answer(msg.id, refusal, delivery) if self.answer else refusal
+
+
+class WorldBridge:
+    """The Bridge to the simulated world in this process (hardware would replace it)."""
+
+    def __init__(self, world: Any, names: Collection[str], robot: str | None = None) -> None:
+        self.world = world
+        self.names = frozenset(names)
+        self._lead: Any = None
+        if robot is not None:
+            from episodic_cli.sim.leadthrough import LeadThrough
+
+            self._lead = LeadThrough(world, robot=robot)
+
+    def element(self, name: str) -> Element:
+        return self.world.elements[name]  # type: ignore[no-any-return]
+
+    def carry_out(self, cmd: Command, command_id: str) -> str | None:
+        return self.world.command(cmd)  # type: ignore[no-any-return]
+
+    def on_change(self, fn: Callable[[ChangeEvent], None]) -> None:
+        self.world.subscribe(fn)
+
+    def lead(self, msg: LeadRequest) -> str | None:
+        if self._lead is None or msg.element not in self.names:
+            return f"{msg.element}: not an arm of this robot"
+        if msg.op == "stop":
+            self._lead.arm(msg.element).stop("tutor")
+            return None
+        assert msg.point is not None  # the message checks it
+        return self._lead.jog_to(msg.element, msg.point, msg.speed)  # type: ignore[no-any-return]
+
+
+def world_driver(
+    bus: Bus, cell: str, world: Any, entry: Any, names: Collection[str], answer: Answer
+) -> Facade:
+    """The driver of one cell entry of a world in this process: Façade(Decorator(WorldBridge))."""
+    arms = [n for n in names if world.elements[n].machine.role == "robot_arm"]
+    bridge = WorldBridge(world, names, robot=entry.name if arms else None)
+    cls = RobotDecorator if arms else Decorator
+    logic = cls(bus, cell, names, bridge, answer)
+    return Facade(logic, f"{entry.name} driver", elements=names, with_delivery=True)

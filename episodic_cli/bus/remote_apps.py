@@ -1,0 +1,134 @@
+"""Headless teach and run against a served cell: `run.apps.teach_headless` / `run_headless`
+with the world on a bus, returning the same app and the same report.
+
+Both start by resetting the served world from the seed, because the in-process commands start
+from a fresh world too; so a run here and a run in process tick the same and report the same.
+A bus stop is answered by `on_exception` as any exception is: `stop` ends the run with it (the
+report says so), `continue` (or `learn:…`, which has nothing to learn from a lost broker)
+waits for the bus, at most `recover_timeout` seconds, and resumes.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from contextlib import contextmanager
+from typing import Any
+
+from episodic_cli.bus.base import Bus
+from episodic_cli.bus.remote_cell import CellDown, RemoteCell
+from episodic_cli.bus.remote_session import RemoteSession
+from episodic_cli.learn.recorder import new_episode_id
+from episodic_cli.learn.tutor_script import TutorScript, load_script
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.run import apps
+from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING
+from episodic_cli.run.report import run_report
+from episodic_cli.store.app_file import App
+from episodic_cli.store.library import Library
+
+Broker = str | Bus  # a broker URL (connected and closed here) or a bus to use
+
+
+@contextmanager
+def _bus(broker: Broker) -> Any:
+    if not isinstance(broker, str):
+        yield broker
+        return
+    from episodic_cli.bus import connect
+
+    bus = connect(broker)
+    try:
+        yield bus
+    finally:
+        bus.close()
+
+
+def session_on(bus: Bus, cell: Cell, kinds: Mapping[str, ElementKind],
+               seed: int | None = 0, reset: bool = True) -> RemoteSession:
+    """A session on the served `cell` (its world rebuilt from `seed` when `reset`)."""
+    return RemoteSession(RemoteCell(bus, cell.name, kinds, reset=reset, seed=seed), cell, kinds)
+
+
+def teach_headless_remote(
+    library: Library,
+    name: str,
+    cell: Cell,
+    kinds: Mapping[str, ElementKind],
+    script: TutorScript,
+    broker: Broker,
+    seed: int = 0,
+) -> App:
+    """`teach_headless` on the served cell: record the script, learn it, save the app."""
+    with _bus(broker) as bus:
+        session = session_on(bus, cell, kinds, seed)
+        eid = new_episode_id()
+        path = library.episode_path(name, eid)
+        session.teach(script, path, episode_id=eid)
+    rel = path.relative_to(library.app_dir(name)).as_posix()
+    app = apps.app_from_episodes(library, name, cell, session.infos, [rel])
+    library.save(app)
+    return app
+
+
+def run_headless_remote(
+    library: Library,
+    app: App,
+    cell: Cell,
+    kinds: Mapping[str, ElementKind],
+    broker: Broker,
+    parts: int | None = None,
+    max_sim_time: float = 3600.0,
+    seed: int = 0,
+    on_exception: str = "stop",
+    progress: Callable[[Any], None] | None = None,
+    recover_timeout: float = 120.0,
+    session_hook: Callable[[RemoteSession], None] | None = None,
+) -> tuple[dict[str, Any], App]:
+    """`run_headless` on the served cell; the same report. `session_hook(session)` sees the
+    session before the run starts (tests and benches read its bus stops and round trips)."""
+    with _bus(broker) as bus:
+        session = session_on(bus, cell, kinds, seed)
+        if session_hook is not None:
+            session_hook(session)
+        extra = {k: set(v) for k, v in app.allowed_extra.items()}
+        ex = session.start_run(app.asm, extra, parts=parts)
+        wall0 = time.perf_counter()
+        port = session.port
+        end_tick = port.tick + round(max_sim_time / port.dt)
+        fix = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
+        while True:
+            remaining = (end_tick - port.tick) * port.dt
+            status = session.run_until_settled(min(remaining, 10.0))
+            if progress is not None:
+                progress(ex)
+            if session.held is not None:
+                if on_exception == "stop" and status == EXCEPTION:
+                    break
+                try:
+                    session.recover(recover_timeout)
+                except CellDown:
+                    break  # still down: the run ends in its protective stop
+                continue
+            if status == EXCEPTION and ex.exception is not None:
+                if on_exception == "continue":
+                    if ex.exception.kind != "event":
+                        break  # allowing an event cannot make an impossible command possible
+                    where = ex.exception.asm_state
+                    ev = ex.allow_and_continue()
+                    if ev is not None:
+                        app = app.with_allowed(where, ev[0], ev[1])
+                        library.save(app)
+                    continue
+                if fix is not None:
+                    app = apps._learn_fix(library, app, session, fix)
+                    continue
+                break
+            if status not in (INIT, RUNNING) or port.tick >= end_tick:
+                break
+        if ex.status in (INIT, RUNNING):
+            ex.status = "stopped"
+        report = run_report(app.name, cell.name, ex, port.tick * port.dt,
+                            time.perf_counter() - wall0)
+    return report, app

@@ -1,0 +1,103 @@
+"""Lead-through and the tutor on a served cell: the tutor's hands reach the robot over the bus.
+
+`RemoteLead` has the surface the tutor uses of `sim.leadthrough.LeadThrough`: jogs go to the
+robot driver as `lead` requests (hand guidance, so not given to command listeners, as in
+process), the gripper, element commands and hand actions are commands. `RemoteTutor` is the
+tutor with one change: its waits ("until the arm has arrived, at most 120 s") step the cell in
+batches that stop at the first change — the only ticks at which what it waits for can happen.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from episodic_cli.learn.tutor import Tutor, TutorError
+from episodic_cli.model.element import Command
+
+TUTOR, OPERATOR = "tutor", "operator"  # who gives a command (sim.leadthrough's; no sim import)
+
+
+class RemoteLead:
+    """The tutor's hands on one robot of a served cell (see LeadThrough for the semantics)."""
+
+    def __init__(self, port: Any, robot: str = "yumi") -> None:
+        self.port = port
+        self.robot = robot
+        self._arms = {i["side"]: a for a, i in port.arm_info.items() if i["robot"] == robot}
+        if not self._arms:
+            raise ValueError(f"no robot {robot!r} with arms in cell {port.cell!r}")
+
+    def arm(self, arm: str | None = None) -> str:
+        """An arm's element by side ("left") or element name; the first one for None."""
+        if arm is None:
+            return next(iter(self._arms.values()))
+        if arm in self._arms:
+            return self._arms[arm]
+        if arm in self._arms.values():
+            return arm
+        raise ValueError(f"{self.robot} has no arm {arm!r} (arms: {', '.join(self._arms)})")
+
+    def jog_to(self, arm: str, point: Any, speed: float | None = None) -> str | None:
+        return self.port.lead(self.arm(arm), "jog_to", [float(point[0]), float(point[1])],
+                              speed)  # type: ignore[no-any-return]
+
+    def busy(self, arm: str | None = None) -> bool:
+        arms = [self.arm(arm)] if arm is not None else list(self._arms.values())
+        return any(self.port.motion(a).busy for a in arms)
+
+    def stop_all(self) -> None:
+        for a in self._arms.values():
+            self.port.lead(a, "stop")
+
+    def grip(self, arm: str, do: str) -> str | None:
+        a = self.arm(arm)
+        gripper = self.port.arm_info[a]["gripper"]
+        if do not in ("open", "close"):
+            return f"{gripper}: grip is 'open' or 'close', not {do!r}"
+        return self.port.command(Command(gripper, do, {}, TUTOR))  # type: ignore[no-any-return]
+
+    def command(self, element: str, name: str, args: Mapping[str, Any] | None = None) -> str | None:
+        return self.port.command(  # type: ignore[no-any-return]
+            Command(element, name, dict(args or {}), TUTOR)
+        )
+
+    def operator(self, element: str, action: str) -> str | None:
+        el = self.port.elements.get(element)
+        if el is not None:
+            spec = el.machine.command(action)
+            hands = [c.name for c in el.machine.commands if c.operator]
+            if spec is not None and not spec.operator:
+                return (f"{element}: {action} is a machine command, not a hand action "
+                        f"(hand actions: {', '.join(hands) or 'none'})")
+        return self.port.command(  # type: ignore[no-any-return]
+            Command(element, action, {}, OPERATOR)
+        )
+
+
+class RemoteTutor(Tutor):
+    """The tutor, waiting in batches (`advance(limit)` → ticks moved, stopping at a change)."""
+
+    def __init__(
+        self,
+        world: Any,
+        lead: Any,
+        step: Callable[[], None],
+        robot: str,
+        advance: Callable[[int], int],
+    ) -> None:
+        super().__init__(world, lead, step, robot=robot)
+        self.advance = advance
+
+    def _until(self, done: Callable[[], bool], timeout_s: float, message: str | None) -> None:
+        # Tutor._until steps tick by tick and looks after each; what it looks at (states, an
+        # arm's motion) only changes at a change, so a batch ending there sees the same ticks.
+        left = round(timeout_s / self.world.dt)
+        while left > 0:
+            if done():
+                return
+            left -= self.advance(left)
+        if done():
+            return
+        if message:
+            raise TutorError(message)

@@ -1,0 +1,231 @@
+"""A Session whose world is a cell served on a bus: teach and run it from another process.
+
+Everything a Session does — record, learn a fix, run the executor, answer exceptions — works
+unchanged on a `RemoteCell` port; what changes is the clock. In process a Session steps one
+tick at a time; here each step is a round trip, so the cell is stepped in exact batches
+(stepping.py): as far as nothing the executor, the tutor or the recorder looks at can change.
+
+A lost bus is a protective stop, not a crash: the executor stops (its Exception state; the
+served world does not move without us, so motion is held), and `recover()` — the operator's
+*continue* — sends the interrupted request again once the bus is back (it is carried out at
+most once), resumes the executor exactly where it was and hands it what happened meanwhile.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from episodic_cli.bus.remote_cell import BUS_DOWN, CellDown, RemoteCell
+from episodic_cli.bus.remote_lead import RemoteLead, RemoteTutor
+from episodic_cli.bus.stepping import plan
+from episodic_cli.learn.recorder import element_infos
+from episodic_cli.model.asm import CMD, GM, RM
+from episodic_cli.model.cell import Cell
+from episodic_cli.model.element import Command
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo
+from episodic_cli.run.session import Session
+
+MOVING = ("moving", "closing", "opening")
+
+
+@dataclass(frozen=True)
+class Held:
+    """Where the executor was when the bus went: resumed from here after `recover()`."""
+
+    sid: str | None  # None: nothing to resume (not started, or stopped for its own reasons)
+    done: bool
+    entered_tick: int
+
+
+def protective_stop(ex: Any, info: ExceptionInfo) -> None:
+    """Put the executor into its Exception state (motion held, nothing resumes by itself)."""
+    stop = getattr(ex, "protective_stop", None)  # the public name, once the executor has one
+    (stop if callable(stop) else ex._stop)(info)
+
+
+class RemoteSession(Session):
+    """Session on a served cell; see the module docstring."""
+
+    def __init__(
+        self,
+        port: RemoteCell,
+        cell: Cell,
+        kinds: Mapping[str, ElementKind],
+        robot: str | None = None,
+        pose_every: int = 5,
+    ) -> None:
+        # Not Session.__init__: it builds a World here; this session's world is the served one.
+        self.cell = cell
+        self.kinds = kinds
+        self.seed = port.seed
+        self.world = port  # type: ignore[assignment]
+        self.robot = robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
+        self.lead = RemoteLead(port, self.robot)  # type: ignore[assignment]
+        self.infos = element_infos(port, kinds, cell)
+        self.roles = {n: i.role for n, i in self.infos.items()}
+        self.pose_every = pose_every
+        self.recorder = None
+        self.executor = None
+        self._tick_hooks: list[Callable[[], None]] = []
+        self.held: Held | None = None
+        self.bus_stops: list[str] = []  # every time the bus went, in words
+
+    @property
+    def port(self) -> RemoteCell:
+        return self.world  # type: ignore[return-value]
+
+    # ---- the clock
+    def advance(self, limit: int) -> int:
+        """One exact batch of at most `limit` ticks, then the executor's tick; ticks moved."""
+        ex, rec, port = self.executor, self.recorder, self.port
+        n, quiet, first = plan(ex, limit, port.sent_ahead)
+        try:
+            moved = port.advance(n, quiet, self.pose_every if rec else 0,
+                                 rec.on_tick if rec else None, first=first)
+        except CellDown as e:
+            self._bus_lost(str(e))
+            return 0
+        if port.late:
+            self._refused_late()
+            return moved  # nothing moved: the stop is at the tick the command was given
+        if ex is not None:
+            before, entered = ex.status, len(ex.history)
+            port.defer = lambda cmd: deferrable(ex, cmd, entered)
+            try:
+                ex.tick()
+            finally:
+                port.defer = None
+            if port.fault is not None and self.held is None:  # a command or query failed
+                by_bus = before in (INIT, RUNNING) and ex.status == EXCEPTION
+                self.bus_stops.append(port.fault)
+                self.held = Held(ex.current if by_bus else None, ex.done, ex.entered_tick)
+        for hook in self._tick_hooks:
+            hook()
+        return moved
+
+    def step(self, n: int = 1) -> None:
+        end = self.port.tick + n
+        while self.port.tick < end:
+            if self.advance(end - self.port.tick) == 0:
+                break  # the bus went: the session holds (see held)
+
+    def settle(self, max_s: float = 2.0) -> None:
+        left = round(max_s / self.port.dt)
+        while left > 0:
+            if not any(e.state in MOVING for e in self.port.elements.values()):
+                return
+            left -= self._moved(self.advance(left))
+
+    def run_until_settled(self, max_sim_time: float) -> str:
+        ex = self.executor
+        assert ex is not None
+        end = self.port.tick + round(max_sim_time / self.port.dt)
+        while self.port.tick < end and ex.status in (INIT, RUNNING):
+            if self.advance(end - self.port.tick) == 0 and ex.status in (INIT, RUNNING):
+                break  # held before it started: the caller decides (recover or give up)
+        return ex.status  # type: ignore[no-any-return]
+
+    def play(self, script: Any) -> None:
+        tutor = RemoteTutor(self.port, self.lead, self.step, self.robot, self._tutor_advance)
+        tutor.run(script)
+
+    def start_run(self, asm: Any, *args: Any, **kw: Any) -> Any:
+        ex = super().start_run(asm, *args, **kw)
+        self.port.watch.extend(_targets(asm, self.port))  # resolved with every update
+        return ex
+
+    # ---- the bus going and coming back
+    def _bus_lost(self, reason: str) -> None:
+        ex = self.executor
+        self.bus_stops.append(reason)
+        if ex is None:
+            raise CellDown(reason)  # teaching: the demonstration cannot go on without the cell
+        if ex.status == RUNNING and ex.current is not None:
+            self.held = Held(ex.current, ex.done, ex.entered_tick)
+            text = (f"{BUS_DOWN} ({reason}): protective stop, the served cell waits "
+                    f"(it does not move without this run); continue resumes once it is back")
+            protective_stop(ex, ExceptionInfo(ex.current, None, None, text, kind="bus"))
+        else:
+            self.held = Held(None, ex.done, ex.entered_tick)
+
+    def recover(self, deadline_s: float = 120.0) -> None:
+        """After a bus stop: send the interrupted request again, resume where it was.
+
+        Raises CellDown when the bus is not back within `deadline_s` (still held)."""
+        held, ex, port = self.held, self.executor, self.port
+        assert held is not None, "no bus stop to recover from"
+        replies = port.retry(deadline_s)
+        self.held = None
+        resume = ex is not None and held.sid is not None and ex.status == EXCEPTION
+        if resume:
+            # the world did not move: the state keeps its clock, as if nothing had happened
+            ex.resume_here(held.sid, redo=False, done=held.done)
+            ex.entered_tick = held.entered_tick
+        for op, reply, cmd in replies:  # what happened reaches a running executor, in order
+            refusal = port.complete(op, reply, cmd)
+            if ex is not None and ex.status == INIT and op == "step":
+                ex.tick()  # not started yet: it looks for its trigger after every batch
+            if not resume or ex.status != RUNNING:
+                continue
+            st = ex.state
+            if op == "command" and refusal and cmd is not None:
+                port.late.append((cmd, refusal))
+            elif op == "step" and not port.late:
+                ex.tick()  # as after any batch
+            elif op == "query" and st.type == RM:
+                ex.resume_here(held.sid, redo=True)  # its move never went out: give it now
+        if port.late:
+            self._refused_late()
+
+    def _refused_late(self) -> None:
+        """A command the world refused after it was sent ahead (or again after a bus stop):
+        the executor's own stop for a refused command, at the tick it was given."""
+        ex, port = self.executor, self.port
+        late, port.late = port.late, []
+        if ex is None or ex.status != RUNNING or ex.state is None:
+            return
+        cmd, refusal = late[0]
+        st, el = ex.state, port.elements.get(cmd.element)
+        protective_stop(ex, ExceptionInfo(st.id, cmd.element, el.state if el else None,
+                                          f"cannot {st.label}: {refusal}", kind="command"))
+
+    # ---- internals
+    def _tutor_advance(self, limit: int) -> int:
+        return self._moved(self.advance(limit))
+
+    def _moved(self, n: int) -> int:
+        if n == 0 and self.port.fault is not None:
+            raise CellDown(self.port.fault)
+        return n
+
+
+def deferrable(ex: Any, cmd: Command, entered: int) -> bool:
+    """Whether the executor's command may go out unanswered: the one action of the state it
+    entered in this tick (on a refusal it would stop at once, which `_refused_late` does)."""
+    st = ex.state
+    if ex.status != RUNNING or st is None or len(ex.history) == entered or len(st.actions) != 1:
+        return False
+    a = st.actions[0]
+    if cmd.by != "executor" or cmd.element != a.element:
+        return False
+    return cmd.name == ("move_to" if st.type == RM else a.do) and st.type in (RM, GM, CMD)
+
+
+def _targets(asm: Any, port: RemoteCell) -> list[list[Any]]:
+    """The targets an ASM resolves, to be watched from the start (no first-cycle queries)."""
+    out: list[list[Any]] = []
+    for st in asm.states:
+        for a in st.actions:
+            t = a.target or {}
+            if "pose" in t and st.arm:
+                out.append([st.arm, t["pose"]])
+            elif "element" in t:
+                out.append([t["element"], t.get("slot")])
+            out.extend([v[2], None] for v in a.via if len(v) == 3)
+        if st.type == RM and st.arm:
+            out.append([st.arm, "home"])  # the detour goes through it
+    have = {tuple(w) for w in port.watch}
+    return [t for i, t in enumerate(out) if tuple(t) not in have and t not in out[:i]]

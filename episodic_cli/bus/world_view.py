@@ -1,0 +1,175 @@
+"""The served world as its clients see it: one ordered log of changes, a cursor per client.
+
+Every change event of the world goes into one log, in the order the world emitted it, with the
+arm's tool pose at that moment when an arm changed (the recorder writes it next to the change).
+Each client that said hello has a cursor into the log; every `cell_update` it gets carries the
+log from its cursor on, so a client's mirror sees every change exactly once and in order — also
+the changes another client caused — whichever request the update answers. The update's view
+(arms, contents, watched targets) is taken when it is built: nothing moves between requests.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import Any
+
+from episodic_cli.bus.cell_messages import (
+    MAX_FRAMES,
+    CellUpdate,
+    StepUntil,
+    event_frame,
+    sample_frame,
+)
+from episodic_cli.bus.facade import Retry
+from episodic_cli.bus.messages import StateChanged
+from episodic_cli.bus.stepping import is_quiet
+from episodic_cli.model.element import ChangeEvent
+
+FRAME_BUDGET = MAX_FRAMES - 100  # a batch stops early rather than outgrow one message
+MAX_CLIENTS = 64  # hello'd clients remembered; the oldest is forgotten beyond this
+KEEP_LOG = 20_000  # log entries kept behind the slowest cursor before trimming
+
+
+@dataclass
+class Client:
+    cursor: int  # the log position of the next change this client has not seen
+    step_end: int  # the log position when its last step ended (what came after: commands)
+    targets: list[list[Any]] = field(default_factory=list)
+    # its commands answered since that step: id → refused (a step sent after them checks)
+    answered: dict[str, bool] = field(default_factory=dict)
+    # the view as last sent to it: an update carries only what changed since
+    seen: dict[str, dict[Any, Any]] = field(
+        default_factory=lambda: {"arms": {}, "contents": {}, "targets": {}})
+
+
+class WorldView:
+    """Log, cursors, batched stepping and updates for one world (rebuilt with it on reset)."""
+
+    def __init__(self, world: Any) -> None:
+        self.world = world
+        self.base = 0  # log position of self.log[0] (the log is trimmed from the front)
+        self.log: list[tuple[StateChanged, tuple[float, float, float] | None]] = []
+        self.clients: OrderedDict[str, Client] = OrderedDict()
+        self._arms = list(world.arms.values())
+        world.subscribe(self._on_change)
+
+    @property
+    def end(self) -> int:
+        return self.base + len(self.log)
+
+    def hello(self, key: str) -> Client:
+        """A client starts: it has seen everything so far (its hello says what that is)."""
+        client = Client(self.end, self.end)
+        self.clients.pop(key, None)
+        self.clients[key] = client
+        while len(self.clients) > MAX_CLIENTS:
+            self.clients.popitem(last=False)
+        return client
+
+    def client(self, key: str | None) -> Client | None:
+        return self.clients.get(key) if key is not None else None
+
+    # ---- stepping
+    def step(self, msg: StepUntil, client: Client) -> CellUpdate:
+        """Carry out a step_until for `client`; see StepUntil for when a batch stops."""
+        world, arms = self.world, self._arms
+        if msg.targets:
+            client.targets = [list(t) for t in msg.targets]
+        missing = [i for i in msg.after if i not in client.answered]
+        if missing:  # sent ahead but lost on the way: the client sends both again, in order
+            raise Retry(f"not stepped: command {missing[0]} has not arrived")
+        refused = [i for i in msg.after if client.answered[i]]
+        if msg.ticks:
+            client.answered.clear()
+        if refused:  # a command it sent ahead was refused: no tick may pass before it is seen
+            return self.update(msg.id, client, f"not stepped: command {refused[0]} was refused")
+        ticks = msg.ticks
+        if msg.first and self._entered(client.step_end, msg.first):
+            ticks = min(ticks, 1)
+        samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = []
+        for _ in range(ticks):
+            mark = self.end
+            before = [a.motion() for a in arms] if msg.until_change else None
+            world.step()
+            if msg.sample_every and world.tick % msg.sample_every == 0:
+                poses = {a.name: a.pose() for a in arms
+                         if world.elements[a.name].state == "moving"}
+                if poses:
+                    samples.append((self.end, world.tick, poses))
+            if self.end - client.cursor + len(samples) >= FRAME_BUDGET:
+                break
+            if before is not None and (
+                self._changed(mark, msg.quiet) or before != [a.motion() for a in arms]
+            ):
+                break
+        if msg.ticks:
+            client.step_end = self.end
+        return self.update(msg.id, client, None, samples)
+
+    def _changed(self, mark: int, quiet: list[list[str]]) -> bool:
+        return any(not is_quiet(quiet, ev.element, ev.dst) for ev, _ in self.log[mark - self.base:])
+
+    def _entered(self, since: int, pairs: list[list[str]]) -> bool:
+        return any(is_quiet(pairs, ev.element, ev.dst)
+                   for ev, _ in self.log[max(since, self.base) - self.base:])
+
+    # ---- answers
+    def update(
+        self,
+        request_id: str,
+        client: Client,
+        refusal: str | None = None,
+        samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = (),  # type: ignore[assignment]
+    ) -> CellUpdate:
+        """The answer to `request_id`: the changes this client has not seen, and the view."""
+        world = self.world
+        frames: list[dict[str, Any]] = []
+        pending = list(samples)
+        for pos in range(max(client.cursor, self.base), self.end):
+            while pending and pending[0][0] <= pos:
+                _, tick, poses = pending.pop(0)
+                frames.append(sample_frame(tick, poses))
+            ev, pose = self.log[pos - self.base]
+            frames.append(event_frame(ev, pose))
+        frames.extend(sample_frame(tick, poses) for _, tick, poses in pending)
+        client.cursor = self.end
+        self._trim()
+        seen = client.seen
+        arms = {}
+        for a in self._arms:
+            x, y, yaw = a.pose()
+            m = a.motion()
+            arms[a.name] = [x, y, yaw, m.busy, m.reached, m.refusal]
+        targets = {}
+        for element, slot in client.targets:
+            where = world.resolve(element, slot)
+            targets[(element, slot)] = where if isinstance(where, str) else list(where)
+        contents = world.container_contents()
+        return CellUpdate(
+            request_id, refusal is None, refusal, world.tick, frames,
+            _changed(seen["arms"], arms), _changed(seen["contents"], contents),
+            [[e, s, w] for (e, s), w in _changed(seen["targets"], targets).items()],
+        )
+
+    # ---- internals
+    def _on_change(self, ev: ChangeEvent) -> None:
+        arm = self.world.arms.get(ev.element)
+        self.log.append((StateChanged.from_event(ev), arm.pose() if arm is not None else None))
+
+    def _trim(self) -> None:
+        if len(self.log) <= 2 * KEEP_LOG:
+            return
+        slowest = min((c.cursor for c in self.clients.values()), default=self.end)
+        # a client gone quiet for very long may not pin the log for ever
+        keep_to = max(min(slowest, self.end - KEEP_LOG), self.end - 10 * KEEP_LOG)
+        cut = max(0, keep_to - self.base)
+        del self.log[:cut]
+        self.base += cut
+
+
+def _changed(seen: dict[Any, Any], now: dict[Any, Any]) -> dict[Any, Any]:
+    """The entries of `now` that differ from `seen`, which is brought up to date."""
+    out = {k: v for k, v in now.items() if seen.get(k) != v}
+    seen.update(out)
+    return out

@@ -1,0 +1,115 @@
+"""Teaching and running a cell served on the in-process bus: the same app, the same report."""
+
+from __future__ import annotations
+
+import pytest
+from bus_support import FlakyBus, same_run
+from run_support import run
+from teach_support import CELL, SCRIPT, cell_variant, kinds
+
+from episodic_cli.bus.cell_server import CellServer
+from episodic_cli.bus.inprocess import InProcessBus
+from episodic_cli.bus.remote_apps import run_headless_remote, teach_headless_remote
+from episodic_cli.bus.remote_cell import BUS_DOWN
+from episodic_cli.learn.tutor_script import load_script
+from episodic_cli.run.apps import teach_headless
+from episodic_cli.store.cell_file import load_cell
+from episodic_cli.store.library import Library
+
+
+def served(bus=None, path=CELL):
+    """A cell served on `bus` (a new in-process bus by default), and the cell."""
+    bus = bus or InProcessBus("test")
+    cell = load_cell(str(path), kinds())
+    CellServer(bus, cell, kinds())
+    return bus, cell
+
+
+def run_remote(library, bus, cell, **kw):
+    sessions = []
+    report, _ = run_headless_remote(library, library.load("machine_tending"), cell, kinds(), bus,
+                                    session_hook=sessions.append, **kw)
+    return report, sessions[0]
+
+
+def test_a_run_over_the_bus_reports_what_the_direct_run_does(library):
+    """Same status, parts, containers, sim time and cycle time as the run in process."""
+    bus, cell = served()
+    report, _ = run_remote(library, bus, cell)
+    assert report["status"] == "completed"
+    assert same_run(report, run(library)[0]) == {}
+
+
+def test_batched_steps_enter_the_same_states_at_the_same_ticks(library):
+    """Stepping in batches is exact: the executor's history and cycle starts are the direct ones."""
+    seen = []
+    run(library, progress=seen.append)
+    bus, cell = served()
+    _, session = run_remote(library, bus, cell)
+    ex = session.executor
+    assert (ex.history, ex.stats.picks) == (seen[-1].history, seen[-1].stats.picks)
+
+
+def test_a_run_costs_a_round_trip_per_executor_step_not_per_tick(library):
+    """Far fewer steps than ticks, and every action's command rides ahead of its step."""
+    bus, cell = served()
+    _, session = run_remote(library, bus, cell)
+    port = session.port
+    assert port.requests["step"] * 20 < port.tick
+    assert port.requests["command"] == 0 and port.requests["ahead"] > 50
+
+
+def test_a_refused_command_sent_ahead_stops_the_run_as_in_process(library, tmp_path):
+    """An unreachable tray: the late refusal is the same exception, at the same tick."""
+    path = cell_variant(tmp_path, **{r"good:     \{kind: tray, at: \[580, 380\]":
+                                     "good:     {kind: tray, at: [1150, 780]"})
+    bus, cell = served(path=path)
+    report, _ = run_remote(library, bus, cell)
+    assert report["status"] == "exception" and "out of reach" in report["exception"]["reason"]
+    assert same_run(report, run(library, path)[0]) == {}
+
+
+@pytest.mark.parametrize(
+    ("topic", "nth", "after_running"),
+    [
+        ("ctl.step", 40, False),  # a step the cell never got
+        ("ctl.step", 40, True),  # a step it ran, whose answer was lost
+        ("cmd.tester", 3, False),  # a command sent ahead, lost on the way
+        ("cmd.yumi.left_gripper", 5, True),  # one carried out, its answer lost
+    ],
+)
+def test_a_lost_request_is_a_protective_stop_and_continue_loses_nothing(
+    library, topic, nth, after_running
+):
+    """The bus goes mid-run: the executor stops; after continue the run is the direct one."""
+    bus = FlakyBus()
+    bus.lose(topic, nth, after_running=after_running)
+    bus, cell = served(bus)
+    report, session = run_remote(library, bus, cell, on_exception="continue")
+    assert bus.lost and len(session.bus_stops) == 1
+    assert same_run(report, run(library)[0]) == {}
+
+
+def test_with_stop_a_lost_bus_ends_the_run_in_its_protective_stop(library):
+    """`--on-exception stop`: the report's exception says the bus went."""
+    bus = FlakyBus()
+    bus.lose("ctl.step", 40, after_running=True)
+    bus, cell = served(bus)
+    report, _ = run_remote(library, bus, cell, on_exception="stop")
+    assert report["status"] == "exception" and BUS_DOWN in report["exception"]["reason"]
+
+
+def test_teaching_over_the_bus_records_the_demonstration_as_in_process(tmp_path):
+    """The episode's records and the learned ASM are those of teaching in process."""
+    bus, cell = served()
+    here, there = Library(tmp_path / "here"), Library(tmp_path / "there")
+    script = load_script(SCRIPT)
+    a = teach_headless(here, "mt", cell, kinds(), script)
+    b = teach_headless_remote(there, "mt", cell, kinds(), script, bus)
+
+    def records(lib: Library, app) -> list[str]:
+        return (lib.app_dir("mt") / app.episodes[0]).read_text().splitlines()[1:]
+
+    assert records(here, a) == records(there, b)
+    assert (a.asm.transitions, [s.actions for s in a.asm.states]) == (
+        b.asm.transitions, [s.actions for s in b.asm.states])
