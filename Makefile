@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test lint bench clean
 
-$(STAMP): pyproject.toml plugins/episodic-tending/pyproject.toml plugins/episodic-yumi/pyproject.toml
+$(STAMP): pyproject.toml plugins/*/pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip "setuptools>=70.1"
 	$(BIN)/python -m pip install -q -e ".[test,amqp]" -e plugins/episodic-tending -e plugins/episodic-yumi -e plugins/episodic-conveyor

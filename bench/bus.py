@@ -1,15 +1,19 @@
-"""Bus: command round trip in process against over RabbitMQ (part 1 of issue 8).
+"""Bus: command round trip, and a whole headless run, in process against over RabbitMQ.
 
-A client sends `command` requests to a driver's Façade and waits for each `command_reply`.
-In process, both ends share an InProcessBus. Over AMQP, the bench starts its own throwaway
-RabbitMQ node on loopback (episodic_cli.bus.rabbit_node, as the tests do) and the driver runs
-in a separate process, as a served cell's driver would. Reported: median and p99 of the round
-trip for each, and for reference the same round trip in bare aio-pika (both ends on one event
-loop, no threads, no validation): the gap is the price of the synchronous facade. (The
-`amqp_vs_inprocess_run` figure, a whole headless run over the broker against in process,
-comes with the drivers.)
+Round trip: a client sends `command` requests to a driver's Façade and waits for each
+`command_reply`. In process, both ends share an InProcessBus. Over AMQP, the bench starts its
+own throwaway RabbitMQ node on loopback (episodic_cli.bus.rabbit_node, as the tests do) and the
+driver runs in a separate process, as a served cell's driver would. Reported: median and p99
+of the round trip for each, and for reference the same round trip in bare aio-pika (both ends
+on one event loop, no threads, no validation): the gap is the price of the synchronous facade.
 
-Usage: python bench/bus.py [--requests N]
+Run: the shipped app (taught here from the shipped script) run headless on the shipped cell,
+in process (`run_headless`), against the same run on a cell served by `cell serve` in another
+process over the broker (`run_headless_remote`), runs interleaved so both see the same machine
+load; medians. `amqp_vs_inprocess_run` is their ratio (target: <= 3). For reference, the same
+remote run over the in-process bus (the protocol's own cost) and the round trips a run takes.
+
+Usage: python bench/bus.py [--requests N] [--runs N]
 Prints its figures last, one per line, as `name: value`.
 """
 
@@ -28,6 +32,10 @@ from episodic_cli.bus.rabbit_node import RabbitNode, installed
 
 TOPIC = "cell.bench.cmd.door"
 WARMUP = 50
+WARMUP_RUNS = 1
+ROOT = Path(__file__).resolve().parents[1]
+CELL = ROOT / "cells" / "machine_tending.yaml"
+SCRIPT = ROOT / "cells" / "machine_tending.teach.yaml"
 
 
 class Door:
@@ -104,34 +112,85 @@ async def bare_round_trips(url: str, n: int) -> list[float]:
     return times
 
 
-def amqp_round_trips(n: int) -> tuple[list[float], list[float]]:
+def amqp_round_trips(url: str, n: int) -> tuple[list[float], list[float]]:
     """(AmqpBus round trips against a driver process, bare aio-pika round trips)."""
     import asyncio
 
     from episodic_cli.bus.amqp import AmqpBus
 
-    with tempfile.TemporaryDirectory(prefix="bench-rabbit-") as tmp, RabbitNode(Path(tmp)) as node:
-        driver = subprocess.Popen(
-            [sys.executable, __file__, "--serve", node.url],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
+    driver = subprocess.Popen(
+        [sys.executable, __file__, "--serve", url],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        if driver.stdout is None or driver.stdout.readline().strip() != "ready":
+            raise SystemExit("the driver process did not start")
+        with AmqpBus(url, "bench_client") as bus:
+            ours = round_trips(bus, n, "amqp")
+        return ours, asyncio.run(bare_round_trips(url, n))
+    finally:
+        if driver.stdin is not None:
+            driver.stdin.close()
+        driver.wait(timeout=30)
+
+
+def run_walls(url: str, runs: int) -> dict[str, float]:
+    """Median wall times (s) of the shipped app's headless run: in process, over the broker
+    against a served cell, and over the in-process bus; round trips of one remote run."""
+    from episodic_cli.bus import InProcessBus, connect
+    from episodic_cli.bus.cell_server import CellServer
+    from episodic_cli.bus.remote_apps import run_headless_remote
+    from episodic_cli.learn.tutor_script import load_script
+    from episodic_cli.plugins import load_plugins
+    from episodic_cli.run.apps import run_headless, teach_headless
+    from episodic_cli.store.cell_file import load_cell
+    from episodic_cli.store.library import Library
+
+    kinds = load_plugins(report=False).kinds
+    cell = load_cell(str(CELL), kinds)
+    with tempfile.TemporaryDirectory(prefix="bench-lib-") as tmp:
+        lib = Library(Path(tmp))
+        app = teach_headless(lib, "machine_tending", cell, kinds, load_script(str(SCRIPT)))
+        local = InProcessBus("bench")
+        CellServer(local, cell, kinds)
+        server = subprocess.Popen(
+            [sys.executable, "-m", "episodic_cli.bus", "cell", "serve", str(CELL), "--broker",
+             url], stdout=subprocess.PIPE, text=True,
         )
         try:
-            if driver.stdout is None or driver.stdout.readline().strip() != "ready":
-                raise SystemExit("the driver process did not start")
-            with AmqpBus(node.url, "bench_client") as bus:
-                ours = round_trips(bus, n, "amqp")
-            return ours, asyncio.run(bare_round_trips(node.url, n))
+            if server.stdout is None or not server.stdout.readline().strip().endswith("ready"):
+                raise SystemExit("the served cell did not start")
+            walls: dict[str, list[float]] = {"inprocess": [], "amqp": [], "inprocess_bus": []}
+            sessions: list[object] = []
+            with connect(url) as bus:
+                runs_of = {
+                    "inprocess": lambda: run_headless(lib, app, cell, kinds),
+                    "amqp": lambda: run_headless_remote(lib, app, cell, kinds, bus,
+                                                        session_hook=sessions.append),
+                    "inprocess_bus": lambda: run_headless_remote(lib, app, cell, kinds, local),
+                }
+                for i in range(WARMUP_RUNS + runs):
+                    for name, go in runs_of.items():
+                        start = time.perf_counter()
+                        report, _ = go()
+                        if report["status"] != "completed":
+                            raise SystemExit(f"the {name} run did not complete: {report}")
+                        if i >= WARMUP_RUNS:
+                            walls[name].append(time.perf_counter() - start)
         finally:
-            if driver.stdin is not None:
-                driver.stdin.close()
-            driver.wait(timeout=30)
+            server.terminate()
+            server.wait(timeout=30)
+    out = {name: statistics.median(w) for name, w in walls.items()}
+    out["round_trips"] = float(sum(sessions[-1].port.requests.values()))  # type: ignore[attr-defined]
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--requests", type=int, default=2000, help="round trips of each bus")
+    parser.add_argument("--runs", type=int, default=5, help="headless runs of each kind")
     parser.add_argument("--serve", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.serve:
@@ -144,10 +203,13 @@ def main() -> None:
     inproc = round_trips(local, n, "local")
     if not installed():
         raise SystemExit("rabbitmq-server is not installed: apt-get install -y rabbitmq-server")
-    amqp, bare = amqp_round_trips(n)
+    with tempfile.TemporaryDirectory(prefix="bench-rabbit-") as tmp, RabbitNode(Path(tmp)) as node:
+        amqp, bare = amqp_round_trips(node.url, n)
+        runs = run_walls(node.url, max(3, args.runs))
 
     med_in, med_amqp = statistics.median(inproc), statistics.median(amqp)
     print(f"{n} round trips each; AMQP driver in a separate process, broker on loopback")
+    print(f"headless runs of the shipped app: {max(3, args.runs)} of each, interleaved")
     print(f"requests: {n}")
     print(f"inprocess_rtt_median_ms: {med_in:.4f}")
     print(f"inprocess_rtt_p99_ms: {p99(inproc):.4f}")
@@ -155,6 +217,11 @@ def main() -> None:
     print(f"amqp_rtt_p99_ms: {p99(amqp):.3f}")
     print(f"bare_aiopika_rtt_median_ms: {statistics.median(bare):.3f}")
     print(f"amqp_vs_inprocess_rtt: {med_amqp / med_in:.0f}")
+    print(f"inprocess_run_ms: {runs['inprocess'] * 1000:.1f}")
+    print(f"inprocess_bus_run_ms: {runs['inprocess_bus'] * 1000:.1f}")
+    print(f"amqp_run_ms: {runs['amqp'] * 1000:.1f}")
+    print(f"amqp_run_round_trips: {runs['round_trips']:.0f}")
+    print(f"amqp_vs_inprocess_run: {runs['amqp'] / runs['inprocess']:.2f}")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ learn_only_vs_parse_<n>min, and growth_10_to_60 (learning time, 60 min over 10 m
 from __future__ import annotations
 
 import random
-import statistics
 import sys
 import tempfile
 import time
@@ -86,13 +85,14 @@ def record(minutes: float, folder: Path) -> Path:
     return path
 
 
-def median_time(fn, repeat: int = 3) -> float:
+def best_time(fn, repeat: int = 5) -> float:
+    """The best of several runs: on a shared machine the noise only ever adds time."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return min(times)
 
 
 def main() -> None:
@@ -102,10 +102,10 @@ def main() -> None:
         for minutes in (1, 10, 60):
             path = record(minutes, Path(tmp))
             lines = len(path.read_text().splitlines())
-            parse = median_time(lambda p=path: read_episode(p))
+            parse = best_time(lambda p=path: read_episode(p))
             ep = read_episode(path)
-            only = median_time(lambda e=ep: learn([e]))
-            full = median_time(lambda p=path: learn([read_episode(p)]))
+            only = best_time(lambda e=ep: learn([e]))
+            full = best_time(lambda p=path: learn([read_episode(p)]))
             learn_times[minutes] = full
             print(f"{minutes:>3} min: {lines} records, parse {parse:.3f} s, "
                   f"learn {only:.3f} s, learn from file {full:.3f} s")

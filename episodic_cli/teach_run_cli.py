@@ -110,9 +110,10 @@ def teach(
     from episodic_cli.run.session import Session
     from episodic_cli.tui.entry import run_teach_tui
 
-    run_teach_tui(
+    code = run_teach_tui(
         Session(c, kinds, seed=seed), name, lib, script=_script(script) if script else None
     )
+    raise typer.Exit(code)
 
 
 def learn_cmd(
@@ -179,8 +180,7 @@ def run(
         from episodic_cli.run.session import Session
         from episodic_cli.tui.entry import run_run_tui
 
-        run_run_tui(Session(c, kinds, seed=seed), app, lib)
-        return
+        raise typer.Exit(run_run_tui(Session(c, kinds, seed=seed), app, lib, parts=parts))
     from episodic_cli.run.apps import run_headless
     from episodic_cli.run.report import summary_lines
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -32,6 +33,19 @@ def learn(episodes: Sequence[Episode]) -> Asm:
     """Learn one ASM from a demonstration and any fixes, in order (deterministic)."""
     if not episodes:
         raise ValueError("learning needs at least one episode")
+    # Learning allocates many small objects and makes no reference cycles: the cyclic
+    # collector would only rescan the parsed recording again and again (a third of the time
+    # on an hour-long demonstration).
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _learn(episodes)
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _learn(episodes: Sequence[Episode]) -> Asm:
     chains: list[Chain] = []
     trigger = Condition()
     for k, ep in enumerate(episodes):

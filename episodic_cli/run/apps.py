@@ -64,6 +64,8 @@ def asm_elements(asm: Any) -> set[str]:
                 used.add(a.target["element"])
     for t in asm.transitions:
         used |= {lit.element for lit in t.condition.literals}
+    for st in asm.states:
+        used |= {el for el, _ in st.allowed}  # the app file names every element it mentions
     return used
 
 

@@ -75,6 +75,7 @@ class Executor:
         self.speed = speed
         self.roles = dict(roles or {n: e.machine.role for n, e in port.elements.items()})
         self.trigger_elements = {lit.element for lit in asm.trigger.literals}
+        self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.parts_goal = parts_goal
         self.status = INIT
         self.current: str | None = None
@@ -319,8 +320,12 @@ class Executor:
                 not lit.negated and (lit.element, lit.state) == key for lit in t.condition.literals
             ):
                 return
-        if ev.element in self.trigger_elements and any(e == ev.element for e, _ in st.allowed):
-            return  # the source running empty ends the batch; it is not an exception
+        if ev.element in self.trigger_elements and (
+            any(e == ev.element for e, _ in st.allowed) or key in self._seen_anywhere
+        ):
+            # the source changes on its own clock (running empty ends the batch; a conveyor
+            # brings the next part whenever it arrives): not an exception
+            return
         seen = sorted(s for e, s in st.allowed if e == ev.element)
         expect = (
             f"expected {ev.element} to be {' or '.join(seen)}"
@@ -383,6 +388,7 @@ class Executor:
 
     def replace_asm(self, asm: Asm) -> None:
         self.asm = asm
+        self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.by_id = {s.id: s for s in asm.states}
         self.succ = {s.id: asm.successors(s.id) for s in asm.states}
 
