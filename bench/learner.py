@@ -4,7 +4,8 @@ The demonstrations are recorded for real in the simulated cell: a tutor script t
 the machine-tending cycle (an operator refills the infeed and empties the outfeed trays by hand
 when needed), with the tool pose recorded every tick (100 Hz). Prints, last, one per line:
 learn_vs_parse_<n>min (learning from the file, parse included, over parsing alone),
-learn_only_vs_parse_<n>min, and growth_10_to_60 (learning time, 60 min over 10 min).
+learn_only_vs_parse_<n>min, growth_10_to_60 (learning time, 60 min over 10 min; linear is 6)
+and the same growth from the file (parse included).
 """
 
 from __future__ import annotations
@@ -98,6 +99,7 @@ def best_time(fn, repeat: int = 5) -> float:
 def main() -> None:
     figures: dict[str, float] = {}
     learn_times: dict[float, float] = {}
+    file_times: dict[float, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for minutes in (1, 10, 60):
             path = record(minutes, Path(tmp))
@@ -106,12 +108,14 @@ def main() -> None:
             ep = read_episode(path)
             only = best_time(lambda e=ep: learn([e]))
             full = best_time(lambda p=path: learn([read_episode(p)]))
-            learn_times[minutes] = full
+            learn_times[minutes] = only
+            file_times[minutes] = full
             print(f"{minutes:>3} min: {lines} records, parse {parse:.3f} s, "
                   f"learn {only:.3f} s, learn from file {full:.3f} s")
             figures[f"learn_vs_parse_{minutes}min"] = full / parse
             figures[f"learn_only_vs_parse_{minutes}min"] = only / parse
     figures["growth_10_to_60"] = learn_times[60] / learn_times[10]
+    figures["growth_10_to_60_from_file"] = file_times[60] / file_times[10]
     for name, value in figures.items():
         print(f"{name}: {value:.2f}")
 
