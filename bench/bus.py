@@ -157,7 +157,7 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
         CellServer(local, cell, kinds)
         server = subprocess.Popen(
             [sys.executable, "-m", "episodic_cli.bus", "cell", "serve", str(CELL), "--broker",
-             url], stdout=subprocess.PIPE, text=True,
+             url], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
         )
         try:
             if server.stdout is None or not server.stdout.readline().strip().endswith("ready"):

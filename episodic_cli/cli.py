@@ -11,6 +11,7 @@ import typer
 
 from episodic_cli import __version__, teach_run_cli
 from episodic_cli.apps_cli import apps_app
+from episodic_cli.bus import cli as bus_cli
 from episodic_cli.clihelp import fail_with, plugin_host
 from episodic_cli.plugins_cli import plugins_app
 
@@ -29,6 +30,7 @@ app.add_typer(plugins_app, name="plugins")
 app.add_typer(cells_app, name="cells")
 app.add_typer(apps_app, name="apps")
 teach_run_cli.register(app)
+bus_cli.register(app)
 
 
 def _version(value: bool) -> None:
@@ -99,9 +101,7 @@ def main() -> NoReturn:
     """Console-script entry point: plugins may add commands before Typer parses argv."""
     from episodic_cli.clihelp import add_plugin_commands, wants_plugin_commands
 
-    builtin = {c.name for c in app.registered_commands} | {
-        g.name for g in app.registered_groups
-    }
+    builtin = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
     if wants_plugin_commands(sys.argv[1:], {n for n in builtin if n}):
         add_plugin_commands(app)
     try:

@@ -11,6 +11,14 @@ import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host
 
+BrokerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--broker",
+        help="Drive a cell served on this RabbitMQ broker (`episodic cell serve`), "
+        "amqp://user:pass@host:port/; needs --headless.",
+    ),
+]
 LibraryOpt = Annotated[
     Path | None,
     typer.Option(
@@ -80,6 +88,7 @@ def teach(
         bool, typer.Option("--headless", help="No screen: needs --script.")
     ] = False,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, save it."""
@@ -96,7 +105,14 @@ def teach(
 
         s = _script(script)
         try:
-            new = teach_headless(lib, name, c, kinds, s, seed=seed)
+            if broker is None:
+                new = teach_headless(lib, name, c, kinds, s, seed=seed)
+            else:
+                from episodic_cli.bus.cli import remote_errors
+                from episodic_cli.bus.remote_apps import teach_headless_remote
+
+                with remote_errors():
+                    new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed)
         except TutorError as exc:
             fail_with(f"the tutor script failed: {exc}", code=1)
         states = len(new.asm.states)
@@ -107,6 +123,8 @@ def teach(
         )
         typer.echo(render(new, "tree"))
         return
+    if broker is not None:
+        fail_with("--broker needs --headless: the TUI drives a cell in this process")
     from episodic_cli.run.session import Session
     from episodic_cli.tui.entry import run_teach_tui
 
@@ -162,6 +180,7 @@ def run(
     as_json: Annotated[
         bool, typer.Option("--json", help="The run report as JSON on stdout.")
     ] = False,
+    broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
@@ -176,6 +195,8 @@ def run(
     if on_exception.startswith("learn:"):
         _script(Path(on_exception[6:]))
     kinds = plugin_host().kinds
+    if broker is not None and not headless:
+        fail_with("--broker needs --headless: the TUI drives a cell in this process")
     if not headless:
         from episodic_cli.run.session import Session
         from episodic_cli.tui.entry import run_run_tui
@@ -193,17 +214,21 @@ def run(
                 nl=False,
             )
 
-    report, _ = run_headless(
-        lib,
-        app,
-        c,
-        kinds,
+    options: dict[str, Any] = dict(
         parts=parts,
         max_sim_time=max_sim_time,
         seed=seed,
         on_exception=on_exception,
         progress=progress,
     )
+    if broker is None:
+        report, _ = run_headless(lib, app, c, kinds, **options)
+    else:
+        from episodic_cli.bus.cli import remote_errors
+        from episodic_cli.bus.remote_apps import run_headless_remote
+
+        with remote_errors():
+            report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
     if as_json:
         typer.echo(json.dumps(report))
     else:

@@ -48,7 +48,7 @@ SAMPLES: list[Message] = [
     ),
     StepUntil(
         "step-2", 1000, True, [["infeed", "*"], ["*", "moving"]], [["good", "next_free"]], 5,
-        ["exec-17"], [["tester", "*"]],
+        [CommandMsg("exec-19", "tester", "close_door")], [["tester", "*"]],
     ),
     LeadRequest("lead-1", "yumi.left_arm", "jog_to", [310.0, 120.5], 100.0),
     Shutdown("bye-1", "tests are done"),
@@ -64,7 +64,8 @@ SAMPLES: list[Message] = [
         {"good": {"positive": 1, "negative": 0, "untested": 0}},
         [["good", "next_free", [640.0, 350.0]], ["infeed", "next_part", "infeed is empty"]],
     ),
-    CellUpdate("cmd-9", False, "tester: start_test is not valid in machine_empty", 3),
+    CellUpdate("cmd-9", False, "tester: start_test is not valid in machine_empty", 3,
+               answers={"exec-19": "tester: close_door is not valid in machine_empty"}),
 ]
 
 

@@ -88,20 +88,27 @@ def served(url: str, cell: Path, *extra: str) -> Iterator[subprocess.Popen[str]]
 
 
 class FlakyBus(InProcessBus):
-    """An in-process bus that loses the n-th request on a topic: before the server got it, or
-    after it ran (the reply lost) — what a broker going away mid-request looks like."""
+    """An in-process bus that loses the n-th request matching `match(topic, message)`: before
+    the server got it, or after it ran (the answer lost) — a broker going away mid-request."""
 
     def __init__(self) -> None:
         super().__init__("flaky")
-        self._plan: tuple[str, int, bool] | None = None
+        self._plan: tuple[Callable[[str, Any], bool], int, bool] | None = None
         self._seen = 0
         self.lost: list[str] = []
+        self.gone = False  # set: the broker never comes back
 
-    def lose(self, topic_part: str, nth: int, *, after_running: bool) -> None:
-        self._plan, self._seen = (topic_part, nth, after_running), 0
+    def lose(self, match: Callable[[str, Any], bool], nth: int, *, after_running: bool) -> None:
+        self._plan, self._seen = (match, nth, after_running), 0
+
+    @property
+    def up(self) -> bool:
+        return not self.gone and super().up
 
     def begin(self, topic: str, message: Message | bytes) -> Pending:
-        if self._plan is not None and self._plan[0] in topic:
+        if self.gone:
+            return settled(error=BusDown("the broker is gone"))
+        if self._plan is not None and self._plan[0](topic, message):
             self._seen += 1
             if self._seen == self._plan[1]:
                 after, self._plan = self._plan[2], None

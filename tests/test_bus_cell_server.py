@@ -101,14 +101,36 @@ def test_commands_of_a_stranger_get_a_plain_reply(cell):
     assert isinstance(reply, CommandReply) and "not valid in machine_empty" in reply.refusal
 
 
-def test_a_step_after_a_refused_command_does_not_move(cell):
-    """`after`: a refusal must be seen before any tick passes."""
+def test_a_step_carrying_a_refused_command_does_not_move(cell):
+    """The carried command's refusal is in the answers; no tick passed before it is seen."""
     server, bus, name = cell
     hello(bus, name)
     bad = CommandMsg(next(ids), ARM, "move_to", {"target": [5000.0, 0.0]})
-    assert not bus.request(cmd_topic(name, ARM), bad).ok
-    update = step(bus, name, 100, after=[bad.id])
-    assert not update.ok and server.world.tick == 0
+    update = step(bus, name, 100, commands=[bad])
+    assert not update.ok and "out of reach" in update.answers[bad.id]
+    assert server.world.tick == 0
+
+
+def test_a_step_carries_its_command_through_the_drivers_facade(cell):
+    """Checked by the element's state machine and run once: a resend is not run again."""
+    server, bus, name = cell
+    hello(bus, name)
+    close = CommandMsg(next(ids), "yumi.left_gripper", "close")
+    first = step(bus, name, 1, commands=[close])
+    again = step(bus, name, 1, commands=[close])
+    assert first.answers == {close.id: None} and again.answers == {close.id: None}
+    assert server.drivers["yumi.left_gripper"].stats.duplicates == 1
+
+
+def test_a_carried_command_that_finishes_a_state_makes_a_one_tick_batch(cell):
+    """`first`: the tester's own change from a carried close_door ends the batch at once."""
+    _, bus, name = cell
+    hello(bus, name)
+    command(bus, name, "tester", "open_door")
+    step(bus, name, 100, until_change=False)
+    close = CommandMsg(next(ids), "tester", "close_door")
+    update = step(bus, name, 500, quiet=[["*", "*"]], commands=[close], first=[["tester", "*"]])
+    assert update.tick == 101
 
 
 def test_each_change_is_published_once_on_its_state_topic(cell):

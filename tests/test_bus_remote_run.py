@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 from bus_support import FlakyBus, same_run
 from run_support import run
-from teach_support import CELL, SCRIPT, cell_variant, kinds
+from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
+from episodic_cli.bus.cell_messages import StepUntil
 from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.remote_apps import run_headless_remote, teach_headless_remote
@@ -51,15 +54,15 @@ def test_batched_steps_enter_the_same_states_at_the_same_ticks(library):
 
 
 def test_a_run_costs_a_round_trip_per_executor_step_not_per_tick(library):
-    """Far fewer steps than ticks, and every action's command rides ahead of its step."""
+    """Far fewer steps than ticks, and every action's command is carried by a step."""
     bus, cell = served()
     _, session = run_remote(library, bus, cell)
     port = session.port
     assert port.requests["step"] * 20 < port.tick
-    assert port.requests["command"] == 0 and port.requests["ahead"] > 50
+    assert port.requests["command"] == 0 and port.carried > 50
 
 
-def test_a_refused_command_sent_ahead_stops_the_run_as_in_process(library, tmp_path):
+def test_a_refused_carried_command_stops_the_run_as_in_process(library, tmp_path):
     """An unreachable tray: the late refusal is the same exception, at the same tick."""
     path = cell_variant(tmp_path, **{r"good:     \{kind: tray, at: \[580, 380\]":
                                      "good:     {kind: tray, at: [1150, 780]"})
@@ -69,21 +72,29 @@ def test_a_refused_command_sent_ahead_stops_the_run_as_in_process(library, tmp_p
     assert same_run(report, run(library, path)[0]) == {}
 
 
+def steps(topic, msg) -> bool:
+    return isinstance(msg, StepUntil) and msg.ticks > 0
+
+
+def carrying(topic, msg) -> bool:
+    return isinstance(msg, StepUntil) and bool(msg.commands)
+
+
 @pytest.mark.parametrize(
-    ("topic", "nth", "after_running"),
+    ("match", "nth", "after_running"),
     [
-        ("ctl.step", 40, False),  # a step the cell never got
-        ("ctl.step", 40, True),  # a step it ran, whose answer was lost
-        ("cmd.tester", 3, False),  # a command sent ahead, lost on the way
-        ("cmd.yumi.left_gripper", 5, True),  # one carried out, its answer lost
+        (steps, 40, False),  # a step the cell never got
+        (steps, 40, True),  # a step it ran, whose answer was lost
+        (carrying, 9, False),  # a step carrying a command, lost on the way
+        (carrying, 17, True),  # one that ran, command and all, its answer lost
     ],
 )
 def test_a_lost_request_is_a_protective_stop_and_continue_loses_nothing(
-    library, topic, nth, after_running
+    library, match, nth, after_running
 ):
     """The bus goes mid-run: the executor stops; after continue the run is the direct one."""
     bus = FlakyBus()
-    bus.lose(topic, nth, after_running=after_running)
+    bus.lose(match, nth, after_running=after_running)
     bus, cell = served(bus)
     report, session = run_remote(library, bus, cell, on_exception="continue")
     assert bus.lost and len(session.bus_stops) == 1
@@ -93,10 +104,25 @@ def test_a_lost_request_is_a_protective_stop_and_continue_loses_nothing(
 def test_with_stop_a_lost_bus_ends_the_run_in_its_protective_stop(library):
     """`--on-exception stop`: the report's exception says the bus went."""
     bus = FlakyBus()
-    bus.lose("ctl.step", 40, after_running=True)
+    bus.lose(steps, 40, after_running=True)
     bus, cell = served(bus)
     report, _ = run_remote(library, bus, cell, on_exception="stop")
     assert report["status"] == "exception" and BUS_DOWN in report["exception"]["reason"]
+
+
+def test_a_bus_that_does_not_come_back_leaves_the_run_in_its_protective_stop(library):
+    """continue waits at most recover_timeout; then the report says the bus went, no crash."""
+    bus = FlakyBus()
+    bus.lose(steps, 40, after_running=False)
+    bus, cell = served(bus)
+
+    def broker_gone(ex) -> None:
+        bus.gone = bus.gone or bool(bus.lost)
+
+    report, session = run_remote(library, bus, cell, on_exception="continue",
+                                 recover_timeout=0.0, progress=broker_gone)
+    assert report["status"] == "exception" and BUS_DOWN in report["exception"]["reason"]
+    assert session.held is not None
 
 
 def test_teaching_over_the_bus_records_the_demonstration_as_in_process(tmp_path):
@@ -113,3 +139,42 @@ def test_teaching_over_the_bus_records_the_demonstration_as_in_process(tmp_path)
     assert records(here, a) == records(there, b)
     assert (a.asm.transitions, [s.actions for s in a.asm.states]) == (
         b.asm.transitions, [s.actions for s in b.asm.states])
+
+
+def small_good(tmp_path):
+    """A good tray of two and mostly good parts: the good tray fills up mid-run."""
+    return cell_variant(tmp_path, **{
+        r"good:     \{kind: tray, at: \[580, 380\], rows: 2, cols: 3":
+            "good:     {kind: tray, at: [580, 380], rows: 1, cols: 2",
+        r"outcomes: \[positive, negative\]": "outcomes: [positive, positive, positive, negative]",
+    })
+
+
+def second_library(taught, tmp_path) -> Library:
+    root = tmp_path / "second"
+    shutil.copytree(taught, root)
+    return Library(root)
+
+
+def test_learning_a_fix_over_the_bus_ends_as_in_process(library, taught, tmp_path):
+    """learn:FIX on a served cell: the tutor's fix is recorded and used, the same report."""
+    from test_run_e2e import FIX  # the tutor's fix of that suite: the bin takes the overflow
+
+    cell_path, fix = small_good(tmp_path), script_variant(tmp_path, FIX, "fix.yaml")
+    direct, _ = run(second_library(taught, tmp_path), cell_path, on_exception=f"learn:{fix}")
+    bus, cell = served(path=cell_path)
+    report, _ = run_remote(library, bus, cell, on_exception=f"learn:{fix}")
+    assert report["status"] == "completed" and report["containers"]["overflow"]["positive"] >= 1
+    assert same_run(report, direct) == {}
+
+
+def test_continue_over_the_bus_allows_the_event_as_in_process(library, taught, tmp_path):
+    """continue: the full good tray is allowed, saved with the app, the same report."""
+    cell_path = small_good(tmp_path)
+    other = second_library(taught, tmp_path)
+    direct, _ = run(other, cell_path, on_exception="continue")
+    bus, cell = served(path=cell_path)
+    report, _ = run_remote(library, bus, cell, on_exception="continue")
+    assert same_run(report, direct) == {}
+    saved = library.load("machine_tending").allowed_extra
+    assert saved == other.load("machine_tending").allowed_extra and saved

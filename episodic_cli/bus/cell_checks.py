@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.bus.messages import StateChanged, parse
+from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
 from episodic_cli.bus.wire import BadMessage, fail, is_element, is_name, is_number
 
 MAX_ITEMS = 512  # entries in a list or map field
@@ -114,3 +114,14 @@ def plain_frame(frame: Mapping[str, Any]) -> dict[str, Any]:
         at = frame["pose"]
         return {"ev": dict(frame["ev"]), "pose": None if at is None else list(at)}
     return {"tick": frame["tick"], "poses": {a: list(p) for a, p in frame["poses"].items()}}
+
+
+def carried_command(value: Any) -> CommandMsg | None:
+    """A command message carried inside another message, checked as if it came on its own."""
+    if isinstance(value, CommandMsg):
+        return value
+    try:
+        msg = parse(value)
+    except BadMessage:
+        return None
+    return msg if isinstance(msg, CommandMsg) else None

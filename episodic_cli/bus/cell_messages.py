@@ -19,6 +19,7 @@ from typing import Any, ClassVar
 
 from episodic_cli.bus.cell_checks import (
     arm_view,
+    carried_command,
     frame_of,
     keep,
     names,
@@ -30,7 +31,7 @@ from episodic_cli.bus.cell_checks import (
     target_key,
     xy,
 )
-from episodic_cli.bus.messages import Message, StateChanged, register
+from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, register
 from episodic_cli.bus.wire import (
     BadMessage,
     check_bool,
@@ -115,11 +116,12 @@ class StepUntil(Message):
     resolved into this and later updates; `sample_every` > 0 adds the pose of every moving arm
     at ticks divisible by it (the recorder's tool paths).
 
-    Pipelining: `after` names commands sent just before without waiting for their replies; if
-    the world refused one of them, it does not step at all (the refusal comes first, at the
-    tick it was given). And if, since this client's last step, an element entered one of the
-    `first` pairs, the batch is one tick long: what the commands did may already finish a
-    state, as an executor would see at the next tick."""
+    Carried commands: `commands` (command messages, at most 16) are handed to their drivers'
+    Façades first, in order, as if each had come on its own topic — one round trip for a
+    command and the step after it. Their answers are the update's `answers`; if one was
+    refused, the world does not step at all (the refusal is seen at the tick it was given).
+    And if one of them made an element enter one of the `first` pairs, the batch is one tick
+    long: what it did may already finish a state, as an executor would see at the next tick."""
 
     TYPE: ClassVar[str] = "step_until"
     ONCE: ClassVar[bool] = True
@@ -129,7 +131,7 @@ class StepUntil(Message):
     quiet: list[Any] = ()  # type: ignore[assignment]
     targets: list[Any] = ()  # type: ignore[assignment]
     sample_every: int = 0
-    after: list[str] = ()  # type: ignore[assignment]
+    commands: list[Any] = ()  # type: ignore[assignment]
     first: list[Any] = ()  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
@@ -144,16 +146,21 @@ class StepUntil(Message):
         targets = [target_key(p) for p in seq(self, "targets")]
         if None in targets:
             raise fail(self, "targets", "a list of [element, slot or null]")
-        after = seq(self, "after", 64)
-        if not all(map(is_name, after)):
-            raise fail(self, "after", "a list of command ids")
+        carried = [carried_command(c) for c in seq(self, "commands", 16)]
+        if None in carried:
+            raise fail(self, "commands", "a list of command messages")
         first = [quiet_pair(p) for p in seq(self, "first")]
         if None in first:
             raise fail(self, "first", "a list of [element or *, state or *]")
         keep(self, "quiet", quiet)
         keep(self, "targets", targets)
-        keep(self, "after", after)
+        keep(self, "commands", [c.to_json() for c in carried])  # type: ignore[union-attr]
+        keep(self, "_carried", carried)
         keep(self, "first", first)
+
+    def carried(self) -> list[CommandMsg]:
+        """The commands it carries, checked."""
+        return self._carried  # type: ignore[attr-defined,no-any-return]
         check_int(self, "sample_every", 0)
 
 
@@ -209,7 +216,8 @@ class CellUpdate(Message):
     are `{"ev": <state_changed>, "pose": [x, y, yaw] | null}` (the arm's pose when an arm
     changed) or `{"tick": t, "poses": {arm: [x, y, yaw]}}` samples;
     `arms` arm → [x, y, yaw, busy, reached, refusal]; `contents` container → {result: count};
-    `targets` [element, slot, [x, y] or the reason there is no point]."""
+    `targets` [element, slot, [x, y] or the reason there is no point]; `answers` the carried
+    commands' refusals by id (null: accepted)."""
 
     TYPE: ClassVar[str] = "cell_update"
     id: str
@@ -220,6 +228,7 @@ class CellUpdate(Message):
     arms: Mapping[str, Any] = None  # type: ignore[assignment]
     contents: Mapping[str, Any] = None  # type: ignore[assignment]
     targets: list[Any] = ()  # type: ignore[assignment]
+    answers: Mapping[str, Any] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         check_name(self, "id")
@@ -227,6 +236,11 @@ class CellUpdate(Message):
         check_text(self, "refusal", optional=True)
         if self.ok != (self.refusal is None):
             raise BadMessage("cell_update: a refusal is given exactly when ok is false")
+        answers = obj(self, "answers") if self.answers is not None else {}
+        if not all(is_name(k) and (v is None or (isinstance(v, str) and len(v) <= 2000))
+                   for k, v in answers.items()):
+            raise fail(self, "answers", "command id → refusal or null")
+        keep(self, "answers", answers)
         check_int(self, "tick", 0)
         for name in ("arms", "contents"):
             if getattr(self, name) is None:

@@ -33,8 +33,15 @@ from episodic_cli.bus.cell_messages import (
     StepUntil,
 )
 from episodic_cli.bus.driver import world_driver
-from episodic_cli.bus.facade import Facade, Retry
-from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, StepDone, StepRequest
+from episodic_cli.bus.facade import Facade
+from episodic_cli.bus.messages import (
+    CommandMsg,
+    CommandReply,
+    Message,
+    StateChanged,
+    StepDone,
+    StepRequest,
+)
 from episodic_cli.bus.topics import (
     check_word,
     cmd_topic,
@@ -48,6 +55,7 @@ from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
 
 log = logging.getLogger("episodic.bus")
+CARRIED = "(carried by a step)"
 
 
 class DeviceSide:
@@ -129,7 +137,6 @@ class CellServer:
         client = self.view.client(delivery.reply_to)
         if client is None:
             return refusal  # the Façade turns it into a plain command_reply
-        client.answered[request_id] = refusal is not None  # a step sent after it checks
         return self.view.update(request_id, client, refusal)
 
     def _post_device_state(self, ev: ChangeEvent) -> None:
@@ -155,12 +162,25 @@ class CellServer:
         if client is None:
             return CellUpdate(msg.id, False, "say cell_hello first", self.world.tick)
         try:
-            return self.view.step(msg, client)
-        except Retry:
-            raise  # not now: the Façade neither answers nor remembers it
+            mark = self.view.end
+            answers = {c.id: self._carry(c) for c in msg.carried()}
+            return self.view.step(msg, client, answers, mark)
         except Exception as e:  # a bridge bug: say so, keep serving
             log.exception("%s: step_until %s failed", self.name, msg.id)
             return CellUpdate(msg.id, False, f"the world failed: {e}"[:2000], self.world.tick)
+
+    def _carry(self, cmd: CommandMsg) -> str | None:
+        """A command carried by a step, through its driver's Façade as if it had come on its
+        own topic (validated, run at most once by its id); its refusal, or None."""
+        driver = self.drivers.get(cmd.element)
+        if driver is None:
+            return f"{cmd.element}: no driver of this cell takes it here"
+        topic = cmd_topic(self.name, cmd.element)
+        # a reply address no client has: the driver answers yes or no, not with an update
+        reply = driver(Delivery(topic, cmd.encode(), reply_to=CARRIED, message_id=cmd.id))
+        if not isinstance(reply, CommandReply):
+            return f"{cmd.element}: its driver did not answer {cmd.name}"
+        return reply.refusal
 
     def on_step_request(self, msg: StepRequest, delivery: Delivery) -> StepDone:
         self.world.step(min(msg.ticks, MAX_TICKS))

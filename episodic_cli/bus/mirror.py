@@ -16,11 +16,14 @@ from dataclasses import dataclass
 from typing import Any
 
 from episodic_cli.bus.cell_messages import CellInfo, CellUpdate
-from episodic_cli.bus.remote_requests import CellError
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 
 log = logging.getLogger("episodic.bus")
+
+
+class CellError(Exception):
+    """The served cell cannot be driven from here (wrong kinds, reset by someone else…)."""
 
 
 @dataclass(frozen=True)

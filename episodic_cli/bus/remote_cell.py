@@ -1,28 +1,31 @@
 """RemoteCell: a cell served on a bus, with the surface the executor, recorder and tutor use.
 
-It is a mirror. Element states come from the `state_changed` messages in each `cell_update`,
-replayed in the world's order (with the arm poses and tool-path samples in between); arm poses
-and motion, container contents and watched targets come with every update, so between requests
-the port answers from memory — in lock-step the world has not moved since. A `resolve` of a
-target not watched yet costs one request, and the target is watched from then on.
+It is a Mirror (mirror.py) kept from the cell's updates: between requests it answers from
+memory — in lock-step the world has not moved since. A `resolve` of a target not watched yet
+costs one request, and the target is watched from then on.
 
-Requests go through a RequestLine (ids, order, sending again): when the bus fails the cell
-faults — a command returns a refusal (the executor's protective stop), a query a reason, a step
-raises CellDown — until `retry()` has sent the interrupted requests again. The world does not
-move meanwhile: it only steps when asked. A command the session marks deferrable (`defer`) is
+Requests go through a RequestLine (ids, sending again): when the bus fails the cell faults — a
+command returns a refusal (the executor's protective stop), a query a reason, a step raises
+CellDown — until `retry()` has sent the interrupted request again. The world does not move
+meanwhile: it only steps when asked. A command the session marks deferrable (`defer`) is
 checked here against the element's state machine (its driver's check, on the same state) and
-sent ahead, without waiting; should the world refuse it, the step behind it does not move, and
-the refusal waits in `late` for the session to give the executor, at the tick it was given.
+carried by the next step request (one round trip for both); should the world refuse it, that
+step does not move, and the refusal waits in `late` for the session to give the executor, at
+the tick it was given.
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import logging
+import time
+import uuid
+from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from episodic_cli.bus.base import Bus
+from episodic_cli.bus.base import Bus, BusDown, NoReply
 from episodic_cli.bus.cell_messages import (
     MAX_TICKS,
     CellHello,
@@ -31,9 +34,8 @@ from episodic_cli.bus.cell_messages import (
     LeadRequest,
     StepUntil,
 )
-from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
-from episodic_cli.bus.mirror import Mirror, Motion
-from episodic_cli.bus.remote_requests import CellDown, CellError, RequestLine
+from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message
+from episodic_cli.bus.mirror import CellError, Mirror, Motion
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
@@ -42,6 +44,74 @@ __all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell"]
 
 log = logging.getLogger("episodic.bus")
 BUS_DOWN = "the message bus is down"  # in every refusal a fault causes, for people and tests
+Request = tuple[str, Message, str, "Command | None"]  # topic, message, op, the command if any
+
+
+class CellDown(Exception):
+    """The bus failed during a request; the line holds it as pending (see the module doc)."""
+
+
+class RequestLine:
+    """Requests to one served cell, one at a time. Each has an id and the cell answers one it
+    already ran with its first reply, so sending it again is safe: when the bus fails during
+    one, it becomes `pending`, the line faults (nothing new is sent) and `retry()` sends it
+    again once the bus is back. Round trips are counted by kind."""
+
+    def __init__(self, bus: Bus, cell: str, timeout: float) -> None:
+        self.bus = bus
+        self.cell = cell
+        self.timeout = timeout
+        self.fault: str | None = None
+        self.pending: list[Request] = []  # to send again, in order, once the bus is back
+        self.requests: Counter[str] = Counter()  # round trips by op
+        self._ids = itertools.count(1)
+        self._run = uuid.uuid4().hex[:8]
+
+    def new_id(self) -> str:
+        return f"{self.cell}-{self._run}-{next(self._ids)}"
+
+    def ask(self, topic: str, msg: Message, op: str, cmd: Command | None = None) -> Message:
+        """Send a request and wait for its answer (CellDown when the bus fails)."""
+        if self.fault is not None:
+            raise CellDown(self.fault)
+        request = (topic, msg, op, cmd)
+        try:
+            handle = self.bus.begin(topic, msg)
+            reply = handle.result(self.timeout)
+        except (BusDown, NoReply) as e:
+            self.fault, self.pending = str(e), [request]
+            log.warning("%s: %s %s failed: %s", self.cell, op, getattr(msg, "id", "?"), e)
+            raise CellDown(str(e)) from None
+        except BadMessage as e:
+            raise CellError(f"cell {self.cell!r} sent a bad reply: {e.reason}") from None
+        self.requests[op] += 1
+        return reply
+
+    def retry(self, deadline_s: float) -> list[tuple[str, Message, Command | None]]:
+        """Send the pending requests again once the bus is back; [(op, reply, command)].
+
+        Waits at most `deadline_s`, on the bus's own status events; raises CellDown when it is
+        still down (still pending). The caller takes the replies in (`complete`)."""
+        assert self.pending, "nothing is pending"
+        end = time.monotonic() + deadline_s
+        done: list[tuple[str, Message, Command | None]] = []
+        while self.pending:
+            topic, msg, op, cmd = self.pending[0]
+            if self.bus.up:
+                try:
+                    done.append((op, self.bus.request(topic, msg, self.timeout), cmd))
+                    self.requests[op] += 1
+                    self.pending.pop(0)
+                    continue
+                except (BusDown, NoReply) as e:  # the server's queue may not be back yet
+                    why = str(e)
+            else:
+                why = "the broker is not back yet"
+            if time.monotonic() > end:
+                raise CellDown(f"still no answer after {deadline_s:g} s: {why}")
+            self.bus.dispatch(0.5)
+        self.fault = None
+        return done
 
 
 class RemoteCell(Mirror):
@@ -59,9 +129,12 @@ class RemoteCell(Mirror):
     ) -> None:
         self.bus = bus
         name = check_word(cell)
-        self.line = RequestLine(bus, name, timeout, self.complete)
-        self.defer: Callable[[Command], bool] | None = None  # may a command go unanswered?
-        self.late: list[tuple[Command, str]] = []  # commands sent ahead that were refused
+        self.line = RequestLine(bus, name, timeout)
+        self.defer: Callable[[Command], bool] | None = None  # may a command wait for a step?
+        self.late: list[tuple[Command, str]] = []  # carried commands the world refused
+        self.carried = 0  # commands that went with a step (no round trip of their own)
+        self._carry: list[tuple[CommandMsg, Command]] = []  # to go with the next step
+        self._carrying: list[tuple[CommandMsg, Command]] = []  # with the step being answered
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
         info = bus.request(ctl_topic(name, "hello"), CellHello(self.line.new_id(), reset, seed),
@@ -79,16 +152,18 @@ class RemoteCell(Mirror):
         if self.fault is not None:
             return f"{cmd.element}: {cmd.name} not sent, {BUS_DOWN} ({self.fault})"
         msg = CommandMsg.from_command(cmd, self.line.new_id())
-        topic = cmd_topic(self.cell, cmd.element)
         try:
             if self._deferrable(cmd):
-                return self._send_ahead(topic, msg, cmd)
-            return self.complete("command", self.line.ask(topic, msg, "command", cmd), cmd)
+                return self._carry_with_step(msg, cmd)
+            self._flush()
+            reply = self.line.ask(cmd_topic(self.cell, cmd.element), msg, "command", cmd)
+            return self.complete("command", reply, cmd)
         except CellDown as e:  # the command, or the fetching of its effects, is pending
             return f"{cmd.element}: {cmd.name} not confirmed, {BUS_DOWN} ({e})"
 
     def lead(self, element: str, op: str, point: Any = None, speed: float | None = None) -> Any:
         """Lead-through on an arm (the robot driver's); raises CellDown when the bus fails."""
+        self._flush()
         msg = LeadRequest(self.line.new_id(), element, op,
                           None if point is None else list(point), speed)
         return self.complete("lead", self.line.ask(lead_topic(self.cell, element), msg, "lead"))
@@ -113,7 +188,7 @@ class RemoteCell(Mirror):
         while n > 0:
             moved = self.advance(min(n, MAX_TICKS), until_change=False)
             if moved == 0:
-                return  # a command sent ahead was refused: the world waits for that to be seen
+                return  # a carried command was refused: the world waits for that to be seen
             n -= moved
 
     def advance(
@@ -127,20 +202,23 @@ class RemoteCell(Mirror):
         first: list[list[str]] = (),  # type: ignore[assignment]
     ) -> int:
         """Step up to `ticks` (see StepUntil), replay what happened; the ticks it moved."""
+        if self.fault is not None:  # what it would carry stays for after the retry
+            raise CellDown(self.fault)
         before = self.tick
         watch = self.watch[self._sent_watch:] and self.watch  # the whole list, once it grew
-        after = self.line.ahead
+        self._carrying, self._carry = self._carry, []
+        carried = [m for m, _ in self._carrying]
         msg = StepUntil(self.line.new_id(), ticks, until_change, quiet, watch, sample_every,
-                        after, first if after else [])
+                        carried, first if carried else [])
         reply = self.line.ask(ctl_topic(self.cell, "step"), msg, op)
         self._sent_watch = len(self.watch)
         self.complete(op, reply, None, on_sample)
         return self.tick - before
 
     @property
-    def sent_ahead(self) -> bool:
-        """Whether a command is in flight (the world has it; its effects are not in yet)."""
-        return bool(self.line.ahead)
+    def carrying(self) -> bool:
+        """Whether a command waits to go with the next step (its effects are not in yet)."""
+        return bool(self._carry)
 
     @property
     def fault(self) -> str | None:
@@ -149,7 +227,7 @@ class RemoteCell(Mirror):
 
     @property
     def requests(self) -> Any:
-        """Round trips so far, by op (step, query, command, ahead, lead, effects)."""
+        """Round trips so far, by op (step, query, command, lead, effects)."""
         return self.line.requests
 
     def retry(self, deadline_s: float) -> list[tuple[str, Message, Command | None]]:
@@ -172,19 +250,23 @@ class RemoteCell(Mirror):
         """Take in a reply: the command's listeners, then the changes. Returns the refusal."""
         if isinstance(reply, CellUpdate):
             refusal = reply.refusal
-        elif isinstance(reply, CommandReply) and op in ("command", "ahead"):
+        elif isinstance(reply, CommandReply) and op == "command":
             refusal = reply.refusal  # a driver in a process of its own answers just yes or no
         else:
             raise CellError(f"cell {self.cell!r} answered a {op} with a {reply.TYPE}")
         if cmd is not None:
             for fn in self._command_listeners:
                 fn(cmd, refusal)
-            if op == "ahead" and refusal is not None:
-                self.late.append((cmd, refusal))
         if isinstance(reply, CellUpdate):
-            if op == "step" and not reply.ok and self.late:
-                pass  # not stepped after a refused command sent ahead: nothing moved
-            elif op in ("step", "query", "effects") and not reply.ok:
+            carrying, self._carrying = self._carrying, []
+            for m, c in carrying:  # their answers before their changes, as in process
+                why = reply.answers.get(m.id, f"{m.element}: no answer to {m.name}")
+                self.carried += 1
+                for fn in self._command_listeners:
+                    fn(c, why)
+                if why is not None:
+                    self.late.append((c, why))
+            if not reply.ok and not self.late and op in ("step", "query", "effects"):
                 raise CellError(f"cell {self.cell!r} refused to step: {refusal}")
             self._apply(reply, on_sample)
         elif reply.ok:
@@ -193,21 +275,26 @@ class RemoteCell(Mirror):
 
     # ---- internals
     def _deferrable(self, cmd: Command) -> bool:
-        return (self.defer is not None and not self.line.ahead
-                and cmd.element not in self.external  # another process: no order with steps
+        return (self.defer is not None and not self._carry
+                and cmd.element not in self.external  # its driver is elsewhere: not carried
                 and self.defer(cmd))
 
-    def _send_ahead(self, topic: str, msg: CommandMsg, cmd: Command) -> str | None:
+    def _carry_with_step(self, msg: CommandMsg, cmd: Command) -> str | None:
         refusal = self.elements[cmd.element].refusal(cmd.name, cmd.args)
         if refusal is not None:  # what its driver would answer, from the same state
             for fn in self._command_listeners:
                 fn(cmd, refusal)
             return refusal
-        self.line.send_ahead(topic, msg, cmd)
+        self._carry.append((msg, cmd))
         return None
 
+    def _flush(self) -> None:
+        """A carried command goes out (with a step of no ticks) before anything else does."""
+        if self._carry:
+            self.sync()
+
     def _settle(self) -> None:
-        """Reads wait for the answers to commands sent ahead (their effects are the world's)."""
-        if self.line.ahead and self.fault is None:
+        """Reads see the world after every command given: carried ones go out first."""
+        if self._carry and self.fault is None:
             with contextlib.suppress(CellDown):  # the session sees the fault after the tick
-                self.line.drain()
+                self._flush()

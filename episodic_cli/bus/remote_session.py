@@ -81,7 +81,7 @@ class RemoteSession(Session):
     def advance(self, limit: int) -> int:
         """One exact batch of at most `limit` ticks, then the executor's tick; ticks moved."""
         ex, rec, port = self.executor, self.recorder, self.port
-        n, quiet, first = plan(ex, limit, port.sent_ahead)
+        n, quiet, first = plan(ex, limit, port.carrying)
         try:
             moved = port.advance(n, quiet, self.pose_every if rec else 0,
                                  rec.on_tick if rec else None, first=first)
@@ -181,7 +181,8 @@ class RemoteSession(Session):
             self._refused_late()
 
     def _refused_late(self) -> None:
-        """A command the world refused after it was sent ahead (or again after a bus stop):
+        """A command the world refused after it was carried by a step (or sent again after a
+        bus stop):
         the executor's own stop for a refused command, at the tick it was given."""
         ex, port = self.executor, self.port
         late, port.late = port.late, []

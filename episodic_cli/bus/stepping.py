@@ -38,18 +38,18 @@ ANY = "*"
 Quiet = list[list[str]]  # [[element or "*", state or "*"], ...]
 
 
-def plan(ex: Any, limit: int, ahead: bool = False) -> tuple[int, Quiet, Quiet]:
+def plan(ex: Any, limit: int, carried: bool = False) -> tuple[int, Quiet, Quiet]:
     """(ticks at most, quiet events, first) for the next batch; `limit` >= 1 caps the ticks.
 
-    `ahead`: the current state's command went out without its answer (pipelining), so the
-    mirror does not show its effects yet. The executor only sends it right after entering the
+    `carried`: the current state's command waits to go with this step, so the mirror
+    does not show its effects yet. The executor only sends it right after entering the
     state, and then, with those effects, it would act at the next tick only if they already
     finish the state: which is what `first` asks the server to look at (see StepUntil)."""
     if ex is None or ex.status not in (INIT, RUNNING):
         # nothing to drive: a stopped or finished executor ignores every event
         return limit, [[ANY, ANY]] if ex is not None else [], []
     first: Quiet = []
-    if ahead:
+    if carried:
         first = finishing(ex)
     elif acts_next(ex):
         return 1, [], []

@@ -21,7 +21,6 @@ from episodic_cli.bus.cell_messages import (
     event_frame,
     sample_frame,
 )
-from episodic_cli.bus.facade import Retry
 from episodic_cli.bus.messages import StateChanged
 from episodic_cli.bus.stepping import is_quiet
 from episodic_cli.model.element import ChangeEvent
@@ -34,10 +33,7 @@ KEEP_LOG = 20_000  # log entries kept behind the slowest cursor before trimming
 @dataclass
 class Client:
     cursor: int  # the log position of the next change this client has not seen
-    step_end: int  # the log position when its last step ended (what came after: commands)
     targets: list[list[Any]] = field(default_factory=list)
-    # its commands answered since that step: id → refused (a step sent after them checks)
-    answered: dict[str, bool] = field(default_factory=dict)
     # the view as last sent to it: an update carries only what changed since
     seen: dict[str, dict[Any, Any]] = field(
         default_factory=lambda: {"arms": {}, "contents": {}, "targets": {}})
@@ -60,7 +56,7 @@ class WorldView:
 
     def hello(self, key: str) -> Client:
         """A client starts: it has seen everything so far (its hello says what that is)."""
-        client = Client(self.end, self.end)
+        client = Client(self.end)
         self.clients.pop(key, None)
         self.clients[key] = client
         while len(self.clients) > MAX_CLIENTS:
@@ -71,21 +67,20 @@ class WorldView:
         return self.clients.get(key) if key is not None else None
 
     # ---- stepping
-    def step(self, msg: StepUntil, client: Client) -> CellUpdate:
-        """Carry out a step_until for `client`; see StepUntil for when a batch stops."""
+    def step(
+        self, msg: StepUntil, client: Client, answers: dict[str, str | None], mark: int
+    ) -> CellUpdate:
+        """Carry out a step_until for `client` whose carried commands were answered
+        `answers` (their changes from log position `mark` on); see StepUntil."""
         world, arms = self.world, self._arms
         if msg.targets:
             client.targets = [list(t) for t in msg.targets]
-        missing = [i for i in msg.after if i not in client.answered]
-        if missing:  # sent ahead but lost on the way: the client sends both again, in order
-            raise Retry(f"not stepped: command {missing[0]} has not arrived")
-        refused = [i for i in msg.after if client.answered[i]]
-        if msg.ticks:
-            client.answered.clear()
-        if refused:  # a command it sent ahead was refused: no tick may pass before it is seen
-            return self.update(msg.id, client, f"not stepped: command {refused[0]} was refused")
+        refused = [i for i, why in answers.items() if why is not None]
+        if refused:  # no tick may pass before the refusal is seen
+            return self.update(msg.id, client, f"not stepped: command {refused[0]} was refused",
+                               answers=answers)
         ticks = msg.ticks
-        if msg.first and self._entered(client.step_end, msg.first):
+        if msg.first and self._entered(mark, msg.first):
             ticks = min(ticks, 1)
         samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = []
         for _ in range(ticks):
@@ -103,9 +98,7 @@ class WorldView:
                 self._changed(mark, msg.quiet) or before != [a.motion() for a in arms]
             ):
                 break
-        if msg.ticks:
-            client.step_end = self.end
-        return self.update(msg.id, client, None, samples)
+        return self.update(msg.id, client, None, samples, answers)
 
     def _changed(self, mark: int, quiet: list[list[str]]) -> bool:
         return any(not is_quiet(quiet, ev.element, ev.dst) for ev, _ in self.log[mark - self.base:])
@@ -121,6 +114,7 @@ class WorldView:
         client: Client,
         refusal: str | None = None,
         samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = (),  # type: ignore[assignment]
+        answers: dict[str, str | None] | None = None,
     ) -> CellUpdate:
         """The answer to `request_id`: the changes this client has not seen, and the view."""
         world = self.world
@@ -150,6 +144,7 @@ class WorldView:
             request_id, refusal is None, refusal, world.tick, frames,
             _changed(seen["arms"], arms), _changed(seen["contents"], contents),
             [[e, s, w] for (e, s), w in _changed(seen["targets"], targets).items()],
+            answers or {},
         )
 
     # ---- internals
