@@ -10,7 +10,6 @@ waits for the bus, at most `recover_timeout` seconds, and resumes.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
 from typing import Any
@@ -19,12 +18,11 @@ from episodic_cli.bus.base import Bus
 from episodic_cli.bus.remote_cell import CellDown, RemoteCell
 from episodic_cli.bus.remote_session import RemoteSession
 from episodic_cli.learn.recorder import new_episode_id
-from episodic_cli.learn.tutor_script import TutorScript, load_script
+from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run import apps
-from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING
-from episodic_cli.run.report import run_report
+from episodic_cli.run.executor import EXCEPTION
 from episodic_cli.store.app_file import App
 from episodic_cli.store.library import Library
 
@@ -92,43 +90,18 @@ def run_headless_remote(
         session = session_on(bus, cell, kinds, seed)
         if session_hook is not None:
             session_hook(session)
-        extra = {k: set(v) for k, v in app.allowed_extra.items()}
-        ex = session.start_run(app.asm, extra, parts=parts)
-        wall0 = time.perf_counter()
-        port = session.port
-        end_tick = port.tick + round(max_sim_time / port.dt)
-        fix = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
-        while True:
-            remaining = (end_tick - port.tick) * port.dt
-            status = session.run_until_settled(min(remaining, 10.0))
-            if progress is not None:
-                progress(ex)
-            if session.held is not None:
-                if on_exception == "stop" and status == EXCEPTION:
-                    break
-                try:
-                    session.recover(recover_timeout)
-                except CellDown:
-                    break  # still down: the run ends in its protective stop
-                continue
-            if status == EXCEPTION and ex.exception is not None:
-                if on_exception == "continue":
-                    if ex.exception.kind != "event":
-                        break  # allowing an event cannot make an impossible command possible
-                    where = ex.exception.asm_state
-                    ev = ex.allow_and_continue()
-                    if ev is not None:
-                        app = app.with_allowed(where, ev[0], ev[1])
-                        library.save(app)
-                    continue
-                if fix is not None:
-                    app = apps._learn_fix(library, app, session, fix)
-                    continue
-                break
-            if status not in (INIT, RUNNING) or port.tick >= end_tick:
-                break
-        if ex.status in (INIT, RUNNING):
-            ex.status = "stopped"
-        report = run_report(app.name, cell.name, ex, port.tick * port.dt,
-                            time.perf_counter() - wall0)
+
+        def on_held(held: Any, status: str) -> bool:
+            # the bus went down: with `stop` the run ends in its protective stop; otherwise
+            # wait for the broker and resume where the executor was
+            if on_exception == "stop" and status == EXCEPTION:
+                return False
+            try:
+                held.recover(recover_timeout)
+            except CellDown:
+                return False  # still down: the run ends in its protective stop
+            return True
+
+        report, app = apps.drive_run(library, app, cell, session, parts, max_sim_time,
+                                     on_exception, progress, on_held)
     return report, app

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -119,16 +119,38 @@ def run_headless(
 ) -> tuple[dict[str, Any], App]:
     """Run an app in the sim until done; answer exceptions as asked. Returns the report."""
     session = Session(cell, kinds, seed=seed)
+    return drive_run(library, app, cell, session, parts, max_sim_time, on_exception, progress)
+
+
+def drive_run(
+    library: Library,
+    app: App,
+    cell: Cell,
+    session: Session,
+    parts: int | None = None,
+    max_sim_time: float = 3600.0,
+    on_exception: str = "stop",
+    progress: Any = None,
+    on_held: Callable[[Session, str], bool] | None = None,
+) -> tuple[dict[str, Any], App]:
+    """The headless run loop, on any session (the sim here, a served cell over a bus):
+    step until settled, answer each exception as asked, report. `on_held(session, status)`
+    is asked first after each stretch and says whether to go on (a bus that went down)."""
     extra = {k: set(v) for k, v in app.allowed_extra.items()}
     ex = session.start_run(app.asm, extra, parts=parts)
+    port = session.world
     wall0 = time.perf_counter()
-    end_tick = round(max_sim_time / session.world.dt)
+    end_tick = port.tick + round(max_sim_time / port.dt)
     fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
     while True:
-        remaining = (end_tick - session.world.tick) * session.world.dt
+        remaining = (end_tick - port.tick) * port.dt
         status = session.run_until_settled(min(remaining, 10.0))
         if progress is not None:
             progress(ex)
+        if on_held is not None and getattr(session, "held", None) is not None:
+            if on_held(session, status):
+                continue
+            break
         if status == EXCEPTION and ex.exception is not None:
             if on_exception == "continue":
                 if ex.exception.kind != "event":
@@ -143,11 +165,12 @@ def run_headless(
                 app = _learn_fix(library, app, session, fix_script)
                 continue
             break
-        if status not in ("init", "running") or session.world.tick >= end_tick:
+        if status not in ("init", "running") or port.tick >= end_tick:
             break
     if ex.status in ("init", "running"):
         ex.status = "stopped"
-    report = run_report(app.name, cell.name, ex, session.time, time.perf_counter() - wall0)
+    report = run_report(app.name, cell.name, ex, port.tick * port.dt,
+                        time.perf_counter() - wall0)
     return report, app
 
 
