@@ -31,3 +31,18 @@ def test_shipped_app_sorts_the_shipped_cell(tmp_path):
     assert report["status"] == "completed", report["exception"]
     assert report["containers"]["good"]["positive"] == 3
     assert report["containers"]["bad"]["negative"] == 3
+
+
+def test_shipped_app_verifies_against_its_demonstration(tmp_path):
+    """`apps verify` reproduces the shipped app's own recorded demonstration."""
+    from teach_support import kinds
+
+    from episodic_cli.run.verify import verify_app
+    from episodic_cli.store.cell_file import load_cell
+
+    lib = Library(SHIPPED)
+    app = lib.load("machine_tending")
+    k = kinds()
+    cell = load_cell(str(lib.cell_path(app)), k)
+    verdicts = verify_app(app, [lib.app_dir("machine_tending") / e for e in app.episodes], cell, k)
+    assert verdicts and all(v.ok for v in verdicts), [v.differences for v in verdicts]
