@@ -23,6 +23,7 @@ from episodic_cli.store.yamlio import (
     as_number,
     as_point,
     as_str,
+    check_format,
     check_keys,
     error_at,
     expect_map,
@@ -102,20 +103,21 @@ def load_script(path: str | PathLike[str]) -> TutorScript:
         problems.add(p)
     root = expect_map(parsed.root, "the tutor script")
     problems.attempt(
-        check_keys, root, {"format", "steps"}, {"jog_speed", "jitter", "seed", "description"},
+        check_keys,
+        root,
+        {"format", "steps"},
+        {"jog_speed", "jitter", "seed", "description"},
         "the tutor script",
     )
-    fmt = root.get("format")
-    if fmt is not None:
-        value = problems.attempt(as_int, fmt)
-        if isinstance(value, int) and value != FORMAT:
-            hint = ": upgrade episodic" if value > FORMAT else ""
-            problems.add(error_at(fmt, f"this script is format {value}, this episodic reads "
-                                       f"format {FORMAT}{hint}"))
+    check_format(root, problems, FORMAT, "script")
     jog_speed = _opt(problems, root, "jog_speed", as_number, 100.0)
     if not 1.0 <= jog_speed <= 250.0:
-        problems.add(error_at(root.get("jog_speed") or root,
-                              f"jog_speed is 1–250 mm/s (manual jog limit), got {jog_speed:g}"))
+        problems.add(
+            error_at(
+                root.get("jog_speed") or root,
+                f"jog_speed is 1–250 mm/s (manual jog limit), got {jog_speed:g}",
+            )
+        )
     jitter = _opt(problems, root, "jitter", as_number, 0.0)
     if not 0.0 <= jitter <= 20.0:
         problems.add(error_at(root.get("jitter") or root, f"jitter is 0–20 mm, got {jitter:g}"))
@@ -187,8 +189,10 @@ def _wait(b: Map, line: int) -> Wait:
         return Wait(seconds=secs, line=line)
     _keys(b, {"element", "state"}, {"timeout"}, "wait")
     st = b.get("state")
-    states = (as_str(st),) if isinstance(st, Scalar) else tuple(
-        as_str(s) for s in expect_seq(st, "state")
+    states = (
+        (as_str(st),)
+        if isinstance(st, Scalar)
+        else tuple(as_str(s) for s in expect_seq(st, "state"))
     )
     timeout = as_number(b.get("timeout")) if b.get("timeout") is not None else 60.0
     return Wait(element=as_str(b.get("element")), states=states, timeout=timeout, line=line)

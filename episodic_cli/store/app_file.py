@@ -20,12 +20,11 @@ from episodic_cli.store.asm_read import Refs, need, pair_set, passes, read_asm
 from episodic_cli.store.yamlio import (
     FileError,
     FileErrors,
-    Map,
     Node,
     Parsed,
     Problems,
-    as_int,
     as_str,
+    check_format,
     check_keys,
     error_at,
     expect_map,
@@ -150,7 +149,7 @@ def _read(parsed: Parsed) -> App:
     if root is None:
         problems.raise_if_any()
     assert root is not None
-    _check_format(root, problems)
+    check_format(root, problems, FORMAT, "app")
     passes(problems, check_keys, root, _REQUIRED, _OPTIONAL, _WHAT)
 
     def text(key: str, convert: Callable[[Node], str] = as_str) -> str:
@@ -169,20 +168,6 @@ def _read(parsed: Parsed) -> App:
         _check_refs(refs, elements, problems)
     problems.raise_if_any()
     return App(name, cell, cell_file, elements or {}, asm, episodes, extra, created, updated)
-
-
-def _check_format(root: Map, problems: Problems) -> None:
-    node = root.get("format")
-    if node is None:
-        return  # check_keys reports it missing
-    version = problems.attempt(as_int, node)
-    if version is None or version == FORMAT:
-        return
-    if version > FORMAT:
-        # A newer format may hold anything: every other complaint would be noise.
-        message = f"this app is format {version}, this episodic reads format {FORMAT}: "
-        raise FileErrors([error_at(node, message + "upgrade episodic")])
-    problems.add(error_at(node, f"expected format {FORMAT}, got {version}"))
 
 
 def _app_name(node: Node) -> str:

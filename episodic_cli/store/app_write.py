@@ -42,9 +42,7 @@ def action_data(action: Action) -> dict[str, Any]:
     if action.args is not None:
         out["args"] = plain(action.args)
     if action.via:
-        out["via"] = [
-            [compact_number(p[0]), compact_number(p[1]), *p[2:]] for p in action.via
-        ]
+        out["via"] = [[compact_number(p[0]), compact_number(p[1]), *p[2:]] for p in action.via]
     return out
 
 

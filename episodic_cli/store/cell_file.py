@@ -28,6 +28,7 @@ from episodic_cli.store.yamlio import (
     as_size,
     as_str,
     as_str_list,
+    check_format,
     check_keys,
     describe,
     error_at,
@@ -68,7 +69,7 @@ def load_cell(path: str | PathLike[str], kinds: Mapping[str, ElementKind]) -> Ce
     if root is None:
         problems.raise_if_any()
     assert root is not None
-    _check_format(root, problems)
+    check_format(root, problems, FORMAT, "file")
     problems.attempt(check_keys, root, _REQUIRED, _OPTIONAL, _WHAT)
     name = _field(root, "name", _cell_name, problems)
     size = _field(root, "size", as_size, problems)
@@ -77,27 +78,6 @@ def load_cell(path: str | PathLike[str], kinds: Mapping[str, ElementKind]) -> Ce
     problems.raise_if_any()
     assert name is not None and size is not None
     return Cell(name, size, elements, str(path), description)
-
-
-def _check_format(root: Map, problems: Problems) -> None:
-    node = root.get("format")
-    if node is None:
-        return  # check_keys reports it missing
-    version = problems.attempt(as_int, node)
-    if version is None or version == FORMAT:
-        return
-    if version > FORMAT:
-        # A newer format may have keys we do not know: anything else we said would be noise.
-        raise FileErrors(
-            [
-                error_at(
-                    node,
-                    f"this file is format {version}, this episodic reads "
-                    f"format {FORMAT}: upgrade episodic",
-                )
-            ]
-        )
-    problems.add(error_at(node, f"expected format {FORMAT}, got {version}"))
 
 
 def _field(root: Map, key: str, convert: Callable[[Node], Any], problems: Problems) -> Any:

@@ -584,3 +584,18 @@ class Problems:
         """Raise FileErrors holding everything recorded so far, if anything was."""
         if self.errors:
             raise FileErrors(self.errors)
+
+
+def check_format(root: Map, problems: Problems, expected: int, noun: str) -> None:
+    """The `format:` of a file: a newer one stops reading at once, an older one is a problem."""
+    node = root.get("format")
+    if node is None:
+        return  # check_keys reports it missing
+    version = problems.attempt(as_int, node)
+    if version is None or version == expected:
+        return
+    if version > expected:
+        # A newer format may hold anything: every other complaint would be noise.
+        message = f"this {noun} is format {version}, this episodic reads format {expected}: "
+        raise FileErrors([error_at(node, message + "upgrade episodic")])
+    problems.add(error_at(node, f"expected format {expected}, got {version}"))
