@@ -179,12 +179,15 @@ def _learn_fix(library: Library, app: App, session: Session, script: TutorScript
     path = library.episode_path(app.name, eid)
     episodes = [library.app_dir(app.name) / e for e in app.episodes]
     asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
-    rel = path.relative_to(library.app_dir(app.name)).as_posix()
-    new = replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now(),
-                  elements=needs_for(asm, session.infos))
+    new = app_after_fix(library, app, session.infos, asm, path)
     library.save(new)
     return new
 
 
-def script_path(value: str) -> Path:
-    return Path(value)
+def app_after_fix(
+    library: Library, app: App, infos: Mapping[str, Any], asm: Any, fix_episode: Path
+) -> App:
+    """The app once a fix is learned: the new ASM, the fix's episode, what it now needs."""
+    rel = fix_episode.relative_to(library.app_dir(app.name)).as_posix()
+    return replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now(),
+                   elements=needs_for(asm, infos))

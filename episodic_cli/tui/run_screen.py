@@ -8,8 +8,6 @@ to the library the way `episodic run --headless --on-exception …` saves it.
 from __future__ import annotations
 
 import contextlib
-from dataclasses import replace
-from datetime import UTC, datetime
 from typing import Any
 
 from textual.app import ComposeResult
@@ -227,15 +225,7 @@ class RunScreen(CellScreen):
         return True
 
     def _with_fix(self, asm: Any, path: Any) -> LearnedApp:
-        """The app after a fix: what `run.apps._learn_fix` builds for a headless run."""
-        from episodic_cli.run.apps import needs_for
+        """The app after a fix: the same one a headless run builds."""
+        from episodic_cli.run.apps import app_after_fix
 
-        app = self.learned
-        rel = path.relative_to(self.library.app_dir(app.name)).as_posix()
-        return replace(app, asm=asm, episodes=(*app.episodes, rel), updated=_now(),
-                       elements=needs_for(asm, self.session.infos))
-
-
-def _now() -> str:
-    # The app file's timestamp format (run.apps writes the same).
-    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+        return app_after_fix(self.library, self.learned, self.session.infos, asm, path)
