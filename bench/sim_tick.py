@@ -4,11 +4,15 @@ Wall-clock figures (perf_counter) are the benchmark; CPU-time figures are printe
 check when other processes share the machine.
 
 The left arm runs a long move_to back and forth (stage point in front of the tester ↔ the bad
-tray) at the program speed, so every tick plans an arm step; issuing the commands is timed
-too. Figures are medians over several repeats, printed last as `name: value`:
+tray) at the program speed, without a pause; issuing the commands is timed too. Each leg is
+planned as glides (episodic_yumi.sim_glide): the joints solved along the line, a speed
+profile, the clearance of everything the arm sweeps (sim_sweep), looks at zone boundaries
+and the landing. For reference, the same cell at rest (nothing moving or timing: only the
+physics runs). Figures are medians over several repeats, printed last as `name: value`:
 
-    tick_vs_step     World.step time / space.step time (target <= 2.0)
-    realtime_factor  sim seconds per wall second, headless (target >= 150)
+    tick_vs_step          World.step time / space.step time, left arm moving (target <= 2.0)
+    realtime_factor       sim seconds per wall second, headless (target >= 150)
+    idle_tick_vs_step     World.step time / space.step time, the cell at rest
 """
 
 from __future__ import annotations
@@ -53,6 +57,12 @@ def run_world(world: World, ticks: int, leg: list[int], clock=time.perf_counter)
     return (clock() - t0) / done
 
 
+def _idle(world: World, ticks: int) -> float:
+    t0 = time.perf_counter()
+    world.step(ticks)
+    return (time.perf_counter() - t0) / ticks
+
+
 def run_space(world: World, ticks: int, clock=time.perf_counter) -> float:
     step, dt = world.space.step, world.dt
     t0 = clock()
@@ -77,6 +87,10 @@ def main() -> int:
                                  for _ in range(REPEATS))
     cpu_step = statistics.median(run_space(world, TICKS, time.process_time)
                                  for _ in range(REPEATS))
+    rest = make_world()
+    rest.step(100)
+    idle = statistics.median(_idle(rest, TICKS) for _ in range(REPEATS))
+    idle_step = statistics.median(run_space(rest, TICKS) for _ in range(REPEATS))
     moved = world.motion("yumi.left_arm")
     print(f"cell {world.cell.name}: {len(world.space.bodies)} bodies, "
           f"{len(world.space.shapes)} shapes, {len(world.space.constraints)} constraints; "
@@ -87,6 +101,7 @@ def main() -> int:
           f"ratio {cpu_tick / cpu_step:.2f}, real-time factor {world.dt / cpu_tick:.0f}")
     print(f"tick_vs_step: {tick / step:.2f}")
     print(f"realtime_factor: {world.dt / tick:.0f}")
+    print(f"idle_tick_vs_step: {idle / idle_step:.2f}")
     return 0
 
 

@@ -3,8 +3,9 @@
 A kind names its bridge as ``"module:Class"`` (``ElementKind.bridge``). For each cell entry the
 World makes the entry's elements, then ``Class(world, entry, elements)``, and calls, in cell
 order: ``setup()`` (build bodies in ``world.space``, register zones, tools, obstacles, arms),
-``boot()`` (every element from ``start`` to its first operational state), then every tick
-``advance()`` while the bridge is awake.
+``boot()`` (every element from ``start`` to its first operational state), then ``advance()``
+every tick while the bridge is awake (``world.wake``) and on each tick it asked for
+(``world.wake_at``).
 
 A bridge changes its elements' states only through ``Element.enter`` (declared transitions),
 from what happens in the world. Everything here is plain Python: the signatures carry no
@@ -55,7 +56,14 @@ class Bridge:
         raise NotImplementedError(f"{type(self).__name__} must implement boot()")
 
     def advance(self) -> None:
-        """One tick, called before the physics step while ``awake``; world.tick is the new tick."""
+        """One tick, called before the physics step when due; world.tick is the new tick."""
+
+    def commit(self) -> None:
+        """While deferred (World.defer): make the state that of the current tick, then plan
+        again from it (a command is coming). Undefer, and wake_at the next tick if needed."""
+
+    def materialize(self) -> None:
+        """While deferred: show the current tick's state to a query, leaving the plan as it is."""
 
     def command(self, element: Element, cmd: Command) -> str | None:
         """Carry out a command Element.refusal accepted; return a reason when it cannot."""

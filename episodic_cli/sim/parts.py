@@ -111,6 +111,21 @@ class PartRegistry:
         if part not in self._settling:
             self._settling.append(part)
 
+    def carry(self, pid: int, vx: float, vy: float) -> None:
+        """Drive a held part with (vx, vy) from now until ``carried_to``: not stopped per tick."""
+        part = self.parts[pid]
+        part.body.velocity = (vx, vy)
+        for moving in (self._settling, self._moved):
+            if part in moving:
+                moving.remove(part)
+
+    def carried_to(self, pid: int, x: float, y: float) -> None:
+        """A carried part is at (x, y) now; it stops next tick unless driven again."""
+        part = self.parts[pid]
+        part.x, part.y = x, y
+        if part not in self._moved and part not in self._settling:
+            self._moved.append(part)
+
     def loose(self, pid: int, vx: float, vy: float) -> None:
         """The part lies free on the table, sliding with (vx, vy) until friction stops it."""
         part = self.parts[pid]

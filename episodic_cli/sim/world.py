@@ -5,10 +5,16 @@ draws from ``World.rng`` seeded by the world seed; with a fixed dt, a fixed inse
 one solver thread, the same cell, seed and inputs give the same state hash tick for tick, in
 any process.
 
-Each tick: the clock advances, every awake bridge advances (robots plan their step and set the
+Each tick: the clock advances, the bridges due advance (robots plan their step and set the
 velocities of their kinematic bodies, machines run their timers, containers react), parts that
 nothing drives are stopped, then the space steps. After ``step`` returns, element states and
 bodies both show the new tick.
+
+A bridge is due every tick while awake (``wake``), or on one tick it asked for (``wake_at``).
+A bridge that planned several ticks ahead in one go (an arm gliding along a line) is
+*deferred*: before any command the world has it ``commit()`` its state at the current tick,
+and before a query it ``materialize()`` it (without changing what comes next). Ticks on which
+no bridge is due cost only the physics step.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from episodic_cli.model.esm import ElementKind
 from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
 from episodic_cli.sim.digest import draw_snapshot, state_hash
 from episodic_cli.sim.parts import PartInfo, PartRegistry
+from episodic_cli.sim.schedule import Schedule
 from episodic_cli.sim.snapshot import Snapshot
 from episodic_cli.sim.zones import Zone, ZoneIndex
 
@@ -56,6 +63,7 @@ class World:
         self.tools: list[Tool] = []
         self.obstacles: list[Obstacle] = []
         self.obstacle_travel = 0.0  # how far obstacles have moved, summed over all of them
+        self.obstacles_moving = 0  # obstacles under way now (arms plan tick by tick meanwhile)
         self.arms: dict[str, RobotArm] = {}
         self.zones = ZoneIndex()
         self.part_registry = PartRegistry(self.space, self.dt)
@@ -65,8 +73,7 @@ class World:
         self._held_events: list[ChangeEvent] | None = None
         # The events of construction (every element's boot chain), before anyone could listen.
         self.boot_events: list[ChangeEvent] = []
-        self._active: list[Bridge] = []
-        self._active_dirty = True
+        self.schedule = Schedule()
         self._build()
 
     # -- construction ----------------------------------------------------------------------
@@ -87,6 +94,7 @@ class World:
             for element in members.values():
                 self._owner[element.name] = bridge
             self.bridges.append(bridge)
+            self.schedule.add(bridge)
         for bridge in self.bridges:
             bridge.setup()
         for bridge in self.bridges:
@@ -109,7 +117,42 @@ class World:
         """Have ``bridge.advance`` called every tick (on) or not (off)."""
         if bridge.awake != on:
             bridge.awake = on
-            self._active_dirty = True
+            self.schedule.set_awake(bridge, on)
+
+    def wake_at(self, bridge: Bridge, tick: int) -> None:
+        """Have ``bridge.advance`` called once at ``tick`` (replaces its earlier request)."""
+        if tick <= self.tick:
+            raise ValueError(f"{bridge.name}: wake_at({tick}) is not after tick {self.tick}")
+        self.schedule.at(bridge, tick)
+
+    def defer(self, bridge: Bridge, on: bool = True) -> None:
+        """``bridge`` planned ticks ahead (on) or is back in step (off); see the docstring."""
+        deferred = self.schedule.deferred
+        if on and bridge not in deferred:
+            deferred.append(bridge)
+        elif not on and bridge in deferred:
+            deferred.remove(bridge)
+
+    def ticks_since(self, start: int) -> int:
+        """Ticks from ``start`` to this one, both counted: a bridge's state (not yet its
+        bodies, during a tick) is always that at the end of the current tick."""
+        return self.tick - start + 1
+
+    def commit(self) -> None:
+        """Every deferred bridge brings its state to this tick and plans again from here."""
+        for bridge in list(self.schedule.deferred):
+            bridge.commit()
+
+    def materialize(self) -> None:
+        """Every deferred bridge shows this tick's state (for a query; the plan stands)."""
+        for bridge in self.schedule.deferred:
+            bridge.materialize()
+
+    def obstacle_motion(self, on: bool) -> None:
+        """An obstacle starts (on) or stops moving; arms keep to single ticks meanwhile."""
+        if on:
+            self.commit()
+        self.obstacles_moving += 1 if on else -1
 
     def owner(self, element: str) -> Bridge | None:
         return self._owner.get(element)
@@ -135,6 +178,11 @@ class World:
     def tool_moved(self, tool: Tool, travel: float) -> None:
         """A tool point moved by at most ``travel`` mm; zones it crossed are told."""
         for zone in self.zones.moved(tool.index, travel):
+            zone.owner.on_zone(zone)
+
+    def tool_relocated(self, tool: Tool) -> None:
+        """A tool point moved in a way zones cannot bound by distance: test them all again."""
+        for zone in self.zones.refresh(tool.index):
             zone.owner.on_zone(zone)
 
     def tool_changed(self, tool: Tool) -> None:
@@ -196,13 +244,19 @@ class World:
         """Advance the sim clock by ``n`` ticks."""
         space_step = self.space.step
         reg = self.part_registry
+        schedule = self.schedule
         dt = self.dt
-        for _ in range(n):
+        end = self.tick + n
+        while self.tick < end:
+            if schedule.idle and not reg.busy:
+                quiet = min(schedule.next_tick() - 1, end) - self.tick
+                if quiet > 0:  # nobody is due: only the physics runs
+                    for _ in range(quiet):
+                        space_step(dt)
+                    self.tick += quiet
+                    continue
             self.tick += 1
-            if self._active_dirty:
-                self._active = [b for b in self.bridges if b.awake]
-                self._active_dirty = False
-            for bridge in self._active:
+            for bridge in schedule.due(self.tick):
                 bridge.advance()
             if reg.busy:
                 reg.settle()
@@ -213,6 +267,7 @@ class World:
 
         Returns the reason it was refused, or None.
         """
+        self.commit()
         element = self.elements.get(cmd.element)
         held: list[ChangeEvent] = []
         if element is None:
@@ -262,6 +317,7 @@ class World:
         return self.arm(arm).motion()
 
     def parts(self) -> list[PartInfo]:
+        self.materialize()
         return self.part_registry.info()
 
     def container_contents(self) -> dict[str, dict[str, int]]:
@@ -280,10 +336,12 @@ class World:
 
     def snapshot(self) -> Snapshot:
         """A plain-data picture of the scene for drawing (no pymunk objects)."""
+        self.materialize()
         return draw_snapshot(self)
 
     def state_hash(self) -> str:
         """A hash of every element state and variable, bridge state, part and body (1e-6)."""
+        self.materialize()
         return state_hash(self)
 
 

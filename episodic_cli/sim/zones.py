@@ -123,6 +123,31 @@ class ZoneIndex:
             heapq.heappush(heap, (odo + d, n))
         return changed
 
+    def next_due(self, i: int) -> float:
+        """How far tool i's odometer may grow before a zone must be tested again."""
+        heap = self._due[i]
+        return heap[0][0] - self._odo[i] if heap else math.inf
+
+    def first_change(self, i: int, x0: float, y0: float, x1: float,
+                     y1: float) -> float | None:
+        """Where (0..1 along it) tool i, going straight from (x0, y0) to (x1, y1), first
+        crosses a boundary that flips one of its flags; None if it crosses none."""
+        first = None
+        for z in self.zones:
+            if z.inside[i]:
+                if z.exit.contains(x1, y1):
+                    continue  # a rectangle holds a segment iff it holds both ends
+                clip = _clip(z.exit, x0, y0, x1, y1)
+                t = 0.0 if clip is None or clip[0] > 0.0 else clip[1]
+            else:
+                clip = _clip(z.enter, x0, y0, x1, y1)
+                if clip is None:
+                    continue
+                t = clip[0]
+            if first is None or t < first:
+                first = t
+        return first
+
     def refresh(self, i: int) -> list[Zone]:
         """Test every zone for tool i now (after a jump, at the start)."""
         self._due[i] = [(-math.inf, n) for n in range(len(self.zones))]
@@ -130,3 +155,22 @@ class ZoneIndex:
 
     def zones_holding(self, i: int) -> list[Zone]:
         return [z for z in self.zones if z.inside[i]]
+
+
+def _clip(r: Rect, x0: float, y0: float, x1: float,
+          y1: float) -> tuple[float, float] | None:
+    """The part of the segment in the (closed) rectangle, as (t0, t1) along it (Liang-Barsky
+    clipping), or None when they do not meet."""
+    t0, t1 = 0.0, 1.0
+    dx, dy = x1 - x0, y1 - y0
+    for p, q in ((-dx, x0 - r.x0), (dx, r.x1 - x0), (-dy, y0 - r.y0), (dy, r.y1 - y0)):
+        if p == 0.0:
+            if q < 0.0:
+                return None
+        elif p < 0.0:
+            t0 = max(t0, q / p)
+        else:
+            t1 = min(t1, q / p)
+        if t0 > t1:
+            return None
+    return t0, t1

@@ -118,7 +118,7 @@ class TestMachineBridge(Bridge):
         world.add_obstacle(self.door)
         self.inside: list[int] = []
         self.engaged: int | None = None
-        self.test_left = 0  # ticks
+        self.test_end = 0  # the tick the running test ends on (0: none)
         self.test_time = float(o.get("test_time", 3.0))
         self.outcomes = list(o.get("outcomes") or ["positive", "negative"])
         self.p_positive = o.get("p_positive")
@@ -156,19 +156,26 @@ class TestMachineBridge(Bridge):
         if cmd.name == "start_test":
             if self.door_dir > 0:
                 return f"{self.name}: start_test refused, the door is opening"
-            self.test_left = max(1, round(self.test_time / self.world.dt))
+            self.test_end = tick + max(1, round(self.test_time / self.world.dt))
             element.enter("test_running", tick, cmd.by, "start_test")
             for pid in self.inside:
                 mark_testing(self.world, pid)
-            self.world.wake(self)
+            self.world.wake_at(self, self.test_end)
             return None
         return f"{self.name}: unknown command {cmd.name!r}"
 
     def _move_door(self, direction: int) -> None:
         """Start the door moving (or turn it round); it takes DOOR_TIME for the full way."""
+        if not self.door_dir:
+            self.world.obstacle_motion(True)
         self.door_dir = direction
         self.element.variables["door"] = "opening" if direction > 0 else "closing"
         self.world.wake(self)
+
+    def _door_stopped(self) -> None:
+        self.door_dir = 0
+        self.door_body.velocity = (0.0, 0.0)
+        self.world.obstacle_motion(False)
 
     def _blocker(self) -> str | None:
         for tool in self.world.tools:
@@ -182,14 +189,13 @@ class TestMachineBridge(Bridge):
         el = self.element
         if self.door_dir:
             self._door_tick()
-        if self.test_left:
-            self.test_left -= 1
-            if self.test_left == 0:
-                result = self._outcome()
-                for pid in self.inside:
-                    mark_result(self.world, pid, result)
-                el.enter(f"result_{result}", tick, "sim")
-        if not self.door_dir and not self.test_left:
+        if self.test_end == tick:
+            self.test_end = 0
+            result = self._outcome()
+            for pid in self.inside:
+                mark_result(self.world, pid, result)
+            el.enter(f"result_{result}", tick, "sim")
+        if not self.door_dir:
             self.world.wake(self, False)
 
     def _door_tick(self) -> None:
@@ -197,8 +203,7 @@ class TestMachineBridge(Bridge):
         if self.door_dir < 0 and self._blocker() is not None:
             # A tool got into the doorway while the door was closing: it stops there. (The
             # ESM has no closed-state → error transition; the door stays part open.)
-            self.door_dir = 0
-            self.door_body.velocity = (0.0, 0.0)
+            self._door_stopped()
             self.element.variables["door"] = "stuck"
             return
         was = self.door_k
@@ -214,8 +219,7 @@ class TestMachineBridge(Bridge):
         self.door.b = (q[0] + off * self.u[0], q[1] + off * self.u[1])
         self.world.obstacle_moved(abs(step))
         if was == self.door_k:
-            self.door_dir = 0  # the tick after the last step: the door body comes to rest
-            self.door_body.velocity = (0.0, 0.0)
+            self._door_stopped()  # the tick after the last step: the door body comes to rest
         elif self.door_k in (0, self.door_ticks):  # there at the end of this tick
             self.element.variables["door"] = "open" if self.door_k else "closed"
             el = self.element
@@ -301,5 +305,6 @@ class TestMachineBridge(Bridge):
         canvas.label((self.chamber.x0, self.chamber.y1 + 12), f"{self.name}: {state}")
 
     def digest(self) -> tuple[Any, ...]:
+        test_left = self.test_end - self.world.tick if self.test_end else 0
         return (self.door_k, self.door_dir, tuple(self.inside),
-                self.engaged, self.test_left, self.next_outcome)
+                self.engaged, test_left, self.next_outcome)

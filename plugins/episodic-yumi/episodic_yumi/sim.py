@@ -17,6 +17,7 @@ from episodic_cli.sim.snapshot import ROBOT, Canvas
 from episodic_cli.sim.world import SimError
 from episodic_yumi.kinematics import ArmGeometry, ArmKinematics
 from episodic_yumi.sim_arm import ArmSim
+from episodic_yumi.sim_glider import Glider
 from episodic_yumi.sim_gripper import GripperSim
 
 # Home tool points in the body frame (x forward, y left) when the cell gives none.
@@ -65,6 +66,7 @@ class YumiBridge(Bridge):
             self.world.add_tool(arm.tool)
             self.world.add_arm(arm)
         self._by_element = {a.name: a for a in self.arms}
+        self.glider = Glider(self)
         self._grip_by_element = {g.element.name: g for g in self.grippers}
 
     def boot(self) -> None:
@@ -82,13 +84,20 @@ class YumiBridge(Bridge):
         self.world.wake(self)
 
     def advance(self) -> None:
+        if self.glider.advance(self.world.tick):
+            return
         busy = False
         for arm in self.arms:
             busy = arm.advance() or busy
         for grip in self.grippers:
             busy = grip.advance() or busy
-        if not busy:
-            self.world.wake(self, False)
+        self.world.wake(self, busy)
+
+    def commit(self) -> None:
+        self.glider.commit()
+
+    def materialize(self) -> None:
+        self.glider.materialize()
 
     def command(self, element: Element, cmd: Command) -> str | None:
         grip = self._grip_by_element.get(element.name)
@@ -151,5 +160,6 @@ class YumiBridge(Bridge):
             canvas.circle(w, 4.0, "#ffffff", layer=ROBOT)
 
     def digest(self) -> tuple[Any, ...]:
+        self.materialize()
         return tuple(a.digest() for a in self.arms) + tuple(g.digest() for g in self.grippers)
 

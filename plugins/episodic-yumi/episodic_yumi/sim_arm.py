@@ -22,14 +22,15 @@ from episodic_cli.sim.bridge import MotionStatus, Point, Tool
 from episodic_yumi.collision import GRIPPER_LENGTH, body_box
 from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
 from episodic_yumi.sim_clearance import Clearance, Seg, full_check
+from episodic_yumi.sim_glide import SPEED_THRESHOLD, Glide
 from episodic_yumi.sim_line import LineStepper
 from episodic_yumi.sim_links import ArmLinks
+from episodic_yumi.sim_sweep import box_of
 
 if TYPE_CHECKING:
     from episodic_cli.api import Element
     from episodic_yumi.sim_gripper import GripperSim
 
-SPEED_THRESHOLD = 2.0  # mm/s: above it the tool is moving
 DWELL = 0.15  # s the other state must last before the element follows
 _RAD = math.pi / 180.0
 _CAUSES = {"out_of_reach": "out of reach", "too_close": "too close to its shoulder",
@@ -77,19 +78,25 @@ class ArmSim:
         self.grip: GripperSim | None = None
         self.tool = Tool(gripper.name, element.name, self.x, self.y)
         self.vx = self.vy = 0.0
-        self._still = 0  # ticks the tool has been below the speed threshold
-        self._changed = -(10**9)  # tick of the last moving/standstill change
-        self._dwell_ticks = max(1, round(DWELL / self.world.dt))
+        self.still = 0  # ticks the tool has been below the speed threshold
+        self.changed = -(10**9)  # tick of the last moving/standstill change
+        self.dwell_ticks = max(1, round(DWELL / self.world.dt))
         self.body = body_box(kin.base, kin.heading)
+        body_shape = (list(self.body.corners()), 0.0)
+        self.body_box = (body_shape, box_of(body_shape))  # as sim_sweep sees it
         # How far (mm) any point of this arm's capsules may have moved, summed over ticks.
         self.travel = 0.0
-        self._clear: Clearance | None = None
+        self.clear: Clearance | None = None
         self._segs: list[Seg] | None = None
         self.line = LineStepper(kin, self.world.dt)
+        self.glide: Glide | None = None  # ticks planned in one go (sim_glide)
+        self.glide_still = 0
         self.links = ArmLinks(self.world.space, kin, self.joints, (self.x, self.y), self.world.dt)
 
     # -- the RobotArm protocol ----------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
+        if self.glide is not None:
+            self.bridge.materialize()
         return (self.x, self.y, self.yaw)
 
     def motion(self) -> MotionStatus:
@@ -103,6 +110,7 @@ class ArmSim:
 
     def go(self, points: list[Point], yaw: float | None, speed: float | None, by: str,
            lead: bool = False) -> str | None:
+        self.world.commit()
         geo = self.kin.geometry
         limit = geo.jog_max if lead else geo.tcp_max
         v = float(speed) if speed is not None else (self.jog_speed if lead else self.default_speed)
@@ -116,6 +124,7 @@ class ArmSim:
         return None
 
     def jog(self, dx: float, dy: float, dyaw: float, speed: float, by: str) -> str | None:
+        self.world.commit()
         g = self.goal
         if g is not None and g.jog:
             bx, by_ = g.points[-1]
@@ -142,6 +151,7 @@ class ArmSim:
         return None
 
     def stop(self, by: str) -> None:
+        self.world.commit()
         if self.goal is not None:
             self.goal = None
             self.status = MotionStatus(False, False, None)
@@ -163,7 +173,7 @@ class ArmSim:
             self.set_lead(False)
         self.bridge.wake()
 
-    def _fail(self, refusal: Refusal) -> None:
+    def fail(self, refusal: Refusal) -> None:
         self.goal = None
         self.status = MotionStatus(False, False, sentence(self.name, self.side, refusal))
         self.cause = "sim"
@@ -175,24 +185,37 @@ class ArmSim:
             self.vx = self.vy = 0.0
             if self.links.moving:
                 self.links.stop()
+        return self.bookkeep(self.world.tick)
+
+    def bookkeep(self, tick: int) -> bool:
+        """The tool's settled flag and the moving/standstill state after this tick's motion
+        (vx, vy); True while the arm still needs ticks."""
         el = self.element
-        tick = self.world.tick
         slow = self.vx * self.vx + self.vy * self.vy <= SPEED_THRESHOLD * SPEED_THRESHOLD
         settled = slow or self.goal is None  # at the goal it stops: it is there this tick
         if settled != self.tool.settled:
             self.tool.settled = settled
             self.world.tool_changed(self.tool)
         if not slow:
-            self._still = 0
-            if el.state == "standstill" and tick - self._changed >= self._dwell_ticks:
+            self.still = 0
+            if el.state == "standstill" and tick - self.changed >= self.dwell_ticks:
                 el.enter("moving", tick, self.cause)
-                self._changed = tick
+                self.changed = tick
         else:
-            self._still += 1
-            if el.state == "moving" and self._still >= self._dwell_ticks:
+            self.still += 1
+            if el.state == "moving" and self.still >= self.dwell_ticks:
                 el.enter("standstill", tick, self.cause)
-                self._changed = tick
+                self.changed = tick
         return self.goal is not None or self.links.moving or el.state == "moving"
+
+    def reach(self) -> None:
+        """The tool is on the current goal point: on to the next, or the goal is reached."""
+        g = self.goal
+        assert g is not None
+        g.i += 1
+        if g.i >= len(g.points):
+            self.goal = None
+            self.status = MotionStatus(False, True, None)
 
     def _step_goal(self) -> bool:
         g = self.goal
@@ -207,7 +230,7 @@ class ArmSim:
             res = self.kin.plan_step(self.joints, Pose(tx, ty, self.yaw if g.yaw is None
                                                        else g.yaw), self.world.dt, g.speed)
             if res.refusal is not None:
-                self._fail(res.refusal)
+                self.fail(res.refusal)
                 return False
             j, pose, reached = res.joints, res.pose, res.reached
         cur = self.joints
@@ -219,32 +242,31 @@ class ArmSim:
             turn = abs(math.remainder(pose.yaw - self.yaw, 360.0)) * _RAD
             step = max(self.kin.geometry.l1 * abs(j.q1 - cur.q1) * _RAD,
                        wrist + GRIPPER_LENGTH * turn)
-            hit = self._check(j, self.travel + step)
+            hit = self.check(j, self.travel + step)
             if hit is not None:
-                self._fail(hit)
+                self.fail(hit)
                 return False
             self.travel += step
             self._commit(j, pose, wrist)
         if reached:
-            g.i += 1
-            if g.i >= len(g.points):
-                self.goal = None
-                self.status = MotionStatus(False, True, None)
+            self.reach()
         return moved
 
-    def _check(self, j: Joints, travel: float) -> Refusal | None:
+    def check(self, j: Joints, travel: float, ahead: float = 0.0) -> Refusal | None:
+        """The clearance at joints ``j`` with the odometer at ``travel``; pairs that fall due
+        within ``ahead`` mm more of motion are measured now too (a glide's looks)."""
         other = self.other
         assert other is not None
         world = self.world
-        clear = self._clear
+        clear = self.clear
         if clear is None or len(clear.pairs) != 12 + 3 * len(world.obstacles):
-            clear = self._clear = Clearance(len(world.obstacles))
+            clear = self.clear = Clearance(len(world.obstacles))
         total = travel + other.travel + world.obstacle_travel
         own = 2.0 * travel
-        if not clear.due(total, own):
+        if not clear.due(total + ahead, own + ahead):
             return None  # nothing can have come close enough since the last look
         return clear.check(self._segments(j), other.segs(), self.body, world.obstacles, total,
-                           own)
+                           own, ahead)
 
     def _clearance(self, j: Joints) -> tuple[float, Refusal | None]:
         """A one-off check of a pose (a jog's end, the home pose)."""
@@ -256,6 +278,9 @@ class ArmSim:
         if self._segs is None:
             self._segs = self._segments(self.joints)
         return self._segs
+
+    def forget_segments(self) -> None:
+        self._segs = None
 
     def _segments(self, j: Joints) -> list[Seg]:
         return self.line.segments(j)
@@ -278,4 +303,4 @@ class ArmSim:
         g = self.goal
         goal = None if g is None else (tuple(g.points), g.i, g.yaw, g.speed, g.by, g.jog)
         return (self.joints.q1, self.joints.q2, self.joints.q3, goal, self.status, self.cause,
-                self._still, self._changed, self.travel)
+                self.still, self.changed, self.travel)

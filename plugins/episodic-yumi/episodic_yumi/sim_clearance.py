@@ -110,19 +110,42 @@ class Clearance:
         self.self_due = -math.inf
         self._self_n = next(n for n, p in enumerate(self.pairs) if p[0] == _SELF)
 
+    def due_within(self, total: float, own: float) -> tuple[list[int], bool]:
+        """The pairs (and whether the wrist-on-upper-arm pair) due by these odometers."""
+        return sorted(n for t, n in self.heap if t <= total), own >= self.self_due
+
+    def take(self, pairs: Sequence[int], own_too: bool) -> None:
+        """Take pairs off the watch (a glide measured them for its whole way)."""
+        if pairs:
+            gone = set(pairs)
+            self.heap = [e for e in self.heap if e[1] not in gone]
+            heapq.heapify(self.heap)
+        if own_too:
+            self.self_due = math.inf
+
+    def restore(self, gaps: Sequence[tuple[int, float]], total: float,
+                own_gap: float | None, own: float) -> None:
+        """Put pairs back with the gaps a glide found (lower bounds) at these odometers."""
+        for n, g in gaps:
+            heapq.heappush(self.heap, (total + g, n))
+        if own_gap is not None:
+            self.self_due = own + own_gap
+
     def due(self, total: float, own: float) -> bool:
         """Whether any pair is due at these odometers."""
         return total >= self.heap[0][0] or own >= self.self_due
 
     def check(self, segs: Sequence[Seg], other: Sequence[Seg], body: Box,
-              obstacles: Sequence[Any], total: float, own: float = 0.0) -> Refusal | None:
+              obstacles: Sequence[Any], total: float, own: float = 0.0,
+              ahead: float = 0.0) -> Refusal | None:
         """Measure the pairs due at ``total`` (``own``: this arm's travel, counted twice for
-        the wrist against its own upper arm); the first collision, or None."""
+        the wrist against its own upper arm), and those due within ``ahead`` more; the first
+        collision, or None."""
         heap = self.heap
         due = []
-        if own >= self.self_due:
+        if own + ahead >= self.self_due:
             due.append(self._self_n)
-        while heap and heap[0][0] <= total:
+        while heap and heap[0][0] <= total + ahead:
             due.append(heapq.heappop(heap)[1])
         due.sort()  # the first collision named is the first in check_arm's order
         for n in due:

@@ -8,6 +8,7 @@ nothing: ``closed_empty``. Opening lets go of a held part at once, into whatever
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 from episodic_cli.sim.parts import PART_RADIUS
@@ -30,6 +31,7 @@ class GripperSim:
         self.direction = 0  # +1 opening, -1 closing
         self.held: int | None = None
         self.by = "sim"
+        self.glide: tuple[int, float] | None = None  # (first tick, opening before) of a glide
 
     def boot(self) -> None:
         self.element.boot("open")
@@ -94,6 +96,29 @@ class GripperSim:
             self.world.tool_changed(tool)
             return False
         return True
+
+    # -- fingers planned several ticks at once (see YumiBridge.advance) -----------------------
+    def glide_limit(self) -> int:
+        """Ticks the fingers move before anything can happen (a grasp, an end stop)."""
+        if not self.direction:
+            return 1 << 40
+        if self.direction < 0:
+            room = self.opening - (PART_RADIUS if self.opening > PART_RADIUS else 0.0)
+        else:
+            room = STROKE - self.opening
+        return max(math.ceil(room / (FINGER_SPEED * self.world.dt)) - 1, 0)
+
+    def glide_start(self, tick: int) -> None:
+        if self.direction:
+            self.glide = (tick, self.opening)
+
+    def glide_place(self, done: int) -> None:
+        if self.glide is not None:
+            self.opening = self.glide[1] + self.direction * done * FINGER_SPEED * self.world.dt
+
+    def glide_finish(self, done: int) -> None:
+        self.glide_place(done)
+        self.glide = None
 
     def digest(self) -> tuple[Any, ...]:
         return (self.opening, self.direction, self.held, self.by)

@@ -56,9 +56,10 @@ class ArmLinks:
         return a1, a2, a3, (self.sx + self.l1 * math.cos(a1), self.sy + self.l1 * math.sin(a1)), (
             tool)
 
-    def drive(self, j: Joints, tool: Point) -> None:
-        """Velocities that bring every link to its pose at ``j`` at the end of this tick."""
-        dt = self.dt
+    def drive(self, j: Joints, tool: Point, ticks: int = 1) -> None:
+        """Velocities that bring every link to its pose at ``j`` in ``ticks`` ticks (a chord
+        when more than one)."""
+        dt = self.dt * ticks
         a1, a2, a3, elbow, wrist = new = self._pose(j, tool)
         o1, o2, o3, oe, ow = self.now
         upper, fore, hand = self.bodies
@@ -69,6 +70,12 @@ class ArmLinks:
         _SET_W(hand, (a3 - o3) / dt)
         self.now = new
         self.moving = True
+
+    def resync(self) -> None:
+        """Take the bodies' poses as they are (a chord left part way)."""
+        upper, fore, hand = self.bodies
+        e, w = fore.position, hand.position
+        self.now = (upper.angle, fore.angle, hand.angle, (e.x, e.y), (w.x, w.y))
 
     def stop(self) -> None:
         upper, fore, hand = self.bodies

@@ -1,0 +1,72 @@
+"""Which bridges advance on which tick: every tick while awake, or once at a tick they asked for.
+
+A bridge whose next work is known ahead (a test that ends in 300 ticks, an arm gliding along a
+straight line) asks for that tick alone; the ticks between cost the world only the physics
+step. Bridges due on the same tick advance in cell order, whatever way they were woken.
+"""
+
+from __future__ import annotations
+
+import heapq
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from episodic_cli.sim.bridge import Bridge
+
+NEVER = 1 << 62
+
+
+class Schedule:
+    def __init__(self) -> None:
+        self.bridges: list[Bridge] = []
+        self._index: dict[int, int] = {}
+        self._awake: list[int] = []  # cell order
+        self._at: list[int] = []  # per bridge: the tick asked for, or NEVER
+        self._heap: list[tuple[int, int]] = []  # (tick, bridge index); stale entries skipped
+        self.deferred: list[Bridge] = []  # bridges part way through work planned ahead
+
+    def add(self, bridge: Bridge) -> None:
+        self._index[id(bridge)] = len(self.bridges)
+        self.bridges.append(bridge)
+        self._at.append(NEVER)
+
+    @property
+    def idle(self) -> bool:
+        """No bridge advances every tick."""
+        return not self._awake
+
+    def next_tick(self) -> int:
+        """The earliest tick a bridge asked for (NEVER if none)."""
+        heap, at = self._heap, self._at
+        while heap and at[heap[0][1]] != heap[0][0]:
+            heapq.heappop(heap)
+        return heap[0][0] if heap else NEVER
+
+    def set_awake(self, bridge: Bridge, on: bool) -> None:
+        i = self._index[id(bridge)]
+        if on and i not in self._awake:
+            self._awake.append(i)
+            self._awake.sort()
+        elif not on and i in self._awake:
+            self._awake.remove(i)
+
+    def at(self, bridge: Bridge, tick: int) -> None:
+        """Advance ``bridge`` at ``tick`` (replacing an earlier request of it)."""
+        i = self._index[id(bridge)]
+        self._at[i] = tick
+        heapq.heappush(self._heap, (tick, i))
+
+    def cancel(self, bridge: Bridge) -> None:
+        self._at[self._index[id(bridge)]] = NEVER
+
+    def due(self, tick: int) -> list[Bridge]:
+        """The bridges to advance on ``tick``, in cell order; their requests are used up."""
+        heap, at = self._heap, self._at
+        picked = set(self._awake)
+        while heap and heap[0][0] <= tick:
+            t, i = heapq.heappop(heap)
+            if at[i] == t:
+                at[i] = NEVER
+                picked.add(i)
+        bridges = self.bridges
+        return [bridges[i] for i in sorted(picked)]

@@ -1,0 +1,317 @@
+"""Straight moves planned in one go: the arm glides, and the world only steps the physics.
+
+``LineStepper`` moves the tool one tick at a time along its line, as fast as the TCP speed
+and the joint speeds allow. Far from the reach's edges and the joint ranges the same motion
+can be planned at once: the joints are solved at points ``INTERVAL`` mm apart along the line,
+the joint angle per mm between them gives each stretch's fastest joint, and each stretch gets
+the commanded speed or less, so that every joint stays under its per-tick limit with a
+margin (taking the neighbours' rates too, as the rates change along a stretch). Times are
+stretched a little so the target is reached at the end of a whole tick.
+
+While the arm glides, its link bodies run on a chord and a held part at the mean velocity;
+the tool point (and the joints) at any tick are computed from the profile when asked. The
+arm is looked at only on ticks where something can happen: a zone boundary crossed, a
+moving/standstill dwell running out, the landing (sim_glider). ``rate`` bounds how far any
+point of the arm moves per tick, for the clearance odometer.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from episodic_yumi.collision import GRIPPER_LENGTH
+from episodic_yumi.kinematics import POS_TOL_MM, Joints
+from episodic_yumi.sim_clearance import capsule_gap
+from episodic_yumi.sim_line import LineStepper
+
+if TYPE_CHECKING:
+    from episodic_yumi.sim_arm import ArmSim
+
+SPEED_THRESHOLD = 2.0  # mm/s: above it the tool is moving
+MARGIN = 0.95  # of each joint's per-tick limit (itself 0.99 of the joint speed)
+INTERVAL = 45.0  # mm between the points solved along a line
+MOST_POINTS = 16
+LONG = 1 << 40  # "no limit" in ticks
+_RAD = math.pi / 180.0
+
+Q = tuple[float, float, float]
+
+
+class GlidePlan:
+    """The rest of a straight move: ``ticks`` to the target at (tx, ty), tick by tick on a
+    profile of stretches (end time in ticks, end distance in mm, mm per tick)."""
+
+    __slots__ = ("ticks", "tx", "ty", "ux", "uy", "times", "arcs", "speeds", "rate", "slack",
+                 "rel", "solved")
+
+    def __init__(self, ticks: int, tx: float, ty: float, ux: float, uy: float,
+                 times: list[float], arcs: list[float], speeds: list[float], rate: float,
+                 slack: float, rel: float, solved: list[Q]) -> None:
+        self.ticks, self.tx, self.ty, self.ux, self.uy = ticks, tx, ty, ux, uy
+        self.times, self.arcs, self.speeds = times, arcs, speeds
+        self.rate = rate
+        self.slack = slack  # degrees the shoulder may bulge beyond the points solved
+        self.rel = rel  # how far the wrist capsule moves against the upper arm per stretch
+        self.solved = solved  # the joints at the points solved, the start first
+
+    def arc(self, done: float) -> float:
+        """How far along the line the tool is after ``done`` ticks."""
+        times = self.times
+        i = 0
+        while i < len(times) - 1 and times[i] < done:
+            i += 1
+        t0 = times[i - 1] if i else 0.0
+        a0 = self.arcs[i - 1] if i else 0.0
+        return min(a0 + (done - t0) * self.speeds[i], self.arcs[-1])
+
+    def q1_range(self, arc: float, q1_end: float) -> tuple[float, float]:
+        """The shoulder angle's range over the first ``arc`` mm of the way."""
+        span = self.arcs[-1] / (len(self.solved) - 1)
+        seen = [q[0] for q in self.solved[:min(int(arc / span) + 1, len(self.solved) - 1) + 1]]
+        seen.append(q1_end)
+        return min(seen) - self.slack, max(seen) + self.slack
+
+    def done_at(self, arc: float) -> float:
+        """The (fractional) tick count at which the tool is ``arc`` mm along the line."""
+        arcs = self.arcs
+        i = 0
+        while i < len(arcs) - 1 and arcs[i] < arc:
+            i += 1
+        t0 = self.times[i - 1] if i else 0.0
+        a0 = arcs[i - 1] if i else 0.0
+        return t0 + (arc - a0) / self.speeds[i]
+
+
+def glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw: float,
+               tx: float, ty: float, speed: float) -> GlidePlan | None:
+    """How the tool can glide from (x, y) to (tx, ty); None when it cannot glide (a limit
+    near the way, a move of less than two ticks)."""
+    dx, dy = tx - x, ty - y
+    dist = math.sqrt(dx * dx + dy * dy)
+    s_max = min(speed, line.tcp_max) * line.dt
+    if dist <= POS_TOL_MM or s_max <= SPEED_THRESHOLD * line.dt:
+        return None
+    ux, uy = dx / dist, dy / dist
+    n = min(max(math.ceil(dist / INTERVAL), 2), MOST_POINTS)
+    span = dist / n
+    prev = line.solve(q1, q3, x, y, yaw)
+    if prev is None:
+        return None
+    solved = [prev]
+    for i in range(1, n + 1):
+        q = line.solve(prev[0], prev[2], x + i * span * ux, y + i * span * uy, yaw)
+        if q is None:
+            return None
+        solved.append(q)
+        prev = q
+    # Per stretch, degrees per mm of each joint: the mean between the points solved, and
+    # the exact rates at both ends and where the line passes the shoulder closest.
+    wx, wy = x - line.sx, y - line.sy
+    closest = -(wx * ux + wy * uy)
+    at = [_rates(line, wx + i * span * ux, wy + i * span * uy, ux, uy) for i in range(n + 1)]
+    rates = []
+    for i, (a, b) in enumerate(zip(solved, solved[1:], strict=False)):
+        r = [max(abs(b[k] - a[k]) / span, at[i][k], at[i + 1][k]) for k in range(3)]
+        if i * span < closest < (i + 1) * span:
+            r = [max(v, w) for v, w in zip(r, _rates(line, wx + closest * ux,
+                                                     wy + closest * uy, ux, uy), strict=True)]
+        rates.append(r)
+    lim1, lim2, lim3 = (lim * MARGIN for lim in line.lim)
+    speeds, worst_r1, rel = [], 0.0, 0.0
+    for i in range(n):
+        r1, r2, r3 = rates[i]
+        fit = min(lim1 / r1 if r1 else math.inf, lim2 / r2 if r2 else math.inf,
+                  lim3 / r3 if r3 else math.inf)
+        speeds.append(min(s_max, fit))
+        worst_r1 = max(worst_r1, r1 * speeds[-1])
+        rel = max(rel, (line.l2 * r2 + GRIPPER_LENGTH * (r2 + r3)) * span * _RAD)
+    total = sum(span / s for s in speeds)
+    ticks = math.ceil(total - 1e-9)
+    if ticks < 2 or min(speeds) <= SPEED_THRESHOLD * line.dt:
+        return None
+    stretch = total / ticks  # every speed a little lower: the target falls on a whole tick
+    speeds = [s * stretch for s in speeds]
+    times, arcs, t = [], [], 0.0
+    for i, s in enumerate(speeds):
+        t += span / s
+        times.append(t)
+        arcs.append((i + 1) * span)
+    times[-1], arcs[-1] = float(ticks), dist
+    step = max(speeds)
+    rate = max(line.l1 * worst_r1 * _RAD, step) * 1.05
+    slack = max(r[0] for r in rates) * span / 4.0  # an angle may bulge between two points
+    return GlidePlan(ticks, tx, ty, ux, uy, times, arcs, speeds, rate, slack, rel, solved)
+
+
+def _rates(line: LineStepper, wx: float, wy: float, ux: float,
+           uy: float) -> tuple[float, float, float]:
+    """|dq/ds| of each joint (degrees per mm of line along (ux, uy)) with the wrist at (wx,
+    wy) from the shoulder and the yaw held: q2 follows the reach r alone, q1 is the wrist's
+    polar angle less the shoulder-triangle angle (a function of r), q3 = yaw - q1 - q2."""
+    l1, l2 = line.l1, line.l2
+    r2 = wx * wx + wy * wy
+    r = math.sqrt(r2)
+    dr = (wx * ux + wy * uy) / r
+    polar = (wx * uy - wy * ux) / r2
+    c = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    sin2 = math.sqrt(max(1.0 - c * c, 1e-12))
+    q2 = -line.sign * r * dr / (l1 * l2 * sin2)
+    q1 = polar + line.sign * (r2 - l1 * l1 + l2 * l2) / (2.0 * l1 * l2 * r * sin2) * dr
+    return abs(q1) / _RAD, abs(q2) / _RAD, abs(q1 + q2) / _RAD
+
+
+class Glide:
+    """One arm over ``ticks`` ticks from tick ``start``: moving along ``plan`` from (x0, y0),
+    or at rest (plan None) with its still-counter running from ``still0``."""
+
+    __slots__ = ("start", "ticks", "plan", "x0", "y0", "q1", "q3", "travel0", "still0",
+                 "zone_at", "swept", "self_swept")
+
+    def __init__(self, arm: ArmSim, start: int, ticks: int, plan: GlidePlan | None) -> None:
+        self.start, self.ticks, self.plan = start, ticks, plan
+        self.x0, self.y0 = arm.x, arm.y
+        self.q1, self.q3 = arm.joints.q1, arm.joints.q3  # for continuity of the solutions
+        self.travel0 = arm.travel
+        self.still0 = arm.still
+        self.zone_at = LONG  # the tick count of the next zone boundary crossed
+        self.swept: list[tuple[int, float]] = []  # clearance pairs measured for the glide
+        self.self_swept: float | None = None
+
+    @property
+    def lands(self) -> bool:
+        return self.plan is not None and self.ticks == self.plan.ticks
+
+    def point(self, done: int) -> tuple[float, float]:
+        plan = self.plan
+        assert plan is not None
+        if done >= plan.ticks:
+            return plan.tx, plan.ty
+        a = plan.arc(done)
+        return self.x0 + a * plan.ux, self.y0 + a * plan.uy
+
+
+def arm_plan(arm: ArmSim) -> tuple[int, GlidePlan | None] | None:
+    """(ticks the arm can glide, its plan or None at rest); None when it must go tick by tick."""
+    g = arm.goal
+    if g is None:
+        if arm.links.moving or not arm.tool.settled:
+            return None
+        if arm.element.state == "moving":  # standstill once it has been still for the dwell
+            return arm.dwell_ticks - arm.still, None
+        return LONG, None
+    if g.yaw is not None and abs(math.remainder(g.yaw - arm.yaw, 360.0)) > 1e-9:
+        return None
+    tx, ty = g.points[g.i]
+    plan = glide_plan(arm.line, arm.joints.q1, arm.joints.q3, arm.x, arm.y, arm.yaw, tx, ty,
+                      g.speed)
+    return None if plan is None else (plan.ticks, plan)
+
+
+def arm_end(arm: ArmSim, gl: Glide) -> Q | None:
+    """The joints at the end of a moving glide."""
+    x, y = gl.point(gl.ticks)
+    return arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
+
+
+def arm_start(arm: ArmSim, gl: Glide, end: Q) -> None:
+    """Set the arm gliding: link bodies on their chord, a held part along."""
+    arm.glide = gl
+    if gl.plan is None:
+        return
+    x, y = gl.point(gl.ticks)
+    arm.links.drive(Joints(*end), (x, y), gl.ticks)
+    dt = arm.line.dt * gl.ticks
+    arm.vx, arm.vy = (x - gl.x0) / dt, (y - gl.y0) / dt
+    grip = arm.grip
+    if grip is not None and grip.held is not None:
+        arm.world.part_registry.carry(grip.held, arm.vx, arm.vy)
+    arm_zone_next(arm, 0)
+
+
+def arm_zone_next(arm: ArmSim, done: int) -> None:
+    """Find the next tick a zone flag of the tool may change on the rest of the way."""
+    gl = arm.glide
+    assert gl is not None and gl.plan is not None
+    x, y = gl.point(done)
+    ex, ey = gl.point(gl.ticks)
+    t = arm.world.zones.first_change(arm.tool.index, x, y, ex, ey)
+    if t is None:
+        gl.zone_at = LONG
+        return
+    plan = gl.plan
+    arc0 = plan.arc(done)
+    arc = arc0 + t * (plan.arc(gl.ticks) - arc0)
+    gl.zone_at = max(done + 1, math.ceil(plan.done_at(arc) - 1e-9))
+
+
+def arm_place(arm: ArmSim, done: int) -> None:
+    """Show the arm as it is after ``done`` ticks of its glide (the glide stands)."""
+    gl = arm.glide
+    assert gl is not None
+    if gl.plan is None:
+        arm.still = gl.still0 + done
+        return
+    x, y = gl.point(done)
+    q = arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
+    assert q is not None, "glide_plan keeps a glide inside every joint window"
+    arm.joints = Joints(*q)
+    arm.x, arm.y = x, y
+    arm.tool.x, arm.tool.y = x, y
+    arm.travel = gl.travel0 + done * gl.plan.rate
+    arm.forget_segments()
+    grip = arm.grip
+    if grip is not None and grip.held is not None:
+        part = arm.world.part_registry.get(grip.held)
+        part.x, part.y = x, y
+
+
+def arm_finish(arm: ArmSim, done: int) -> None:
+    """End the glide after ``done`` of its ticks: the arm is back to tick-by-tick steps."""
+    gl = arm.glide
+    assert gl is not None
+    arm_place(arm, done)
+    if gl.plan is not None:
+        other = arm.other
+        assert other is not None and arm.clear is not None
+        total = arm.travel + other.travel + arm.world.obstacle_travel
+        arm.clear.restore(gl.swept, total, gl.self_swept, 2.0 * arm.travel)
+        arm.world.tool_relocated(arm.tool)
+        grip = arm.grip
+        if grip is not None and grip.held is not None:
+            arm.world.part_registry.carried_to(grip.held, arm.x, arm.y)
+        if done != gl.ticks:
+            arm.links.resync()  # left part way along the chord
+    arm.glide = None
+
+
+def arm_next(arm: ArmSim, done: int) -> int:
+    """The next tick of the glide (as a count of its ticks) on which the arm needs a look."""
+    gl = arm.glide
+    assert gl is not None
+    el = arm.element
+    if gl.plan is None:
+        if el.state == "moving":  # standstill once still for the dwell
+            return max(done + 1, arm.dwell_ticks - gl.still0)
+        return LONG
+    if done >= gl.ticks:
+        return LONG
+    nxt = min(gl.ticks if gl.lands else LONG, gl.zone_at)
+    if el.state == "standstill":  # moving once the dwell since the last change is up
+        nxt = min(nxt, arm.changed + arm.dwell_ticks - gl.start + 1)
+    return max(nxt, done + 1)
+
+
+def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
+    """A lower bound of the gap between the wrist capsule and the arm's own upper arm over
+    the glide: it depends on the elbow and wrist angles alone, so the least gap at the
+    points solved, less how far the two can move relative to each other in between."""
+    segs = arm.segs()
+    g = capsule_gap(segs[2], segs[0]) - plan.rel * (len(plan.solved) - 1)
+    if g > 0.0:
+        return g  # far enough even if all the relative motion closes the gap
+    out = math.inf
+    for q in plan.solved:
+        s = arm.line.segments(Joints(*q))
+        out = min(out, capsule_gap(s[2], s[0]))
+    return out - plan.rel / 2.0

@@ -1,0 +1,204 @@
+"""Both arms and grippers of a YuMi planned together over a stretch of ticks (sim_glide).
+
+A glide starts on a tick when every arm can glide (a straight move far from its limits, or
+at rest) and no obstacle is moving; it lasts as long as the shortest of them and of the
+grippers' finger motions. Before it starts, the clearance pairs that could close on the way
+(by the odometer, sim_clearance) are measured against what the arms sweep over it
+(sim_sweep), halving the glide until they are clear; those pairs are off the watch until it
+ends. On the ticks in between where an arm needs a look (a zone boundary, a dwell running
+out, the landing) the bridge is woken for that alone.
+
+While a glide runs the bridge is deferred (World.defer): a command first commits it (the
+arms are where they are at this tick, and plan again from there), a query materializes it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from episodic_yumi.kinematics import Joints
+from episodic_yumi.sim_glide import (
+    LONG,
+    Glide,
+    GlidePlan,
+    Q,
+    arm_end,
+    arm_finish,
+    arm_next,
+    arm_place,
+    arm_plan,
+    arm_start,
+    arm_zone_next,
+    self_gap,
+)
+from episodic_yumi.sim_sweep import Group, Swept, glide_gaps, group_obstacles
+
+if TYPE_CHECKING:
+    from episodic_yumi.sim import YumiBridge
+    from episodic_yumi.sim_arm import ArmSim
+
+
+class Glider:
+    def __init__(self, bridge: YumiBridge) -> None:
+        self.bridge = bridge
+        self.world = bridge.world
+        self.start: int | None = None  # the first tick of the glide under way
+        self.end = 0  # the tick after its last
+        self._committed = -1  # the tick a command ended the glide on (that tick is done)
+        self._groups: list[Group] = []
+        self._obstacles_at = -1.0  # the world's obstacle odometer they were built at
+        self._count = -1
+
+    def advance(self, tick: int) -> bool:
+        """This tick, if the glide takes care of it; False: go tick by tick."""
+        if tick == self._committed:
+            return True  # a command during this tick ended the glide: the tick is counted
+        if self.start is not None:
+            if tick < self.end:
+                return self._look(tick)
+            self._finish(self.end - self.start)
+        if self.world.obstacles_moving:
+            return False
+        plans = []
+        for arm in self.bridge.arms:
+            plan = arm_plan(arm)
+            if plan is None:
+                return False
+            plans.append(plan)
+        ticks = min(min(p[0] for p in plans),
+                    min(g.glide_limit() for g in self.bridge.grippers))
+        if not 2 <= ticks < LONG or not self._begin(tick, ticks, [p[1] for p in plans]):
+            return False
+        return self._look(tick)
+
+    def commit(self) -> None:
+        if self.start is not None:
+            self._committed = self.world.tick
+            self._finish(self.world.ticks_since(self.start))
+            self.world.wake_at(self.bridge, self.world.tick + 1)
+
+    def materialize(self) -> None:
+        if self.start is not None:
+            done = self.world.ticks_since(self.start)
+            for arm in self.bridge.arms:
+                arm_place(arm, done)
+            for grip in self.bridge.grippers:
+                grip.glide_place(done)
+
+    # -- the glide ------------------------------------------------------------------------------
+    def _begin(self, tick: int, ticks: int, plans: list[GlidePlan | None]) -> bool:
+        """Start a glide of at most ``ticks``, halved until it sweeps clear of everything."""
+        arms = self.bridge.arms
+        while ticks >= 2:
+            glides = [Glide(arm, tick, ticks, plan) for arm, plan in zip(arms, plans,
+                                                                         strict=True)]
+            ends: list[Q | None] = []
+            for arm, gl in zip(arms, glides, strict=True):
+                end = None if gl.plan is None else arm_end(arm, gl)
+                if gl.plan is not None and end is None:
+                    return False
+                ends.append(end)
+            if self._clear(glides, ends):
+                for arm, gl, end in zip(arms, glides, ends, strict=True):
+                    if end is not None:
+                        assert arm.clear is not None
+                        arm.clear.take([n for n, _ in gl.swept], gl.self_swept is not None)
+                    arm_start(arm, gl, end or (0.0, 0.0, 0.0))
+                for grip in self.bridge.grippers:
+                    grip.glide_start(tick)
+                self.start, self.end = tick, tick + ticks
+                self.world.wake(self.bridge, False)
+                self.world.defer(self.bridge)
+                return True
+            ticks //= 2
+        return False
+
+    def _clear(self, glides: list[Glide], ends: list[Q | None]) -> bool:
+        """Measure, for each moving arm, the pairs the odometer says could close on the way;
+        True when all stay apart (their gaps are kept in the glides)."""
+        arms = self.bridge.arms
+        swept = [_swept(a, g, e) for a, g, e in zip(arms, glides, ends, strict=True)]
+        rates = [0.0 if g.plan is None else g.plan.rate for g in glides]
+        for k, (arm, gl) in enumerate(zip(arms, glides, strict=True)):
+            if gl.plan is None:
+                continue
+            other = arm.other
+            assert other is not None
+            if arm.clear is None:
+                arm.check(arm.joints, arm.travel)  # builds the pairs
+            clear = arm.clear
+            assert clear is not None
+            total = arm.travel + other.travel + self.world.obstacle_travel
+            due, own_due = clear.due_within(total + gl.ticks * (rates[0] + rates[1]),
+                                            2.0 * (arm.travel + gl.ticks * rates[k]))
+            if own_due:
+                gl.self_swept = self_gap(arm, gl.plan)
+                if gl.self_swept <= 0.0:
+                    return False
+            if due:
+                gl.swept = glide_gaps(swept[k], swept[1 - k], arm.body_box,
+                                      self._obstacle_groups(), clear.pairs, due)
+                if min(g for _, g in gl.swept) <= 0.0:
+                    return False
+        return True
+
+    def _obstacle_groups(self) -> list[Group]:
+        world = self.world
+        if self._obstacles_at != world.obstacle_travel or self._count != len(world.obstacles):
+            self._groups = group_obstacles([([o.a, o.b], o.radius) for o in world.obstacles])
+            self._obstacles_at = world.obstacle_travel
+            self._count = len(world.obstacles)
+        return self._groups
+
+    def _finish(self, done: int) -> None:
+        # Over first: telling the zones may make events whose listeners give commands.
+        self.start = None
+        self.world.defer(self.bridge, False)
+        for arm in self.bridge.arms:
+            arm_place(arm, done)  # both, before either sets its clearance from the other's
+        for grip in self.bridge.grippers:
+            grip.glide_finish(done)
+        for arm in self.bridge.arms:
+            arm_finish(arm, done)
+
+    def _look(self, tick: int) -> bool:
+        """The state changes due on ``tick`` of the glide; then the next look."""
+        assert self.start is not None
+        done = tick - self.start + 1
+        arms = self.bridge.arms
+        for arm in arms:
+            arm_place(arm, done)
+        for arm in arms:
+            gl = arm.glide
+            if gl is None:
+                return True  # an event's listener gave a command: the glide is over
+            if gl.plan is not None:
+                if done >= gl.zone_at:
+                    self.world.tool_relocated(arm.tool)
+                    if arm.glide is None:
+                        return True
+                    arm_zone_next(arm, done)
+                if gl.lands and done == gl.ticks:
+                    arm.reach()
+            else:
+                arm.still -= 1  # bookkeep counts this tick in
+            arm.bookkeep(tick)
+        if self.start is None:
+            return True
+        nxt = min(arm_next(arm, done) for arm in arms)
+        self.world.wake_at(self.bridge, min(self.start + nxt - 1, self.end))
+        return True
+
+
+def _swept(arm: ArmSim, gl: Glide, end: Q | None) -> Swept:
+    """What the arm's capsules sweep over the glide (themselves, for an arm at rest)."""
+    plan = gl.plan
+    if plan is None or end is None:
+        return Swept.at_rest(arm.segs())
+    kin = arm.kin
+    span = plan.arcs[-1] / (len(plan.solved) - 1)
+    before = min(math.ceil(plan.arc(gl.ticks) / span - 1e-9), len(plan.solved) - 1)
+    joints = [*plan.solved[:max(before, 1)], end]
+    return Swept(kin.shoulder_point(), kin.geometry.l1, kin.heading, arm.yaw,
+                 [kin.points(Joints(*q)) for q in joints], [q[0] for q in joints], plan.slack)

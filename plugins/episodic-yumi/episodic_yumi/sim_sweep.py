@@ -1,0 +1,234 @@
+"""The clearance of a whole glide at once: what each capsule of an arm sweeps, against the rest.
+
+Over a glide the tool point (the wrist) runs straight from wA to wB with the yaw held, and the
+shoulder angle stays within the range seen at the points glide_plan solved. So:
+
+- the wrist capsule sweeps the hull of its start and end segments (a pure translation);
+- the elbow stays on its circle within that angle range: within the hull of the shoulder and
+  the range's two end elbows, grown by the arc's sagitta; the upper arm lies in that hull;
+- the forearm joins an elbow there to a wrist on wA-wB: within the hull of the two end
+  elbows and wA, wB, grown by the sagitta.
+
+Each of these is a convex polygon grown by a radius. A pair is cleared for the whole glide
+when polygon and obstacle stay apart by more than their radii; boxes around whole groups (an
+obstacle, the other arm, the body) clear most pairs with one comparison. The gaps found are
+lower bounds of each pair's gap at the end, which is what the clearance odometer needs next.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
+from episodic_yumi.sim_clearance import seg_distance
+
+Point = tuple[float, float]
+Shape = tuple[list[Point], float]  # a convex polygon (1 to 4 points, in order) and a radius
+Box = tuple[float, float, float, float]  # x0, y0, x1, y1
+_RAD = math.pi / 180.0
+
+
+def hull(points: Sequence[Point]) -> list[Point]:
+    """The convex hull of a few points, counter-clockwise (monotone chain)."""
+    pts = sorted(set(points))
+    if len(pts) <= 2:
+        return pts
+
+    def half(seq: list[Point]) -> list[Point]:
+        out: list[Point] = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return lower[:-1] + upper[:-1]
+
+
+def box_of(shape: Shape) -> Box:
+    pts, r = shape
+    xs = [p[0] for p in pts]
+    ys = [p[1] for p in pts]
+    return min(xs) - r, min(ys) - r, max(xs) + r, max(ys) + r
+
+
+def box_gap(a: Box, b: Box) -> float:
+    """A lower bound of the distance between what two boxes hold (<= 0: they overlap)."""
+    return max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3])
+
+
+def _inside(p: Point, poly: list[Point]) -> bool:
+    """Whether p is inside a counter-clockwise polygon of three or more points."""
+    n = len(poly)
+    for i in range(n):
+        a, b = poly[i], poly[(i + 1) % n]
+        if (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) < 0:
+            return False
+    return True
+
+
+def _edges(poly: list[Point]) -> list[tuple[Point, Point]]:
+    if len(poly) == 1:
+        return [(poly[0], poly[0])]
+    if len(poly) == 2:
+        return [(poly[0], poly[1])]
+    return [(poly[i], poly[(i + 1) % len(poly)]) for i in range(len(poly))]
+
+
+def shape_gap(s: Shape, t: Shape) -> float:
+    """The gap between two grown convex polygons (<= 0: they touch)."""
+    p, q = s[0], t[0]
+    need = s[1] + t[1]
+    if (len(q) >= 3 and any(_inside(v, q) for v in p)) or (
+            len(p) >= 3 and any(_inside(v, p) for v in q)):
+        return -need
+    d = min(seg_distance(a[0], a[1], b[0], b[1], c[0], c[1], e[0], e[1])
+            for a, b in _edges(p) for c, e in _edges(q))
+    return d - need
+
+
+def _elbows(shoulder: Point, l1: float, heading: float, q1_lo: float,
+            q1_hi: float) -> tuple[Point, Point, float]:
+    """The elbows at both ends of a shoulder angle range, and the sagitta of the arc."""
+    a, b = (heading + q1_lo) * _RAD, (heading + q1_hi) * _RAD
+    sx, sy = shoulder
+    sag = l1 * (1.0 - math.cos((b - a) / 2.0))
+    return ((sx + l1 * math.cos(a), sy + l1 * math.sin(a)),
+            (sx + l1 * math.cos(b), sy + l1 * math.sin(b)), sag)
+
+
+class Swept:
+    """What one arm's capsules sweep over a glide, for any run of its points solved.
+
+    ``joints`` are the arm's joints at points along the way (the start first, the end
+    last), the tool on a straight line between them and the yaw held. A run [a, b] of them
+    gives three shapes; a long run's shapes are loose, so a pair that touches them is tried
+    again on both halves, down to single stretches (``gap``).
+    """
+
+    def __init__(self, shoulder: Point, l1: float, heading: float, yaw: float,
+                 points: list[tuple[Point, Point, Point]], q1s: list[float],
+                 slack: float) -> None:
+        self.shoulder, self.l1, self.heading = shoulder, l1, heading
+        self.g = (GRIPPER_LENGTH * math.cos(yaw * _RAD), GRIPPER_LENGTH * math.sin(yaw * _RAD))
+        self.points, self.q1s, self.slack = points, q1s, slack
+        self.last = len(points) - 1
+        self._nodes: dict[tuple[int, int], tuple[list[Shape], list[Box]]] = {}
+
+    @classmethod
+    def at_rest(cls, capsules: Sequence[tuple[float, float, float, float, float, str]]) -> Swept:
+        self = cls.__new__(cls)
+        shapes: list[Shape] = [([(c[0], c[1]), (c[2], c[3])], c[4]) for c in capsules]
+        self.last = 1
+        self._nodes = {(0, 1): (shapes, [box_of(sh) for sh in shapes])}
+        return self
+
+    def node(self, a: int, b: int) -> tuple[list[Shape], list[Box]]:
+        key = (a, b)
+        got = self._nodes.get(key)
+        if got is not None:
+            return got
+        q1s = self.q1s[a:b + 1]
+        e1, e2, sag = _elbows(self.shoulder, self.l1, self.heading, min(q1s) - self.slack,
+                              max(q1s) + self.slack)
+        wa, wb = self.points[a][2], self.points[b][2]
+        gx, gy = self.g
+        shapes: list[Shape] = [
+            (hull([self.shoulder, e1, e2]), UPPER_ARM_RADIUS + sag),
+            (hull([e1, e2, wa, wb]), FOREARM_RADIUS + sag),
+            (hull([wa, (wa[0] + gx, wa[1] + gy), wb, (wb[0] + gx, wb[1] + gy)]), WRIST_RADIUS),
+        ]
+        got = (shapes, [box_of(sh) for sh in shapes])
+        self._nodes[key] = got
+        return got
+
+    def root(self) -> tuple[list[Shape], list[Box]]:
+        return self.node(0, self.last)
+
+    def gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
+        """A lower bound of the gap between capsule i and ``target`` over points a..b."""
+        if b < 0:
+            b = self.last
+        shapes, boxes = self.node(a, b)
+        g = box_gap(boxes[i], box)
+        if g > 0.0:
+            return g
+        g = shape_gap(shapes[i], target)
+        if g > 0.0 or b - a == 1:
+            return g
+        mid = (a + b) // 2
+        left = self.gap(i, target, box, a, mid)
+        if left <= 0.0:
+            return left
+        return min(left, self.gap(i, target, box, mid, b))
+
+
+class Group:
+    """Obstacles close together, also seen as one shape: cleared as one when far enough."""
+
+    __slots__ = ("members", "shape", "box")
+
+    def __init__(self, members: list[tuple[int, Shape, Box]]) -> None:
+        self.members = members
+        points = [p for _, (pts, _), _ in members for p in pts]
+        self.shape: Shape = (hull(points), max(r for _, (_, r), _ in members))
+        self.box = box_of(self.shape)
+
+
+def group_obstacles(obstacles: Sequence[Shape], near: float = 60.0) -> list[Group]:
+    """Obstacles whose boxes come within ``near`` of each other, gathered (cell order)."""
+    boxes = [box_of(o) for o in obstacles]
+    owner = list(range(len(obstacles)))
+
+    def root(i: int) -> int:
+        while owner[i] != i:
+            i = owner[i]
+        return i
+
+    for i in range(len(obstacles)):
+        for j in range(i):
+            if box_gap(boxes[i], boxes[j]) < near:
+                owner[root(i)] = root(j)
+    groups: dict[int, list[tuple[int, Shape, Box]]] = {}
+    for i, o in enumerate(obstacles):
+        groups.setdefault(root(i), []).append((i, o, boxes[i]))
+    return [Group(m) for m in groups.values()]
+
+
+def glide_gaps(own: Swept, other: Swept, body: tuple[Shape, Box], groups: Sequence[Group],
+               pairs: Sequence[tuple[int, int, int]],
+               due: Sequence[int]) -> list[tuple[int, float]]:
+    """A lower bound of the gap over the glide of each pair in ``due`` (indices into
+    ``pairs``, sim_clearance.Clearance.pairs: arm, body, self, obstacle); the wrist against
+    its own upper arm is not among them (sim_glide.self_gap). The other arm counts with its
+    whole glide's shapes, and is first tried as one shape, as is each group of obstacles."""
+    shapes, boxes = other.root()
+    whole: Shape = (hull([p for pts, _ in shapes for p in pts]), max(r for _, r in shapes))
+    whole_box = box_of(whole)
+    group_of = {i: g for g in groups for i, _, _ in g.members}
+    at_once: dict[tuple[int, int], float] = {}  # (capsule, group id or -1 for the arm)
+    out = []
+    for n in due:
+        kind, i, j = pairs[n]
+        if kind == 0:
+            g = at_once.get((i, -1))
+            if g is None:
+                g = at_once[(i, -1)] = own.gap(i, whole, whole_box)
+            if g <= 0.0:
+                g = own.gap(i, shapes[j], boxes[j])
+        elif kind == 1:
+            g = own.gap(i, body[0], body[1])
+        else:
+            grp = group_of[j]
+            key = (i, id(grp))
+            g = at_once.get(key)
+            if g is None:
+                g = at_once[key] = own.gap(i, grp.shape, grp.box)
+            if g <= 0.0:
+                shape, box = next((sh, bx) for k, sh, bx in grp.members if k == j)
+                g = own.gap(i, shape, box)
+        out.append((n, g))
+    return out
