@@ -27,6 +27,7 @@ Point = tuple[float, float]
 Shape = tuple[list[Point], float]  # a convex polygon (1 to 4 points, in order) and a radius
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1
 _RAD = math.pi / 180.0
+EXACT_RUN = 4  # longer runs of points whose box touches the target are split, not measured
 
 
 def hull(points: Sequence[Point]) -> list[Point]:
@@ -149,16 +150,20 @@ class Swept:
         return self.node(0, self.last)
 
     def gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
-        """A lower bound of the gap between capsule i and ``target`` over points a..b."""
+        """A lower bound of the gap between capsule i and ``target`` over points a..b: boxes
+        first, split in halves while they touch, exact only for runs of a few points."""
         if b < 0:
             b = self.last
         shapes, boxes = self.node(a, b)
         g = box_gap(boxes[i], box)
         if g > 0.0:
             return g
-        g = shape_gap(shapes[i], target)
-        if g > 0.0 or b - a == 1:
-            return g
+        if b - a > EXACT_RUN:
+            g = -math.inf
+        else:
+            g = shape_gap(shapes[i], target)
+            if g > 0.0 or b - a == 1:
+                return g
         mid = (a + b) // 2
         left = self.gap(i, target, box, a, mid)
         if left <= 0.0:
