@@ -180,10 +180,21 @@ class World:
         for zone in self.zones.moved(tool.index, travel):
             zone.owner.on_zone(zone)
 
-    def tool_relocated(self, tool: Tool) -> None:
-        """A tool point moved in a way zones cannot bound by distance: test them all again."""
-        for zone in self.zones.refresh(tool.index):
+    def tool_relocated(self, tool: Tool) -> bool:
+        """A tool point moved in a way zones cannot bound by distance: test them all again.
+        True if a flag changed."""
+        changed = self.zones.refresh(tool.index)
+        for zone in changed:
             zone.owner.on_zone(zone)
+        return bool(changed)
+
+    def tool_crossed(self, tool: Tool, zone: int) -> bool:
+        """A tool point crossed a boundary of the world's zone number ``zone``: its owner is
+        told if the flag flipped (True)."""
+        z = self.zones.test(tool.index, zone)
+        if z is not None:
+            z.owner.on_zone(z)
+        return z is not None
 
     def tool_changed(self, tool: Tool) -> None:
         """A gripper changed (opened, took or let go of a part): zones holding it are told."""
@@ -246,17 +257,20 @@ class World:
         reg = self.part_registry
         schedule = self.schedule
         dt = self.dt
-        end = self.tick + n
-        while self.tick < end:
+        tick = self.tick
+        end = tick + n
+        while tick < end:
             if schedule.idle and not reg.busy:
-                quiet = min(schedule.next_tick() - 1, end) - self.tick
+                quiet = min(schedule.next_tick() - 1, end) - tick
                 if quiet > 0:  # nobody is due: only the physics runs
                     for _ in range(quiet):
                         space_step(dt)
-                    self.tick += quiet
+                    tick += quiet
+                    self.tick = tick
                     continue
-            self.tick += 1
-            for bridge in schedule.due(self.tick):
+            tick += 1
+            self.tick = tick
+            for bridge in schedule.due(tick):
                 bridge.advance()
             if reg.busy:
                 reg.settle()

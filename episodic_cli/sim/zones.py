@@ -128,25 +128,42 @@ class ZoneIndex:
         heap = self._due[i]
         return heap[0][0] - self._odo[i] if heap else math.inf
 
-    def first_change(self, i: int, x0: float, y0: float, x1: float,
-                     y1: float) -> float | None:
-        """Where (0..1 along it) tool i, going straight from (x0, y0) to (x1, y1), first
-        crosses a boundary that flips one of its flags; None if it crosses none."""
-        first = None
-        for z in self.zones:
-            if z.inside[i]:
-                if z.exit.contains(x1, y1):
-                    continue  # a rectangle holds a segment iff it holds both ends
-                clip = _clip(z.exit, x0, y0, x1, y1)
-                t = 0.0 if clip is None or clip[0] > 0.0 else clip[1]
-            else:
+    def crossings(self, i: int, x0: float, y0: float, x1: float,
+                  y1: float) -> list[tuple[float, int]]:
+        """Where (0..1 along it) tool i, going straight from (x0, y0) to (x1, y1), crosses a
+        boundary that flips one of its flags, and which zone's, in order. A flag outside
+        flips on touching the enter rectangle, then (once in) on leaving the exit one; a
+        straight line that has left a rectangle does not come back into it."""
+        out = []
+        for n, z in enumerate(self.zones):
+            inside = z.inside[i]
+            if not inside:
                 clip = _clip(z.enter, x0, y0, x1, y1)
                 if clip is None:
                     continue
-                t = clip[0]
-            if first is None or t < first:
-                first = t
-        return first
+                out.append((clip[0], n))
+            if z.exit.contains(x1, y1):
+                continue
+            clip = _clip(z.exit, x0, y0, x1, y1)
+            out.append((0.0 if clip is None or (inside and clip[0] > 0.0) else clip[1], n))
+        out.sort()
+        return out
+
+    def test(self, i: int, n: int) -> Zone | None:
+        """Test zone n for tool i where it is now: the zone if its flag flipped. (The tool's
+        deadlines are not kept: refresh before moving it by odometer again.)"""
+        z = self.zones[n]
+        x, y = self._tools[i].x, self._tools[i].y
+        flag = z.exit.contains(x, y) if z.inside[i] else z.enter.contains(x, y)
+        if flag == z.inside[i]:
+            return None
+        z.inside[i] = flag
+        return z
+
+    def forget(self, i: int) -> None:
+        """Tool i's flags are right, but where its boundaries lie is not known: every zone is
+        tested again at its next move (after it moved in a way the odometer did not see)."""
+        self._due[i] = [(-math.inf, n) for n in range(len(self.zones))]
 
     def refresh(self, i: int) -> list[Zone]:
         """Test every zone for tool i now (after a jump, at the start)."""

@@ -22,7 +22,7 @@ from episodic_cli.sim.bridge import MotionStatus, Point, Tool
 from episodic_yumi.collision import GRIPPER_LENGTH, body_box
 from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
 from episodic_yumi.sim_clearance import Clearance, Seg, full_check
-from episodic_yumi.sim_glide import SPEED_THRESHOLD, Glide
+from episodic_yumi.sim_glide import SPEED_THRESHOLD, Glide, Memo
 from episodic_yumi.sim_line import LineStepper
 from episodic_yumi.sim_links import ArmLinks
 from episodic_yumi.sim_sweep import box_of
@@ -90,6 +90,9 @@ class ArmSim:
         self._segs: list[Seg] | None = None
         self.line = LineStepper(kin, self.world.dt)
         self.glide: Glide | None = None  # ticks planned in one go (sim_glide)
+        self.plans = Memo()  # glide plans by where they start and go
+        self.sweeps = Memo()  # the clearance gaps of glides, by plan, length and surroundings
+        self.zone_plans = Memo()  # the ticks glides cross zone boundaries on
         self.glide_still = 0
         self.links = ArmLinks(self.world.space, kin, self.joints, (self.x, self.y), self.world.dt)
 
@@ -116,10 +119,15 @@ class ArmSim:
         v = float(speed) if speed is not None else (self.jog_speed if lead else self.default_speed)
         if not v > 0:
             return self._refuse(f"{self.name}: speed must be positive, got {v:g} mm/s")
+        q1, q3 = self.joints.q1, self.joints.q3
         for px, py in points:
-            j = self.kin.ik(Pose(px, py, self.yaw if yaw is None else yaw), self.joints)
-            if isinstance(j, Refusal):
-                return self._refuse(sentence(self.name, self.side, j))
+            goal_yaw = self.yaw if yaw is None else yaw
+            # Well inside every limit the closed form says so at once; else the full IK does
+            # (with the reason when it cannot).
+            if self.line.solve(q1, q3, px, py, goal_yaw) is None:
+                j = self.kin.ik(Pose(px, py, goal_yaw), self.joints)
+                if isinstance(j, Refusal):
+                    return self._refuse(sentence(self.name, self.side, j))
         self._start(Goal([(float(x), float(y)) for x, y in points], yaw, min(v, limit), by), lead)
         return None
 

@@ -114,20 +114,16 @@ class Clearance:
         """The pairs (and whether the wrist-on-upper-arm pair) due by these odometers."""
         return sorted(n for t, n in self.heap if t <= total), own >= self.self_due
 
-    def take(self, pairs: Sequence[int], own_too: bool) -> None:
-        """Take pairs off the watch (a glide measured them for its whole way)."""
-        if pairs:
-            gone = set(pairs)
-            self.heap = [e for e in self.heap if e[1] not in gone]
-            heapq.heapify(self.heap)
-        if own_too:
-            self.self_due = math.inf
-
     def restore(self, gaps: Sequence[tuple[int, float]], total: float,
                 own_gap: float | None, own: float) -> None:
-        """Put pairs back with the gaps a glide found (lower bounds) at these odometers."""
-        for n, g in gaps:
-            heapq.heappush(self.heap, (total + g, n))
+        """Pairs a glide measured for its whole way, back on the watch with the gaps it
+        found (lower bounds) at these odometers; the others keep their deadlines."""
+        if gaps:
+            new = {n: total + g for n, g in gaps}
+            heap = [e for e in self.heap if e[1] not in new]
+            heap.extend((t, n) for n, t in new.items())
+            heapq.heapify(heap)
+            self.heap = heap
         if own_gap is not None:
             self.self_due = own + own_gap
 

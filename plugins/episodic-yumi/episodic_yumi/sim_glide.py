@@ -18,7 +18,9 @@ point of the arm moves per tick, for the clearance odometer.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections import OrderedDict
+from collections.abc import Hashable
+from typing import TYPE_CHECKING, Any
 
 from episodic_yumi.collision import GRIPPER_LENGTH
 from episodic_yumi.kinematics import POS_TOL_MM, Joints
@@ -43,7 +45,7 @@ class GlidePlan:
     profile of stretches (end time in ticks, end distance in mm, mm per tick)."""
 
     __slots__ = ("ticks", "tx", "ty", "ux", "uy", "times", "arcs", "speeds", "rate", "slack",
-                 "rel", "solved")
+                 "rel", "solved", "key")
 
     def __init__(self, ticks: int, tx: float, ty: float, ux: float, uy: float,
                  times: list[float], arcs: list[float], speeds: list[float], rate: float,
@@ -54,6 +56,7 @@ class GlidePlan:
         self.slack = slack  # degrees the shoulder may bulge beyond the points solved
         self.rel = rel  # how far the wrist capsule moves against the upper arm per stretch
         self.solved = solved  # the joints at the points solved, the start first
+        self.key: tuple[float, ...] = ()  # what it was planned from (Memo)
 
     def arc(self, done: float) -> float:
         """How far along the line the tool is after ``done`` ticks."""
@@ -161,12 +164,36 @@ def _rates(line: LineStepper, wx: float, wy: float, ux: float,
     return abs(q1) / _RAD, abs(q2) / _RAD, abs(q1 + q2) / _RAD
 
 
+class Memo:
+    """The last results of a pure function, by exact key: a cell repeats its moves cycle
+    after cycle, so most plans and sweeps have been worked out before."""
+
+    def __init__(self, size: int = 256) -> None:
+        self.size = size
+        self._d: OrderedDict[Hashable, Any] = OrderedDict()
+
+    def get(self, key: Hashable) -> Any:
+        value = self._d.get(key, _MISS)
+        if value is not _MISS:
+            self._d.move_to_end(key)
+        return value
+
+    def put(self, key: Hashable, value: Any) -> None:
+        self._d[key] = value
+        if len(self._d) > self.size:
+            self._d.popitem(last=False)
+
+
+_MISS: Any = object()
+MISS = _MISS
+
+
 class Glide:
     """One arm over ``ticks`` ticks from tick ``start``: moving along ``plan`` from (x0, y0),
     or at rest (plan None) with its still-counter running from ``still0``."""
 
     __slots__ = ("start", "ticks", "plan", "x0", "y0", "q1", "q3", "travel0", "still0",
-                 "zone_at", "swept", "self_swept")
+                 "zone_ticks", "zone_at", "swept", "self_swept")
 
     def __init__(self, arm: ArmSim, start: int, ticks: int, plan: GlidePlan | None) -> None:
         self.start, self.ticks, self.plan = start, ticks, plan
@@ -174,7 +201,8 @@ class Glide:
         self.q1, self.q3 = arm.joints.q1, arm.joints.q3  # for continuity of the solutions
         self.travel0 = arm.travel
         self.still0 = arm.still
-        self.zone_at = LONG  # the tick count of the next zone boundary crossed
+        self.zone_ticks: list[tuple[int, int]] = []  # (tick count, zone) of boundaries crossed
+        self.zone_at = LONG  # the next of them
         self.swept: list[tuple[int, float]] = []  # clearance pairs measured for the glide
         self.self_swept: float | None = None
 
@@ -195,7 +223,7 @@ def arm_plan(arm: ArmSim) -> tuple[int, GlidePlan | None] | None:
     """(ticks the arm can glide, its plan or None at rest); None when it must go tick by tick."""
     g = arm.goal
     if g is None:
-        if arm.links.moving or not arm.tool.settled:
+        if not arm.tool.settled:
             return None
         if arm.element.state == "moving":  # standstill once it has been still for the dwell
             return arm.dwell_ticks - arm.still, None
@@ -203,8 +231,14 @@ def arm_plan(arm: ArmSim) -> tuple[int, GlidePlan | None] | None:
     if g.yaw is not None and abs(math.remainder(g.yaw - arm.yaw, 360.0)) > 1e-9:
         return None
     tx, ty = g.points[g.i]
-    plan = glide_plan(arm.line, arm.joints.q1, arm.joints.q3, arm.x, arm.y, arm.yaw, tx, ty,
-                      g.speed)
+    j = arm.joints
+    key = (arm.x, arm.y, arm.yaw, j.q1, j.q2, j.q3, tx, ty, g.speed)
+    plan = arm.plans.get(key)
+    if plan is _MISS:
+        plan = glide_plan(arm.line, j.q1, j.q3, arm.x, arm.y, arm.yaw, tx, ty, g.speed)
+        if plan is not None:
+            plan.key = key
+        arm.plans.put(key, plan)
     return None if plan is None else (plan.ticks, plan)
 
 
@@ -218,6 +252,9 @@ def arm_start(arm: ArmSim, gl: Glide, end: Q) -> None:
     """Set the arm gliding: link bodies on their chord, a held part along."""
     arm.glide = gl
     if gl.plan is None:
+        if arm.links.moving:  # it came to a stop on the tick before: the links stop now
+            arm.vx = arm.vy = 0.0
+            arm.links.stop()
         return
     x, y = gl.point(gl.ticks)
     arm.links.drive(Joints(*end), (x, y), gl.ticks)
@@ -226,23 +263,43 @@ def arm_start(arm: ArmSim, gl: Glide, end: Q) -> None:
     grip = arm.grip
     if grip is not None and grip.held is not None:
         arm.world.part_registry.carry(grip.held, arm.vx, arm.vy)
-    arm_zone_next(arm, 0)
+    arm_zones(arm)
 
 
-def arm_zone_next(arm: ArmSim, done: int) -> None:
-    """Find the next tick a zone flag of the tool may change on the rest of the way."""
+def arm_zones(arm: ArmSim) -> None:
+    """The ticks of the glide on which the tool crosses a zone boundary."""
     gl = arm.glide
     assert gl is not None and gl.plan is not None
+    zones, i = arm.world.zones, arm.tool.index
+    key = (gl.plan.key, gl.ticks, tuple(z.inside[i] for z in zones.zones))
+    ticks = arm.zone_plans.get(key)
+    if ticks is MISS:
+        plan = gl.plan
+        end = plan.arc(gl.ticks)
+        ex, ey = gl.point(gl.ticks)
+        ticks = [(max(1, math.ceil(plan.done_at(t * end) - 1e-9)), n)
+                 for t, n in zones.crossings(i, gl.x0, gl.y0, ex, ey)]
+        arm.zone_plans.put(key, ticks)
+    gl.zone_ticks = list(ticks)
+    gl.zone_at = gl.zone_ticks[0][0] if gl.zone_ticks else LONG
+
+
+def arm_zone_look(arm: ArmSim, done: int) -> None:
+    """The tool crosses zone boundaries on this tick of the glide: their owners are told."""
+    gl = arm.glide
+    assert gl is not None
     x, y = gl.point(done)
-    ex, ey = gl.point(gl.ticks)
-    t = arm.world.zones.first_change(arm.tool.index, x, y, ex, ey)
-    if t is None:
-        gl.zone_at = LONG
-        return
-    plan = gl.plan
-    arc0 = plan.arc(done)
-    arc = arc0 + t * (plan.arc(gl.ticks) - arc0)
-    gl.zone_at = max(done + 1, math.ceil(plan.done_at(arc) - 1e-9))
+    arm.x, arm.y = arm.tool.x, arm.tool.y = x, y  # the joints wait for the next full place
+    ticks = gl.zone_ticks
+    late = []
+    while ticks and ticks[0][0] <= done:
+        _, n = ticks.pop(0)
+        if not arm.world.tool_crossed(arm.tool, n):
+            late.append((done + 1, n))  # rounding put the point a hair short: next tick
+        if arm.glide is not gl:
+            return  # a listener's command ended the glide
+    ticks[:0] = late
+    gl.zone_at = ticks[0][0] if ticks else LONG
 
 
 def arm_place(arm: ArmSim, done: int) -> None:
@@ -276,7 +333,7 @@ def arm_finish(arm: ArmSim, done: int) -> None:
         assert other is not None and arm.clear is not None
         total = arm.travel + other.travel + arm.world.obstacle_travel
         arm.clear.restore(gl.swept, total, gl.self_swept, 2.0 * arm.travel)
-        arm.world.tool_relocated(arm.tool)
+        arm.world.zones.forget(arm.tool.index)  # the looks kept the flags; not the odometer
         grip = arm.grip
         if grip is not None and grip.held is not None:
             arm.world.part_registry.carried_to(grip.held, arm.x, arm.y)
@@ -296,10 +353,25 @@ def arm_next(arm: ArmSim, done: int) -> int:
         return LONG
     if done >= gl.ticks:
         return LONG
+    if done == 0 and arm.tool.settled:
+        return 1  # it sets off: no longer settled from the first tick on
     nxt = min(gl.ticks if gl.lands else LONG, gl.zone_at)
     if el.state == "standstill":  # moving once the dwell since the last change is up
         nxt = min(nxt, arm.changed + arm.dwell_ticks - gl.start + 1)
     return max(nxt, done + 1)
+
+
+def arm_state_due(arm: ArmSim, done: int) -> bool:
+    """Whether the arm's settled flag or moving/standstill state can change on this tick of
+    its glide (it sets off, the dwell runs out); else a look leaves them as they are."""
+    gl = arm.glide
+    assert gl is not None
+    if gl.plan is None:
+        return arm.element.state == "moving" and gl.still0 + done >= arm.dwell_ticks
+    if done == 1 and arm.tool.settled:
+        return True
+    return (arm.element.state == "standstill"
+            and gl.start + done - 1 - arm.changed >= arm.dwell_ticks)
 
 
 def self_gap(arm: ArmSim, plan: GlidePlan) -> float:

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_glide import (
     LONG,
+    MISS,
     Glide,
     GlidePlan,
     Q,
@@ -29,7 +30,8 @@ from episodic_yumi.sim_glide import (
     arm_place,
     arm_plan,
     arm_start,
-    arm_zone_next,
+    arm_state_due,
+    arm_zone_look,
     self_gap,
 )
 from episodic_yumi.sim_sweep import Group, Swept, glide_gaps, group_obstacles
@@ -70,7 +72,11 @@ class Glider:
                     min(g.glide_limit() for g in self.bridge.grippers))
         if not 2 <= ticks < LONG or not self._begin(tick, ticks, [p[1] for p in plans]):
             return False
-        return self._look(tick)
+        first = min(arm_next(arm, 0) for arm in self.bridge.arms)
+        if first == 1:
+            return self._look(tick)
+        self.world.wake_at(self.bridge, min(tick + first - 1, self.end))
+        return True
 
     def commit(self) -> None:
         if self.start is not None:
@@ -101,9 +107,6 @@ class Glider:
                 ends.append(end)
             if self._clear(glides, ends):
                 for arm, gl, end in zip(arms, glides, ends, strict=True):
-                    if end is not None:
-                        assert arm.clear is not None
-                        arm.clear.take([n for n, _ in gl.swept], gl.self_swept is not None)
                     arm_start(arm, gl, end or (0.0, 0.0, 0.0))
                 for grip in self.bridge.grippers:
                     grip.glide_start(tick)
@@ -118,10 +121,12 @@ class Glider:
         """Measure, for each moving arm, the pairs the odometer says could close on the way;
         True when all stay apart (their gaps are kept in the glides)."""
         arms = self.bridge.arms
-        swept = [_swept(a, g, e) for a, g, e in zip(arms, glides, ends, strict=True)]
         rates = [0.0 if g.plan is None else g.plan.rate for g in glides]
+        world = self.world
+        around = tuple((o.a, o.b) for o in world.obstacles)
         for k, (arm, gl) in enumerate(zip(arms, glides, strict=True)):
-            if gl.plan is None:
+            plan = gl.plan
+            if plan is None:
                 continue
             other = arm.other
             assert other is not None
@@ -129,18 +134,32 @@ class Glider:
                 arm.check(arm.joints, arm.travel)  # builds the pairs
             clear = arm.clear
             assert clear is not None
-            total = arm.travel + other.travel + self.world.obstacle_travel
+            total = arm.travel + other.travel + world.obstacle_travel
             due, own_due = clear.due_within(total + gl.ticks * (rates[0] + rates[1]),
                                             2.0 * (arm.travel + gl.ticks * rates[k]))
+            if not due and not own_due:
+                continue
+            og = glides[1 - k]
+            key = (plan.key, gl.ticks, around,
+                   (og.plan.key, og.ticks) if og.plan is not None else other.joints)
+            found = arm.sweeps.get(key)
+            if found is MISS:
+                swept = [_swept(a, g, e) for a, g, e in zip(arms, glides, ends, strict=True)]
+                pairs = [n for n, p in enumerate(clear.pairs) if p[0] != 2]
+                gaps = dict(glide_gaps(swept[k], swept[1 - k], arm.body_box,
+                                       self._obstacle_groups(), clear.pairs, pairs))
+                found = [gaps, None]
+                arm.sweeps.put(key, found)
+            gaps, own = found
             if own_due:
-                gl.self_swept = self_gap(arm, gl.plan)
-                if gl.self_swept <= 0.0:
+                if own is None:
+                    own = found[1] = self_gap(arm, plan)
+                if own <= 0.0:
                     return False
-            if due:
-                gl.swept = glide_gaps(swept[k], swept[1 - k], arm.body_box,
-                                      self._obstacle_groups(), clear.pairs, due)
-                if min(g for _, g in gl.swept) <= 0.0:
-                    return False
+                gl.self_swept = own
+            gl.swept = [(n, gaps[n]) for n in due]
+            if any(g <= 0.0 for _, g in gl.swept):
+                return False
         return True
 
     def _obstacle_groups(self) -> list[Group]:
@@ -168,19 +187,25 @@ class Glider:
         done = tick - self.start + 1
         arms = self.bridge.arms
         for arm in arms:
-            arm_place(arm, done)
+            gl = arm.glide
+            assert gl is not None
+            if arm_state_due(arm, done) or (gl.lands and done == gl.ticks):
+                arm_place(arm, done)
         for arm in arms:
             gl = arm.glide
             if gl is None:
                 return True  # an event's listener gave a command: the glide is over
             if gl.plan is not None:
                 if done >= gl.zone_at:
-                    self.world.tool_relocated(arm.tool)
+                    arm_zone_look(arm, done)
                     if arm.glide is None:
                         return True
-                    arm_zone_next(arm, done)
                 if gl.lands and done == gl.ticks:
                     arm.reach()
+                elif not arm_state_due(arm, done):
+                    continue  # a zone look alone: gliding on, nothing else changes
+            elif not arm_state_due(arm, done):
+                continue
             else:
                 arm.still -= 1  # bookkeep counts this tick in
             arm.bookkeep(tick)
