@@ -58,13 +58,13 @@ class PartRegistry:
         self.space = space
         self.dt = dt
         self.parts: dict[int, Part] = {}
-        self._settling: list[Part] = []  # kinematic parts given a velocity this tick
-        self._moved: list[Part] = []  # … and last tick: stopped unless driven again
+        self.settling: list[Part] = []  # kinematic parts given a velocity this tick
+        self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
 
     @property
     def busy(self) -> bool:
-        return bool(self._settling or self._moved)
+        return bool(self.settling or self.moved)
 
     def create(self, x: float, y: float, where: str | None = None, slot: int | None = None,
                result: str | None = None, element: str | None = None) -> int:
@@ -108,14 +108,14 @@ class PartRegistry:
         dt = self.dt
         part.body.velocity = ((x - part.x) / dt, (y - part.y) / dt)
         part.x, part.y = x, y
-        if part not in self._settling:
-            self._settling.append(part)
+        if part not in self.settling:
+            self.settling.append(part)
 
     def carry(self, pid: int, vx: float, vy: float) -> None:
         """Drive a held part with (vx, vy) from now until ``carried_to``: not stopped per tick."""
         part = self.parts[pid]
         part.body.velocity = (vx, vy)
-        for moving in (self._settling, self._moved):
+        for moving in (self.settling, self.moved):
             if part in moving:
                 moving.remove(part)
 
@@ -123,13 +123,13 @@ class PartRegistry:
         """A carried part is at (x, y) now; it stops next tick unless driven again."""
         part = self.parts[pid]
         part.x, part.y = x, y
-        if part not in self._moved and part not in self._settling:
-            self._moved.append(part)
+        if part not in self.moved and part not in self.settling:
+            self.moved.append(part)
 
     def loose(self, pid: int, vx: float, vy: float) -> None:
         """The part lies free on the table, sliding with (vx, vy) until friction stops it."""
         part = self.parts[pid]
-        for moving in (self._settling, self._moved):
+        for moving in (self.settling, self.moved):
             if part in moving:
                 moving.remove(part)
         part.mode, part.where, part.slot = "loose", None, None
@@ -150,7 +150,7 @@ class PartRegistry:
     def remove(self, pid: int) -> None:
         """The part leaves the cell (a person took it away)."""
         part = self.parts.pop(pid)
-        for moving in (self._settling, self._moved):
+        for moving in (self.settling, self.moved):
             if part in moving:
                 moving.remove(part)
         if part.joints:
@@ -159,11 +159,11 @@ class PartRegistry:
 
     def settle(self) -> None:
         """Before the physics step: stop the kinematic parts that nothing drives this tick."""
-        for part in self._moved:
-            if part not in self._settling:
+        for part in self.moved:
+            if part not in self.settling:
                 part.body.velocity = (0.0, 0.0)
-        self._moved = self._settling
-        self._settling = []
+        self.moved = self.settling
+        self.settling = []
 
     def position(self, part: Part) -> tuple[float, float]:
         if part.mode == "loose":
@@ -203,5 +203,5 @@ class PartRegistry:
         dt = self.dt
         part.body.velocity = ((x - part.x) / dt, (y - part.y) / dt)
         part.x, part.y = x, y
-        if part not in self._settling:
-            self._settling.append(part)
+        if part not in self.settling:
+            self.settling.append(part)

@@ -20,7 +20,7 @@ class Schedule:
     def __init__(self) -> None:
         self.bridges: list[Bridge] = []
         self._index: dict[int, int] = {}
-        self._awake: list[int] = []  # cell order
+        self.awake: list[int] = []  # the bridges (indices) due every tick, in cell order
         self._at: list[int] = []  # per bridge: the tick asked for, or NEVER
         self._heap: list[tuple[int, int]] = []  # (tick, bridge index); stale entries skipped
         self.deferred: list[Bridge] = []  # bridges part way through work planned ahead
@@ -30,10 +30,6 @@ class Schedule:
         self.bridges.append(bridge)
         self._at.append(NEVER)
 
-    @property
-    def idle(self) -> bool:
-        """No bridge advances every tick."""
-        return not self._awake
 
     def next_tick(self) -> int:
         """The earliest tick a bridge asked for (NEVER if none)."""
@@ -44,11 +40,11 @@ class Schedule:
 
     def set_awake(self, bridge: Bridge, on: bool) -> None:
         i = self._index[id(bridge)]
-        if on and i not in self._awake:
-            self._awake.append(i)
-            self._awake.sort()
-        elif not on and i in self._awake:
-            self._awake.remove(i)
+        if on and i not in self.awake:
+            self.awake.append(i)
+            self.awake.sort()
+        elif not on and i in self.awake:
+            self.awake.remove(i)
 
     def at(self, bridge: Bridge, tick: int) -> None:
         """Advance ``bridge`` at ``tick`` (replacing an earlier request of it)."""
@@ -61,12 +57,15 @@ class Schedule:
 
     def due(self, tick: int) -> list[Bridge]:
         """The bridges to advance on ``tick``, in cell order; their requests are used up."""
-        heap, at = self._heap, self._at
-        picked = set(self._awake)
+        heap, at, bridges = self._heap, self._at, self.bridges
+        timed = []
         while heap and heap[0][0] <= tick:
             t, i = heapq.heappop(heap)
             if at[i] == t:
                 at[i] = NEVER
-                picked.add(i)
-        bridges = self.bridges
-        return [bridges[i] for i in sorted(picked)]
+                timed.append(i)
+        if not self.awake:
+            if len(timed) <= 1:
+                return [bridges[i] for i in timed]
+            return [bridges[i] for i in sorted(set(timed))]
+        return [bridges[i] for i in sorted(set(self.awake).union(timed))]

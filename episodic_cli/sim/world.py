@@ -260,7 +260,7 @@ class World:
         tick = self.tick
         end = tick + n
         while tick < end:
-            if schedule.idle and not reg.busy:
+            if not (schedule.awake or reg.settling or reg.moved):
                 quiet = min(schedule.next_tick() - 1, end) - tick
                 if quiet > 0:  # nobody is due: only the physics runs
                     for _ in range(quiet):
@@ -272,7 +272,7 @@ class World:
             self.tick = tick
             for bridge in schedule.due(tick):
                 bridge.advance()
-            if reg.busy:
+            if reg.settling or reg.moved:
                 reg.settle()
             space_step(dt)
 

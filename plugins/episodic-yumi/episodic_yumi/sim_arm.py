@@ -78,7 +78,7 @@ class ArmSim:
         self.grip: GripperSim | None = None
         self.tool = Tool(gripper.name, element.name, self.x, self.y)
         self.vx = self.vy = 0.0
-        self.still = 0  # ticks the tool has been below the speed threshold
+        self.still_from: int | None = 0  # the first tick of the tool's stillness (None: moving)
         self.changed = -(10**9)  # tick of the last moving/standstill change
         self.dwell_ticks = max(1, round(DWELL / self.world.dt))
         self.body = body_box(kin.base, kin.heading)
@@ -93,7 +93,6 @@ class ArmSim:
         self.plans = Memo()  # glide plans by where they start and go
         self.sweeps = Memo()  # the clearance gaps of glides, by plan, length and surroundings
         self.zone_plans = Memo()  # the ticks glides cross zone boundaries on
-        self.glide_still = 0
         self.links = ArmLinks(self.world.space, kin, self.joints, (self.x, self.y), self.world.dt)
 
     # -- the RobotArm protocol ----------------------------------------------------------------
@@ -205,16 +204,28 @@ class ArmSim:
             self.tool.settled = settled
             self.world.tool_changed(self.tool)
         if not slow:
-            self.still = 0
+            self.still_from = None
             if el.state == "standstill" and tick - self.changed >= self.dwell_ticks:
                 el.enter("moving", tick, self.cause)
                 self.changed = tick
         else:
-            self.still += 1
-            if el.state == "moving" and self.still >= self.dwell_ticks:
+            if self.still_from is None:
+                self.still_from = tick
+            if el.state == "moving" and self.still_at(tick) >= self.dwell_ticks:
                 el.enter("standstill", tick, self.cause)
                 self.changed = tick
         return self.goal is not None or self.links.moving or el.state == "moving"
+
+    def still_at(self, tick: int) -> int:
+        """Ticks the tool has been below the speed threshold, this one included."""
+        return 0 if self.still_from is None else tick - self.still_from + 1
+
+    def standstill_tick(self) -> int | None:
+        """The tick the arm, still from now on, enters standstill (None: none pending)."""
+        if self.element.state != "moving":
+            return None
+        start = self.world.tick + 1 if self.still_from is None else self.still_from
+        return start + self.dwell_ticks - 1
 
     def reach(self) -> None:
         """The tool is on the current goal point: on to the next, or the goal is reached."""
@@ -311,4 +322,4 @@ class ArmSim:
         g = self.goal
         goal = None if g is None else (tuple(g.points), g.i, g.yaw, g.speed, g.by, g.jog)
         return (self.joints.q1, self.joints.q2, self.joints.q3, goal, self.status, self.cause,
-                self.still, self.changed, self.travel)
+                self.still_at(self.world.tick), self.changed, self.travel)

@@ -118,7 +118,11 @@ class Clearance:
                 own_gap: float | None, own: float) -> None:
         """Pairs a glide measured for its whole way, back on the watch with the gaps it
         found (lower bounds) at these odometers; the others keep their deadlines."""
-        if gaps:
+        if len(gaps) >= len(self.pairs) - 1:  # all of them (the self pair aside)
+            heap = [(total + g, n) for n, g in gaps]
+            heapq.heapify(heap)
+            self.heap = heap
+        elif gaps:
             new = {n: total + g for n, g in gaps}
             heap = [e for e in self.heap if e[1] not in new]
             heap.extend((t, n) for n, t in new.items())

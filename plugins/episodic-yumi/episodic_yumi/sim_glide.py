@@ -18,6 +18,7 @@ point of the arm moves per tick, for the clearance odometer.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from collections import OrderedDict
 from collections.abc import Hashable
 from typing import TYPE_CHECKING, Any
@@ -61,9 +62,7 @@ class GlidePlan:
     def arc(self, done: float) -> float:
         """How far along the line the tool is after ``done`` ticks."""
         times = self.times
-        i = 0
-        while i < len(times) - 1 and times[i] < done:
-            i += 1
+        i = min(bisect_left(times, done), len(times) - 1)
         t0 = times[i - 1] if i else 0.0
         a0 = self.arcs[i - 1] if i else 0.0
         return min(a0 + (done - t0) * self.speeds[i], self.arcs[-1])
@@ -78,9 +77,7 @@ class GlidePlan:
     def done_at(self, arc: float) -> float:
         """The (fractional) tick count at which the tool is ``arc`` mm along the line."""
         arcs = self.arcs
-        i = 0
-        while i < len(arcs) - 1 and arcs[i] < arc:
-            i += 1
+        i = min(bisect_left(arcs, arc), len(arcs) - 1)
         t0 = self.times[i - 1] if i else 0.0
         a0 = arcs[i - 1] if i else 0.0
         return t0 + (arc - a0) / self.speeds[i]
@@ -190,9 +187,9 @@ MISS = _MISS
 
 class Glide:
     """One arm over ``ticks`` ticks from tick ``start``: moving along ``plan`` from (x0, y0),
-    or at rest (plan None) with its still-counter running from ``still0``."""
+    or at rest (plan None)."""
 
-    __slots__ = ("start", "ticks", "plan", "x0", "y0", "q1", "q3", "travel0", "still0",
+    __slots__ = ("start", "ticks", "plan", "x0", "y0", "q1", "q3", "travel0",
                  "zone_ticks", "zone_at", "swept", "self_swept")
 
     def __init__(self, arm: ArmSim, start: int, ticks: int, plan: GlidePlan | None) -> None:
@@ -200,7 +197,6 @@ class Glide:
         self.x0, self.y0 = arm.x, arm.y
         self.q1, self.q3 = arm.joints.q1, arm.joints.q3  # for continuity of the solutions
         self.travel0 = arm.travel
-        self.still0 = arm.still
         self.zone_ticks: list[tuple[int, int]] = []  # (tick count, zone) of boundaries crossed
         self.zone_at = LONG  # the next of them
         self.swept: list[tuple[int, float]] = []  # clearance pairs measured for the glide
@@ -225,9 +221,7 @@ def arm_plan(arm: ArmSim) -> tuple[int, GlidePlan | None] | None:
     if g is None:
         if not arm.tool.settled:
             return None
-        if arm.element.state == "moving":  # standstill once it has been still for the dwell
-            return arm.dwell_ticks - arm.still, None
-        return LONG, None
+        return LONG, None  # standstill, if pending, is a look (arm_next)
     if g.yaw is not None and abs(math.remainder(g.yaw - arm.yaw, 360.0)) > 1e-9:
         return None
     tx, ty = g.points[g.i]
@@ -255,6 +249,8 @@ def arm_start(arm: ArmSim, gl: Glide, end: Q) -> None:
         if arm.links.moving:  # it came to a stop on the tick before: the links stop now
             arm.vx = arm.vy = 0.0
             arm.links.stop()
+        if arm.still_from is None:
+            arm.still_from = gl.start  # still from the glide's first tick
         return
     x, y = gl.point(gl.ticks)
     arm.links.drive(Joints(*end), (x, y), gl.ticks)
@@ -307,8 +303,7 @@ def arm_place(arm: ArmSim, done: int) -> None:
     gl = arm.glide
     assert gl is not None
     if gl.plan is None:
-        arm.still = gl.still0 + done
-        return
+        return  # at rest: its stillness counts from still_from
     x, y = gl.point(done)
     q = arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
     assert q is not None, "glide_plan keeps a glide inside every joint window"
@@ -348,9 +343,8 @@ def arm_next(arm: ArmSim, done: int) -> int:
     assert gl is not None
     el = arm.element
     if gl.plan is None:
-        if el.state == "moving":  # standstill once still for the dwell
-            return max(done + 1, arm.dwell_ticks - gl.still0)
-        return LONG
+        at = arm.standstill_tick()
+        return LONG if at is None else max(done + 1, at - gl.start + 1)
     if done >= gl.ticks:
         return LONG
     if done == 0 and arm.tool.settled:
@@ -367,7 +361,8 @@ def arm_state_due(arm: ArmSim, done: int) -> bool:
     gl = arm.glide
     assert gl is not None
     if gl.plan is None:
-        return arm.element.state == "moving" and gl.still0 + done >= arm.dwell_ticks
+        return (arm.element.state == "moving"
+                and arm.still_at(gl.start + done - 1) >= arm.dwell_ticks)
     if done == 1 and arm.tool.settled:
         return True
     return (arm.element.state == "standstill"

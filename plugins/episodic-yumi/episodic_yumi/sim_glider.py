@@ -51,6 +51,8 @@ class Glider:
         self._groups: list[Group] = []
         self._obstacles_at = -1.0  # the world's obstacle odometer they were built at
         self._count = -1
+        self._around_key: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
+        self._around_at = -1.0
 
     def advance(self, tick: int) -> bool:
         """This tick, if the glide takes care of it; False: go tick by tick."""
@@ -70,7 +72,9 @@ class Glider:
             plans.append(plan)
         ticks = min(min(p[0] for p in plans),
                     min(g.glide_limit() for g in self.bridge.grippers))
-        if not 2 <= ticks < LONG or not self._begin(tick, ticks, [p[1] for p in plans]):
+        if ticks >= LONG:
+            return self._rest(tick)
+        if ticks < 2 or not self._begin(tick, ticks, [p[1] for p in plans]):
             return False
         first = min(arm_next(arm, 0) for arm in self.bridge.arms)
         if first == 1:
@@ -91,6 +95,23 @@ class Glider:
                 arm_place(arm, done)
             for grip in self.bridge.grippers:
                 grip.glide_place(done)
+
+    def _rest(self, tick: int) -> bool:
+        """Nothing moves: sleep until an arm's standstill is due (its stillness counts by
+        itself); False when this tick needs the arms (links to stop, a standstill now)."""
+        due = LONG
+        for arm in self.bridge.arms:
+            if arm.links.moving or arm.vx or arm.vy:
+                return False
+            at = arm.standstill_tick() if arm.still_from is not None else None
+            if at is not None:
+                if at <= tick:
+                    return False
+                due = min(due, at)
+        self.world.wake(self.bridge, False)
+        if due < LONG:
+            self.world.wake_at(self.bridge, due)
+        return True
 
     # -- the glide ------------------------------------------------------------------------------
     def _begin(self, tick: int, ticks: int, plans: list[GlidePlan | None]) -> bool:
@@ -118,12 +139,13 @@ class Glider:
         return False
 
     def _clear(self, glides: list[Glide], ends: list[Q | None]) -> bool:
-        """Measure, for each moving arm, the pairs the odometer says could close on the way;
-        True when all stay apart (their gaps are kept in the glides)."""
+        """Measure every clearance pair of each moving arm against what the arms sweep over
+        the glide (remembered for a glide seen before); True when all stay apart, or at
+        least all that the odometer says could close on the way. The gaps found are kept in
+        the glides, for the clearance to go on from when they end."""
         arms = self.bridge.arms
-        rates = [0.0 if g.plan is None else g.plan.rate for g in glides]
         world = self.world
-        around = tuple((o.a, o.b) for o in world.obstacles)
+        around = self._around()
         for k, (arm, gl) in enumerate(zip(arms, glides, strict=True)):
             plan = gl.plan
             if plan is None:
@@ -134,11 +156,6 @@ class Glider:
                 arm.check(arm.joints, arm.travel)  # builds the pairs
             clear = arm.clear
             assert clear is not None
-            total = arm.travel + other.travel + world.obstacle_travel
-            due, own_due = clear.due_within(total + gl.ticks * (rates[0] + rates[1]),
-                                            2.0 * (arm.travel + gl.ticks * rates[k]))
-            if not due and not own_due:
-                continue
             og = glides[1 - k]
             key = (plan.key, gl.ticks, around,
                    (og.plan.key, og.ticks) if og.plan is not None else other.joints)
@@ -146,21 +163,34 @@ class Glider:
             if found is MISS:
                 swept = [_swept(a, g, e) for a, g, e in zip(arms, glides, ends, strict=True)]
                 pairs = [n for n, p in enumerate(clear.pairs) if p[0] != 2]
-                gaps = dict(glide_gaps(swept[k], swept[1 - k], arm.body_box,
-                                       self._obstacle_groups(), clear.pairs, pairs))
-                found = [gaps, None]
+                gaps = glide_gaps(swept[k], swept[1 - k], arm.body_box,
+                                  self._obstacle_groups(), clear.pairs, pairs)
+                found = (gaps, min(g for _, g in gaps), self_gap(arm, plan))
                 arm.sweeps.put(key, found)
-            gaps, own = found
-            if own_due:
-                if own is None:
-                    own = found[1] = self_gap(arm, plan)
-                if own <= 0.0:
-                    return False
-                gl.self_swept = own
-            gl.swept = [(n, gaps[n]) for n in due]
-            if any(g <= 0.0 for _, g in gl.swept):
+            gaps, least, own = found
+            if least > 0.0 and own > 0.0:
+                gl.swept, gl.self_swept = gaps, own
+                continue
+            # Something comes close: enough if it is not among what could close by now.
+            rate = plan.rate + (0.0 if og.plan is None else og.plan.rate)
+            total = arm.travel + other.travel + world.obstacle_travel
+            due, own_due = clear.due_within(total + gl.ticks * rate,
+                                            2.0 * (arm.travel + gl.ticks * plan.rate))
+            wanted = set(due)
+            gl.swept = [(n, g) for n, g in gaps if n in wanted]
+            if any(g <= 0.0 for _, g in gl.swept) or (own_due and own <= 0.0):
                 return False
+            gl.self_swept = own if own_due else None
         return True
+
+    def _around(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
+        """Where the obstacles are (a door may have moved), as part of a sweep's key."""
+        world = self.world
+        if self._around_at != world.obstacle_travel or len(self._around_key) != len(
+                world.obstacles):
+            self._around_key = tuple((o.a, o.b) for o in world.obstacles)
+            self._around_at = world.obstacle_travel
+        return self._around_key
 
     def _obstacle_groups(self) -> list[Group]:
         world = self.world
@@ -186,29 +216,27 @@ class Glider:
         assert self.start is not None
         done = tick - self.start + 1
         arms = self.bridge.arms
+        states = []
         for arm in arms:
             gl = arm.glide
             assert gl is not None
-            if arm_state_due(arm, done) or (gl.lands and done == gl.ticks):
+            landing = gl.lands and done == gl.ticks
+            state = landing or arm_state_due(arm, done)
+            if state:
                 arm_place(arm, done)
-        for arm in arms:
+            states.append((landing, state))
+        for arm, (landing, state) in zip(arms, states, strict=True):
             gl = arm.glide
             if gl is None:
                 return True  # an event's listener gave a command: the glide is over
-            if gl.plan is not None:
-                if done >= gl.zone_at:
-                    arm_zone_look(arm, done)
-                    if arm.glide is None:
-                        return True
-                if gl.lands and done == gl.ticks:
-                    arm.reach()
-                elif not arm_state_due(arm, done):
-                    continue  # a zone look alone: gliding on, nothing else changes
-            elif not arm_state_due(arm, done):
-                continue
-            else:
-                arm.still -= 1  # bookkeep counts this tick in
-            arm.bookkeep(tick)
+            if gl.plan is not None and done >= gl.zone_at:
+                arm_zone_look(arm, done)
+                if arm.glide is None:
+                    return True
+            if landing:
+                arm.reach()
+            if state:
+                arm.bookkeep(tick)
         if self.start is None:
             return True
         nxt = min(arm_next(arm, done) for arm in arms)
