@@ -210,6 +210,24 @@ def test_the_door_closing_on_the_gripper_is_an_error_until_reset(world: World) -
         ("machine_empty", "operator", "reset")]
 
 
+def test_a_tool_getting_into_the_closing_door_is_an_error_until_reset(world: World) -> None:
+    """The door stops on a tool that comes into the doorway while it closes: error, stuck."""
+    _door(world, "open_door", "ready_to_get")
+    move(world, LEFT, STAGE)
+    events = events_of(world)
+    command(world, "tester", "close_door")
+    command(world, LEFT, "move_to", by="executor", target=list(world.resolve("tester")))
+    wait_state(world, "tester", "error")
+    assert [e.dst for e in events if e.element == "tester"] == ["machine_empty", "error"]
+    assert world.elements["tester"].variables["door"] == "stuck"
+    run_until(world, lambda: not world.motion(LEFT).busy)
+    move(world, LEFT, STAGE)
+    command(world, "tester", "reset", by="operator")
+    door_settled(world)
+    assert world.elements["tester"].state == "machine_empty"
+    assert world.elements["tester"].variables["door"] == "closed"
+
+
 def test_a_test_cannot_start_with_the_door_open(world: World) -> None:
     """start_test outside machine_full is refused with the element's reason."""
     _door(world, "open_door", "ready_to_get")

@@ -151,6 +151,9 @@ TEST_MACHINE = StateMachine(
         TransitionSpec("giving_object", "ready_to_give", "the tool left without the part"),
         TransitionSpec("ready_to_give", "ready_to_get", "the part was taken out"),
         *(TransitionSpec(s, "error", "the door closed on something") for s in _DOOR_OPEN),
+        # The door is still sliding shut in these states: a tool may get into its way.
+        TransitionSpec("machine_empty", "error", "a tool got into the closing door"),
+        TransitionSpec("machine_full", "error", "a tool got into the closing door"),
         TransitionSpec("error", "machine_empty", "reset, empty", "reset"),
         TransitionSpec("error", "machine_full", "reset, a part inside", "reset"),
     ),

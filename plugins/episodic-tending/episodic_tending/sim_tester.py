@@ -13,8 +13,9 @@ safe side: close_door changes the state at once (nothing may go in from then on)
 open_door changes it only once the door is fully open, so "ready_to_get" really means an arm
 can go in. The element variable ``door`` tells where the door is: closed, opening, open,
 closing (or stuck). A
-close_door with a tool in the doorway is ``error`` (the door closes on it); reset needs the
-doorway clear.
+close_door with a tool in the doorway is ``error`` (the door closes on it), and so is a tool
+getting into the doorway while the door slides shut (the door stops on it, ``stuck``); reset
+needs the doorway clear.
 """
 
 from __future__ import annotations
@@ -201,10 +202,12 @@ class TestMachineBridge(Bridge):
     def _door_tick(self) -> None:
         dt = self.world.dt
         if self.door_dir < 0 and self._blocker() is not None:
-            # A tool got into the doorway while the door was closing: it stops there. (The
-            # ESM has no closed-state → error transition; the door stays part open.)
+            # A tool got into the doorway while the door was closing: the door stops on it,
+            # part open, and the machine is in error until a reset with the doorway clear.
             self._door_stopped()
             self.element.variables["door"] = "stuck"
+            if self.element.state in ("machine_empty", "machine_full"):
+                self.element.enter("error", self.world.tick, "sim")
             return
         was = self.door_k
         self.door_k = min(max(was + self.door_dir, 0), self.door_ticks)
