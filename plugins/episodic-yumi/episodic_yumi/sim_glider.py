@@ -98,12 +98,18 @@ class Glider:
 
     def _rest(self, tick: int) -> bool:
         """Nothing moves: sleep until an arm's standstill is due (its stillness counts by
-        itself); False when this tick needs the arms (links to stop, a standstill now)."""
+        itself); False when this tick needs the arms (a standstill now, a tool unsettled)."""
         due = LONG
         for arm in self.bridge.arms:
-            if arm.links.moving or arm.vx or arm.vy:
+            if not arm.tool.settled:
                 return False
-            at = arm.standstill_tick() if arm.still_from is not None else None
+        for arm in self.bridge.arms:
+            if arm.links.moving or arm.vx or arm.vy:  # it came to a stop on the tick before
+                arm.vx = arm.vy = 0.0
+                arm.links.stop()
+            if arm.still_from is None:
+                arm.still_from = tick
+            at = arm.standstill_tick()
             if at is not None:
                 if at <= tick:
                     return False
