@@ -7,11 +7,16 @@ The left arm runs a long move_to back and forth (stage point in front of the tes
 tray) at the program speed, without a pause; issuing the commands is timed too. Each leg is
 planned as glides (episodic_yumi.sim_glide): the joints solved along the line, a speed
 profile, the clearance of everything the arm sweeps (sim_sweep), looks at zone boundaries
-and the landing. For reference, the same cell at rest (nothing moving or timing: only the
-physics runs). Figures are medians over several repeats, printed last as `name: value`:
+and the landing. Plans, sweeps and zone crossings are remembered by exact start, goal and
+surroundings, as a cell repeats its moves cycle after cycle; so the legs after the first cost
+less. For reference: the same legs with nothing remembered (every leg planned and swept
+afresh, as a move never made before), and the same cell at rest (nothing moving or timing:
+only the physics runs). Figures are medians over several repeats, printed last as
+`name: value`:
 
     tick_vs_step          World.step time / space.step time, left arm moving (target <= 2.0)
     realtime_factor       sim seconds per wall second, headless (target >= 150)
+    cold_tick_vs_step     the same, every leg planned and swept afresh
     idle_tick_vs_step     World.step time / space.step time, the cell at rest
 """
 
@@ -87,6 +92,14 @@ def main() -> int:
                                  for _ in range(REPEATS))
     cpu_step = statistics.median(run_space(world, TICKS, time.process_time)
                                  for _ in range(REPEATS))
+    cold = make_world()
+    for arm in cold.arms.values():
+        for memo in (arm.plans, arm.sweeps, arm.zone_plans):
+            memo.size = 0  # remembers nothing
+    cold_leg = [1]
+    run_world(cold, 500, cold_leg)
+    cold_tick = statistics.median(run_world(cold, TICKS, cold_leg) for _ in range(REPEATS))
+    cold_step = statistics.median(run_space(cold, TICKS) for _ in range(REPEATS))
     rest = make_world()
     rest.step(100)
     idle = statistics.median(_idle(rest, TICKS) for _ in range(REPEATS))
@@ -101,6 +114,7 @@ def main() -> int:
           f"ratio {cpu_tick / cpu_step:.2f}, real-time factor {world.dt / cpu_tick:.0f}")
     print(f"tick_vs_step: {tick / step:.2f}")
     print(f"realtime_factor: {world.dt / tick:.0f}")
+    print(f"cold_tick_vs_step: {cold_tick / cold_step:.2f}")
     print(f"idle_tick_vs_step: {idle / idle_step:.2f}")
     return 0
 
