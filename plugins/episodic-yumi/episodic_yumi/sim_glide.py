@@ -46,7 +46,7 @@ class GlidePlan:
     profile of stretches (end time in ticks, end distance in mm, mm per tick)."""
 
     __slots__ = ("ticks", "tx", "ty", "ux", "uy", "times", "arcs", "speeds", "rate", "slack",
-                 "rel", "solved", "key")
+                 "rel", "solved", "key", "ends")
 
     def __init__(self, ticks: int, tx: float, ty: float, ux: float, uy: float,
                  times: list[float], arcs: list[float], speeds: list[float], rate: float,
@@ -58,6 +58,7 @@ class GlidePlan:
         self.rel = rel  # how far the wrist capsule moves against the upper arm per stretch
         self.solved = solved  # the joints at the points solved, the start first
         self.key: tuple[float, ...] = ()  # what it was planned from (Memo)
+        self.ends: dict[int, Q] = {}  # the joints after so many ticks of it, once solved
 
     def arc(self, done: float) -> float:
         """How far along the line the tool is after ``done`` ticks."""
@@ -190,7 +191,7 @@ class Glide:
     or at rest (plan None)."""
 
     __slots__ = ("start", "ticks", "plan", "x0", "y0", "q1", "q3", "travel0",
-                 "zone_ticks", "zone_at", "swept", "self_swept")
+                 "zone_ticks", "zone_at", "swept", "self_swept", "placed")
 
     def __init__(self, arm: ArmSim, start: int, ticks: int, plan: GlidePlan | None) -> None:
         self.start, self.ticks, self.plan = start, ticks, plan
@@ -200,6 +201,7 @@ class Glide:
         self.zone_ticks: list[tuple[int, int]] = []  # (tick count, zone) of boundaries crossed
         self.zone_at = LONG  # the next of them
         self.swept: list[tuple[int, float]] = []  # clearance pairs measured for the glide
+        self.placed = 0  # the tick count the arm was last shown at
         self.self_swept: float | None = None
 
     @property
@@ -238,8 +240,15 @@ def arm_plan(arm: ArmSim) -> tuple[int, GlidePlan | None] | None:
 
 def arm_end(arm: ArmSim, gl: Glide) -> Q | None:
     """The joints at the end of a moving glide."""
-    x, y = gl.point(gl.ticks)
-    return arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
+    plan = gl.plan
+    assert plan is not None
+    q = plan.ends.get(gl.ticks)
+    if q is None:
+        x, y = gl.point(gl.ticks)
+        q = arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
+        if q is not None:
+            plan.ends[gl.ticks] = q
+    return q
 
 
 def arm_start(arm: ArmSim, gl: Glide, end: Q) -> None:
@@ -302,10 +311,13 @@ def arm_place(arm: ArmSim, done: int) -> None:
     """Show the arm as it is after ``done`` ticks of its glide (the glide stands)."""
     gl = arm.glide
     assert gl is not None
-    if gl.plan is None:
-        return  # at rest: its stillness counts from still_from
+    if gl.plan is None or gl.placed == done:
+        return  # at rest (its stillness counts from still_from), or shown already
+    gl.placed = done
     x, y = gl.point(done)
-    q = arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
+    q = gl.plan.ends.get(done) if done == gl.ticks else None
+    if q is None:
+        q = arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
     assert q is not None, "glide_plan keeps a glide inside every joint window"
     arm.joints = Joints(*q)
     arm.x, arm.y = x, y
