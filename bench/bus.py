@@ -4,8 +4,10 @@ Round trip: a client sends `command` requests to a driver's Façade and waits fo
 `command_reply`. In process, both ends share an InProcessBus. Over AMQP, the bench starts its
 own throwaway RabbitMQ node on loopback (episodic_cli.bus.rabbit_node, as the tests do) and the
 driver runs in a separate process, as a served cell's driver would. Reported: median and p99
-of the round trip for each, and for reference the same round trip in bare aio-pika (both ends
-on one event loop, no threads, no validation): the gap is the price of the synchronous facade.
+of the round trip for each, and for reference the same round trip in bare pika (the library the
+bus uses; the echo in another process, no Façade, no validation): the gap is the price of the
+bus. The broker is the throwaway node with its low-latency scheduler flags (rabbit_node.py),
+printed as `broker_erl_args`.
 
 Run: the shipped app (taught here from the shipped script) run headless on the shipped cell,
 in process (`run_headless`), against the same run on a cell served by `cell serve` in another
@@ -75,65 +77,89 @@ def serve(url: str) -> None:
     bus.close()
 
 
-async def bare_round_trips(url: str, n: int) -> list[float]:
-    """Milliseconds of n round trips in plain aio-pika: one loop plays client and driver."""
-    import asyncio
+def bare_serve(url: str) -> None:
+    """Child mode: a bare pika echo (no Façade, no validation, no bus) until stdin closes."""
+    import select
 
-    import aio_pika
+    import pika
 
-    conns = [await aio_pika.connect(url) for _ in range(2)]
-    chans = [await c.channel() for c in conns]
-    exs = [await ch.declare_exchange("bare", aio_pika.ExchangeType.TOPIC) for ch in chans]
-    requests = await chans[1].declare_queue(exclusive=True)
-    replies = await chans[0].declare_queue(exclusive=True)
-    await requests.bind(exs[1], "req")
-    await replies.bind(exs[0], "rep")
-    waiting: dict[str, asyncio.Future[bytes]] = {}
+    conn = pika.BlockingConnection(pika.URLParameters(url))
+    ch = conn.channel()
+    ch.exchange_declare("bare", "topic")
+    queue = ch.queue_declare("", exclusive=True).method.queue
+    ch.queue_bind(queue, "bare", "req")
 
-    async def answer(m: aio_pika.abc.AbstractIncomingMessage) -> None:
-        await exs[1].publish(aio_pika.Message(m.body, correlation_id=m.correlation_id), "rep")
+    def answer(_ch: object, _m: object, props: pika.BasicProperties, body: bytes) -> None:
+        ch.basic_publish("bare", props.reply_to or "", body,
+                         pika.BasicProperties(correlation_id=props.correlation_id))
 
-    async def arrived(m: aio_pika.abc.AbstractIncomingMessage) -> None:
-        waiting.pop(m.correlation_id or "").set_result(m.body)
+    ch.basic_consume(queue, answer, auto_ack=True)
+    print("ready", flush=True)
+    while not select.select([sys.stdin], [], [], 0)[0]:
+        conn.process_data_events(time_limit=0.05)
+    conn.close()
 
-    await requests.consume(answer, no_ack=True)
-    await replies.consume(arrived, no_ack=True)
-    times = []
+
+def bare_round_trips(url: str, n: int) -> list[float]:
+    """Milliseconds of n round trips in plain pika against `bare_serve` in another process."""
+    import pika
+
+    conn = pika.BlockingConnection(pika.URLParameters(url))
+    ch = conn.channel()
+    ch.exchange_declare("bare", "topic")
+    queue = ch.queue_declare("", exclusive=True).method.queue
+    ch.queue_bind(queue, "bare", "rep")
+    got: list[str | None] = []
+    ch.basic_consume(queue, lambda _c, _m, p, _b: got.append(p.correlation_id), auto_ack=True)
     body = CommandMsg("bare-0", "door", "close_door").encode()
+    times = []
     for i in range(WARMUP + n):
         start = time.perf_counter()
-        waiting[str(i)] = asyncio.get_running_loop().create_future()
-        await exs[0].publish(aio_pika.Message(body, correlation_id=str(i)), "req")
-        await waiting[str(i)]
+        ch.basic_publish("bare", "req", body,
+                         pika.BasicProperties(correlation_id=str(i), reply_to="rep"))
+        while not got:
+            conn.process_data_events(time_limit=10.0)
+        got.clear()
         if i >= WARMUP:
             times.append((time.perf_counter() - start) * 1000.0)
-    for c in conns:
-        await c.close()
+    conn.close()
     return times
 
 
+def child(url: str, mode: str) -> subprocess.Popen[str]:
+    """This script in another process, in `mode` (--serve or --serve-bare), once ready."""
+    proc = subprocess.Popen([sys.executable, __file__, mode, url], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    if proc.stdout is None or proc.stdout.readline().strip() != "ready":
+        raise SystemExit(f"the {mode} process did not start")
+    return proc
+
+
+def stop(proc: subprocess.Popen[str]) -> None:
+    if proc.stdin is not None:
+        proc.stdin.close()
+    proc.wait(timeout=30)
+
+
 def amqp_round_trips(url: str, n: int) -> tuple[list[float], list[float]]:
-    """(AmqpBus round trips against a driver process, bare aio-pika round trips)."""
-    import asyncio
+    """(AmqpBus round trips against a driver process, bare pika round trips)."""
+    import warnings
 
     from episodic_cli.bus.amqp import AmqpBus
 
-    driver = subprocess.Popen(
-        [sys.executable, __file__, "--serve", url],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
+    driver = child(url, "--serve")
     try:
-        if driver.stdout is None or driver.stdout.readline().strip() != "ready":
-            raise SystemExit("the driver process did not start")
         with AmqpBus(url, "bench_client") as bus:
             ours = round_trips(bus, n, "amqp")
-        return ours, asyncio.run(bare_round_trips(url, n))
     finally:
-        if driver.stdin is not None:
-            driver.stdin.close()
-        driver.wait(timeout=30)
+        stop(driver)
+    bare = child(url, "--serve-bare")
+    try:
+        with warnings.catch_warnings():  # pika 1.5 deprecates BlockingConnection (amqp_link.py)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return ours, bare_round_trips(url, n)
+    finally:
+        stop(bare)
 
 
 def run_walls(url: str, runs: int) -> dict[str, float]:
@@ -192,9 +218,13 @@ def main() -> None:
     parser.add_argument("--requests", type=int, default=2000, help="round trips of each bus")
     parser.add_argument("--runs", type=int, default=5, help="headless runs of each kind")
     parser.add_argument("--serve", metavar="URL", help=argparse.SUPPRESS)
+    parser.add_argument("--serve-bare", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.serve:
-        serve(args.serve)
+    if args.serve or args.serve_bare:
+        import warnings
+
+        warnings.simplefilter("ignore", DeprecationWarning)
+        (serve if args.serve else bare_serve)(args.serve or args.serve_bare)
         return
     n = max(200, args.requests)
 
@@ -204,18 +234,20 @@ def main() -> None:
     if not installed():
         raise SystemExit("rabbitmq-server is not installed: apt-get install -y rabbitmq-server")
     with tempfile.TemporaryDirectory(prefix="bench-rabbit-") as tmp, RabbitNode(Path(tmp)) as node:
+        erl_args = node.erl_args
         amqp, bare = amqp_round_trips(node.url, n)
         runs = run_walls(node.url, max(3, args.runs))
 
     med_in, med_amqp = statistics.median(inproc), statistics.median(amqp)
     print(f"{n} round trips each; AMQP driver in a separate process, broker on loopback")
     print(f"headless runs of the shipped app: {max(3, args.runs)} of each, interleaved")
+    print(f"broker_erl_args: {erl_args}")
     print(f"requests: {n}")
     print(f"inprocess_rtt_median_ms: {med_in:.4f}")
     print(f"inprocess_rtt_p99_ms: {p99(inproc):.4f}")
     print(f"amqp_rtt_median_ms: {med_amqp:.3f}")
     print(f"amqp_rtt_p99_ms: {p99(amqp):.3f}")
-    print(f"bare_aiopika_rtt_median_ms: {statistics.median(bare):.3f}")
+    print(f"bare_pika_rtt_median_ms: {statistics.median(bare):.3f}")
     print(f"amqp_vs_inprocess_rtt: {med_amqp / med_in:.0f}")
     print(f"inprocess_run_ms: {runs['inprocess'] * 1000:.1f}")
     print(f"inprocess_bus_run_ms: {runs['inprocess_bus'] * 1000:.1f}")

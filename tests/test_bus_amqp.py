@@ -256,6 +256,54 @@ def test_broker_restart_is_reported_and_recovered(
     assert [s.up for s in statuses] == [False, True] and reply == CommandReply("k2", True)
 
 
+def test_a_bus_nobody_dispatches_notices_a_lost_broker_and_reconnects(
+    buses: Callable[..., AmqpBus],
+    rabbit_node: RabbitNode,  # noqa: F811
+) -> None:
+    """Its keeper sees the broker go and builds the link again once it is back, while the
+    owner never calls the bus; the next dispatch hands the status changes over, in order."""
+    statuses: list[bool] = []
+    idle = buses()
+    idle.on_status(lambda s: statuses.append(s.up))
+    try:
+        rabbit_node.stop()
+        until(lambda: not idle.up, "the idle bus to notice")
+    finally:
+        rabbit_node.start()  # whatever happened, the next test needs its broker
+    until(lambda: idle.up, "the idle bus to reconnect")
+    assert statuses == []  # handlers run only in a dispatch
+    idle.dispatch()
+    assert statuses == [False, True]
+
+
+def until(done: Callable[[], bool], what: str) -> None:
+    """A bounded wait on the broker's doing, without dispatching."""
+    deadline = time.monotonic() + WAIT
+    while not done():
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out waiting for {what}")
+        time.sleep(0.01)
+
+
+def test_posts_made_by_a_handler_reach_their_subscribers(buses: Callable[..., AmqpBus]) -> None:
+    """A handler's posts go out with its reply: the requester gets both."""
+    c, got = cell(), []
+    client, server = buses(), buses()
+    client.subscribe(f"cell.{c}.state.#", got.append)
+
+    def answer(d: Delivery) -> bytes:
+        for n in range(3):
+            server.post(f"cell.{c}.state.door", f'{{"n": {n}}}'.encode())
+        return CommandReply("k1", True).encode()
+
+    server.subscribe(f"cell.{c}.cmd.#", answer)
+    with serving(server):
+        reply = client.request(f"cell.{c}.cmd.door", CommandMsg("k1", "door", "close_door"))
+        wait_for(client, lambda: len(got) == 3, "the posts")
+    assert reply == CommandReply("k1", True)
+    assert [d.body for d in got] == [b'{"n": 0}', b'{"n": 1}', b'{"n": 2}']
+
+
 def test_fuzzed_messages_through_the_broker_do_not_stop_the_facade(
     buses: Callable[..., AmqpBus],
     caplog: pytest.LogCaptureFixture,

@@ -63,6 +63,8 @@ def test_command_args_are_copied_as_plain_json() -> None:
     assert msg.args == {"target": [1.0, 2.0]} and parse(msg.encode()) == msg
 
 
+STEP = valid_wire(next(m for m in SAMPLES if m.TYPE == "step_until"))
+
 REJECTIONS: list[tuple[str, Any, str]] = [
     ("not json", b"{nope", "not JSON"),
     ("not utf-8", b'{"v": 1, "type": "\xff"}', "not UTF-8"),
@@ -92,6 +94,8 @@ REJECTIONS: list[tuple[str, Any, str]] = [
     ("args too deep", {**valid_wire(SAMPLES[2]), "args": {"a": [[[[[[[[[1]]]]]]]]]}}, "deep"),
     ("python object in a dict", {**valid_wire(SAMPLES[2]), "args": {"x": {1, 2}}}, "JSON"),
     ("not text at all", 12345, "bytes, text or a JSON object"),
+    ("negative sample_every", {**STEP, "sample_every": -1}, "sample_every"),
+    ("sample_every as text", {**STEP, "sample_every": "5"}, "sample_every"),
 ]
 
 
@@ -109,6 +113,15 @@ def test_invalid_message_cannot_be_built() -> None:
     """Constructing a message with a bad field raises BadMessage, as parsing it would."""
     with pytest.raises(BadMessage):
         StateChanged("tester", "open", "closed", "yes", 3)  # type: ignore[arg-type]
+
+
+def test_a_name_checked_before_is_judged_the_same_again() -> None:
+    """Names are remembered once valid: a good one passes twice, a bad one fails twice."""
+    good, bad = valid_wire(SAMPLES[0]), {**valid_wire(SAMPLES[0]), "element": "Yumi Left"}
+    assert parse(good) == parse(good) == SAMPLES[0]
+    for _ in range(2):
+        with pytest.raises(BadMessage):
+            parse(bad)
 
 
 # ---- the fuzz: whatever comes in, parse returns a message or raises BadMessage

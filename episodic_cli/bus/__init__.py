@@ -1,7 +1,7 @@
 """The message bus drivers talk through (DESIGN.md section 10; paper, "Software Platform").
 
 `connect(None)` is the default in-process bus; `connect("amqp://…")` is RabbitMQ. Both have the
-same synchronous, deterministic contract (base.py). The AMQP adapter and aio-pika are imported
+same synchronous, deterministic contract (base.py). The AMQP adapter and pika are imported
 only when a broker URL is given, so nothing here slows the CLI down.
 """
 

@@ -1,41 +1,55 @@
-"""The asyncio half of the AMQP bus: everything that talks to aio-pika, on the bus's loop thread.
+"""The wire half of the AMQP bus: one connection to the broker (pika), its channels and queues.
 
-It owns the robust connection, one channel with publisher confirms and one without, for posts
-(state-change news that nobody waits for; a confirm per post would cost the loop a round trip
-each). On the broker: one
-durable topic exchange; per client an exclusive queue for all its ordinary subscriptions (bound
-once per pattern), a durable queue for its `durable=True` subscriptions (it keeps persistent
-messages while the client is away and across broker restarts; named by client, so the same
-client finds it again), and an exclusive reply queue bound to the client's reply topics.
+pika's BlockingConnection does its I/O inside the call that uses it, in the caller's thread:
+there is no event loop in another thread, so a request costs no thread hand-off — the owner's
+thread writes it and reads the reply itself. `AmqpBus` (amqp.py) holds a lock around every use
+of a Link; a Link itself is not thread-safe.
 
-It reports what arrives — deliveries, replies,
-send failures, the link going down and coming back — by putting plain values into the owner's
-inbox. It never calls a handler: those run in the owner's thread.
+On the broker: one durable topic exchange; per client an exclusive queue for all its ordinary
+subscriptions (bound once per pattern), a durable queue for its `durable=True` subscriptions (it
+keeps persistent messages while the client is away and across broker restarts; named by
+client, so the same client finds it again), and an exclusive reply queue bound to the client's
+reply topics.
 
-aio-pika is imported here, on first use, so that `import episodic_cli.bus` stays cheap.
+Two channels. `main` has no publisher confirms: it carries requests, replies and posts and
+consumes every queue. A request needs no confirm — its reply is the confirmation, and it is
+`mandatory`, so an unroutable one comes straight back as a basic.return. `confirmed` carries
+`publish`, which returns once the broker has taken the message.
+
+A Link reports what arrives by calling `put` with plain values (Incoming, Reply, Returned); it
+never calls a handler. A lost connection raises pika's errors out of whichever call noticed;
+the bus then drops the Link and builds a new one (`Link.open`) when the broker is back.
 """
 
 from __future__ import annotations
 
-import asyncio
 import logging
+import warnings
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from episodic_cli.bus.base import BusDown, BusStatus, Delivery, NoReply
+import pika
+import pika.exceptions
+
+from episodic_cli.bus.base import Delivery
 from episodic_cli.bus.topics import reply_patterns
 
 log = logging.getLogger("episodic.bus")
 PREFETCH = 256  # unacked durable messages in flight to one client
+JSON = "application/json"
+PERSISTENT, TRANSIENT = 2, 1  # AMQP delivery modes
+
+# What a lost or broken link raises: the connection's errors and a channel closed by the broker.
+LinkError = (pika.exceptions.AMQPError, OSError)
 
 
 @dataclass(frozen=True)
 class Incoming:
     delivery: Delivery
     durable: bool
-    ack: Any = None  # the aio-pika message to ack once handled (durable queue only)
+    ack: tuple[int, int] | None = None  # (link generation, delivery tag): durable queue only
 
 
 @dataclass(frozen=True)
@@ -45,63 +59,75 @@ class Reply:
 
 
 @dataclass(frozen=True)
-class Sent:
-    """A request's publish finished; `error` is why it failed, None when the broker took it."""
+class Returned:
+    """The broker sent a request back: nobody is bound to its topic."""
 
     cid: str
-    error: BaseException | None
 
 
 class Link:
-    def __init__(
-        self,
+    """One open connection with everything declared; `open` builds it or raises LinkError."""
+
+    def __init__(self, conn: Any, client: str, exchange: str, put: Callable[[Any], None],
+                 generation: int) -> None:
+        self.conn = conn
+        self.client = client
+        self.exchange = exchange
+        self.put = put
+        self.generation = generation
+        self.main = conn.channel()
+        # pika's own channel under the blocking one: its publish and ack only buffer, where the
+        # blocking channel's write each frame out at once (pika < 2 has both; see flush)
+        self._buffered = self.main._impl
+        self._dirty = False
+        self.main.basic_qos(prefetch_count=PREFETCH)
+        self.main.exchange_declare(exchange, "topic", durable=True)
+        self.main.add_on_return_callback(self._on_return)
+        self.confirmed = conn.channel()
+        self.confirmed.confirm_delivery()
+        self._queues: dict[bool, str] = {}
+        replies = f"episodic.{client}.replies"
+        self.main.queue_declare(replies, exclusive=True)
+        for pattern in reply_patterns(client):
+            self.main.queue_bind(replies, exchange, pattern)
+        self.main.basic_consume(replies, self._on_reply, auto_ack=True)
+
+    @classmethod
+    def open(
+        cls,
         url: str,
         client: str,
         exchange: str,
         put: Callable[[Any], None],
-        reconnect_interval: float,
-    ) -> None:
-        self.url = url
-        self.client = client
-        self.exchange_name = exchange
-        self.put = put
-        self.reconnect_interval = reconnect_interval
-        self.up = False
-        self._closing = False
-        self._conn: Any = None
-        self._channel: Any = None
-        self._post_exchange: Any = None
-        self._exchange: Any = None
-        self._queues: dict[bool, Any] = {}
-        self._bound: dict[bool, Counter[str]] = {False: Counter(), True: Counter()}
+        *,
+        timeout: float,
+        generation: int = 0,
+        bound: Mapping[bool, Counter[str]] | None = None,
+    ) -> Link:
+        """Connect, declare, and bind the patterns in `bound` again (after a reconnect)."""
+        params = pika.URLParameters(url)
+        params.connection_attempts = 1
+        params.socket_timeout = params.stack_timeout = timeout
+        params.blocked_connection_timeout = max(timeout, 30.0)  # a broker out of memory
+        params.client_properties = {"connection_name": f"episodic {client}"}
+        with warnings.catch_warnings():
+            # pika 1.5 deprecates BlockingConnection for a connection on a thread of its own:
+            # the very hand-off this bus avoids (pyproject pins pika below 2, where it goes)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            conn = pika.BlockingConnection(params)
+        try:
+            link = cls(conn, client, exchange, put, generation)
+            for durable, patterns in (bound or {}).items():
+                for pattern, n in patterns.items():
+                    if n > 0:
+                        link.bind(pattern, durable)
+            return link
+        except BaseException:
+            _quietly_close(conn)
+            raise
 
-    async def open(self) -> None:
-        import aio_pika
-
-        self._conn = await aio_pika.connect_robust(
-            self.url,
-            client_properties={"connection_name": f"episodic {self.client}"},
-            reconnect_interval=self.reconnect_interval,
-        )
-        self._conn.close_callbacks.add(self._on_lost)
-        self._conn.reconnect_callbacks.add(self._on_back)
-        channel = await self._conn.channel(publisher_confirms=True, on_return_raises=True)
-        await channel.set_qos(prefetch_count=PREFETCH)
-        self._exchange = await channel.declare_exchange(
-            self.exchange_name, aio_pika.ExchangeType.TOPIC, durable=True
-        )
-        self._channel = channel
-        posts = await self._conn.channel(publisher_confirms=False)
-        self._post_exchange = await posts.declare_exchange(
-            self.exchange_name, aio_pika.ExchangeType.TOPIC, durable=True
-        )
-        replies = await channel.declare_queue(f"episodic.{self.client}.replies", exclusive=True)
-        for pattern in reply_patterns(self.client):
-            await replies.bind(self._exchange, pattern)
-        await replies.consume(self._on_reply, no_ack=True)
-        self.up = True
-
-    async def publish(
+    # ---- sending: `send` and `ack` only buffer; `flush` writes the buffer out
+    def send(
         self,
         topic: str,
         body: bytes,
@@ -110,137 +136,115 @@ class Link:
         kind: str | None = None,
         reply_to: str | None = None,
         cid: str | None = None,
-        reply: bool = False,
+        persistent: bool = True,
     ) -> None:
-        import aio_pika
-
-        message = aio_pika.Message(
-            body,
-            content_type="application/json",
-            # persistent, so a durable subscription keeps it across a broker restart; a reply
-            # goes to an exclusive queue that does not outlive its connection anyway
-            delivery_mode=(
-                aio_pika.DeliveryMode.NOT_PERSISTENT if reply else aio_pika.DeliveryMode.PERSISTENT
-            ),
-            message_id=message_id,
-            correlation_id=cid,
-            reply_to=reply_to,
-            type=kind,
-            app_id=self.client,
+        """Publish on `main`, without waiting for the broker. A request (`reply_to` set) is
+        mandatory: an unroutable one is an error (Returned), an unheard event is not."""
+        props = pika.BasicProperties(
+            content_type=JSON, message_id=message_id, correlation_id=cid, reply_to=reply_to,
+            type=kind, app_id=self.client,
+            # persistent, so a durable subscription keeps it across a broker restart; replies
+            # and posts go to queues that do not outlive their connection anyway
+            delivery_mode=PERSISTENT if persistent else TRANSIENT,
         )
-        # mandatory only for requests: an unroutable request is an error, an unheard event not
-        await self._exchange.publish(message, topic, mandatory=reply_to is not None)
+        self._buffered.basic_publish(self.exchange, topic, body, props,
+                                     mandatory=reply_to is not None)
+        self._dirty = True
 
-    async def post_many(self, items: list[tuple[str, bytes, str, str | None]]) -> None:
-        """Publish (topic, body, message id, type) in order, on the channel without confirms."""
-        import aio_pika
+    def ack(self, tag: tuple[int, int]) -> None:
+        generation, delivery_tag = tag
+        if generation == self.generation:  # a tag of an older connection means nothing now
+            self._buffered.basic_ack(delivery_tag)
+            self._dirty = True
 
-        for topic, body, message_id, kind in items:
-            message = aio_pika.Message(
-                body, content_type="application/json", message_id=message_id, type=kind,
-                app_id=self.client, delivery_mode=aio_pika.DeliveryMode.NOT_PERSISTENT,
-            )
-            await self._post_exchange.publish(message, topic, mandatory=False)
+    def flush(self) -> None:
+        """Write out what `send` and `ack` buffered: one write for a reply and the posts
+        after it (on loopback a write costs as much as waking the broker, ~0.1 ms)."""
+        if self._dirty:
+            self._dirty = False
+            self.main._flush_output()  # what BlockingChannel.basic_publish does after each
 
-    async def bind(self, pattern: str, durable: bool) -> None:
-        q = await self._queue(durable)
-        if self._bound[durable][pattern] == 0:
-            await q.bind(self._exchange, pattern)
-        self._bound[durable][pattern] += 1
+    def publish(self, topic: str, body: bytes, message_id: str, kind: str | None) -> None:
+        """Publish on `confirmed`: returns once the broker has it."""
+        props = pika.BasicProperties(content_type=JSON, message_id=message_id, type=kind,
+                                     app_id=self.client, delivery_mode=PERSISTENT)
+        self.confirmed.basic_publish(self.exchange, topic, body, props)
 
-    async def unbind(self, pattern: str, durable: bool) -> None:
-        bound = self._bound[durable]
-        bound[pattern] -= 1
-        if bound[pattern] <= 0:
-            del bound[pattern]
-            await self._queues[durable].unbind(self._exchange, pattern)
+    # ---- queues
+    def bind(self, pattern: str, durable: bool) -> None:
+        self.main.queue_bind(self._queue(durable), self.exchange, pattern)
 
-    async def ack(self, message: Any) -> None:
-        try:
-            await message.ack()
-        except Exception as e:  # its channel died with the connection: it will come again
-            log.debug("ack failed (%s); the broker will redeliver", e)
+    def unbind(self, pattern: str, durable: bool) -> None:
+        queue = self._queues.get(durable)
+        if queue is not None:
+            self.main.queue_unbind(queue, self.exchange, pattern)
 
-    async def close(self) -> None:
-        self._closing = True
-        self.up = False
-        if self._conn is not None:
-            await self._conn.close()
+    def unbind_kept(self, pattern: str) -> None:
+        """Unbind `pattern` from the durable queue, consumed here or not (its subscription was
+        cancelled while the link was down, and the broker kept the binding)."""
+        queue = f"episodic.{self.client}.durable"
+        self.main.queue_declare(queue, durable=True)  # a no-op: it exists, it was bound once
+        self.main.queue_unbind(queue, self.exchange, pattern)
+
+    def poll(self, time_limit: float) -> None:
+        """Take in what has arrived, waiting up to `time_limit` s for something to."""
+        self.conn.process_data_events(time_limit=max(0.0, time_limit))
+
+    def close(self) -> None:
+        _quietly_close(self.conn)
 
     # ---- internals
-    async def _queue(self, durable: bool) -> Any:
-        q = self._queues.get(durable)
-        if q is None:
-            declare, name = self._channel.declare_queue, f"episodic.{self.client}"
+    def _queue(self, durable: bool) -> str:
+        queue = self._queues.get(durable)
+        if queue is None:
+            queue = f"episodic.{self.client}.{'durable' if durable else 'subs'}"
             if durable:  # named by client, so the same client finds it again after a restart
-                q = await declare(f"{name}.durable", durable=True)
-                await q.consume(self._on_durable)
+                self.main.queue_declare(queue, durable=True)
+                self.main.basic_consume(queue, self._on_durable)
             else:
-                q = await declare(f"{name}.subs", exclusive=True)
-                await q.consume(self._on_transient, no_ack=True)
-            self._queues[durable] = q
-        return q
+                self.main.queue_declare(queue, exclusive=True)
+                self.main.basic_consume(queue, self._on_transient, auto_ack=True)
+            self._queues[durable] = queue
+        return queue
 
-    async def _on_transient(self, message: Any) -> None:
-        self.put(Incoming(_delivery(message), durable=False))
+    def _on_transient(self, _ch: Any, method: Any, props: Any, body: bytes) -> None:
+        self.put(Incoming(_delivery(method, props, body), durable=False))
 
-    async def _on_durable(self, message: Any) -> None:
-        self.put(Incoming(_delivery(message), durable=True, ack=message))
+    def _on_durable(self, _ch: Any, method: Any, props: Any, body: bytes) -> None:
+        tag = (self.generation, method.delivery_tag)
+        self.put(Incoming(_delivery(method, props, body), durable=True, ack=tag))
 
-    async def _on_reply(self, message: Any) -> None:
-        if message.correlation_id:
-            self.put(Reply(message.correlation_id, bytes(message.body)))
+    def _on_reply(self, _ch: Any, _method: Any, props: Any, body: bytes) -> None:
+        if props.correlation_id:
+            self.put(Reply(props.correlation_id, body))
 
-    def _on_lost(self, _sender: Any, exc: BaseException | None = None) -> None:
-        if self._closing or not self.up:
-            return
-        self.up = False
-        self.put(BusStatus(False, f"lost the broker ({exc or 'connection closed'})"))
-
-    def _on_back(self, _sender: Any) -> None:
-        if self._closing or self.up:
-            return
-        self.up = True
-        self.put(BusStatus(True, "reconnected to the broker; subscriptions restored"))
+    def _on_return(self, _ch: Any, _method: Any, props: Any, _body: bytes) -> None:
+        if props.correlation_id:
+            self.put(Returned(props.correlation_id))
 
 
-def _delivery(message: Any) -> Delivery:
+def _delivery(method: Any, props: Any, body: bytes) -> Delivery:
     return Delivery(
-        topic=message.routing_key or "",
-        body=bytes(message.body),
-        reply_to=message.reply_to or None,
-        correlation_id=message.correlation_id or None,
-        redelivered=bool(message.redelivered),
-        message_id=message.message_id or None,
+        topic=method.routing_key or "",
+        body=body,
+        reply_to=props.reply_to or None,
+        correlation_id=props.correlation_id or None,
+        redelivered=bool(method.redelivered),
+        message_id=props.message_id or None,
     )
 
 
-def send_error(e: BaseException) -> BaseException:
-    """What a failed request publish means to the caller."""
-    from aio_pika.exceptions import PublishError
-
-    if isinstance(e, PublishError):  # returned as unroutable: nobody is bound to the topic
-        return NoReply("nobody subscribes to that topic (the broker returned the request)")
-    return BusDown(f"the request was not sent: {describe(e)}")
+def _quietly_close(conn: Any) -> None:
+    try:
+        if conn.is_open:
+            conn.close()
+    except Exception as e:  # closing a broken connection is tidiness, not news
+        log.debug("closing a connection: %s", describe(e))
 
 
 def describe(e: BaseException) -> str:
     """An exception as one short line for a BusDown reason or a log."""
     text = str(e) or type(e).__name__
+    if text.startswith("(") and type(e).__name__ not in text:  # pika's bare (code, text) tuples
+        text = f"{type(e).__name__}{text}"
     return text if len(text) < 300 else text[:297] + "..."
-
-
-def outcome(future: Any) -> BaseException | None:
-    """The exception a finished future ended with (None: it succeeded)."""
-    return asyncio.CancelledError() if future.cancelled() else future.exception()
-
-
-async def settle(timeout: float = 2.0) -> None:
-    """Wait for the loop's other tasks, then cancel whatever is still running."""
-    me = asyncio.current_task()
-    tasks = [t for t in asyncio.all_tasks() if t is not me]
-    if tasks:
-        _, pending = await asyncio.wait(tasks, timeout=timeout)
-        for t in pending:
-            t.cancel()
-        await asyncio.gather(*pending, return_exceptions=True)

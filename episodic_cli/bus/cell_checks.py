@@ -92,10 +92,12 @@ def arm_view(a: Any) -> list[Any] | None:
 def frame_of(msg: Any, frame: Any) -> tuple[StateChanged | None, Any]:
     """The checked (change, pose) or (None, (tick, poses)) of one frame of a cell_update."""
     if isinstance(frame, Mapping) and sorted(frame) == ["ev", "pose"]:
-        try:
-            ev = parse(frame["ev"])
-        except BadMessage as e:
-            raise BadMessage(f"cell_update: a frame's change: {e.reason}") from None
+        ev = frame["ev"]
+        if not isinstance(ev, StateChanged):  # a StateChanged is valid: it was built so
+            try:
+                ev = parse(ev)
+            except BadMessage as e:
+                raise BadMessage(f"cell_update: a frame's change: {e.reason}") from None
         at = None if frame["pose"] is None else pose(frame["pose"])
         if isinstance(ev, StateChanged) and (at is not None or frame["pose"] is None):
             return ev, at
@@ -111,8 +113,9 @@ def frame_of(msg: Any, frame: Any) -> tuple[StateChanged | None, Any]:
 def plain_frame(frame: Mapping[str, Any]) -> dict[str, Any]:
     """The frame as JSON (checked by `frame_of` already): lists for poses."""
     if "ev" in frame:
-        at = frame["pose"]
-        return {"ev": dict(frame["ev"]), "pose": None if at is None else list(at)}
+        at, ev = frame["pose"], frame["ev"]
+        return {"ev": ev.to_json() if isinstance(ev, StateChanged) else dict(ev),
+                "pose": None if at is None else list(at)}
     return {"tick": frame["tick"], "poses": {a: list(p) for a, p in frame["poses"].items()}}
 
 

@@ -157,11 +157,11 @@ class StepUntil(Message):
         keep(self, "commands", [c.to_json() for c in carried])  # type: ignore[union-attr]
         keep(self, "_carried", carried)
         keep(self, "first", first)
+        check_int(self, "sample_every", 0)
 
     def carried(self) -> list[CommandMsg]:
         """The commands it carries, checked."""
         return self._carried  # type: ignore[attr-defined,no-any-return]
-        check_int(self, "sample_every", 0)
 
 
 @register
@@ -273,7 +273,9 @@ class CellUpdate(Message):
 
 
 def event_frame(ev: StateChanged, pose: tuple[float, float, float] | None) -> dict[str, Any]:
-    return {"ev": ev.to_json(), "pose": list(pose) if pose is not None else None}
+    """A change for CellUpdate's frames; the message itself, which CellUpdate need not check
+    again (it writes it out as JSON)."""
+    return {"ev": ev, "pose": list(pose) if pose is not None else None}
 
 
 def sample_frame(tick: int, poses: Mapping[str, tuple[float, float, float]]) -> dict[str, Any]:

@@ -5,6 +5,13 @@ folder of the caller's choosing, and free ports. It also gets an epmd of its own
 started here as a child process: the Debian server would otherwise start (or join) a shared epmd
 on 4369 that outlives it, and stopping that one could break another node on the machine. Both
 processes are ours, so both are stopped by their PIDs.
+
+`low_latency=True` adds Erlang's low-latency scheduler flags (LOW_LATENCY): an idle scheduler
+spins longer before it sleeps, so a message arriving a moment later is routed without waking
+a sleeping one. A bare request/reply over loopback gets faster (~0.8 -> ~0.5 ms here), but the
+spinning costs CPU: on this two-core machine it took ~130 ms of CPU per headless run from the
+client and the served cell, and made the whole run slower. So it is off by default; a broker
+with cores to spare takes the same flags in RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS (README.md).
 """
 
 from __future__ import annotations
@@ -21,6 +28,8 @@ from pathlib import Path
 RABBIT_BIN = Path("/usr/lib/rabbitmq/bin")
 SERVER = RABBIT_BIN / "rabbitmq-server"
 CTL = RABBIT_BIN / "rabbitmqctl"
+# busy-wait threshold of idle schedulers, and how soon a sleeping one is woken (erl(1))
+LOW_LATENCY = "+sbwt very_long +swt very_low"
 
 
 class NodeError(RuntimeError):
@@ -42,8 +51,10 @@ def free_port() -> int:
 class RabbitNode:
     """One broker node. `start()`, `stop()` and `restart()` keep its ports, data and name."""
 
-    def __init__(self, root: Path, name: str | None = None) -> None:
+    def __init__(self, root: Path, name: str | None = None, low_latency: bool = False) -> None:
         self.root = Path(root)
+        self.erl_args = "-kernel inet_dist_use_interface {127,0,0,1}" + (
+            f" {LOW_LATENCY}" if low_latency else "")
         self.name = name or f"episodic{os.getpid()}@localhost"
         self.port = free_port()
         self.dist_port = free_port()
@@ -76,7 +87,7 @@ class RabbitNode:
             RABBITMQ_CONFIG_FILE=f"{d}/rabbitmq",
             ERL_EPMD_ADDRESS="127.0.0.1",
             ERL_EPMD_PORT=str(self.epmd_port),
-            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS="-kernel inet_dist_use_interface {127,0,0,1}",
+            RABBITMQ_SERVER_ADDITIONAL_ERL_ARGS=self.erl_args,
         )
         return env
 

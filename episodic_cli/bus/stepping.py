@@ -84,10 +84,9 @@ def acts_next(ex: Any) -> bool:
         if st.type == GM:
             return port.elements[st.actions[0].element].state in GRIPPER_DONE
         if st.type == CMD:
-            # done once the command's own event came; the executor keeps that in a private
-            # flag, read here with "may act" as the answer should it ever be renamed
-            return bool(getattr(ex, "_cmd_done", True))
-        return True  # SS: done at once
+            return bool(ex.command_done)  # done once the command's own event came
+        # SS is done at the next tick, which then looks at its successors, as below: they
+        # read no element a quiet event changes, so that look may wait for the batch's end
     succ = ex.succ[st.id]
     vector = ex.states()
     return not succ or any(t.condition.holds(vector) for t in succ)

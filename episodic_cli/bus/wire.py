@@ -66,12 +66,34 @@ def fail(msg: Any, name: str, what: str) -> BadMessage:
     return BadMessage(f"{msg.TYPE}: {name} must be {what}, got {short(getattr(msg, name))}")
 
 
-def is_name(value: Any) -> bool:
-    return isinstance(value, str) and len(value) <= 200 and _NAME.fullmatch(value) is not None
+class _Known:
+    """Strings a pattern has accepted already. Element, state and command names repeat in
+    every message (a step request lists dozens), so a set lookup saves the regex; bounded,
+    since ids do not repeat."""
+
+    __slots__ = ("pattern", "seen")
+    LIMIT = 4096
+
+    def __init__(self, pattern: re.Pattern[str]) -> None:
+        self.pattern = pattern
+        self.seen: set[str] = set()
+
+    def __call__(self, value: Any) -> bool:
+        if type(value) is not str:
+            return isinstance(value, str) and self._check(str(value))
+        return value in self.seen or self._check(value)
+
+    def _check(self, value: str) -> bool:
+        if len(value) > 200 or self.pattern.fullmatch(value) is None:
+            return False
+        if len(self.seen) >= self.LIMIT:
+            self.seen.clear()
+        self.seen.add(value)
+        return True
 
 
-def is_element(value: Any) -> bool:
-    return isinstance(value, str) and len(value) <= 200 and _ELEMENT.fullmatch(value) is not None
+is_name = _Known(_NAME)
+is_element = _Known(_ELEMENT)
 
 
 def is_number(value: Any) -> bool:
@@ -85,13 +107,12 @@ def check_name(msg: Any, name: str, optional: bool = False) -> None:
     value = getattr(msg, name)
     if value is None and optional:
         return
-    if not isinstance(value, str) or len(value) > 200 or not _NAME.fullmatch(value):
+    if not is_name(value):
         raise fail(msg, name, "a name (letters, digits, _ . : -)")
 
 
 def check_element(msg: Any, name: str) -> None:
-    value = getattr(msg, name)
-    if not isinstance(value, str) or len(value) > 200 or not _ELEMENT.fullmatch(value):
+    if not is_element(getattr(msg, name)):
         raise fail(msg, name, "an element name like 'tester' or 'yumi.left_arm'")
 
 

@@ -83,25 +83,33 @@ class WorldView:
         if msg.first and self._entered(mark, msg.first):
             ticks = min(ticks, 1)
         samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = []
+        # Per tick this loop only compares: it runs thousands of times a run, the world's own
+        # step aside it is the served cell's hottest code.
+        log, quiet, every, until = self.log, msg.quiet, msg.sample_every, msg.until_change
+        behind = self.base - client.cursor  # frames owed = behind + len(log) + len(samples)
+        motion = [a.motion() for a in arms] if until else None
         for _ in range(ticks):
-            mark = self.end
-            before = [a.motion() for a in arms] if msg.until_change else None
+            seen = len(log)
             world.step()
-            if msg.sample_every and world.tick % msg.sample_every == 0:
+            if every and world.tick % every == 0:
                 poses = {a.name: a.pose() for a in arms
                          if world.elements[a.name].state == "moving"}
                 if poses:
-                    samples.append((self.end, world.tick, poses))
-            if self.end - client.cursor + len(samples) >= FRAME_BUDGET:
+                    samples.append((self.base + len(log), world.tick, poses))
+            if behind + len(log) + len(samples) >= FRAME_BUDGET:
                 break
-            if before is not None and (
-                self._changed(mark, msg.quiet) or before != [a.motion() for a in arms]
-            ):
-                break
+            if motion is not None:
+                if len(log) > seen and self._changed(seen, quiet):
+                    break
+                now = [a.motion() for a in arms]
+                if now != motion:
+                    break
+                motion = now
         return self.update(msg.id, client, None, samples, answers)
 
-    def _changed(self, mark: int, quiet: list[list[str]]) -> bool:
-        return any(not is_quiet(quiet, ev.element, ev.dst) for ev, _ in self.log[mark - self.base:])
+    def _changed(self, index: int, quiet: list[list[str]]) -> bool:
+        """Whether a change from log index `index` on is not a quiet one."""
+        return any(not is_quiet(quiet, ev.element, ev.dst) for ev, _ in self.log[index:])
 
     def _entered(self, since: int, pairs: list[list[str]]) -> bool:
         return any(is_quiet(pairs, ev.element, ev.dst)

@@ -104,6 +104,12 @@ class Executor:
     def state(self) -> AsmState | None:
         return self.by_id.get(self.current) if self.current else None
 
+    @property
+    def command_done(self) -> bool:
+        """Whether the current CMD state's command has shown its event (the state is done at
+        the next tick); bus/stepping.py batches a remote cell's ticks on it."""
+        return self._cmd_done
+
     # ---- the loop
     def tick(self) -> None:
         if self.status == INIT:
