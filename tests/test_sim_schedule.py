@@ -98,3 +98,18 @@ def test_a_gliding_arm_still_stops_short_of_the_other_arm(world: World) -> None:
     run_until(world, lambda: not world.motion(RIGHT).busy)
     refusal = world.motion(RIGHT).refusal
     assert refusal is not None and "collision ahead" in refusal
+
+
+def test_a_second_world_of_the_same_cell_runs_the_same_as_the_first(
+    shipped_cell, sim_kinds  # noqa: ANN001
+) -> None:
+    """Plans remembered from one world give a later world of the same cell the same run."""
+    hashes = []
+    for _ in range(2):
+        w = World(shipped_cell, sim_kinds, seed=0)
+        command(w, LEFT, "move_to", by="executor", target=list(FAR))
+        w.step(150)
+        command(w, LEFT, "move_to", by="executor", target=list(STAGE))
+        w.step(150)
+        hashes.append(w.state_hash())
+    assert hashes[0] == hashes[1]

@@ -83,12 +83,23 @@ class WorldView:
         if msg.first and self._entered(mark, msg.first):
             ticks = min(ticks, 1)
         samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = []
-        # Per tick this loop only compares: it runs thousands of times a run, the world's own
-        # step aside it is the served cell's hottest code.
+        # Ticks on which no bridge is due cannot change anything: they are stepped at once.
+        # Per tick the rest only compares (the served cell's hottest code).
         log, quiet, every, until = self.log, msg.quiet, msg.sample_every, msg.until_change
         behind = self.base - client.cursor  # frames owed = behind + len(log) + len(samples)
         motion = [a.motion() for a in arms] if until else None
-        for _ in range(ticks):
+        left = ticks
+        while left > 0:
+            calm = world.quiet_ticks()
+            if calm > 0:  # nothing can change on these: step them at once
+                n = min(calm, left)
+                if every:
+                    n = min(n, every - 1 - world.tick % every)  # up to a sample tick
+                if n > 0:
+                    world.step(n)
+                    left -= n
+                    continue
+            left -= 1
             seen = len(log)
             world.step()
             if every and world.tick % every == 0:

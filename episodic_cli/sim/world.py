@@ -251,6 +251,15 @@ class World:
         change events the command causes."""
         self._command_listeners.append(fn)
 
+    def quiet_ticks(self) -> int:
+        """How many of the coming ticks only the physics runs on: no bridge due, no part
+        settling, so no element changes and no arm's motion either (very many: nothing is
+        pending at all)."""
+        reg = self.part_registry
+        if self.schedule.awake or reg.settling or reg.moved:
+            return 0
+        return self.schedule.next_tick() - self.tick - 1
+
     def step(self, n: int = 1) -> None:
         """Advance the sim clock by ``n`` ticks."""
         space_step = self.space.step

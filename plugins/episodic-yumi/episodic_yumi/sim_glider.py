@@ -15,6 +15,8 @@ arms are where they are at this tick, and plan again from there), a query materi
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
+from collections.abc import Hashable
 from typing import TYPE_CHECKING
 
 from episodic_yumi.kinematics import Joints
@@ -23,6 +25,7 @@ from episodic_yumi.sim_glide import (
     MISS,
     Glide,
     GlidePlan,
+    Memo,
     Q,
     arm_end,
     arm_finish,
@@ -41,6 +44,38 @@ if TYPE_CHECKING:
     from episodic_yumi.sim_arm import ArmSim
 
 
+# Plans, sweeps and zone crossings, shared by every world of the same setting in this process
+# (a served cell runs one world after another, a session teaches then runs): the arm, its
+# robot and everything they can meet. What can move (the door) is in each sweep's own key.
+_SHARED: OrderedDict[Hashable, tuple[Memo, Memo, Memo]] = OrderedDict()
+_SETTINGS = 8
+
+
+def _setting(arm: ArmSim) -> Hashable:
+    world = arm.world
+    kin = arm.kin
+    other = arm.other
+    assert other is not None
+    return (kin.side, kin.base, kin.heading, kin.geometry, other.kin.base, other.kin.heading,
+            other.kin.geometry,
+            tuple((o.name, o.radius) for o in world.obstacles),
+            tuple((z.enter.x0, z.enter.y0, z.enter.x1, z.enter.y1, z.exit.x0, z.exit.y0,
+                   z.exit.x1, z.exit.y1) for z in world.zones.zones),
+            len(world.tools), arm.tool.index, world.dt)
+
+
+def share_memos(arm: ArmSim) -> None:
+    """Give the arm the memos of its setting (made on first use)."""
+    key = _setting(arm)
+    memos = _SHARED.get(key)
+    if memos is None:
+        memos = _SHARED[key] = (arm.plans, arm.sweeps, arm.zone_plans)
+        while len(_SHARED) > _SETTINGS:
+            _SHARED.popitem(last=False)
+    _SHARED.move_to_end(key)
+    arm.plans, arm.sweeps, arm.zone_plans = memos
+
+
 class Glider:
     def __init__(self, bridge: YumiBridge) -> None:
         self.bridge = bridge
@@ -53,9 +88,14 @@ class Glider:
         self._count = -1
         self._around_key: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
         self._around_at = -1.0
+        self._shared = False
 
     def advance(self, tick: int) -> bool:
         """This tick, if the glide takes care of it; False: go tick by tick."""
+        if not self._shared:  # by now every bridge has set up its obstacles and zones
+            self._shared = True
+            for arm in self.bridge.arms:
+                share_memos(arm)
         if tick == self._committed:
             return True  # a command during this tick ended the glide: the tick is counted
         if self.start is not None:
