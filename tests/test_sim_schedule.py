@@ -104,6 +104,9 @@ def test_a_second_world_of_the_same_cell_runs_the_same_as_the_first(
     shipped_cell, sim_kinds  # noqa: ANN001
 ) -> None:
     """Plans remembered from one world give a later world of the same cell the same run."""
+    from episodic_yumi import sim_glider
+
+    sim_glider._SHARED.clear()  # the first world plans everything afresh, the second reuses
     hashes = []
     for _ in range(2):
         w = World(shipped_cell, sim_kinds, seed=0)
