@@ -31,6 +31,7 @@ from episodic_cli.model.element import Command
 from episodic_cli.plugins import list_entry_points, load_plugins
 from episodic_cli.sim.world import World
 from episodic_cli.store.cell_file import load_cell
+from episodic_yumi.sim_glide import Memo
 
 CELL = Path(__file__).resolve().parents[1] / "cells" / "machine_tending.yaml"
 LEGS = ([275.0, 340.0], [800.0, 360.0])
@@ -93,9 +94,9 @@ def main() -> int:
     cpu_step = statistics.median(run_space(world, TICKS, time.process_time)
                                  for _ in range(REPEATS))
     cold = make_world()
-    for arm in cold.arms.values():
-        for memo in (arm.plans, arm.sweeps, arm.zone_plans):
-            memo.size = 0  # remembers nothing
+    for arm in cold.arms.values():  # memos of its own that remember nothing, not the shared
+        arm.plans, arm.sweeps, arm.zone_plans = Memo(0), Memo(0), Memo(0)
+        arm.bridge.glider.shared = True
     cold_leg = [1]
     run_world(cold, 500, cold_leg)
     cold_tick = statistics.median(run_world(cold, TICKS, cold_leg) for _ in range(REPEATS))

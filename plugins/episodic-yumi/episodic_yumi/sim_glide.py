@@ -293,8 +293,7 @@ def arm_zone_look(arm: ArmSim, done: int) -> None:
     """The tool crosses zone boundaries on this tick of the glide: their owners are told."""
     gl = arm.glide
     assert gl is not None
-    x, y = gl.point(done)
-    arm.x, arm.y = arm.tool.x, arm.tool.y = x, y  # the joints wait for the next full place
+    arm_show_tool(arm, done)
     ticks = gl.zone_ticks
     late = []
     while ticks and ticks[0][0] <= done:
@@ -305,6 +304,20 @@ def arm_zone_look(arm: ArmSim, done: int) -> None:
             return  # a listener's command ended the glide
     ticks[:0] = late
     gl.zone_at = ticks[0][0] if ticks else LONG
+
+
+def arm_show_tool(arm: ArmSim, done: int) -> None:
+    """Put the tool point (and a held part) where it is after ``done`` ticks of the glide:
+    what zones and their owners look at. The joints wait for a full place (a query, the
+    end): nothing reads them while the arm glides but through ``materialize``."""
+    gl = arm.glide
+    assert gl is not None
+    x, y = gl.point(done)
+    arm.x, arm.y = arm.tool.x, arm.tool.y = x, y
+    grip = arm.grip
+    if grip is not None and grip.held is not None:
+        part = arm.world.part_registry.get(grip.held)
+        part.x, part.y = x, y
 
 
 def arm_place(arm: ArmSim, done: int) -> None:

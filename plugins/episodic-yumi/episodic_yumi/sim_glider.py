@@ -32,6 +32,7 @@ from episodic_yumi.sim_glide import (
     arm_next,
     arm_place,
     arm_plan,
+    arm_show_tool,
     arm_start,
     arm_state_due,
     arm_zone_look,
@@ -88,12 +89,12 @@ class Glider:
         self._count = -1
         self._around_key: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
         self._around_at = -1.0
-        self._shared = False
+        self.shared = False  # the arms have their setting's memos (share_memos)
 
     def advance(self, tick: int) -> bool:
         """This tick, if the glide takes care of it; False: go tick by tick."""
-        if not self._shared:  # by now every bridge has set up its obstacles and zones
-            self._shared = True
+        if not self.shared:  # by now every bridge has set up its obstacles and zones
+            self.shared = True
             for arm in self.bridge.arms:
                 share_memos(arm)
         if tick == self._committed:
@@ -268,8 +269,8 @@ class Glider:
             assert gl is not None
             landing = gl.lands and done == gl.ticks
             state = landing or arm_state_due(arm, done)
-            if state:
-                arm_place(arm, done)
+            if state and gl.plan is not None:
+                arm_show_tool(arm, done)
             states.append((landing, state))
         for arm, (landing, state) in zip(arms, states, strict=True):
             gl = arm.glide
