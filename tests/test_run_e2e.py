@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 from run_support import run
-from teach_support import cell_variant, script_variant
+from teach_support import CELL, cell_variant, kinds, script_variant
+
+from episodic_cli.run.session import Session
+from episodic_cli.store.cell_file import load_cell
 
 FIX = """format: 1
 jog_speed: 100
@@ -119,3 +122,19 @@ def test_continue_is_saved_and_not_asked_again(library, tmp_path):
     assert saved[stopped["exception"]["asm_state"]] == frozenset({("good", "full")})
     again, _ = run(library, cell)
     assert again["status"] == "completed", again["exception"]
+
+
+def test_a_run_stepped_over_quiet_ticks_is_the_run_tick_by_tick(library):
+    """Skipping the ticks on which nothing can change gives the very run of ticking each one."""
+    k = kinds()
+    cell = load_cell(str(CELL), k)
+    app = library.load("machine_tending")
+    runs = []
+    for every_tick in (False, True):
+        session = Session(cell, k, seed=0)
+        if every_tick:
+            session._tick_hooks.append(lambda: None)  # with a tick hook, each tick is its own
+        ex = session.start_run(app.asm, {s: set(v) for s, v in app.allowed_extra.items()})
+        assert session.run_until_settled(120.0) == "completed"
+        runs.append((ex.history, ex.stats.picks, session.world.tick, session.world.state_hash()))
+    assert runs[0] == runs[1]

@@ -71,25 +71,7 @@ def finishing(ex: Any) -> Quiet:
 
 def acts_next(ex: Any) -> bool:
     """Whether `ex.tick()` may act at the next tick even if nothing in the cell changes."""
-    port = ex.port
-    if ex.status == INIT:
-        return ex.asm.first is not None and ex.asm.trigger.holds(ex.states())
-    st = ex.state
-    if ex.status != RUNNING or st is None:
-        return False
-    if not ex.done:
-        if st.type == RM:
-            m = port.motion(st.arm)
-            return bool(m.refusal) or (m.reached and not m.busy)
-        if st.type == GM:
-            return port.elements[st.actions[0].element].state in GRIPPER_DONE
-        if st.type == CMD:
-            return bool(ex.command_done)  # done once the command's own event came
-        # SS is done at the next tick, which then looks at its successors, as below: they
-        # read no element a quiet event changes, so that look may wait for the batch's end
-    succ = ex.succ[st.id]
-    vector = ex.states()
-    return not succ or any(t.condition.holds(vector) for t in succ)
+    return bool(ex.may_act_unchanged())
 
 
 def deadline(ex: Any) -> int | None:

@@ -110,6 +110,35 @@ class Executor:
         the next tick); bus/stepping.py batches a remote cell's ticks on it."""
         return self._cmd_done
 
+    @property
+    def deadline_tick(self) -> int:
+        """Up to this tick `tick()` does not look at the current state's timeout."""
+        return self._deadline
+
+    def may_act_unchanged(self) -> bool:
+        """Whether `tick()` may act at the next tick even if nothing in the cell changes (no
+        event, no arm's motion status): it has just entered a state that is done at once,
+        its trigger holds, or a successor's condition does. Else, up to `deadline_tick`,
+        ticks without a change are no-ops for it (Session.step and bus/stepping skip them)."""
+        port = self.port
+        if self.status == INIT:
+            return self.asm.first is not None and self.asm.trigger.holds(self.states())
+        st = self.state
+        if self.status != RUNNING or st is None:
+            return False
+        if not self.done:
+            if st.type == RM:
+                m = port.motion(st.arm)
+                return bool(m.refusal) or (m.reached and not m.busy)
+            if st.type == GM:
+                return port.elements[st.actions[0].element].state in GRIPPER_DONE
+            if st.type == CMD:
+                return self._cmd_done  # done once the command's own event came
+            # SS is done at the next tick, which then looks at its successors, as below
+        succ = self.succ[st.id]
+        vector = self.states()
+        return not succ or any(t.condition.holds(vector) for t in succ)
+
     # ---- the loop
     def tick(self) -> None:
         if self.status == INIT:

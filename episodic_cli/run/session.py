@@ -17,7 +17,7 @@ from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.executor import EXCEPTION, RUNNING, ExceptionInfo, Executor
+from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
 
 
 class Session:
@@ -48,7 +48,15 @@ class Session:
     # ---- the clock
     def step(self, n: int = 1) -> None:
         world, rec = self.world, self.recorder
-        for _ in range(n):
+        left = n
+        while left > 0:
+            if rec is None and not self._tick_hooks:
+                calm = self._calm(left)
+                if calm > 0:
+                    world.step(calm)
+                    left -= calm
+                    continue
+            left -= 1
             world.step()
             if rec is not None:
                 rec.on_tick()
@@ -57,6 +65,21 @@ class Session:
                 ex.tick()
             for hook in self._tick_hooks:
                 hook()
+
+    def _calm(self, limit: int) -> int:
+        """How many of the next ticks (at most `limit`) change nothing the executor looks at
+        and find it with nothing to do: no bridge is due on them (World.quiet_ticks), it
+        would not act on an unchanged cell, and its timeout is not due. Those are stepped at
+        once; the run is the same as tick by tick."""
+        calm = min(self.world.quiet_ticks(), limit)
+        ex = self.executor
+        if calm <= 0 or ex is None or ex.status not in (INIT, RUNNING):
+            return calm
+        if ex.may_act_unchanged():
+            return 0
+        if ex.status == RUNNING:
+            calm = min(calm, ex.deadline_tick - self.world.tick)
+        return calm
 
     @property
     def time(self) -> float:
@@ -131,7 +154,8 @@ class Session:
         assert ex is not None
         end = self.world.tick + round(max_sim_time / self.world.dt)
         while self.world.tick < end and ex.status in ("init", RUNNING):
-            self.step()
+            quiet = self.recorder is None and not self._tick_hooks
+            self.step(max(1, self._calm(end - self.world.tick)) if quiet else 1)
         return ex.status
 
     def fix_header(self, info: ExceptionInfo) -> dict[str, Any]:
