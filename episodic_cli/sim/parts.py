@@ -62,10 +62,6 @@ class PartRegistry:
         self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
 
-    @property
-    def busy(self) -> bool:
-        return bool(self.settling or self.moved)
-
     def create(self, x: float, y: float, where: str | None = None, slot: int | None = None,
                result: str | None = None, element: str | None = None) -> int:
         body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)

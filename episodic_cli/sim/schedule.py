@@ -52,9 +52,6 @@ class Schedule:
         self._at[i] = tick
         heapq.heappush(self._heap, (tick, i))
 
-    def cancel(self, bridge: Bridge) -> None:
-        self._at[self._index[id(bridge)]] = NEVER
-
     def due(self, tick: int) -> list[Bridge]:
         """The bridges to advance on ``tick``, in cell order; their requests are used up."""
         heap, at, bridges = self._heap, self._at, self.bridges

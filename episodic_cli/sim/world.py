@@ -180,14 +180,6 @@ class World:
         for zone in self.zones.moved(tool.index, travel):
             zone.owner.on_zone(zone)
 
-    def tool_relocated(self, tool: Tool) -> bool:
-        """A tool point moved in a way zones cannot bound by distance: test them all again.
-        True if a flag changed."""
-        changed = self.zones.refresh(tool.index)
-        for zone in changed:
-            zone.owner.on_zone(zone)
-        return bool(changed)
-
     def tool_crossed(self, tool: Tool, zone: int) -> bool:
         """A tool point crossed a boundary of the world's zone number ``zone``: its owner is
         told if the flag flipped (True)."""

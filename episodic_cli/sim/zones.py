@@ -123,11 +123,6 @@ class ZoneIndex:
             heapq.heappush(heap, (odo + d, n))
         return changed
 
-    def next_due(self, i: int) -> float:
-        """How far tool i's odometer may grow before a zone must be tested again."""
-        heap = self._due[i]
-        return heap[0][0] - self._odo[i] if heap else math.inf
-
     def crossings(self, i: int, x0: float, y0: float, x1: float,
                   y1: float) -> list[tuple[float, int]]:
         """Where (0..1 along it) tool i, going straight from (x0, y0) to (x1, y1), crosses a

@@ -271,9 +271,8 @@ class ArmSim:
             self.reach()
         return moved
 
-    def check(self, j: Joints, travel: float, ahead: float = 0.0) -> Refusal | None:
-        """The clearance at joints ``j`` with the odometer at ``travel``; pairs that fall due
-        within ``ahead`` mm more of motion are measured now too (a glide's looks)."""
+    def check(self, j: Joints, travel: float) -> Refusal | None:
+        """The clearance at joints ``j`` with the odometer at ``travel`` (the pairs due)."""
         other = self.other
         assert other is not None
         world = self.world
@@ -282,10 +281,10 @@ class ArmSim:
             clear = self.clear = Clearance(len(world.obstacles))
         total = travel + other.travel + world.obstacle_travel
         own = 2.0 * travel
-        if not clear.due(total + ahead, own + ahead):
+        if not clear.due(total, own):
             return None  # nothing can have come close enough since the last look
         return clear.check(self._segments(j), other.segs(), self.body, world.obstacles, total,
-                           own, ahead)
+                           own)
 
     def _clearance(self, j: Joints) -> tuple[float, Refusal | None]:
         """A one-off check of a pose (a jog's end, the home pose)."""

@@ -136,16 +136,14 @@ class Clearance:
         return total >= self.heap[0][0] or own >= self.self_due
 
     def check(self, segs: Sequence[Seg], other: Sequence[Seg], body: Box,
-              obstacles: Sequence[Any], total: float, own: float = 0.0,
-              ahead: float = 0.0) -> Refusal | None:
+              obstacles: Sequence[Any], total: float, own: float = 0.0) -> Refusal | None:
         """Measure the pairs due at ``total`` (``own``: this arm's travel, counted twice for
-        the wrist against its own upper arm), and those due within ``ahead`` more; the first
-        collision, or None."""
+        the wrist against its own upper arm); the first collision, or None."""
         heap = self.heap
         due = []
-        if own + ahead >= self.self_due:
+        if own >= self.self_due:
             due.append(self._self_n)
-        while heap and heap[0][0] <= total + ahead:
+        while heap and heap[0][0] <= total:
             due.append(heapq.heappop(heap)[1])
         due.sort()  # the first collision named is the first in check_arm's order
         for n in due:
