@@ -138,3 +138,20 @@ def test_a_run_stepped_over_quiet_ticks_is_the_run_tick_by_tick(library):
         assert session.run_until_settled(120.0) == "completed"
         runs.append((ex.history, ex.stats.picks, session.world.tick, session.world.state_hash()))
     assert runs[0] == runs[1]
+
+
+def test_a_fix_given_up_leaves_a_whole_episode_and_the_run_stopped(library, tmp_path):
+    """begin_fix then end_fix (the TUI quitting mid-fix): the recording closes, no relearning."""
+    k = kinds()
+    app = library.load("machine_tending")
+    session = Session(load_cell(str(_small_good(tmp_path)), k), k, seed=0)
+    ex = session.start_run(app.asm, {s: set(v) for s, v in app.allowed_extra.items()})
+    assert session.run_until_settled(120.0) == "exception"
+    path = tmp_path / "fix.jsonl"
+    session.begin_fix(path)
+    assert session.fixing and session.executor is None
+    session.lead.jog(0.0, -10.0)
+    session.step(50)
+    assert session.end_fix() == path and path.exists()
+    assert (session.fixing, session.executor, ex.status) == (False, ex, "exception")
+    assert ex.asm is app.asm  # nothing was learned

@@ -70,6 +70,7 @@ class RemoteSession(Session):
         self.recorder = None
         self.executor = None
         self._tick_hooks: list[Callable[[], None]] = []
+        self._fixing = None  # the stopped run while a fix is shown (Session.begin_fix)
         self.held: Held | None = None
         self.bus_stops: list[str] = []  # every time the bus went, in words
 

@@ -44,6 +44,7 @@ class Session:
         self.recorder: Recorder | None = None
         self.executor: Executor | None = None
         self._tick_hooks: list[Callable[[], None]] = []
+        self._fixing: Executor | None = None  # the stopped run while a fix is shown
 
     # ---- the clock
     def step(self, n: int = 1) -> None:
@@ -172,20 +173,46 @@ class Session:
         demonstrate: Callable[[], None],
         fix_path: Path,
     ) -> tuple[Asm, Path]:
-        """The operator's *learn*: record the tutor from here, relearn with it, resume."""
-        ex = self.executor
-        assert ex is not None and ex.status == EXCEPTION and ex.exception is not None
-        saved, self.executor = ex, None  # the tutor has the cell while the fix is shown
-        self.start_recording(fix_path, fix=self.fix_header(ex.exception))
+        """The operator's *learn*: record the tutor from here, relearn with it, resume.
+
+        `demonstrate()` shows the fix (a tutor script); the TUI, whose keys arrive one by
+        one, calls `begin_fix` and `finish_fix` itself."""
+        self.begin_fix(fix_path)
         try:
             demonstrate()
+        except BaseException:
+            self.end_fix()
+            raise
+        return self.finish_fix(episodes)
+
+    def begin_fix(self, fix_path: Path) -> None:
+        """The tutor has the cell from here, recorded as a fix of the run's exception."""
+        ex = self.executor
+        assert ex is not None and ex.status == EXCEPTION and ex.exception is not None
+        self.start_recording(fix_path, fix=self.fix_header(ex.exception))
+        self._fixing, self.executor = ex, None  # the executor waits while the fix is shown
+
+    @property
+    def fixing(self) -> bool:
+        return self._fixing is not None
+
+    def end_fix(self) -> Path:
+        """Stop recording the fix (the episode file is whole); the run stays stopped."""
+        saved, self._fixing = self._fixing, None
+        assert saved is not None, "no fix is being shown"
+        try:
+            return self.stop_recording()
         finally:
-            path = self.stop_recording()
             self.executor = saved
+
+    def finish_fix(self, episodes: list[Path]) -> tuple[Asm, Path]:
+        """Stop recording, relearn with the fix, resume where the fix ends: (ASM, fix path)."""
+        path = self.end_fix()
+        ex = self.executor
+        assert ex is not None
         asm = learn([read_episode(p) for p in [*episodes, path]])
-        saved.replace_asm(asm)
-        resume = resume_state(asm, read_episode(path))
-        saved.resume_here(resume, done=True)
+        ex.replace_asm(asm)
+        ex.resume_here(resume_state(asm, read_episode(path)), done=True)
         return asm, path
 
 

@@ -1,13 +1,14 @@
 """The run screen: watch the learned app work, step it, and answer its exceptions inline.
 
 The executor is the session's (`Session.start_run`); answers go to `allow_and_continue`,
-`Session.learn_fix` (through tui.fix) and `abort`, and what they change in the app is saved
+`Session.begin_fix`/`finish_fix` and `abort`, and what they change in the app is saved
 to the library the way `episodic run --headless --on-exception …` saves it.
 """
 
 from __future__ import annotations
 
 import contextlib
+from pathlib import Path
 from typing import Any
 
 from textual.app import ComposeResult
@@ -18,7 +19,6 @@ from episodic_cli.run.executor import COMPLETED, EXCEPTION, INIT, RUNNING, STOPP
 from episodic_cli.store.app_file import App as LearnedApp
 from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.exception_panel import Answer, ExceptionPanel
-from episodic_cli.tui.fix import FixDemonstration
 from episodic_cli.tui.screen_base import LEAD_BINDINGS, TEACH_ACTIONS, CellScreen
 
 RUN_ACTIONS = {"toggle_run", "single_step", "faster", "slower"}
@@ -52,7 +52,7 @@ class RunScreen(CellScreen):
         self.library = library
         self.parts = parts
         self.executor: Executor | None = None
-        self.fix: FixDemonstration | None = None
+        self.fix: list[Path] | None = None  # while a fix is shown: the episodes it adds to
         self._single_from: int | None = None  # history length when a single step began
         self._save_error = ""
         self._shown_status = INIT
@@ -175,23 +175,20 @@ class RunScreen(CellScreen):
     # ---- learn: the tutor shows the fix with the teaching keys, f finishes
     def _begin_fix(self) -> None:
         app = self.learned
-        path = self.library.episode_path(app.name, new_episode_id())
-        episodes = [self.library.app_dir(app.name) / e for e in app.episodes]
-        fix = FixDemonstration(self.session, episodes, path)
-        fix.begin()
-        self.fix = fix
+        self.session.begin_fix(self.library.episode_path(app.name, new_episode_id()))
+        self.fix = [self.library.app_dir(app.name) / e for e in app.episodes]
         self.teaching = True
         self.clock.start()
         self.say("show what to do from here: teaching keys, ctrl+p for commands; f finishes")
 
     def action_finish_fix(self) -> None:
-        fix = self.fix
-        if fix is None:
+        episodes = self.fix
+        if episodes is None:
             return
-        self.clock.pause()  # the helper thread has the session until finish() returns
+        self.clock.pause()
         self.fix, self.teaching = None, False
         try:
-            asm, path = fix.finish()
+            asm, path = self.session.finish_fix(episodes)
         except Exception as exc:  # noqa: BLE001 - the run stays stopped; say why
             self.say(f"learning the fix failed: {type(exc).__name__}: {exc}")
             self.refresh_bindings()
@@ -208,12 +205,12 @@ class RunScreen(CellScreen):
 
 
     def on_unmount(self) -> None:
-        # Quitting mid-fix: let learn_fix end so the recording closes as a whole episode file
-        # (the helper thread would otherwise hold it open); nothing is saved to the app.
+        # Quitting mid-fix: the recording closes as a whole episode file; nothing is saved to
+        # the app.
         fix, self.fix = self.fix, None
-        if fix is not None:
+        if fix is not None and self.session.fixing:
             with contextlib.suppress(Exception):  # the app is closing either way
-                fix.finish()
+                self.session.end_fix()
 
     def _save(self) -> bool:
         """Save the app; a refusal (the library validates) is shown, it must not end the run."""
