@@ -9,7 +9,7 @@ batches that stop at the first change — the only ticks at which what it waits 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 from episodic_cli.learn.tutor import Tutor, TutorError
@@ -89,9 +89,12 @@ class RemoteTutor(Tutor):
         super().__init__(world, lead, step, robot=robot)
         self.advance = advance
 
-    def _until(self, done: Callable[[], bool], timeout_s: float, message: str | None) -> None:
-        # Tutor._until steps tick by tick and looks after each; what it looks at (states, an
-        # arm's motion) only changes at a change, so a batch ending there sees the same ticks.
+    def _until(self, done: Callable[[], bool], timeout_s: float,
+               message: str | None) -> Iterator[None]:
+        # Tutor._until yields for a tick at a time and looks after each; what it looks at
+        # (states, an arm's motion) only changes at a change, so a batch ending there sees the
+        # same ticks. The batches step the cell themselves: nothing is yielded.
+        yield from ()
         left = round(timeout_s / self.world.dt)
         while left > 0:
             if done():

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, Protocol
 
 from episodic_cli.learn.tutor_script import (
@@ -64,19 +64,25 @@ class Tutor:
         return f"{self.robot}.{side}_gripper"
 
     def run(self, script: TutorScript) -> None:
+        for _ in self.ticks(script):
+            self.step()
+
+    def ticks(self, script: TutorScript) -> Iterator[None]:
+        """The script, as a generator that yields whenever it wants a tick: the caller steps
+        the cell between two `next`s (`run` does so at once; the TUI at its own pace)."""
         rng = random.Random(script.seed)
         for st in script.steps:
             try:
-                self.do(st, script, rng)
+                yield from self.do(st, script, rng)
             except TutorError as exc:
                 raise TutorError(f"{script.path}:{st.line}: {exc}") from None
 
-    def do(self, st: ScriptStep, script: TutorScript, rng: random.Random) -> None:
+    def do(self, st: ScriptStep, script: TutorScript, rng: random.Random) -> Iterator[None]:
         if isinstance(st, Jog):
-            self._jog(st, script, rng)
+            yield from self._jog(st, script, rng)
         elif isinstance(st, Grip):
             self._ok(self.lead.grip(st.arm, st.do))
-            self._until(
+            yield from self._until(
                 lambda: self.world.elements[self.gripper(st.arm)].state in GRIPPER_DONE,
                 5.0,
                 f"the {st.arm} gripper did not finish",
@@ -85,18 +91,18 @@ class Tutor:
             el = self._element(st.element)
             before = el.state
             self._ok(self.lead.command(st.element, st.do, dict(st.args) or None))
-            self._until(lambda: el.state != before, COMMAND_SETTLE_S, None)
+            yield from self._until(lambda: el.state != before, COMMAND_SETTLE_S, None)
         elif isinstance(st, Operator):
             self._element(st.element)
             self._ok(self.lead.operator(st.element, st.do))
-            self.step()
+            yield
         elif isinstance(st, Wait):
             if st.seconds is not None:
                 for _ in range(round(st.seconds / self.world.dt)):
-                    self.step()
+                    yield
             else:
                 el = self._element(st.element or "")
-                self._until(
+                yield from self._until(
                     lambda: el.state in st.states,
                     st.timeout,
                     f"{st.element} did not reach {' or '.join(st.states)} within {st.timeout:g} s",
@@ -120,16 +126,17 @@ class Tutor:
             raise TutorError(where)
         return where
 
-    def _jog(self, st: Jog, script: TutorScript, rng: random.Random) -> None:
+    def _jog(self, st: Jog, script: TutorScript, rng: random.Random) -> Iterator[None]:
         goal = self.resolve(st.arm, st.to)
         arm = self.arm(st.arm)
         for point in self._hand_path(arm, goal, script.jitter, rng):
             if point is None:  # a hesitation: the hand stops for a moment
                 for _ in range(round(0.3 / self.world.dt)):
-                    self.step()
+                    yield
                 continue
             self._ok(self.lead.jog_to(arm, point, script.jog_speed))
-            self._until(lambda: not self.lead.busy(arm), 120.0, f"{arm} did not arrive")
+            yield from self._until(lambda: not self.lead.busy(arm), 120.0,
+                                   f"{arm} did not arrive")
             motion = self.world.motion(arm)
             if motion.refusal:
                 raise TutorError(motion.refusal)
@@ -164,11 +171,12 @@ class Tutor:
         if refusal:
             raise TutorError(refusal)
 
-    def _until(self, done: Callable[[], bool], timeout_s: float, message: str | None) -> None:
+    def _until(self, done: Callable[[], bool], timeout_s: float,
+               message: str | None) -> Iterator[None]:
         for _ in range(round(timeout_s / self.world.dt)):
             if done():
                 return
-            self.step()
+            yield
         if done():
             return
         if message:
