@@ -5,9 +5,9 @@ check when other processes share the machine.
 
 The left arm runs a long move_to back and forth (stage point in front of the tester ↔ the bad
 tray) at the program speed, without a pause; issuing the commands is timed too. Each leg is
-planned as glides (episodic_yumi.sim_glide): the joints solved along the line, a speed
-profile, the clearance of everything the arm sweeps (sim_sweep), looks at zone boundaries
-and the landing. Plans, sweeps and zone crossings are remembered by exact start, goal and
+planned as glides (episodic_yumi.sim_profile, sim_glide, sim_glider): the joints solved
+along the line, a speed profile, the clearance of everything the arm sweeps (sim_sweep),
+looks at zone boundaries and the landing. Plans, sweeps and zone crossings are remembered by exact start, goal and
 surroundings, as a cell repeats its moves cycle after cycle; so the legs after the first cost
 less. For reference: the same legs with nothing remembered (every leg planned and swept
 afresh, as a move never made before), and the same cell at rest (nothing moving or timing:
@@ -31,7 +31,7 @@ from episodic_cli.model.element import Command
 from episodic_cli.plugins import list_entry_points, load_plugins
 from episodic_cli.sim.world import World
 from episodic_cli.store.cell_file import load_cell
-from episodic_yumi.sim_glide import Memo
+from episodic_yumi.sim_profile import Memo
 
 CELL = Path(__file__).resolve().parents[1] / "cells" / "machine_tending.yaml"
 LEGS = ([275.0, 340.0], [800.0, 360.0])

@@ -74,7 +74,7 @@ class RunScreen(CellScreen):
 
     # ---- following the executor
     def _on_exec(self, ex: Executor) -> None:
-        # May run on the fix helper thread (learn_fix resumes the run): flags only, no widgets.
+        # Called from inside the executor (a tick, finish_fix resuming): flags only, no widgets.
         if ex.status in (EXCEPTION, COMPLETED, STOPPED):
             self.halt()
         elif self._single_from is not None and len(ex.history) > self._single_from:

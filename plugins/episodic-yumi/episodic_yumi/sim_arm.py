@@ -1,7 +1,9 @@
 """One YuMi arm in the world: goals stepped by the kinematics, collision-checked, as bodies.
 
-A goal is a polyline of tool points at a TCP speed; every tick ``ArmKinematics.plan_step``
-moves the tool along the current straight line within the joint speeds. A step is checked for
+A goal is a polyline of tool points at a TCP speed. Far from every limit a straight stretch
+is planned in one go and the arm glides along it (sim_glide, sim_glider: the bridge is then
+not advanced tick by tick); otherwise, tick by tick, ``ArmKinematics.plan_step`` moves the
+tool along the current straight line within the joint speeds. A step is checked for
 collisions before it is committed, but only once the arm, the other arm and the obstacles
 have together moved as far as the clearance found at the last check (so far from everything,
 a check happens every few ticks). Any refusal stops the arm and is kept as the goal's refusal.
@@ -9,8 +11,9 @@ a check happens every few ticks). Any refusal stops the arm and is kept as the g
 Most steps are solved by ``LineStepper`` (the same step, in closed form); the links are
 kinematic pymunk bodies (``ArmLinks``) driven by velocity. The state is ``moving`` /
 ``standstill`` from the tool speed above / below ``SPEED_THRESHOLD``: ``moving`` as soon as
-the tool moves, ``standstill`` once it has been still for ``DWELL``, and never two changes
-less than ``DWELL`` apart, so a slow or hesitating hand gives one motion, not a flicker.
+the tool moves, ``standstill`` once it has been still for ``DWELL`` (counted from the first
+still tick, ``still_from``, so a resting arm needs no ticks), and never two changes less than
+``DWELL`` apart, so a slow or hesitating hand gives one motion, not a flicker.
 """
 
 from __future__ import annotations
@@ -22,9 +25,10 @@ from episodic_cli.sim.bridge import MotionStatus, Point, Tool
 from episodic_yumi.collision import GRIPPER_LENGTH, body_box
 from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
 from episodic_yumi.sim_clearance import Clearance, Seg, full_check
-from episodic_yumi.sim_glide import SPEED_THRESHOLD, Glide, Memo
+from episodic_yumi.sim_glide import Glide
 from episodic_yumi.sim_line import LineStepper
 from episodic_yumi.sim_links import ArmLinks
+from episodic_yumi.sim_profile import SPEED_THRESHOLD, Memo
 from episodic_yumi.sim_sweep import box_of
 
 if TYPE_CHECKING:

@@ -21,12 +21,7 @@ from typing import TYPE_CHECKING
 
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_glide import (
-    LONG,
-    MISS,
     Glide,
-    GlidePlan,
-    Memo,
-    Q,
     arm_end,
     arm_finish,
     arm_next,
@@ -38,6 +33,7 @@ from episodic_yumi.sim_glide import (
     arm_zone_look,
     self_gap,
 )
+from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Memo, Q
 from episodic_yumi.sim_sweep import Group, Swept, glide_gaps, group_obstacles
 
 if TYPE_CHECKING:
