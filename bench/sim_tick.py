@@ -7,9 +7,9 @@ The left arm runs a long move_to back and forth (stage point in front of the tes
 tray) at the program speed, without a pause; issuing the commands is timed too. Each leg is
 planned as glides (episodic_yumi.sim_profile, sim_glide, sim_glider): the joints solved
 along the line, a speed profile, the clearance of everything the arm sweeps (sim_sweep),
-looks at zone boundaries and the landing. Plans, sweeps and zone crossings are remembered by exact start, goal and
-surroundings, as a cell repeats its moves cycle after cycle; so the legs after the first cost
-less. For reference: the same legs with nothing remembered (every leg planned and swept
+looks at zone boundaries and the landing. Plans, sweeps and zone crossings are remembered
+by exact start, goal and surroundings, as a cell repeats its moves cycle after cycle; so the
+legs after the first cost less. For reference: the same legs with nothing remembered (every leg planned and swept
 afresh, as a move never made before), and the same cell at rest (nothing moving or timing:
 only the physics runs). Figures are medians over several repeats, printed last as
 `name: value`:
