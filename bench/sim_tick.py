@@ -9,10 +9,10 @@ planned as glides (episodic_yumi.sim_profile, sim_glide, sim_glider): the joints
 along the line, a speed profile, the clearance of everything the arm sweeps (sim_sweep),
 looks at zone boundaries and the landing. Plans, sweeps and zone crossings are remembered
 by exact start, goal and surroundings, as a cell repeats its moves cycle after cycle; so the
-legs after the first cost less. For reference: the same legs with nothing remembered (every leg planned and swept
-afresh, as a move never made before), and the same cell at rest (nothing moving or timing:
-only the physics runs). Figures are medians over several repeats, printed last as
-`name: value`:
+legs after the first cost less. For reference: the same legs with nothing remembered (every
+leg planned and swept afresh, as a move never made before), and the same cell at rest
+(nothing moving or timing: only the physics runs). Figures are medians over several repeats,
+printed last as `name: value`:
 
     tick_vs_step          World.step time / space.step time, left arm moving (target <= 2.0)
     realtime_factor       sim seconds per wall second, headless (target >= 150)
