@@ -261,7 +261,7 @@ class World:
         tick = self.tick
         end = tick + n
         while tick < end:
-            if not (schedule.awake or reg.settling or reg.moved):
+            if not (schedule.awake or reg.settling or reg.moved):  # quiet_ticks, inlined
                 quiet = min(schedule.next_tick() - 1, end) - tick
                 if quiet > 0:  # nobody is due: only the physics runs
                     for _ in range(quiet):
