@@ -161,20 +161,14 @@ def arm_place(arm: ArmSim, done: int) -> None:
     if gl.plan is None or gl.placed == done:
         return  # at rest (its stillness counts from still_from), or shown already
     gl.placed = done
-    x, y = gl.point(done)
+    arm_show_tool(arm, done)
     q = gl.plan.ends.get(done) if done == gl.ticks else None
     if q is None:
-        q = arm.line.solve(gl.q1, gl.q3, x, y, arm.yaw)
+        q = arm.line.solve(gl.q1, gl.q3, arm.x, arm.y, arm.yaw)
     assert q is not None, "glide_plan keeps a glide inside every joint window"
     arm.joints = Joints(*q)
-    arm.x, arm.y = x, y
-    arm.tool.x, arm.tool.y = x, y
     arm.travel = gl.travel0 + done * gl.plan.rate
     arm.forget_segments()
-    grip = arm.grip
-    if grip is not None and grip.held is not None:
-        part = arm.world.part_registry.get(grip.held)
-        part.x, part.y = x, y
 
 
 def arm_finish(arm: ArmSim, done: int) -> None:
