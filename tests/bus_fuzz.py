@@ -7,6 +7,8 @@ import math
 import random
 from typing import Any
 
+from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
+from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.cell_messages import (
     CellHello,
     CellInfo,
@@ -66,6 +68,29 @@ SAMPLES: list[Message] = [
     ),
     CellUpdate("cmd-9", False, "tester: start_test is not valid in machine_empty", 3,
                answers={"exec-19": "tester: close_door is not valid in machine_empty"}),
+    RunAhead(
+        "run-1", 1000,
+        {"status": "running", "current": "s2", "done": False, "entered_tick": 400,
+         "deadline": 1500, "dirty": True, "cmd_done": False, "detoured": False,
+         "last_target": [310.5, 120.0], "allowed_extra": {"s2": [["infeed", "empty"]]},
+         "speed": None, "parts_goal": 6},
+        {"trigger": ["infeed=full"], "first": "s1", "states": [], "transitions": []},
+        {"yumi.left_arm": "robot_arm", "tester": "test_machine"}, "0.1.0",
+        [["good", "next_free"]],
+    ),
+    CellUpdate(  # a run-ahead answer: ticks and commands among the changes
+        "run-1", True, None, 905,
+        [
+            event_frame(StateChanged("tester", "testing", "done_good", True, 880), None),
+            ExecMark(881, View({"yumi.left_arm": [300.0, 118.25, -45.0, False, True, None]}),
+                     [CmdMark(CommandMsg("run-1.1", "tester", "open_door"), None,
+                              [(StateChanged("tester", "done_good", "opening", False, 881,
+                                             "command", "open_door"), None)],
+                              View(targets=[["good", "next_free", [640.0, 350.0]]]))],
+                     123456),
+            CheckMark(654321),
+        ],
+    ),
 ]
 
 
@@ -128,12 +153,12 @@ def mutate_bytes(rng: random.Random, raw: bytes) -> bytes:
     return bytes(data)
 
 
-def fuzz_inputs(seed: int, n: int) -> list[Any]:
+def fuzz_inputs(seed: int, n: int, samples: list[Message] = SAMPLES) -> list[Any]:
     """n inputs, a quarter each: random bytes, random JSON, mutated dicts, mutated bytes."""
     rng = random.Random(seed)
     out: list[Any] = []
     for i in range(n):
-        sample = SAMPLES[i % len(SAMPLES)]
+        sample = samples[i % len(samples)]
         kind = i % 4
         if kind == 0:
             out.append(bytes(rng.randrange(256) for _ in range(rng.randrange(64))))

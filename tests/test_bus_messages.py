@@ -80,7 +80,7 @@ REJECTIONS: list[tuple[str, Any, str]] = [
     ("float tick", {"v": 1, "type": "step_done", "id": "a", "tick": 1.0}, "tick"),
     ("NaN", b'{"v":1,"type":"step_done","id":"a","tick":NaN}', "NaN"),
     ("duplicate key", b'{"v":1,"v":1,"type":"step_done","id":"a","tick":1}', "duplicate"),
-    ("deep nesting", b"[" * 100_000 + b"]" * 100_000, "larger than"),
+    ("deep nesting", b"[" * MAX_BYTES + b"]" * MAX_BYTES, "larger than"),
     ("deep but small", b"[" * 20_000, "not JSON"),
     ("too large", b" " * (MAX_BYTES + 1), "larger than"),
     ("bad element", {**valid_wire(SAMPLES[0]), "element": "Yumi Left"}, "element"),

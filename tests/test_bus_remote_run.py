@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import shutil
 
 import pytest
@@ -9,6 +10,7 @@ from bus_support import FlakyBus, same_run
 from run_support import run
 from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
+from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.cell_messages import StepUntil
 from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
@@ -28,46 +30,66 @@ def served(bus=None, path=CELL):
     return bus, cell
 
 
-def run_remote(library, bus, cell, **kw):
+def run_remote(library, bus, cell, lock_step=False, **kw):
+    """The shipped app on the served cell; `lock_step`: no running ahead."""
     sessions = []
+
+    def hook(session) -> None:
+        session.run_ahead = not lock_step
+        sessions.append(session)
+
     report, _ = run_headless_remote(library, library.load("machine_tending"), cell, kinds(), bus,
-                                    session_hook=sessions.append, **kw)
+                                    session_hook=hook, **kw)
     return report, sessions[0]
 
 
-def test_a_run_over_the_bus_reports_what_the_direct_run_does(library):
+@pytest.mark.parametrize("lock_step", [False, True], ids=["run ahead", "lock-step"])
+def test_a_run_over_the_bus_reports_what_the_direct_run_does(library, lock_step):
     """Same status, parts, containers, sim time and cycle time as the run in process."""
     bus, cell = served()
-    report, _ = run_remote(library, bus, cell)
+    report, _ = run_remote(library, bus, cell, lock_step)
     assert report["status"] == "completed"
     assert same_run(report, run(library)[0]) == {}
 
 
-def test_batched_steps_enter_the_same_states_at_the_same_ticks(library):
-    """Stepping in batches is exact: the executor's history and cycle starts are the direct ones."""
+@pytest.mark.parametrize("lock_step", [False, True], ids=["run ahead", "lock-step"])
+def test_the_executor_enters_the_same_states_at_the_same_ticks(library, lock_step):
+    """Batches and run-aheads are exact: the executor's history and cycle starts are the
+    direct ones."""
     seen = []
     run(library, progress=seen.append)
     bus, cell = served()
-    _, session = run_remote(library, bus, cell)
+    _, session = run_remote(library, bus, cell, lock_step)
     ex = session.executor
     assert (ex.history, ex.stats.picks) == (seen[-1].history, seen[-1].stats.picks)
 
 
-def test_a_run_costs_a_round_trip_per_executor_step_not_per_tick(library):
+def test_in_lock_step_a_run_costs_a_round_trip_per_executor_step_not_per_tick(library):
     """Far fewer steps than ticks, and every action's command is carried by a step."""
     bus, cell = served()
-    _, session = run_remote(library, bus, cell)
+    _, session = run_remote(library, bus, cell, lock_step=True)
     port = session.port
     assert port.requests["step"] * 20 < port.tick
     assert port.requests["command"] == 0 and port.carried > 50
 
 
-def test_a_refused_carried_command_stops_the_run_as_in_process(library, tmp_path):
-    """An unreachable tray: the late refusal is the same exception, at the same tick."""
+def test_run_ahead_a_run_costs_a_round_trip_per_stretch(library):
+    """No step or command of its own: one run_ahead per stretch the run loop asks for
+    (10 s of sim time each), whatever the executor does in it."""
+    bus, cell = served()
+    report, session = run_remote(library, bus, cell)
+    stretches = math.ceil(report["sim_time_s"] / 10.0)
+    assert session.port.requests["run"] == stretches
+    assert session.port.requests["step"] == session.port.requests["command"] == 0
+
+
+@pytest.mark.parametrize("lock_step", [False, True], ids=["run ahead", "lock-step"])
+def test_a_refused_command_stops_the_run_as_in_process(library, tmp_path, lock_step):
+    """An unreachable tray: the refusal is the same exception, at the same tick."""
     path = cell_variant(tmp_path, **{r"good:     \{kind: tray, at: \[580, 380\]":
                                      "good:     {kind: tray, at: [1150, 780]"})
     bus, cell = served(path=path)
-    report, _ = run_remote(library, bus, cell)
+    report, _ = run_remote(library, bus, cell, lock_step)
     assert report["status"] == "exception" and "out of reach" in report["exception"]["reason"]
     assert same_run(report, run(library, path)[0]) == {}
 
@@ -80,6 +102,10 @@ def carrying(topic, msg) -> bool:
     return isinstance(msg, StepUntil) and bool(msg.commands)
 
 
+def runs_ahead(topic, msg) -> bool:
+    return isinstance(msg, RunAhead)
+
+
 @pytest.mark.parametrize(
     ("match", "nth", "after_running"),
     [
@@ -87,6 +113,8 @@ def carrying(topic, msg) -> bool:
         (steps, 40, True),  # a step it ran, whose answer was lost
         (carrying, 9, False),  # a step carrying a command, lost on the way
         (carrying, 17, True),  # one that ran, command and all, its answer lost
+        (runs_ahead, 3, False),  # a run-ahead the cell never got
+        (runs_ahead, 3, True),  # one it ran, whose answer was lost
     ],
 )
 def test_a_lost_request_is_a_protective_stop_and_continue_loses_nothing(
@@ -96,7 +124,8 @@ def test_a_lost_request_is_a_protective_stop_and_continue_loses_nothing(
     bus = FlakyBus()
     bus.lose(match, nth, after_running=after_running)
     bus, cell = served(bus)
-    report, session = run_remote(library, bus, cell, on_exception="continue")
+    report, session = run_remote(library, bus, cell, lock_step=match is not runs_ahead,
+                                 on_exception="continue")
     assert bus.lost and len(session.bus_stops) == 1
     assert same_run(report, run(library)[0]) == {}
 
@@ -104,7 +133,7 @@ def test_a_lost_request_is_a_protective_stop_and_continue_loses_nothing(
 def test_with_stop_a_lost_bus_ends_the_run_in_its_protective_stop(library):
     """`--on-exception stop`: the report's exception says the bus went."""
     bus = FlakyBus()
-    bus.lose(steps, 40, after_running=True)
+    bus.lose(runs_ahead, 3, after_running=True)
     bus, cell = served(bus)
     report, _ = run_remote(library, bus, cell, on_exception="stop")
     assert report["status"] == "exception" and BUS_DOWN in report["exception"]["reason"]
@@ -113,7 +142,7 @@ def test_with_stop_a_lost_bus_ends_the_run_in_its_protective_stop(library):
 def test_a_bus_that_does_not_come_back_leaves_the_run_in_its_protective_stop(library):
     """continue waits at most recover_timeout; then the report says the bus went, no crash."""
     bus = FlakyBus()
-    bus.lose(steps, 40, after_running=False)
+    bus.lose(runs_ahead, 3, after_running=False)
     bus, cell = served(bus)
 
     def broker_gone(ex) -> None:

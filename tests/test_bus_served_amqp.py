@@ -5,7 +5,7 @@ from __future__ import annotations
 import threading
 
 import pytest
-from bus_fuzz import fuzz_inputs
+from bus_fuzz import SAMPLES, fuzz_inputs
 from bus_support import WAIT, cell_of, own_cell, process, same_run, served
 from rabbit import rabbit_node, rabbit_url  # noqa: F401  (fixtures)
 from run_support import run
@@ -69,7 +69,9 @@ def test_fuzzed_messages_at_the_served_drivers_leave_them_answering(tmp_path, ra
     topics = [ctl_topic(name, "step"), ctl_topic(name, "hello"), cmd_topic(name, "tester"),
               cmd_topic(name, "yumi.left_arm"), f"cell.{name}.lead.yumi.left_arm"]
     with served(rabbit_url, path) as proc, connect(rabbit_url) as bus:
-        for i, raw in enumerate(fuzz_inputs(seed=11, n=600)):
+        # a mutated shutdown may still be a valid one, which does end the cell
+        hostile = [m for m in SAMPLES if m.TYPE != "shutdown"]
+        for i, raw in enumerate(fuzz_inputs(seed=11, n=600, samples=hostile)):
             bus.publish(topics[i % len(topics)],
                         raw if isinstance(raw, bytes) else repr(raw).encode())
         refused = bus.request(cmd_topic(name, "tester"), CommandMsg("f1", "tester", "reset"))

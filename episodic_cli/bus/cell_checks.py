@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
 from episodic_cli.bus.wire import BadMessage, fail, is_element, is_name, is_number
 
 MAX_ITEMS = 512  # entries in a list or map field
@@ -89,6 +88,20 @@ def arm_view(a: Any) -> list[Any] | None:
     return None
 
 
+def counts_view(value: Any) -> dict[str, dict[str, int]] | None:
+    """container → {result: count}, checked; None when it is not that."""
+    if not isinstance(value, Mapping) or len(value) > MAX_ITEMS:
+        return None
+    out = {}
+    for el, counts in value.items():
+        ok = is_element(el) and isinstance(counts, Mapping) and all(
+            is_name(k) and type(n) is int and 0 <= n <= 2**53 for k, n in counts.items())
+        if not ok:
+            return None
+        out[el] = dict(counts)
+    return out
+
+
 def frame_of(msg: Any, frame: Any) -> tuple[StateChanged | None, Any]:
     """The checked (change, pose) or (None, (tick, poses)) of one frame of a cell_update."""
     if isinstance(frame, Mapping) and sorted(frame) == ["ev", "pose"]:
@@ -128,3 +141,7 @@ def carried_command(value: Any) -> CommandMsg | None:
     except BadMessage:
         return None
     return msg if isinstance(msg, CommandMsg) else None
+
+
+# Last: messages.py imports the cell protocol, which builds on the checks above.
+from episodic_cli.bus.messages import CommandMsg, StateChanged, parse  # noqa: E402

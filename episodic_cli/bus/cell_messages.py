@@ -17,9 +17,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from episodic_cli.bus import ahead_frames  # as a module: it may be the one importing this
 from episodic_cli.bus.cell_checks import (
     arm_view,
     carried_command,
+    counts_view,
     frame_of,
     keep,
     names,
@@ -70,7 +72,8 @@ class CellHello(Message):
 @dataclass(frozen=True)
 class CellInfo(Message):
     """What is served: `elements` name → {kind, machine, state}; `arms` arm → {robot, side,
-    gripper}; `external`: elements whose drivers run in processes of their own."""
+    gripper}; `external`: elements whose drivers run in processes of their own; `runs_ahead`:
+    the episodic version whose executor the cell can run ahead (run_ahead), or null."""
 
     TYPE: ClassVar[str] = "cell_info"
     id: str
@@ -81,10 +84,12 @@ class CellInfo(Message):
     elements: Mapping[str, Any]
     arms: Mapping[str, Any]
     external: list[str]
+    runs_ahead: str | None = None
 
     def __post_init__(self) -> None:
         check_name(self, "id")
         check_name(self, "cell")
+        check_text(self, "runs_ahead", optional=True, limit=64)
         check_int(self, "seed", -(2**53))
         check_int(self, "tick", 0)
         if not is_number(self.dt) or not 0 < self.dt <= 10:
@@ -246,20 +251,20 @@ class CellUpdate(Message):
             if getattr(self, name) is None:
                 keep(self, name, {})
         frames = seq(self, "frames", MAX_FRAMES)
-        keep(self, "_events", [frame_of(self, f) for f in frames])
-        keep(self, "frames", [plain_frame(f) for f in frames])
+        events = [(None, ahead_frames.mark_of(f)) if ahead_frames.is_mark(f) else
+                  frame_of(self, f) for f in frames]
+        keep(self, "_events", events)
+        keep(self, "frames", [ahead_frames.plain_mark(e[1]) if ahead_frames.is_mark(e[1])
+                              else plain_frame(f)
+                              for f, e in zip(frames, events, strict=True)])
         arms = obj(self, "arms")
         for arm, a in arms.items():
             arms[arm] = arm_view(a)
             if not is_element(arm) or arms[arm] is None:
                 raise fail(self, "arms", "arm → [x, y, yaw, busy, reached, refusal]")
-        contents = obj(self, "contents")
-        for el, counts in contents.items():
-            ok = is_element(el) and isinstance(counts, Mapping) and all(
-                is_name(k) and type(n) is int and 0 <= n <= 2**53 for k, n in counts.items())
-            if not ok:
-                raise fail(self, "contents", "container → {result: count}")
-            contents[el] = dict(counts)
+        contents = counts_view(obj(self, "contents"))
+        if contents is None:
+            raise fail(self, "contents", "container → {result: count}")
         targets = [target(t) for t in seq(self, "targets")]
         if None in targets:
             raise fail(self, "targets", "[element, slot, [x, y] or reason]")

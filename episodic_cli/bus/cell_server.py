@@ -19,10 +19,15 @@ the view); a client that never said hello gets plain `command_reply`s.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
+from collections import OrderedDict
 from collections.abc import Collection, Mapping
 from typing import Any
 
+from episodic_cli import __version__
+from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.base import Bus, Delivery, Subscription
 from episodic_cli.bus.cell_messages import (
     MAX_TICKS,
@@ -42,6 +47,7 @@ from episodic_cli.bus.messages import (
     StepDone,
     StepRequest,
 )
+from episodic_cli.bus.stand_in import StandIn
 from episodic_cli.bus.topics import (
     check_word,
     cmd_topic,
@@ -50,11 +56,15 @@ from episodic_cli.bus.topics import (
     lead_topic,
 )
 from episodic_cli.bus.world_view import WorldView
+from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.store.asm_read import asm_of
+from episodic_cli.store.yamlio import FileErrors
 
 log = logging.getLogger("episodic.bus")
+ASMS_KEPT = 8  # ASMs read for run_ahead, remembered by content
 CARRIED = "(carried by a step)"
 
 
@@ -92,7 +102,10 @@ class CellServer:
                              f"elsewhere (entries: {', '.join(sorted(entries))})")
         self.external = frozenset(external)
         self.stopping = False
-        self.control = Facade(self, f"{cell.name} cell", with_delivery=True)
+        # a resend is answered from memory; run-ahead answers are large, and only a client's
+        # last request is ever sent again
+        self.control = Facade(self, f"{cell.name} cell", with_delivery=True, remember=64)
+        self._asms: OrderedDict[str, Asm] = OrderedDict()
         self._subs: list[Subscription] = []
         self._build(self.seed)
         self._subscribe()
@@ -103,6 +116,7 @@ class CellServer:
 
         self.world = world = World(self.cell, self.kinds, seed=seed)
         self.view = WorldView(world)
+        self.stand_in = StandIn(self.view, self._give)
         self.drivers: dict[str, Facade] = {}
         self.devices: dict[str, Facade] = {}
         for entry in self.cell.elements:
@@ -182,6 +196,48 @@ class CellServer:
             return f"{cmd.element}: its driver did not answer {cmd.name}"
         return reply.refusal
 
+    def _give(self, cmd: CommandMsg) -> str | None:
+        """A stand-in's command, to its driver's Decorator (built here, it needs no Façade:
+        it is valid, and it is never sent again); its refusal, or None."""
+        driver = self.drivers.get(cmd.element)
+        if driver is None:
+            return f"{cmd.element}: no driver of this cell takes it here"
+        delivery = Delivery(cmd_topic(self.name, cmd.element), b"", reply_to=CARRIED,
+                            message_id=cmd.id)
+        refusal = driver.handler.on_command(cmd, delivery)
+        return None if refusal is None else str(refusal)
+
+    def on_run_ahead(self, msg: RunAhead, delivery: Delivery) -> CellUpdate:
+        client = self.view.client(delivery.reply_to)
+        if client is None:
+            return CellUpdate(msg.id, False, "say cell_hello first", self.world.tick)
+        if self.devices:
+            return CellUpdate(msg.id, False, f"drivers of {', '.join(sorted(self.devices))} run "
+                              "elsewhere: this cell is driven in lock-step", self.world.tick)
+        if msg.version != __version__:
+            return CellUpdate(msg.id, False, f"this cell runs ahead the executor of episodic "
+                              f"{__version__}, not {msg.version}", self.world.tick)
+        try:
+            asm = self._asm(msg.asm)
+        except FileErrors as e:
+            return CellUpdate(msg.id, False, f"not an ASM: {e}"[:2000], self.world.tick)
+        try:
+            return self.stand_in.run(msg, client, asm)
+        except ValueError as e:  # the snapshot is not of this ASM (Executor.restore)
+            return CellUpdate(msg.id, False, f"cannot run ahead: {e}"[:2000], self.world.tick)
+        except Exception as e:  # a bridge bug, or a snapshot of another ASM: say so, keep serving
+            log.exception("%s: run_ahead %s failed", self.name, msg.id)
+            return CellUpdate(msg.id, False, f"the world failed: {e}"[:2000], self.world.tick)
+
+    def _asm(self, data: Mapping[str, Any]) -> Asm:
+        """The ASM of a run_ahead, read once per ASM (a run sends it with every stretch)."""
+        key = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+        asm = self._asms.pop(key, None) or asm_of(data, "run_ahead asm")
+        self._asms[key] = asm
+        while len(self._asms) > ASMS_KEPT:
+            self._asms.popitem(last=False)
+        return asm
+
     def on_step_request(self, msg: StepRequest, delivery: Delivery) -> StepDone:
         self.world.step(min(msg.ticks, MAX_TICKS))
         return StepDone(msg.id, self.world.tick)
@@ -202,7 +258,7 @@ class CellServer:
         arms = {a.name: {"robot": a.robot, "side": a.side, "gripper": a.gripper}
                 for a in world.arms.values()}
         return CellInfo(request_id, self.name, world.seed, world.tick, world.dt, elements, arms,
-                        sorted(self.devices))
+                        sorted(self.devices), None if self.devices else __version__)
 
     # ---- running
     def serve(self, poll: float = 0.2) -> None:

@@ -41,12 +41,15 @@ def register(app: typer.Typer) -> None:
 @contextlib.contextmanager
 def remote_errors() -> Iterator[None]:
     """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2)."""
+    from episodic_cli.bus.ahead_replay import Diverged
     from episodic_cli.bus.base import BusError
     from episodic_cli.bus.remote_cell import CellDown, CellError
     from episodic_cli.clihelp import fail_with
 
     try:
         yield
+    except Diverged as exc:  # both ends answer: they do not agree on what the executor does
+        fail_with(f"{exc} (do both ends run the same episodic and plugins?)")
     except (BusError, CellDown, CellError) as exc:
         fail_with(f"the served cell cannot be driven: {exc} (is `episodic cell serve` running "
                   f"on that broker?)")

@@ -50,7 +50,8 @@ __all__ = [
 ]
 
 VERSION = 1
-MAX_BYTES = 64 * 1024  # far above any real message; bounds the work a hostile input can cause
+# above any real message (a run-ahead answer is the largest); bounds a hostile input's work
+MAX_BYTES = 256 * 1024
 ANSWERS = ("continue", "learn", "abort")
 
 
@@ -261,4 +262,5 @@ def _field_names(cls: type[Message]) -> tuple[str, ...]:
 
 
 # The cell protocol's types register themselves; imported last, as it builds on this module.
+from episodic_cli.bus import ahead_messages as _ahead_messages  # noqa: E402,F401
 from episodic_cli.bus import cell_messages as _cell_messages  # noqa: E402,F401

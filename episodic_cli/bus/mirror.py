@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from episodic_cli.bus.cell_messages import CellInfo, CellUpdate
+from episodic_cli.bus.messages import StateChanged
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 
@@ -42,6 +43,7 @@ class Mirror:
     def __init__(self, cell: str, info: CellInfo, kinds: Mapping[str, ElementKind]) -> None:
         self.cell = cell
         self.seed, self.tick, self.dt = info.seed, info.tick, info.dt
+        self.runs_ahead = info.runs_ahead  # the executor version the cell can run ahead
         self.arm_info: dict[str, dict[str, str]] = {k: dict(v) for k, v in info.arms.items()}
         self.external = tuple(info.external)
         self.elements = {n: _mirror(n, e, kinds, self._no_emit) for n, e in info.elements.items()}
@@ -91,28 +93,38 @@ class Mirror:
 
     def _replay(self, update: CellUpdate, on_sample: Callable[[], None] | None) -> None:
         for ev, extra in update.replay():
-            if ev is None:
-                self.tick, poses = extra
-                for arm, pose in poses.items():
-                    self._set_pose(arm, pose)
-                if on_sample is not None:
-                    on_sample()
+            if ev is not None:
+                self._take_change(ev, extra)
                 continue
-            if extra is not None:
-                self._set_pose(ev.element, extra)
-            el = self.elements.get(ev.element)
-            if el is None:
-                log.warning("%s: a change of unknown element %s ignored", self.cell, ev.element)
-                continue
-            el.state, self.tick = ev.dst, ev.tick
-            event = ev.to_event()
-            for fn in self._listeners:
-                fn(event)
+            if not isinstance(extra, tuple):
+                raise CellError(f"cell {self.cell!r} sent run-ahead frames unasked")
+            self.tick, poses = extra
+            for arm, pose in poses.items():
+                self._set_pose(arm, pose)
+            if on_sample is not None:
+                on_sample()
         # the view comes as what changed since the last update (world_view.py)
         self.tick = update.tick
-        self._arms.update((a, list(v)) for a, v in update.arms.items())
-        self._contents.update((k, dict(v)) for k, v in update.contents.items())
-        self._targets.update(((e, s), where) for e, s, where in update.targets)
+        self._take_view(update.arms, update.contents, update.targets)
+
+    def _take_change(self, ev: StateChanged, pose: list[float] | None) -> None:
+        """One change, as it happened in the world: the element's state, then its listeners."""
+        if pose is not None:
+            self._set_pose(ev.element, pose)
+        el = self.elements.get(ev.element)
+        if el is None:
+            log.warning("%s: a change of unknown element %s ignored", self.cell, ev.element)
+            return
+        el.state, self.tick = ev.dst, ev.tick
+        event = ev.to_event()
+        for fn in self._listeners:
+            fn(event)
+
+    def _take_view(self, arms: Mapping[str, Any], contents: Mapping[str, Any],
+                   targets: list[Any]) -> None:
+        self._arms.update((a, list(v)) for a, v in arms.items())
+        self._contents.update((k, dict(v)) for k, v in contents.items())
+        self._targets.update(((e, s), where) for e, s, where in targets)
 
     def _set_pose(self, arm: str, pose: list[float]) -> None:
         a = self._arms.setdefault(arm, [0.0, 0.0, 0.0, False, False, None])

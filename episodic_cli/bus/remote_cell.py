@@ -137,6 +137,7 @@ class RemoteCell(Mirror):
         self._carrying: list[tuple[CommandMsg, Command]] = []  # with the step being answered
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
+        self.replaying: Any = None  # an AheadReplay while a run-ahead is replayed
         info = bus.request(ctl_topic(name, "hello"), CellHello(self.line.new_id(), reset, seed),
                            timeout)
         if not isinstance(info, CellInfo):
@@ -146,6 +147,8 @@ class RemoteCell(Mirror):
 
     # ---- the port surface (World's, for the executor, recorder and tutor)
     def command(self, cmd: Command) -> str | None:
+        if self.replaying is not None:  # the world did it already: it must be the same
+            return self.replaying.command(cmd)  # type: ignore[no-any-return]
         if cmd.element not in self.elements:  # the world's own words for it
             return (f"no element {cmd.element!r} in cell {self.cell!r} "
                     f"(elements: {', '.join(self.elements)})")
@@ -172,6 +175,9 @@ class RemoteCell(Mirror):
         key = (element, slot)
         self._settle()
         if key not in self._targets:
+            if self.replaying is not None:
+                raise self.replaying.diverged(f"this executor read {element} {slot}; "
+                                              "the stand-in did not")
             if self.fault is not None:
                 return f"{element}: no answer, {BUS_DOWN} ({self.fault})"
             self.watch.append([element, slot])
@@ -202,18 +208,30 @@ class RemoteCell(Mirror):
         first: list[list[str]] = (),  # type: ignore[assignment]
     ) -> int:
         """Step up to `ticks` (see StepUntil), replay what happened; the ticks it moved."""
+        if self.replaying is not None:
+            raise self.replaying.diverged(f"this executor asked for a {op}")
         if self.fault is not None:  # what it would carry stays for after the retry
             raise CellDown(self.fault)
         before = self.tick
-        watch = self.watch[self._sent_watch:] and self.watch  # the whole list, once it grew
         self._carrying, self._carry = self._carry, []
         carried = [m for m, _ in self._carrying]
-        msg = StepUntil(self.line.new_id(), ticks, until_change, quiet, watch, sample_every,
-                        carried, first if carried else [])
+        msg = StepUntil(self.line.new_id(), ticks, until_change, quiet, self.watch_news(),
+                        sample_every, carried, first if carried else [])
         reply = self.line.ask(ctl_topic(self.cell, "step"), msg, op)
         self._sent_watch = len(self.watch)
         self.complete(op, reply, None, on_sample)
         return self.tick - before
+
+    def watch_news(self) -> list[list[Any]]:
+        """The watched targets for a request: the whole list once it grew, else none."""
+        return self.watch[self._sent_watch:] and self.watch
+
+    def watch_sent(self) -> None:
+        """An answer came to a request that carried `watch_news()`; targets the answer
+        resolved without being asked (a run-ahead's reads) are watched from now on."""
+        have = {tuple(w) for w in self.watch}
+        self.watch.extend([e, s] for e, s in self._targets if (e, s) not in have)
+        self._sent_watch = len(self.watch) if len(have) == len(self.watch) else len(have)
 
     @property
     def carrying(self) -> bool:

@@ -17,9 +17,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from episodic_cli.bus.remote_cell import BUS_DOWN, CellDown, RemoteCell
+from episodic_cli import __version__
+from episodic_cli.bus.ahead_messages import MAX_AHEAD_TICKS, RunAhead
+from episodic_cli.bus.ahead_replay import AheadReplay
+from episodic_cli.bus.cell_messages import CellUpdate
+from episodic_cli.bus.remote_cell import BUS_DOWN, CellDown, CellError, RemoteCell
 from episodic_cli.bus.remote_lead import RemoteLead, RemoteTutor
 from episodic_cli.bus.stepping import plan
+from episodic_cli.bus.topics import ctl_topic
 from episodic_cli.learn.recorder import element_infos
 from episodic_cli.model.asm import CMD, GM, RM
 from episodic_cli.model.cell import Cell
@@ -27,6 +32,7 @@ from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo
 from episodic_cli.run.session import Session
+from episodic_cli.store.app_write import asm_data
 
 MOVING = ("moving", "closing", "opening")
 
@@ -38,6 +44,7 @@ class Held:
     sid: str | None  # None: nothing to resume (not started, or stopped for its own reasons)
     done: bool
     entered_tick: int
+    snapshot: dict[str, Any] | None = None  # the executor as a lost run_ahead left it
 
 
 def protective_stop(ex: Any, info: ExceptionInfo) -> None:
@@ -56,6 +63,7 @@ class RemoteSession(Session):
         kinds: Mapping[str, ElementKind],
         robot: str | None = None,
         pose_every: int = 5,
+        run_ahead: bool = True,
     ) -> None:
         # Not Session.__init__: it builds a World here; this session's world is the served one.
         self.cell = cell
@@ -73,6 +81,8 @@ class RemoteSession(Session):
         self._fixing = None  # the stopped run while a fix is shown (Session.begin_fix)
         self.held: Held | None = None
         self.bus_stops: list[str] = []  # every time the bus went, in words
+        self.run_ahead = run_ahead  # let the served cell run the executor ahead (headless)
+        self._asm_sent: tuple[Any, dict[str, Any]] = (None, {})
 
     @property
     def port(self) -> RemoteCell:
@@ -121,13 +131,57 @@ class RemoteSession(Session):
             left -= self._moved(self.advance(left))
 
     def run_until_settled(self, max_sim_time: float) -> str:
+        """As in process; with nothing but the executor to serve (no recorder, no tick
+        hooks), the served cell runs it ahead a stretch at a time (one round trip each)."""
         ex = self.executor
         assert ex is not None
         end = self.port.tick + round(max_sim_time / self.port.dt)
         while self.port.tick < end and ex.status in (INIT, RUNNING):
+            if self._may_run_ahead():
+                if not self._run_ahead(end - self.port.tick):
+                    break  # the bus went: held (see held)
+                continue
             if self.advance(end - self.port.tick) == 0 and ex.status in (INIT, RUNNING):
                 break  # held before it started: the caller decides (recover or give up)
         return ex.status  # type: ignore[no-any-return]
+
+    # ---- running ahead (ahead_messages.py)
+    def _may_run_ahead(self) -> bool:
+        port, ex = self.port, self.executor
+        # a driver in a process of its own decides there, not in the served world: lock-step
+        return (self.run_ahead and port.runs_ahead == __version__ and not port.external
+                and self.recorder is None
+                and not self._tick_hooks and ex is not None and ex.status in (INIT, RUNNING)
+                and not port.carrying and not port.late and port.fault is None)
+
+    def _run_ahead(self, ticks: int) -> bool:
+        """One stretch run ahead by the served cell and replayed here; False: the bus went."""
+        ex, port = self.executor, self.port
+        assert ex is not None
+        snapshot = ex.snapshot()
+        msg = RunAhead(port.line.new_id(), min(ticks, MAX_AHEAD_TICKS), snapshot,
+                       self._asm_data(ex.asm), dict(ex.roles), __version__, port.watch_news())
+        try:
+            reply = port.line.ask(ctl_topic(port.cell, "run"), msg, "run")
+        except CellDown as e:
+            self._bus_lost(str(e), snapshot)
+            return False
+        self._replay(reply)
+        return True
+
+    def _replay(self, reply: Any) -> None:
+        port = self.port
+        if not isinstance(reply, CellUpdate):
+            raise CellError(f"cell {port.cell!r} answered run_ahead with a {reply.TYPE}")
+        if not reply.ok:
+            raise CellError(f"cell {port.cell!r} refused to run ahead: {reply.refusal}")
+        AheadReplay(port, self.executor).play(reply)
+        port.watch_sent()
+
+    def _asm_data(self, asm: Any) -> dict[str, Any]:
+        if self._asm_sent[0] is not asm:
+            self._asm_sent = (asm, asm_data(asm))
+        return self._asm_sent[1]
 
     def play(self, script: Any) -> None:
         tutor = RemoteTutor(self.port, self.lead, self.step, self.robot, self._tutor_advance)
@@ -139,18 +193,18 @@ class RemoteSession(Session):
         return ex
 
     # ---- the bus going and coming back
-    def _bus_lost(self, reason: str) -> None:
+    def _bus_lost(self, reason: str, snapshot: dict[str, Any] | None = None) -> None:
         ex = self.executor
         self.bus_stops.append(reason)
         if ex is None:
             raise CellDown(reason)  # teaching: the demonstration cannot go on without the cell
         if ex.status == RUNNING and ex.current is not None:
-            self.held = Held(ex.current, ex.done, ex.entered_tick)
+            self.held = Held(ex.current, ex.done, ex.entered_tick, snapshot)
             text = (f"{BUS_DOWN} ({reason}): protective stop, the served cell waits "
                     f"(it does not move without this run); continue resumes once it is back")
             protective_stop(ex, ExceptionInfo(ex.current, None, None, text, kind="bus"))
         else:
-            self.held = Held(None, ex.done, ex.entered_tick)
+            self.held = Held(None, ex.done, ex.entered_tick, snapshot)
 
     def recover(self, deadline_s: float = 120.0) -> None:
         """After a bus stop: send the interrupted request again, resume where it was.
@@ -161,11 +215,17 @@ class RemoteSession(Session):
         replies = port.retry(deadline_s)
         self.held = None
         resume = ex is not None and held.sid is not None and ex.status == EXCEPTION
-        if resume:
+        if resume and held.snapshot is not None:
+            ex.restore(held.snapshot)  # exactly as it was sent to run ahead
+        elif resume:
             # the world did not move: the state keeps its clock, as if nothing had happened
             ex.resume_here(held.sid, redo=False, done=held.done)
             ex.entered_tick = held.entered_tick
         for op, reply, cmd in replies:  # what happened reaches a running executor, in order
+            if op == "run":
+                if ex is not None and ex.status in (INIT, RUNNING):
+                    self._replay(reply)
+                continue
             refusal = port.complete(op, reply, cmd)
             if ex is not None and ex.status == INIT and op == "step":
                 ex.tick()  # not started yet: it looks for its trigger after every batch

@@ -134,21 +134,28 @@ class WorldView:
         refusal: str | None = None,
         samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = (),  # type: ignore[assignment]
         answers: dict[str, str | None] | None = None,
+        lead: list[Any] = (),  # type: ignore[assignment]
     ) -> CellUpdate:
-        """The answer to `request_id`: the changes this client has not seen, and the view."""
+        """The answer to `request_id`: the changes this client has not seen, and the view.
+        `lead`: frames that go first (a run-ahead's record, which has its changes in it)."""
         world = self.world
-        frames: list[dict[str, Any]] = []
+        seen = client.seen
+        frames: list[Any] = list(lead)
         pending = list(samples)
         for pos in range(max(client.cursor, self.base), self.end):
             while pending and pending[0][0] <= pos:
                 _, tick, poses = pending.pop(0)
                 frames.append(sample_frame(tick, poses))
+                _saw_poses(seen["arms"], poses)
             ev, pose = self.log[pos - self.base]
             frames.append(event_frame(ev, pose))
-        frames.extend(sample_frame(tick, poses) for _, tick, poses in pending)
+            if pose is not None:
+                _saw_poses(seen["arms"], {ev.element: pose})
+        for _, tick, poses in pending:
+            frames.append(sample_frame(tick, poses))
+            _saw_poses(seen["arms"], poses)
         client.cursor = self.end
         self._trim()
-        seen = client.seen
         arms = {}
         for a in self._arms:
             x, y, yaw = a.pose()
@@ -180,6 +187,13 @@ class WorldView:
         cut = max(0, keep_to - self.base)
         del self.log[:cut]
         self.base += cut
+
+
+def _saw_poses(seen: dict[str, Any], poses: Any) -> None:
+    """A frame set these arms' poses in the client's mirror: what it has seen of them."""
+    for arm, p in poses.items():
+        if arm in seen:
+            seen[arm] = [*p, *seen[arm][3:]]
 
 
 def _changed(seen: dict[Any, Any], now: dict[Any, Any]) -> dict[Any, Any]:

@@ -115,6 +115,47 @@ class Executor:
         """Up to this tick `tick()` does not look at the current state's timeout."""
         return self._deadline
 
+    def snapshot(self) -> dict[str, Any]:
+        """Everything `tick()` and `on_event` decide on, besides the ASM and the cell, as
+        plain data: `restore` on an executor of the same ASM makes it act the same from here
+        (a served cell runs a stand-in from it, and a run held by a lost bus resumes from it)."""
+        return {
+            **self.decision_state(),
+            "allowed_extra": {k: sorted([e, s] for e, s in v)
+                              for k, v in sorted(self.allowed_extra.items())},
+            "speed": self.speed,
+            "parts_goal": self.parts_goal,
+        }
+
+    def decision_state(self) -> dict[str, Any]:
+        """The part of `snapshot` a tick or an event changes."""
+        return {
+            "status": self.status, "current": self.current, "done": self.done,
+            "entered_tick": self.entered_tick, "deadline": self._deadline,
+            "dirty": self._dirty, "cmd_done": self._cmd_done, "detoured": self._detoured,
+            "last_target": None if self._last_target is None else list(self._last_target),
+        }
+
+    def flags(self) -> tuple[bool, bool, tuple[float, float] | None]:
+        """The rest of `decision_state()`, as it is (cheap to compare)."""
+        return self._dirty, self._detoured, self._last_target
+
+    def restore(self, data: Mapping[str, Any]) -> None:
+        """Take up a `snapshot` (of a running or waiting executor: no exception)."""
+        if data["current"] is not None and data["current"] not in self.by_id:
+            raise ValueError(f"no state {data['current']!r} in this ASM")
+        self.status, self.current, self.done = data["status"], data["current"], data["done"]
+        self.entered_tick, self._deadline = data["entered_tick"], data["deadline"]
+        self._dirty, self._cmd_done = data["dirty"], data["cmd_done"]
+        self._detoured = data["detoured"]
+        last = data["last_target"]
+        self._last_target = None if last is None else (float(last[0]), float(last[1]))
+        self.allowed_extra = {k: {(e, s) for e, s in v}
+                              for k, v in data["allowed_extra"].items()}
+        self.speed, self.parts_goal = data["speed"], data["parts_goal"]
+        self.exception = None
+        self._notify()
+
     def may_act_unchanged(self) -> bool:
         """Whether `tick()` may act at the next tick even if nothing in the cell changes (no
         event, no arm's motion status): it has just entered a state that is done at once,

@@ -68,19 +68,7 @@ class Session:
                 hook()
 
     def _calm(self, limit: int) -> int:
-        """How many of the next ticks (at most `limit`) change nothing the executor looks at
-        and find it with nothing to do: no bridge is due on them (World.quiet_ticks), it
-        would not act on an unchanged cell, and its timeout is not due. Those are stepped at
-        once; the run is the same as tick by tick."""
-        calm = min(self.world.quiet_ticks(), limit)
-        ex = self.executor
-        if calm <= 0 or ex is None or ex.status not in (INIT, RUNNING):
-            return calm
-        if ex.may_act_unchanged():
-            return 0
-        if ex.status == RUNNING:
-            calm = min(calm, ex.deadline_tick - self.world.tick)
-        return calm
+        return calm_ticks(self.world, self.executor, limit)
 
     @property
     def time(self) -> float:
@@ -214,6 +202,21 @@ class Session:
         ex.replace_asm(asm)
         ex.resume_here(resume_state(asm, read_episode(path)), done=True)
         return asm, path
+
+
+def calm_ticks(world: Any, ex: Executor | None, limit: int) -> int:
+    """How many of the next ticks (at most `limit`) change nothing the executor looks at
+    and find it with nothing to do: no bridge is due on them (World.quiet_ticks), it would
+    not act on an unchanged cell, and its timeout is not due. Those are stepped at once;
+    the run is the same as tick by tick (a served cell's stand-in steps the same way)."""
+    calm = min(world.quiet_ticks(), limit)
+    if calm <= 0 or ex is None or ex.status not in (INIT, RUNNING):
+        return calm
+    if ex.may_act_unchanged():
+        return 0
+    if ex.status == RUNNING:
+        calm = min(calm, ex.deadline_tick - world.tick)
+    return calm
 
 
 def resume_state(asm: Asm, fix_episode: Any) -> str:

@@ -33,6 +33,7 @@ from episodic_cli.store.yamlio import (
     error_at,
     expect_map,
     expect_seq,
+    node_of,
 )
 
 # (element name, where it is mentioned): checked against the app's `elements` by the caller.
@@ -47,6 +48,19 @@ _TARGET_SHAPES = (
     (("pose",), ()),  # a named pose of the arm, e.g. home
     (("point",), ()),  # a metric point [x, y] in mm
 )
+
+
+def asm_of(data: Any, where: str) -> Asm:
+    """An ASM sent as plain data (app_write.asm_data's shape), with the same checks as in an
+    app file; raises FileErrors naming `where`."""
+    problems, refs = Problems(), []
+    root = problems.attempt(expect_map, node_of(data, where), "an ASM")
+    if root is None:
+        problems.raise_if_any()
+    assert root is not None
+    asm = read_asm(root, problems, refs)
+    problems.raise_if_any()
+    return asm
 
 
 def read_asm(root: Map, problems: Problems, refs: Refs) -> Asm:

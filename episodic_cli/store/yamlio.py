@@ -382,6 +382,18 @@ class _Builder:
         return value  # type: ignore[return-value]
 
 
+def node_of(value: Any, path: str) -> Node:
+    """Plain data (JSON off the wire) as a node tree, so that the file readers and their
+    checks serve it too; it has no lines, so every node is at 1:1 of `path`."""
+    if isinstance(value, Mapping):
+        entries = tuple((Scalar(k, 1, 1, raw=str(k), path=path), node_of(v, path))
+                        for k, v in value.items())
+        return Map(entries, 1, 1, path=path)
+    if isinstance(value, list | tuple):
+        return Seq(tuple(node_of(v, path) for v in value), 1, 1, path=path)
+    return Scalar(value, 1, 1, raw=repr(value), path=path)
+
+
 # ----------------------------------------------------------------------------- schema helpers
 
 
