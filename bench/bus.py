@@ -11,9 +11,11 @@ printed as `broker_erl_args`.
 
 Run: the shipped app (taught here from the shipped script) run headless on the shipped cell,
 in process (`run_headless`), against the same run on a cell served by `cell serve` in another
-process over the broker (`run_headless_remote`), runs interleaved so both see the same machine
-load; medians. `amqp_vs_inprocess_run` is their ratio (target: <= 3). For reference, the same
-remote run over the in-process bus (the protocol's own cost) and the round trips a run takes.
+process over the broker (`run_headless_remote`: the served cell runs the executor ahead a
+stretch at a time, run_ahead), runs interleaved so all see the same machine load; medians.
+`amqp_vs_inprocess_run` is their ratio (target: <= 3). For reference: the same remote run over
+the in-process bus (the protocol's own cost), the round trips a run takes, and the run over
+the broker in lock-step (one round trip per executor decision, as teaching and the TUI step).
 
 Usage: python bench/bus.py [--requests N] [--runs N]
 Prints its figures last, one per line, as `name: value`.
@@ -188,14 +190,23 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
         try:
             if server.stdout is None or not server.stdout.readline().strip().endswith("ready"):
                 raise SystemExit("the served cell did not start")
-            walls: dict[str, list[float]] = {"inprocess": [], "amqp": [], "inprocess_bus": []}
+            walls: dict[str, list[float]] = {
+                "inprocess": [], "amqp": [], "inprocess_bus": [], "amqp_lockstep": []}
             sessions: list[object] = []
+            lockstep: list[object] = []
+
+            def lock_step(session: object) -> None:
+                session.run_ahead = False  # type: ignore[attr-defined]
+                lockstep.append(session)
+
             with connect(url) as bus:
                 runs_of = {
                     "inprocess": lambda: run_headless(lib, app, cell, kinds),
                     "amqp": lambda: run_headless_remote(lib, app, cell, kinds, bus,
                                                         session_hook=sessions.append),
                     "inprocess_bus": lambda: run_headless_remote(lib, app, cell, kinds, local),
+                    "amqp_lockstep": lambda: run_headless_remote(lib, app, cell, kinds, bus,
+                                                                 session_hook=lock_step),
                 }
                 for i in range(WARMUP_RUNS + runs):
                     for name, go in runs_of.items():
@@ -210,6 +221,7 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
             server.wait(timeout=30)
     out = {name: statistics.median(w) for name, w in walls.items()}
     out["round_trips"] = float(sum(sessions[-1].port.requests.values()))  # type: ignore[attr-defined]
+    out["lockstep_round_trips"] = float(sum(lockstep[-1].port.requests.values()))  # type: ignore[attr-defined]
     return out
 
 
@@ -253,6 +265,9 @@ def main() -> None:
     print(f"inprocess_bus_run_ms: {runs['inprocess_bus'] * 1000:.1f}")
     print(f"amqp_run_ms: {runs['amqp'] * 1000:.1f}")
     print(f"amqp_run_round_trips: {runs['round_trips']:.0f}")
+    print(f"amqp_lockstep_run_ms: {runs['amqp_lockstep'] * 1000:.1f}")
+    print(f"amqp_lockstep_round_trips: {runs['lockstep_round_trips']:.0f}")
+    print(f"amqp_lockstep_vs_inprocess_run: {runs['amqp_lockstep'] / runs['inprocess']:.2f}")
     print(f"amqp_vs_inprocess_run: {runs['amqp'] / runs['inprocess']:.2f}")
 
 

@@ -9,6 +9,7 @@ from run_support import run
 from teach_support import CELL, kinds
 
 from episodic_cli import __version__
+from episodic_cli.bus import stand_in
 from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.ahead_replay import Diverged
 from episodic_cli.bus.cell_messages import CellHello, CellUpdate
@@ -145,3 +146,12 @@ def test_a_snapshot_in_a_state_the_asm_lacks_is_refused(library):
     ex = {**SNAPSHOT, "status": "running", "current": "s99"}
     reply = ask_ahead(bus, cell, library, executor=ex)
     assert not reply.ok and "s99" in reply.refusal and server.world.tick == 0
+
+
+def test_a_stretch_cut_short_by_the_answers_size_goes_on_exactly(library, monkeypatch):
+    """With room for a few frames per answer, a run takes many run_aheads and is the same."""
+    monkeypatch.setattr(stand_in, "BUDGET", 3)
+    _, bus, cell = serve()
+    report, session = run_remote(library, bus, cell)
+    assert session.port.requests["run"] > 50
+    assert same_run(report, run(library)[0]) == {}

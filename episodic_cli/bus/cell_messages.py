@@ -9,6 +9,10 @@ messages in the order they happened (the client's mirror is built from them), an
 a port is asked between requests — arm poses and motion, container contents, and the semantic
 targets the client watches. In lock-step nothing moves between two requests, so that view stays
 exact until the next one, and the executor's queries cost no round trip.
+
+A headless run can skip lock-step altogether: `run_ahead` (ahead_messages.py) has the cell run
+the executor itself for a stretch, and its answer is a `cell_update` whose frames also hold the
+executor's ticks and commands (ahead_frames.py).
 """
 
 from __future__ import annotations

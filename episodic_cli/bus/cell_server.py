@@ -7,7 +7,8 @@ The server owns the world. On the bus it offers:
   publishes every state change on `cell.<cell>.state.<element>`;
 - the cell's own Façade on `cell.<cell>.ctl.*`: `cell_hello` (optionally rebuilding the world
   from its seed, as a fresh in-process run would start), `step_until` (the lock-step clock,
-  world_view.py), `step_request` (plain n ticks) and `shutdown`;
+  world_view.py), `run_ahead` (a stand-in of the client's executor, run on the world for a
+  stretch: stand_in.py), `step_request` (plain n ticks) and `shutdown`;
 - for the entries named `external`, no driver but a device endpoint, `cell.<cell>.device.<el>`,
   and their raw state changes on `cell.<cell>.device_state.<el>`: their drivers run in processes
   of their own (remote_driver.py) and reach the world's half of the element through those.

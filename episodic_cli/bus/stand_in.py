@@ -104,6 +104,7 @@ class StandIn:
         self._ids = 0
         self._id = ""
         self.size = 0
+        self._spare = _Tick(0)
         self.world.subscribe(self._on_change)  # after the view's own: its log has the pose
 
     def run(self, msg: RunAhead, client: Client, asm: Asm) -> CellUpdate:
@@ -154,8 +155,9 @@ class StandIn:
         return rec.refusal
 
     def _tick(self, ex: Executor) -> None:
-        before, port = _key(ex), self.port
-        rec = _Tick(self.world.tick)
+        before, port = ex.decision_key(), self.port
+        rec = self._spare  # a tick left out leaves its record for the next one
+        rec.tick = self.world.tick
         self._owner, port.noting, port.reads = rec, True, {}
         self._streams.append(rec.cmds)
         try:
@@ -163,9 +165,10 @@ class StandIn:
         finally:
             self._streams.pop()
             port.noting = False
-        if rec.cmds or _key(ex) != before:  # else: a tick that did nothing, left out
+        if rec.cmds or ex.decision_key() != before:  # else: a tick that did nothing, left out
             self._close()  # the world has not moved since the tick's last reads
             self._streams[-1].append(rec)
+            self._spare = _Tick(0)
             rec.after = decision_crc(ex.decision_state())
             self.size += 1
             self._saw(rec.view)
@@ -227,12 +230,6 @@ class StandIn:
         seen = self._client.seen["arms"] if self._client is not None else {}
         if pose is not None and element in seen:
             seen[element] = [*pose, *seen[element][3:]]
-
-
-def _key(ex: Executor) -> tuple[Any, ...]:
-    """What `decision_state()` holds, cheaply (it is compared after every executor tick)."""
-    return (ex.status, ex.current, ex.done, ex.entered_tick, ex.deadline_tick,
-            ex.command_done, *ex.flags())
 
 
 def _frame(f: Any) -> Any:

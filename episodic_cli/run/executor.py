@@ -136,9 +136,11 @@ class Executor:
             "last_target": None if self._last_target is None else list(self._last_target),
         }
 
-    def flags(self) -> tuple[bool, bool, tuple[float, float] | None]:
-        """The rest of `decision_state()`, as it is (cheap to compare)."""
-        return self._dirty, self._detoured, self._last_target
+    def decision_key(self) -> tuple[Any, ...]:
+        """What `decision_state()` holds, as a tuple: cheap to take and compare after every
+        tick (a served cell's stand-in leaves out the ticks that change nothing)."""
+        return (self.status, self.current, self.done, self.entered_tick, self._deadline,
+                self._dirty, self._cmd_done, self._detoured, self._last_target)
 
     def restore(self, data: Mapping[str, Any]) -> None:
         """Take up a `snapshot` (of a running or waiting executor: no exception)."""
