@@ -31,7 +31,7 @@ from episodic_cli.bus.wire import (
     is_number,
 )
 
-MAX_AHEAD_TICKS = 100_000
+MAX_AHEAD_TICKS = 100_000  # step_until's MAX_TICKS (the message modules load in a cycle)
 STATUSES = ("init", "running")  # only a running (or waiting) executor is run ahead
 _FLAGS = ("done", "dirty", "cmd_done", "detoured")
 _STATE_KEYS = sorted(("status", "current", "entered_tick", "deadline", "last_target",

@@ -8,7 +8,7 @@ tick at a time; here each step is a round trip, so the cell is stepped in exact 
 A headless run (no recorder, no tick hooks) needs none of those round trips: its executor is
 deterministic, so the served cell runs a stand-in of it ahead for a stretch (`run_ahead`,
 ahead_messages.py) and this session replays the record through its own executor, which must do
-the same (ahead_replay.py). Teaching, fixes and the TUI step in lock-step.
+the same (ahead_replay.py). Teaching and fixes step in lock-step.
 
 A lost bus is a protective stop, not a crash: the executor stops (its Exception state; the
 served world does not move without us, so motion is held), and `recover()` — the operator's
