@@ -258,9 +258,7 @@ class CellUpdate(Message):
         events = [(None, ahead_frames.mark_of(f)) if ahead_frames.is_mark(f) else
                   frame_of(self, f) for f in frames]
         keep(self, "_events", events)
-        keep(self, "frames", [ahead_frames.plain_mark(e[1]) if ahead_frames.is_mark(e[1])
-                              else plain_frame(f)
-                              for f, e in zip(frames, events, strict=True)])
+        keep(self, "frames", [_plain(f, e[1]) for f, e in zip(frames, events, strict=True)])
         arms = obj(self, "arms")
         for arm, a in arms.items():
             arms[arm] = arm_view(a)
@@ -279,6 +277,13 @@ class CellUpdate(Message):
     def replay(self) -> list[tuple[StateChanged | None, Any]]:
         """The frames in order: (change, pose or None), or (None, (tick, {arm: pose}))."""
         return self._events  # type: ignore[attr-defined,no-any-return]
+
+
+def _plain(frame: Any, checked: Any) -> Any:
+    """A frame as JSON: a mark that came as JSON is kept as it came (it was checked whole)."""
+    if not ahead_frames.is_mark(checked):
+        return plain_frame(frame)
+    return frame if isinstance(frame, Mapping) else ahead_frames.plain_mark(checked)
 
 
 def event_frame(ev: StateChanged, pose: tuple[float, float, float] | None) -> dict[str, Any]:
