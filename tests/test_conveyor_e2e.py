@@ -192,3 +192,29 @@ def test_the_cli_teaches_the_cell_and_runs_its_app(run_cli: RunCli, tmp_path: Pa
     assert ran.returncode == 0, ran.stderr
     report = json.loads(ran.stdout)
     assert (report["status"], report["parts_done"]) == ("completed", 6)
+
+
+@pytest.mark.parametrize("lock_step", [False, True], ids=["run ahead", "lock-step"])
+def test_a_served_conveyor_cell_runs_the_app_as_in_process(
+    taught: tuple[Library, App], shipped_run: tuple[dict[str, Any], World], lock_step: bool
+) -> None:
+    """The plugin's element on a served cell: the same report, run ahead or in lock-step."""
+    from episodic_cli.bus.cell_server import CellServer
+    from episodic_cli.bus.inprocess import InProcessBus
+    from episodic_cli.bus.remote_apps import run_headless_remote
+
+    library, app = taught
+    k = kinds()
+    cell = load_cell(str(CELL), k)
+    bus = InProcessBus("conveyor")
+    CellServer(bus, cell, k)
+    sessions: list[Any] = []
+
+    def hook(session: Any) -> None:
+        session.run_ahead = not lock_step
+        sessions.append(session)
+
+    report, _ = run_headless_remote(library, app, cell, k, bus, session_hook=hook)
+    direct = dict(shipped_run[0])
+    assert {**report, "wall_time_s": 0} == {**direct, "wall_time_s": 0}
+    assert (sessions[0].port.requests["run"] > 0) != lock_step
