@@ -200,3 +200,21 @@ def test_fuzzed_traffic_on_every_served_topic_never_stops_it(cell):
     rejected = server.control.stats.rejected + server.drivers["tester"].stats.rejected
     assert rejected > 500
     assert hello(bus, name).cell == name and step(bus, name, 1).ok
+
+
+def test_a_carried_command_whose_change_may_stop_the_executor_steps_no_tick(cell):
+    """A change neither quiet nor finishing comes back at the tick the command was given."""
+    server, bus, name = cell
+    hello(bus, name)
+    close = CommandMsg(next(ids), "yumi.left_gripper", "close")
+    update = step(bus, name, 100, quiet=[["tester", "*"]], commands=[close])
+    assert update.tick == 0 and ("yumi.left_gripper", "closing") in changes(update)
+
+
+def test_a_carried_command_whose_changes_are_quiet_steps_on(cell):
+    """The same command with its change quiet: the batch runs its ticks."""
+    _, bus, name = cell
+    hello(bus, name)
+    close = CommandMsg(next(ids), "yumi.left_gripper", "close")
+    update = step(bus, name, 100, quiet=[["*", "*"]], commands=[close])
+    assert update.tick == 100

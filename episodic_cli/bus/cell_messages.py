@@ -130,7 +130,9 @@ class StepUntil(Message):
     command and the step after it. Their answers are the update's `answers`; if one was
     refused, the world does not step at all (the refusal is seen at the tick it was given).
     And if one of them made an element enter one of the `first` pairs, the batch is one tick
-    long: what it did may already finish a state, as an executor would see at the next tick."""
+    long: what it did may already finish a state, as an executor would see at the next tick.
+    A change they caused that is neither `quiet` nor in `first` is answered before any tick:
+    an executor may stop on it, and in process it would, inside the command."""
 
     TYPE: ClassVar[str] = "step_until"
     ONCE: ClassVar[bool] = True

@@ -95,7 +95,8 @@ class RemoteSession(Session):
 
     # ---- the clock
     def advance(self, limit: int) -> int:
-        """One exact batch of at most `limit` ticks, then the executor's tick; ticks moved."""
+        """One exact batch of at most `limit` ticks, then the executor's tick; ticks moved
+        (0: the bus went, a carried command was refused, or its changes come first)."""
         ex, rec, port = self.executor, self.recorder, self.port
         n, quiet, first = plan(ex, limit, port.carrying)
         try:
@@ -107,6 +108,10 @@ class RemoteSession(Session):
         if port.late:
             self._refused_late()
             return moved  # nothing moved: the stop is at the tick the command was given
+        if moved == 0:
+            # what a carried command caused came back before any tick (the executor may stop
+            # on it, as it would in the command itself): its next tick is the world's next
+            return 0
         if ex is not None:
             before, entered = ex.status, len(ex.history)
             port.defer = lambda cmd: deferrable(ex, cmd, entered)
@@ -125,7 +130,8 @@ class RemoteSession(Session):
     def step(self, n: int = 1) -> None:
         end = self.port.tick + n
         while self.port.tick < end:
-            if self.advance(end - self.port.tick) == 0:
+            self.advance(end - self.port.tick)
+            if self.port.fault is not None:
                 break  # the bus went: the session holds (see held)
 
     def settle(self, max_s: float = 2.0) -> None:
@@ -146,7 +152,8 @@ class RemoteSession(Session):
                 if not self._run_ahead(end - self.port.tick):
                     break  # the bus went: held (see held)
                 continue
-            if self.advance(end - self.port.tick) == 0 and ex.status in (INIT, RUNNING):
+            self.advance(end - self.port.tick)
+            if self.port.fault is not None and ex.status in (INIT, RUNNING):
                 break  # held before it started: the caller decides (recover or give up)
         return ex.status  # type: ignore[no-any-return]
 

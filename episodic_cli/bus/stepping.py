@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from episodic_cli.model.asm import CMD, GM, RM
+from episodic_cli.model.asm import CMD, GM, RM, SS
 from episodic_cli.run.executor import (
     GRIPPER_DONE,
     INIT,
@@ -44,7 +44,9 @@ def plan(ex: Any, limit: int, carried: bool = False) -> tuple[int, Quiet, Quiet]
     `carried`: the current state's command waits to go with this step, so the mirror
     does not show its effects yet. The executor only sends it right after entering the
     state, and then, with those effects, it would act at the next tick only if they already
-    finish the state: which is what `first` asks the server to look at (see StepUntil)."""
+    finish the state: which is what `first` asks the server to look at (see StepUntil). An
+    effect that is neither quiet nor finishing comes back before any tick (the session then
+    skips the executor's tick: its next one is the world's next)."""
     if ex is None or ex.status not in (INIT, RUNNING):
         # nothing to drive: a stopped or finished executor ignores every event
         return limit, [[ANY, ANY]] if ex is not None else [], []
@@ -97,23 +99,32 @@ def quiet_events(ex: Any) -> Quiet:
     st = ex.state
     if ex.status != RUNNING or st is None:
         return [[ANY, ANY]]
-    read = {lit.element for t in ex.succ[st.id] for lit in t.condition.literals}
-    if st.type in (GM, CMD):
-        # the gripper's state finishes a GM; a CMD's own event is told by its command name
-        read.add(st.actions[0].element)
+    succ = ex.succ[st.id]
+    # the successors' conditions are read once the state is done (an SS is, at its first
+    # tick); until then what they read matters only as any change does: whether on_event
+    # stops on it. An RM, GM or CMD gets done on a change or motion the batch stops on.
+    done = ex.done or st.type == SS
+    read = {lit.element for t in succ for lit in t.condition.literals} if done else set()
+    own = st.actions[0].element if st.type in (GM, CMD) else None  # what finishes the state
+    goes_on = {(lit.element, lit.state) for t in succ for lit in t.condition.literals
+               if not lit.negated}  # on_event takes these without a stop
     allowed = set(st.allowed) | set(ex.allowed_extra.get(st.id, ()))
     out: Quiet = []
     for e in names:
         if e in read:
             continue
         role = ex.roles.get(e)
+        if e == own:
+            if st.type == GM:  # the gripper moving is not the gripper done
+                out.extend([e, s] for s in sorted(OWN_MOTION))
+            continue  # a CMD's own event is told by its command name: never quiet
         if role == "workpiece":
             out.append([e, ANY])
             continue
         if e in ex.trigger_elements and any(el == e for el, _ in st.allowed):
             out.append([e, ANY])  # the source running empty is no exception
             continue
-        states = {s for el, s in allowed if el == e}
+        states = {s for el, s in allowed | goes_on if el == e}
         if role in ("robot_arm", "gripper"):
             states |= OWN_MOTION
         out.extend([e, s] for s in sorted(states))

@@ -80,8 +80,15 @@ class WorldView:
             return self.update(msg.id, client, f"not stepped: command {refused[0]} was refused",
                                answers=answers)
         ticks = msg.ticks
-        if msg.first and self._entered(mark, msg.first):
-            ticks = min(ticks, 1)
+        if answers and msg.until_change:
+            # what the carried commands caused, the executor sees at the tick they were given
+            # (in process: inside the command): if it may act on it, nothing steps before
+            caused = [ev for ev, _ in self.log[max(mark, self.base) - self.base:]]
+            if any(not is_quiet(msg.quiet, ev.element, ev.dst)
+                   and not is_quiet(msg.first, ev.element, ev.dst) for ev in caused):
+                ticks = 0
+            elif any(is_quiet(msg.first, ev.element, ev.dst) for ev in caused):
+                ticks = min(ticks, 1)  # it finishes the state: seen at the next tick
         samples: list[tuple[int, int, dict[str, tuple[float, float, float]]]] = []
         # Ticks on which no bridge is due cannot change anything: they are stepped at once.
         # Per tick the rest only compares (the served cell's hottest code).
@@ -121,10 +128,6 @@ class WorldView:
     def _changed(self, index: int, quiet: list[list[str]]) -> bool:
         """Whether a change from log index `index` on is not a quiet one."""
         return any(not is_quiet(quiet, ev.element, ev.dst) for ev, _ in self.log[index:])
-
-    def _entered(self, since: int, pairs: list[list[str]]) -> bool:
-        return any(is_quiet(pairs, ev.element, ev.dst)
-                   for ev, _ in self.log[max(since, self.base) - self.base:])
 
     # ---- answers
     def update(
