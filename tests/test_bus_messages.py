@@ -66,6 +66,23 @@ def test_command_args_are_copied_as_plain_json() -> None:
 
 
 STEP = valid_wire(next(m for m in SAMPLES if m.TYPE == "step_until"))
+AHEAD = valid_wire(next(m for m in SAMPLES if m.TYPE == "run_ahead"))
+RAN = valid_wire(next(m for m in SAMPLES if m.TYPE == "cell_update" and m.id == "run-1"))
+TICK = RAN["frames"][1]
+CMD = TICK["cmds"][0]
+
+
+def ran(*frames: Any) -> dict[str, Any]:
+    """The run-ahead answer sample with other frames."""
+    return {**RAN, "frames": list(frames)}
+
+
+def nested(depth: int) -> dict[str, Any]:
+    """A cmd frame with commands given on its changes, `depth` levels down."""
+    frame = CMD
+    for _ in range(depth):
+        frame = {**CMD, "frames": [frame]}
+    return frame
 
 REJECTIONS: list[tuple[str, Any, str]] = [
     ("not json", b"{nope", "not JSON"),
@@ -98,6 +115,31 @@ REJECTIONS: list[tuple[str, Any, str]] = [
     ("not text at all", 12345, "bytes, text or a JSON object"),
     ("negative sample_every", {**STEP, "sample_every": -1}, "sample_every"),
     ("sample_every as text", {**STEP, "sample_every": "5"}, "sample_every"),
+    ("run_ahead of an executor in its exception",
+     {**AHEAD, "executor": {**AHEAD["executor"], "status": "exception"}}, "executor.status"),
+    ("run_ahead snapshot short of a field",
+     {**AHEAD, "executor": {k: v for k, v in AHEAD["executor"].items() if k != "dirty"}},
+     "exactly"),
+    ("run_ahead running nowhere",
+     {**AHEAD, "executor": {**AHEAD["executor"], "current": None}}, "while running"),
+    ("run_ahead with a wildcard allowed",
+     {**AHEAD, "executor": {**AHEAD["executor"], "allowed_extra": {"s2": [["*", "*"]]}}},
+     "allowed_extra"),
+    ("run_ahead of no ticks", {**AHEAD, "ticks": 0}, "ticks"),
+    ("a tick mark without its checksum",
+     ran({k: v for k, v in TICK.items() if k != "after"}), "exec, cmd and check"),
+    ("a tick mark whose view has no arms",
+     ran({**TICK, "view": {"contents": {}, "targets": []}}), "a view"),
+    ("a view's arm of five numbers",
+     ran({**TICK, "view": {**TICK["view"], "arms": {"yumi.left_arm": [1, 2, 3, 4, 5]}}}),
+     "arms"),
+    ("a cmd mark with a refusal that is not text", ran({**CMD, "refusal": 3}), "refusal"),
+    ("a cmd mark whose command is bad",
+     ran({**CMD, "cmd": {**CMD["cmd"], "element": "Yumi Left"}}), "command"),
+    ("a cmd mark with a pose sample in it",
+     ran({**CMD, "frames": [{"tick": 1, "poses": {}}]}), "changes and cmd frames"),
+    ("commands nested too deep", ran(nested(6)), "nested at most"),
+    ("a negative checksum", ran({"check": -1}), "exec, cmd and check"),
 ]
 
 
