@@ -44,7 +44,7 @@ class AheadReplay:
         finally:
             port.replaying = None
         port.tick = update.tick
-        port._take_view(update.arms, update.contents, update.targets)
+        port.take_view(update.arms, update.contents, update.targets)
 
     def command(self, cmd: Command) -> str | None:
         """The executor gives `cmd`: it must be the stand-in's next command here."""
@@ -54,8 +54,7 @@ class AheadReplay:
             got = f"the stand-in gave {_say(want.msg)}" if isinstance(want, CmdMark) else (
                 "the stand-in gave no command here")
             raise self.diverged(f"this executor gave {_say(cmd)}; {got}")
-        for fn in self.port._command_listeners:
-            fn(cmd, want.refusal)
+        self.port.told(cmd, want.refusal)
         self._frames(iter(want.frames))
         self._view(want.view)
         return want.refusal
@@ -70,7 +69,7 @@ class AheadReplay:
         try:
             for ev, extra in frames:  # a command given on a change takes its frame from here
                 if ev is not None:
-                    self.port._take_change(ev, extra)
+                    self.port.take_change(ev, extra)
                 elif isinstance(extra, ExecMark):
                     self._tick(extra)
                 elif isinstance(extra, CheckMark):
@@ -104,7 +103,7 @@ class AheadReplay:
             raise self.diverged(f"another decision state {when}: here {mine}")
 
     def _view(self, view: View) -> None:
-        self.port._take_view(view.arms, view.contents, view.targets)
+        self.port.take_view(view.arms, view.contents, view.targets)
 
 
 def _same(cmd: Command, msg: Any) -> bool:

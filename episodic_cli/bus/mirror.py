@@ -75,6 +75,11 @@ class Mirror:
         self._settle()
         return {k: dict(v) for k, v in self._contents.items()}
 
+    def told(self, cmd: Command, refusal: str | None) -> None:
+        """A command was given and answered: its listeners hear it (before its changes)."""
+        for fn in self._command_listeners:
+            fn(cmd, refusal)
+
     def _settle(self) -> None:
         """Bring the picture up to date before it is read (a subclass may have answers due)."""
 
@@ -94,7 +99,7 @@ class Mirror:
     def _replay(self, update: CellUpdate, on_sample: Callable[[], None] | None) -> None:
         for ev, extra in update.replay():
             if ev is not None:
-                self._take_change(ev, extra)
+                self.take_change(ev, extra)
                 continue
             if not isinstance(extra, tuple):
                 raise CellError(f"cell {self.cell!r} sent run-ahead frames unasked")
@@ -105,9 +110,9 @@ class Mirror:
                 on_sample()
         # the view comes as what changed since the last update (world_view.py)
         self.tick = update.tick
-        self._take_view(update.arms, update.contents, update.targets)
+        self.take_view(update.arms, update.contents, update.targets)
 
-    def _take_change(self, ev: StateChanged, pose: list[float] | None) -> None:
+    def take_change(self, ev: StateChanged, pose: list[float] | None) -> None:
         """One change, as it happened in the world: the element's state, then its listeners."""
         if pose is not None:
             self._set_pose(ev.element, pose)
@@ -120,7 +125,7 @@ class Mirror:
         for fn in self._listeners:
             fn(event)
 
-    def _take_view(self, arms: Mapping[str, Any], contents: Mapping[str, Any],
+    def take_view(self, arms: Mapping[str, Any], contents: Mapping[str, Any],
                    targets: list[Any]) -> None:
         self._arms.update((a, list(v)) for a, v in arms.items())
         self._contents.update((k, dict(v)) for k, v in contents.items())

@@ -273,15 +273,13 @@ class RemoteCell(Mirror):
         else:
             raise CellError(f"cell {self.cell!r} answered a {op} with a {reply.TYPE}")
         if cmd is not None:
-            for fn in self._command_listeners:
-                fn(cmd, refusal)
+            self.told(cmd, refusal)
         if isinstance(reply, CellUpdate):
             carrying, self._carrying = self._carrying, []
             for m, c in carrying:  # their answers before their changes, as in process
                 why = reply.answers.get(m.id, f"{m.element}: no answer to {m.name}")
                 self.carried += 1
-                for fn in self._command_listeners:
-                    fn(c, why)
+                self.told(c, why)
                 if why is not None:
                     self.late.append((c, why))
             if not reply.ok and not self.late and op in ("step", "query", "effects"):
@@ -300,8 +298,7 @@ class RemoteCell(Mirror):
     def _carry_with_step(self, msg: CommandMsg, cmd: Command) -> str | None:
         refusal = self.elements[cmd.element].refusal(cmd.name, cmd.args)
         if refusal is not None:  # what its driver would answer, from the same state
-            for fn in self._command_listeners:
-                fn(cmd, refusal)
+            self.told(cmd, refusal)
             return refusal
         self._carry.append((msg, cmd))
         return None
