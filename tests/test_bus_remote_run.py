@@ -207,3 +207,27 @@ def test_continue_over_the_bus_allows_the_event_as_in_process(library, taught, t
     assert same_run(report, direct) == {}
     saved = library.load("machine_tending").allowed_extra
     assert saved == other.load("machine_tending").allowed_extra and saved
+
+
+def test_in_lock_step_a_change_a_carried_command_causes_stops_the_run_at_its_tick(
+    library, monkeypatch
+):
+    """The tester's door also trips the good tray (a fault put in here): the executor stops
+    on that change at the tick the command was given, as in process, and not a batch later."""
+    from episodic_tending.sim_tester import TestMachineBridge
+
+    real = TestMachineBridge.command
+
+    def tripping(self, element, cmd):
+        refusal = real(self, element, cmd)
+        if cmd.name == "open_door" and self.world.elements["good"].state == "empty":
+            self.world.elements["good"].enter("partial", self.world.tick, "sim")
+        return refusal
+
+    monkeypatch.setattr(TestMachineBridge, "command", tripping)
+    direct = run(library)[0]
+    assert direct["status"] == "exception" and "good" in direct["exception"]["reason"]
+    for lock_step in (True, False):
+        bus, cell = served()
+        report, _ = run_remote(library, bus, cell, lock_step)
+        assert same_run(report, direct) == {}
