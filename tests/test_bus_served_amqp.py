@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import threading
 
 import pytest
@@ -118,3 +119,16 @@ def test_the_testers_driver_runs_in_a_process_of_its_own(library, tmp_path, rabb
             report, _ = run_remote(library, path, bus)
             assert driver.poll() is None
         assert same_run(report, run(library, path)[0]) == {}
+
+
+def test_episodic_run_headless_on_a_served_cell_reports_as_in_process(  # noqa: F811
+    library, tmp_path, rabbit_url, run_cli  # noqa: F811
+):
+    """The user's command, `episodic run APP --headless --broker URL`, against `episodic cell
+    serve` in another process: exit 0 and the report of the same run in process."""
+    path = own_cell(tmp_path)
+    with served(rabbit_url, path):
+        done = run_cli("run", "machine_tending", "--headless", "--json", "--broker", rabbit_url,
+                       "--cell", str(path), "--library", str(library.root))
+    assert done.returncode == 0, done.stderr
+    assert same_run(json.loads(done.stdout), run(library, path)[0]) == {}
