@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 from episodic_cli.learn.tutor import Tutor, TutorError
-from episodic_cli.model.element import Command
+from episodic_cli.model.element import Command, not_by_hand
 
 TUTOR, OPERATOR = "tutor", "operator"  # who gives a command (sim.leadthrough's; no sim import)
 
@@ -63,13 +63,9 @@ class RemoteLead:
         )
 
     def operator(self, element: str, action: str) -> str | None:
-        el = self.port.elements.get(element)
-        if el is not None:
-            spec = el.machine.command(action)
-            hands = [c.name for c in el.machine.commands if c.operator]
-            if spec is not None and not spec.operator:
-                return (f"{element}: {action} is a machine command, not a hand action "
-                        f"(hand actions: {', '.join(hands) or 'none'})")
+        refusal = not_by_hand(self.port.elements.get(element), action)
+        if refusal is not None:
+            return refusal
         return self.port.command(  # type: ignore[no-any-return]
             Command(element, action, {}, OPERATOR)
         )

@@ -99,3 +99,16 @@ def _arg_refusal(element: str, spec: CommandSpec, args: Mapping[str, Any]) -> st
         if a.required and a.name not in args:
             return f"{element}.{spec.name}: missing argument {a.name!r}"
     return None
+
+
+def not_by_hand(element: Element | None, action: str) -> str | None:
+    """Why a person cannot do `action` on `element` (it is a machine command), or None; the
+    element's own state machine still has its say when the action is carried out."""
+    if element is None:
+        return None
+    spec = element.machine.command(action)
+    if spec is None or spec.operator:
+        return None
+    hands = [c.name for c in element.machine.commands if c.operator]
+    return (f"{element.name}: {action} is a machine command, not a hand action "
+            f"(hand actions: {', '.join(hands) or 'none'})")

@@ -20,7 +20,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.model.element import Command
+from episodic_cli.model.element import Command, not_by_hand
 from episodic_cli.sim.bridge import RobotArm
 from episodic_cli.sim.world import World
 
@@ -126,11 +126,7 @@ class LeadThrough:
 
     def operator(self, element: str, action: str) -> str | None:
         """A person's hand action on an element (e.g. unload a tray)."""
-        el = self.world.elements.get(element)
-        if el is not None:
-            spec = el.machine.command(action)
-            hands = [c.name for c in el.machine.commands if c.operator]
-            if spec is not None and not spec.operator:
-                return (f"{element}: {action} is a machine command, not a hand action "
-                        f"(hand actions: {', '.join(hands) or 'none'})")
+        refusal = not_by_hand(self.world.elements.get(element), action)
+        if refusal is not None:
+            return refusal
         return self.world.command(Command(element, action, {}, OPERATOR))
