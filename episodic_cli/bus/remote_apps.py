@@ -17,7 +17,6 @@ from typing import Any
 from episodic_cli.bus.base import Bus
 from episodic_cli.bus.remote_cell import CellDown, RemoteCell
 from episodic_cli.bus.remote_session import RemoteSession
-from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
@@ -60,14 +59,7 @@ def teach_headless_remote(
 ) -> App:
     """`teach_headless` on the served cell: record the script, learn it, save the app."""
     with _bus(broker) as bus:
-        session = session_on(bus, cell, kinds, seed)
-        eid = new_episode_id()
-        path = library.episode_path(name, eid)
-        session.teach(script, path, episode_id=eid)
-    rel = path.relative_to(library.app_dir(name)).as_posix()
-    app = apps.app_from_episodes(library, name, cell, session.infos, [rel])
-    library.save(app)
-    return app
+        return apps.teach_on(session_on(bus, cell, kinds, seed), library, name, cell, script)
 
 
 def run_headless_remote(

@@ -83,7 +83,13 @@ def teach_headless(
     seed: int = 0,
 ) -> App:
     """Record the script's demonstration, learn it, save the app with its episode."""
-    session = Session(cell, kinds, seed=seed)
+    return teach_on(Session(cell, kinds, seed=seed), library, name, cell, script)
+
+
+def teach_on(session: Session, library: Library, name: str, cell: Cell,
+             script: TutorScript) -> App:
+    """Teach on any session (the sim here, a served cell over a bus): record the script as a
+    new episode of `name`, learn the app from it and save it."""
     eid = new_episode_id()
     path = library.episode_path(name, eid)
     session.teach(script, path, episode_id=eid)
