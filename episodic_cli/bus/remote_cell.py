@@ -229,9 +229,9 @@ class RemoteCell(Mirror):
     def watch_sent(self) -> None:
         """An answer came to a request that carried `watch_news()`; targets the answer
         resolved without being asked (a run-ahead's reads) are watched from now on."""
-        have = {tuple(w) for w in self.watch}
+        sent, have = len(self.watch), {tuple(w) for w in self.watch}
         self.watch.extend([e, s] for e, s in self._targets if (e, s) not in have)
-        self._sent_watch = len(self.watch) if len(have) == len(self.watch) else len(have)
+        self._sent_watch = sent  # anything new goes out with the next request
 
     @property
     def carrying(self) -> bool:

@@ -23,7 +23,7 @@ from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View, de
 from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.cell_messages import CellUpdate
 from episodic_cli.bus.messages import CommandMsg, StateChanged
-from episodic_cli.bus.world_view import Client, WorldView
+from episodic_cli.bus.world_view import Client, WorldView, saw_poses
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.element import ChangeEvent, Command
 from episodic_cli.run.executor import INIT, RUNNING, Executor
@@ -227,9 +227,8 @@ class StandIn:
         self._saw(rec.view)
 
     def _saw_pose(self, element: str, pose: Any) -> None:
-        seen = self._client.seen["arms"] if self._client is not None else {}
-        if pose is not None and element in seen:
-            seen[element] = [*pose, *seen[element][3:]]
+        if pose is not None and self._client is not None:
+            saw_poses(self._client.seen["arms"], {element: pose})
 
 
 def _frame(f: Any) -> Any:

@@ -149,14 +149,14 @@ class WorldView:
             while pending and pending[0][0] <= pos:
                 _, tick, poses = pending.pop(0)
                 frames.append(sample_frame(tick, poses))
-                _saw_poses(seen["arms"], poses)
+                saw_poses(seen["arms"], poses)
             ev, pose = self.log[pos - self.base]
             frames.append(event_frame(ev, pose))
             if pose is not None:
-                _saw_poses(seen["arms"], {ev.element: pose})
+                saw_poses(seen["arms"], {ev.element: pose})
         for _, tick, poses in pending:
             frames.append(sample_frame(tick, poses))
-            _saw_poses(seen["arms"], poses)
+            saw_poses(seen["arms"], poses)
         client.cursor = self.end
         self._trim()
         arms = {}
@@ -192,8 +192,9 @@ class WorldView:
         self.base += cut
 
 
-def _saw_poses(seen: dict[str, Any], poses: Any) -> None:
-    """A frame set these arms' poses in the client's mirror: what it has seen of them."""
+def saw_poses(seen: dict[str, Any], poses: Any) -> None:
+    """A frame set these arms' poses in the client's mirror: what it has seen of them (`seen`
+    is a Client's `seen["arms"]`)."""
     for arm, p in poses.items():
         if arm in seen:
             seen[arm] = [*p, *seen[arm][3:]]

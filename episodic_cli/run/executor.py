@@ -20,6 +20,10 @@ GRIPPER_DONE = {"open", "holding", "closed_empty"}
 TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
 VIA_MIN_DETOUR_MM = 40.0
 
+# what decision_key() holds, in its order
+DECISION_FIELDS = ("status", "current", "done", "entered_tick", "deadline", "dirty", "cmd_done",
+                   "detoured", "last_target")
+
 INIT, RUNNING, EXCEPTION, COMPLETED, STOPPED = (
     "init",
     "running",
@@ -128,13 +132,11 @@ class Executor:
         }
 
     def decision_state(self) -> dict[str, Any]:
-        """The part of `snapshot` a tick or an event changes."""
-        return {
-            "status": self.status, "current": self.current, "done": self.done,
-            "entered_tick": self.entered_tick, "deadline": self._deadline,
-            "dirty": self._dirty, "cmd_done": self._cmd_done, "detoured": self._detoured,
-            "last_target": None if self._last_target is None else list(self._last_target),
-        }
+        """The part of `snapshot` a tick or an event changes (`decision_key`, by name)."""
+        state = dict(zip(DECISION_FIELDS, self.decision_key(), strict=True))
+        last = state["last_target"]
+        state["last_target"] = None if last is None else list(last)
+        return state
 
     def decision_key(self) -> tuple[Any, ...]:
         """What `decision_state()` holds, as a tuple: cheap to take and compare after every
