@@ -173,3 +173,18 @@ def scripted_run(seed: int = 0, every: int = 25) -> list[str]:
         world.step(3)
     until(lambda: not lt.busy("left") and world.tick % every == 0)
     return hashes
+
+
+def reach_targets(world: World) -> dict[str, tuple[float, float]]:
+    """Every tray slot, a 3 x 3 grid over the bin's interior, the tester's load point: the
+    places a tending cell's arm must reach."""
+    out: dict[str, tuple[float, float]] = {}
+    for bridge in world.bridges:
+        for i, slot in enumerate(getattr(bridge, "slots", ())):
+            out[f"{bridge.name}[{i}]"] = slot
+    bx, by = world.resolve("overflow")
+    for dx in (-30, 0, 30):
+        for dy in (-30, 0, 30):
+            out[f"overflow{dx:+d},{dy:+d}"] = (bx + dx, by + dy)
+    out["tester"] = world.resolve("tester")
+    return out

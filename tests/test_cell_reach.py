@@ -14,6 +14,7 @@ from tests.sim_support import (
     command,
     door_settled,
     move,
+    reach_targets,
 )
 
 # The fixtures of the shared sim support module.
@@ -27,20 +28,6 @@ def _open_world(cell: Cell, kinds: dict) -> World:
     return world
 
 
-def _targets(world: World) -> dict[str, tuple[float, float]]:
-    """Every tray slot, a 3 × 3 grid over the bin's interior, the tester's load point."""
-    out: dict[str, tuple[float, float]] = {}
-    for bridge in world.bridges:
-        for i, slot in enumerate(getattr(bridge, "slots", ())):
-            out[f"{bridge.name}[{i}]"] = slot
-    bx, by = world.resolve("overflow")
-    for dx in (-30, 0, 30):
-        for dy in (-30, 0, 30):
-            out[f"overflow{dx:+d},{dy:+d}"] = (bx + dx, by + dy)
-    out["tester"] = world.resolve("tester")
-    return out
-
-
 def test_every_target_has_a_left_arm_pose_clear_of_walls_body_and_right_arm(
     shipped_cell: Cell, sim_kinds: dict
 ) -> None:
@@ -48,7 +35,7 @@ def test_every_target_has_a_left_arm_pose_clear_of_walls_body_and_right_arm(
     world = _open_world(shipped_cell, sim_kinds)
     arm = world.arms[LEFT]
     shoulder = arm.kin.shoulder_point()
-    for name, (x, y) in _targets(world).items():
+    for name, (x, y) in reach_targets(world).items():
         dist = ((x - shoulder[0]) ** 2 + (y - shoulder[1]) ** 2) ** 0.5
         assert 120.0 <= dist <= 495.0, f"{name} is {dist:.0f} mm from the left shoulder"
         joints = arm.kin.ik(Pose(x, y, arm.yaw), arm.joints)
@@ -65,7 +52,7 @@ def test_the_left_arm_moves_to_every_slot_and_the_bin_in_a_straight_line(
     world = _open_world(shipped_cell, sim_kinds)
     origin = world.resolve(LEFT, "home") if start == "home" else STAGE
     move(world, LEFT, origin)
-    for name, target in _targets(world).items():
+    for name, target in reach_targets(world).items():
         if name == "tester":
             continue
         move(world, LEFT, target)

@@ -16,6 +16,7 @@ from typing import Any
 
 import pytest
 from conftest import FOREIGN_PLUGINS, RunCli
+from sim_support import reach_targets
 
 from episodic_cli.learn.tutor_script import load_script
 from episodic_cli.model.asm import Literal
@@ -145,17 +146,8 @@ def test_a_belt_coming_from_below_needs_no_new_teaching(
 
 
 def _targets(world: World) -> dict[str, tuple[float, float]]:
-    """The conveyor's pick end, every tray slot, a grid over the bin, the tester's load point."""
-    out: dict[str, Any] = {"conveyor": world.resolve("conveyor", "next_part")}
-    for bridge in world.bridges:
-        for i, slot in enumerate(getattr(bridge, "slots", ())):
-            out[f"{bridge.name}[{i}]"] = slot
-    bx, by = world.resolve("overflow")
-    for dx in (-30, 0, 30):
-        for dy in (-30, 0, 30):
-            out[f"overflow{dx:+d},{dy:+d}"] = (bx + dx, by + dy)
-    out["tester"] = world.resolve("tester")
-    return out
+    """The conveyor's pick end, and what a tending cell's arm must reach (sim_support)."""
+    return {"conveyor": world.resolve("conveyor", "next_part"), **reach_targets(world)}
 
 
 def test_every_target_of_the_cell_is_within_the_left_arms_reach() -> None:
