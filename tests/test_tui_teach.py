@@ -186,9 +186,8 @@ def test_r_records_and_l_learns_into_the_tree(tmp_path: Path) -> None:
 
 SHORT_SCRIPT = """format: 1
 steps:
-  - jog: {arm: left, to: [450, 300]}
+  - jog: {arm: left, to: {element: infeed, slot: next_part}}
   - grip: {arm: left, do: close}
-  - grip: {arm: left, do: open}
   - jog: {arm: left, to: home}
 """
 
@@ -213,6 +212,6 @@ def test_a_tutor_script_plays_at_the_clocks_pace_then_is_learned(tmp_path: Path)
                 break
         await settle(pilot)
         assert screen.player is None and screen.learned is not None
-        assert [s.type for s in screen.learned.asm.states][:3] == ["RM", "GM", "GM"]
+        assert [s.type for s in screen.learned.asm.states] == ["RM", "GM", "RM"]
 
     run_pilot(app, body)

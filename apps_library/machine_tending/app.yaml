@@ -2,8 +2,8 @@ format: 1
 name: machine_tending
 cell: machine_tending
 cell_file: cells/machine_tending.yaml
-created: "2026-12-13T03:53:58Z"
-updated: "2026-12-13T03:53:58Z"
+created: "2026-12-17T12:37:28Z"
+updated: "2026-12-17T12:37:28Z"
 elements:
   bad: {kind: tray, machine: tray}
   good: {kind: tray, machine: tray}
@@ -20,10 +20,10 @@ states:
     label: move left arm → pick from infeed
     do:
       - {do: move_to, element: yumi.left_arm, target: {element: infeed, interaction: pick from, slot: next_part}}
-    allowed: [[infeed, giving_object], [yumi.left_arm, moving], [yumi.left_gripper, closing]]
+    allowed: [[infeed, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 3.74
     learned_from:
-      - {episode: 20261213T035358153, t: [0.01, 3.75]}
+      - {episode: 20261217T123727986, t: [0.01, 3.75]}
   - id: s2
     type: GM
     arm: yumi.left_arm
@@ -33,8 +33,8 @@ states:
     allowed: [[infeed, giving_object], [yumi.left_arm, standstill], [yumi.left_gripper, closing], [yumi.left_gripper, holding]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261213T035358153, t: [3.6, 4.04]}
-      - {episode: 20261213T035358153, t: [28.25, 28.69]}
+      - {episode: 20261217T123727986, t: [3.6, 4.04]}
+      - {episode: 20261217T123727986, t: [28.25, 28.69]}
   - id: s3
     type: CMD
     label: "tester: open_door"
@@ -43,19 +43,19 @@ states:
     allowed: [[tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_gripper, holding]]
     duration_s: 0.5
     learned_from:
-      - {episode: 20261213T035358153, t: [4.04, 4.54]}
-      - {episode: 20261213T035358153, t: [28.69, 29.19]}
+      - {episode: 20261217T123727986, t: [4.04, 4.54]}
+      - {episode: 20261217T123727986, t: [28.69, 29.19]}
   - id: s4
     type: RM
     arm: yumi.left_arm
     label: move left arm → put into tester
     do:
-      - {do: move_to, element: yumi.left_arm, target: {element: tester, interaction: put into}, via: [[0, -176, tester]]}
-    allowed: [[infeed, partial], [tester, getting_object], [yumi.left_arm, moving], [yumi.left_gripper, opening]]
+      - {do: move_to, element: yumi.left_arm, target: {element: tester, interaction: put into}, via: [[tester, front]]}
+    allowed: [[infeed, partial], [tester, getting_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, opening]]
     duration_s: 3.91
     learned_from:
-      - {episode: 20261213T035358153, t: [4.55, 8.46]}
-      - {episode: 20261213T035358153, t: [29.2, 32.61]}
+      - {episode: 20261217T123727986, t: [4.55, 8.46]}
+      - {episode: 20261217T123727986, t: [29.2, 32.61]}
   - id: s5
     type: GM
     arm: yumi.left_arm
@@ -65,19 +65,19 @@ states:
     allowed: [[tester, getting_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261213T035358153, t: [8.31, 8.75]}
-      - {episode: 20261213T035358153, t: [32.46, 32.9]}
+      - {episode: 20261217T123727986, t: [8.31, 8.75]}
+      - {episode: 20261217T123727986, t: [32.46, 32.9]}
   - id: s6
     type: RM
     arm: yumi.left_arm
     label: move left arm → home
     do:
-      - {do: move_to, element: yumi.left_arm, target: {pose: home}, via: [[0, -180, tester]]}
-    allowed: [[tester, machine_full], [tester, part_loaded], [tester, test_running], [yumi.left_arm, moving]]
+      - {do: move_to, element: yumi.left_arm, target: {pose: home}, via: [[tester, front]]}
+    allowed: [[tester, machine_full], [tester, part_loaded], [tester, test_running], [yumi.left_arm, moving], [yumi.left_arm, standstill]]
     duration_s: 3.7
     learned_from:
-      - {episode: 20261213T035358153, t: [8.76, 12.46]}
-      - {episode: 20261213T035358153, t: [32.91, 36.61]}
+      - {episode: 20261217T123727986, t: [8.76, 12.46]}
+      - {episode: 20261217T123727986, t: [32.91, 36.61]}
   - id: s7
     type: CMD
     label: "tester: close_door"
@@ -86,8 +86,8 @@ states:
     allowed: [[tester, machine_full], [tester, test_running]]
     duration_s: 0.0
     learned_from:
-      - {episode: 20261213T035358153, t: [12.31, 12.31]}
-      - {episode: 20261213T035358153, t: [36.46, 36.46]}
+      - {episode: 20261217T123727986, t: [12.31, 12.31]}
+      - {episode: 20261217T123727986, t: [36.46, 36.46]}
   - id: s8
     type: CMD
     label: "tester: start_test"
@@ -96,8 +96,8 @@ states:
     allowed: [[tester, machine_full], [tester, result_negative], [tester, result_positive], [tester, test_running], [yumi.left_arm, standstill]]
     duration_s: 0.0
     learned_from:
-      - {episode: 20261213T035358153, t: [12.31, 12.31]}
-      - {episode: 20261213T035358153, t: [36.46, 36.46]}
+      - {episode: 20261217T123727986, t: [12.31, 12.31]}
+      - {episode: 20261217T123727986, t: [36.46, 36.46]}
   - id: s9
     type: SS
     label: wait for tester
@@ -106,8 +106,8 @@ states:
     allowed: [[tester, machine_full], [tester, result_negative], [tester, result_positive], [tester, test_running], [yumi.left_arm, standstill]]
     duration_s: 3.0
     learned_from:
-      - {episode: 20261213T035358153, t: [12.31, 15.31]}
-      - {episode: 20261213T035358153, t: [36.46, 39.46]}
+      - {episode: 20261217T123727986, t: [12.31, 15.31]}
+      - {episode: 20261217T123727986, t: [36.46, 39.46]}
   - id: s10
     type: CMD
     label: "tester: open_door"
@@ -116,17 +116,17 @@ states:
     allowed: [[tester, ready_to_give], [tester, result_positive], [yumi.left_arm, moving]]
     duration_s: 0.5
     learned_from:
-      - {episode: 20261213T035358153, t: [15.31, 15.81]}
+      - {episode: 20261217T123727986, t: [15.31, 15.81]}
   - id: s11
     type: RM
     arm: yumi.left_arm
     label: move left arm → take from tester
     do:
-      - {do: move_to, element: yumi.left_arm, target: {element: tester, interaction: take from}, via: [[2, -180.1, tester]]}
-    allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_gripper, closing]]
+      - {do: move_to, element: yumi.left_arm, target: {element: tester, interaction: take from}, via: [[tester, front]]}
+    allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 3.7
     learned_from:
-      - {episode: 20261213T035358153, t: [15.82, 19.52]}
+      - {episode: 20261217T123727986, t: [15.82, 19.52]}
   - id: s12
     type: GM
     arm: yumi.left_arm
@@ -136,17 +136,17 @@ states:
     allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing], [yumi.left_gripper, holding]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261213T035358153, t: [19.37, 19.81]}
+      - {episode: 20261217T123727986, t: [19.37, 19.81]}
   - id: s13
     type: RM
     arm: yumi.left_arm
     label: move left arm → place into good
     do:
-      - {do: move_to, element: yumi.left_arm, target: {element: good, interaction: place into, slot: next_free}, via: [[0, -174, tester]]}
-    allowed: [[good, getting_object], [tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_gripper, opening]]
+      - {do: move_to, element: yumi.left_arm, target: {element: good, interaction: place into, slot: next_free}, via: [[tester, front]]}
+    allowed: [[good, getting_object], [tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, opening]]
     duration_s: 4.4
     learned_from:
-      - {episode: 20261213T035358153, t: [19.82, 24.22]}
+      - {episode: 20261217T123727986, t: [19.82, 24.22]}
   - id: s14
     type: GM
     arm: yumi.left_arm
@@ -156,7 +156,7 @@ states:
     allowed: [[good, getting_object], [tester, machine_empty], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261213T035358153, t: [24.07, 24.51]}
+      - {episode: 20261217T123727986, t: [24.07, 24.51]}
   - id: s15
     type: CMD
     label: "tester: close_door"
@@ -165,8 +165,8 @@ states:
     allowed: [[tester, machine_empty], [yumi.left_arm, moving], [yumi.left_gripper, open]]
     duration_s: 0.0
     learned_from:
-      - {episode: 20261213T035358153, t: [24.51, 24.51]}
-      - {episode: 20261213T035358153, t: [50.87, 50.87]}
+      - {episode: 20261217T123727986, t: [24.51, 24.51]}
+      - {episode: 20261217T123727986, t: [50.87, 50.87]}
   - id: s16
     type: RM
     arm: yumi.left_arm
@@ -176,8 +176,8 @@ states:
     allowed: [[bad, partial], [good, partial], [infeed, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 5.37
     learned_from:
-      - {episode: 20261213T035358153, t: [24.52, 28.4]}
-      - {episode: 20261213T035358153, t: [50.88, 56.25]}
+      - {episode: 20261217T123727986, t: [24.52, 28.4]}
+      - {episode: 20261217T123727986, t: [50.88, 56.25]}
   - id: s25
     type: CMD
     label: "tester: open_door"
@@ -186,17 +186,17 @@ states:
     allowed: [[tester, ready_to_give], [tester, result_negative], [yumi.left_arm, moving]]
     duration_s: 0.5
     learned_from:
-      - {episode: 20261213T035358153, t: [39.46, 39.96]}
+      - {episode: 20261217T123727986, t: [39.46, 39.96]}
   - id: s26
     type: RM
     arm: yumi.left_arm
     label: move left arm → take from tester
     do:
-      - {do: move_to, element: yumi.left_arm, target: {element: tester, interaction: take from}, via: [[2, -180.1, tester]]}
-    allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_gripper, closing]]
+      - {do: move_to, element: yumi.left_arm, target: {element: tester, interaction: take from}, via: [[tester, front]]}
+    allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 3.7
     learned_from:
-      - {episode: 20261213T035358153, t: [39.97, 43.67]}
+      - {episode: 20261217T123727986, t: [39.97, 43.67]}
   - id: s27
     type: GM
     arm: yumi.left_arm
@@ -206,17 +206,17 @@ states:
     allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing], [yumi.left_gripper, holding]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261213T035358153, t: [43.52, 43.96]}
+      - {episode: 20261217T123727986, t: [43.52, 43.96]}
   - id: s28
     type: RM
     arm: yumi.left_arm
     label: move left arm → place into bad
     do:
-      - {do: move_to, element: yumi.left_arm, target: {element: bad, interaction: place into, slot: next_free}, via: [[9, -180.8, tester]]}
-    allowed: [[bad, getting_object], [tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_gripper, opening]]
+      - {do: move_to, element: yumi.left_arm, target: {element: bad, interaction: place into, slot: next_free}, via: [[tester, front]]}
+    allowed: [[bad, getting_object], [tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, opening]]
     duration_s: 6.61
     learned_from:
-      - {episode: 20261213T035358153, t: [43.97, 50.58]}
+      - {episode: 20261217T123727986, t: [43.97, 50.58]}
   - id: s29
     type: GM
     arm: yumi.left_arm
@@ -226,7 +226,7 @@ states:
     allowed: [[bad, getting_object], [tester, machine_empty], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261213T035358153, t: [50.43, 50.87]}
+      - {episode: 20261217T123727986, t: [50.43, 50.87]}
 transitions:
   - {from: s1, to: s2, when: [infeed=giving_object]}
   - {from: s2, to: s3, when: [yumi.left_gripper=holding]}
@@ -252,4 +252,4 @@ transitions:
   - {from: s29, to: s15, when: [yumi.left_gripper=open]}
 allowed_extra: {}
 episodes:
-  - episodes/20261213T035358153.jsonl
+  - episodes/20261217T123727986.jsonl

@@ -9,7 +9,7 @@ clash is instead resolved by the smallest guard that tells the new branch from t
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from episodic_cli.learn.chain import Step
@@ -209,7 +209,36 @@ def try_merge(g: Graph, i: int, j: int) -> bool:
         if not _deterministic(g, r) and not _guard(g, r):
             g._undo(mark)
             return False
+    if not replays(g, roots):
+        g._undo(mark)
+        return False
     return True
+
+
+def replays(g: Graph, roots: Iterable[int]) -> bool:
+    """Whether every demonstrated step out of `roots` still leads where the tutor went:
+    from the merged step, on the cell as the recording shows it when the tutor made the next
+    step, the ASM takes that step (DESIGN: a merge that loses a branch the demonstrations
+    took, on whatever decides it, is refused; determinism alone does not see that)."""
+    for r in roots:
+        for m in g.members(r):
+            if not _leads_on(g, r, m):
+                return False
+    return True
+
+
+def _leads_on(g: Graph, r: int, m: int) -> bool:
+    nxt = m + 1
+    if nxt >= len(g.steps) or g.chain_of[nxt] != g.chain_of[m]:
+        return True  # the end of its episode: link_ends decides what follows
+    vector = dict(g.steps[nxt].vector)
+    want = g.find(nxt)
+    return any(g.find(d) == want for c, d in g.edges.get(r, ()) if c.holds(vector))
+
+
+def unreplayed(g: Graph) -> list[int]:
+    """Steps after which the learned ASM does not take the step the tutor took next."""
+    return [m for m in range(len(g.steps)) if not _leads_on(g, g.find(m), m)]
 
 
 def _clashes(g: Graph, r: int) -> list[tuple[Edge, Edge]]:

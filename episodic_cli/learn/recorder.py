@@ -95,7 +95,7 @@ class Recorder:
             if not isinstance(where, str):
                 anchors[name] = [round(where[0], 3), round(where[1], 3)]
         head = header_for(self.id, self.cell_name, self.port.dt, self.infos, poses, self.fix,
-                          anchors=anchors, **self.header_extra)
+                          anchors=anchors, targets=self._targets(), **self.header_extra)
         self._writer = EpisodeWriter(self.path, head)
         if not self._subscribed:
             self.port.subscribe(self._on_event)
@@ -107,6 +107,16 @@ class Recorder:
         for arm in self.arms:
             self._pose(arm, t)
         self._writer.write({"t": t, "ev": "begin"})
+
+    def _targets(self) -> dict[str, dict[str, list[float]]]:
+        """Each element's fixed targets (its kind's `targets` slots) where they are now."""
+        out: dict[str, dict[str, list[float]]] = {}
+        for name, el in self.port.elements.items():
+            for slot in el.machine.targets:
+                where = self.port.resolve(name, slot)
+                if not isinstance(where, str):
+                    out.setdefault(name, {})[slot] = [round(where[0], 3), round(where[1], 3)]
+        return out
 
     def on_tick(self) -> None:
         """Call after every world step: samples the tool path of moving arms."""

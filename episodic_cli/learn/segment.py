@@ -33,6 +33,8 @@ class Segment:
     outcome: dict[str, str] = field(default_factory=dict)
     vector: dict[str, str] = field(default_factory=dict)  # every element's state at t0
     done: bool = False
+    stops: list[tuple[float, float]] = field(default_factory=list)  # where joined pieces met
+    spans: list[tuple[int, int]] = field(default_factory=list)  # the joined pieces' ticks
 
 
 @dataclass(frozen=True)
@@ -48,12 +50,21 @@ class Observed:
     command: str | None
 
 
-def filter_flicker(events: list[Observed], dt: float) -> list[Observed]:
-    """Drop A→B→A changes of one element shorter than FLICKER_S (the paper's jitter)."""
+def filter_flicker(events: list[Observed], dt: float,
+                   robot: frozenset[str] = frozenset()) -> list[Observed]:
+    """Drop A→B→A changes of one element shorter than FLICKER_S (the paper's jitter).
+
+    Flicker is an element's state at a zone edge. The elements in `robot` (arms, grippers)
+    are left alone: a short motion a person really made (a tap, a 10 mm correction at
+    250 mm/s lasts well under FLICKER_S) is a motion, which segmenting joins to its
+    neighbours; dropping it would lose what happened while it ran."""
     limit = FLICKER_S / dt
     kept: list[Observed | None] = []
     last: dict[str, int] = {}
     for ev in events:
+        if ev.element in robot:
+            kept.append(ev)
+            continue
         i = last.get(ev.element)
         prev = kept[i] if i is not None else None
         if (
@@ -101,9 +112,14 @@ def segment(episode: Episode) -> tuple[list[Segment], list[Observed], dict[str, 
                 cmds.append(r)
         elif ev == "boot":
             boot = {k: v for k, v in r["states"].items() if roles.get(k) != "workpiece"}
-    events = filter_flicker(raw, episode.dt)
+    robot = frozenset(n for n, r in roles.items() if r in ("robot_arm", "gripper"))
+    events = filter_flicker(raw, episode.dt, robot)
     segs = _build(events, cmds, roles, boot)
+    from episodic_cli.learn.normalize import States
+
+    states = States(boot, events)
     for s in segs:
+        s.vector = states.before(s)
         if s.type == RM:
             s.path = _path(poses.get(s.element, []), s.t0, s.t1)
     return segs, events, boot

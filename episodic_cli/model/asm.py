@@ -99,6 +99,12 @@ class Provenance:
         return f"learned from {self.episode}, {self.t_start:.1f} s–{self.t_end:.1f} s"
 
 
+# A via-point: (x, y) in the cell; (dx, dy, element): an offset from that element's point, so a
+# detour around a machine moves with the machine; (element, slot): through the element's fixed
+# target (the approach in front of a door), resolved at run time.
+Via = tuple[float, float] | tuple[float, float, str] | tuple[str, str]
+
+
 @dataclass(frozen=True)
 class Action:
     """What a state makes happen; `target` is semantic: element+slot, a named pose or a point."""
@@ -107,14 +113,16 @@ class Action:
     element: str | None = None
     target: Mapping[str, Any] | None = None
     args: Mapping[str, Any] | None = None
-    # via-points: (x, y) in the cell, or (dx, dy, element): an offset from that element's point,
-    # so a detour around a machine moves with the machine
-    via: tuple[tuple[float, float] | tuple[float, float, str], ...] = ()
+    via: tuple[Via, ...] = ()
 
     def key(self) -> str:
-        # via-points are the path, not the meaning: two moves to the same target are one step.
+        # via-points are the path, not the meaning: two moves to the same target are one step;
+        # so are two moves to free space near the same element (where exactly is the hand's).
+        target = self.target
+        if target is not None and "point" in target and "near" in target:
+            target = {"free": target["near"]}
         return json.dumps(
-            {"do": self.do, "el": self.element, "target": self.target, "args": self.args},
+            {"do": self.do, "el": self.element, "target": target, "args": self.args},
             sort_keys=True,
         )
 

@@ -79,6 +79,10 @@ class StateMachine:
     commands: tuple[CommandSpec, ...] = ()
     role: str = "other"  # robot_arm | gripper | container | machine | workpiece | other
     description: str = ""
+    # Fixed points of the element an arm can be led to, by slot name (`resolve(element,
+    # slot)`): a motion a person ends there is learned as that target, and one that passes
+    # there goes through it (a machine's load point, the approach in front of its door).
+    targets: tuple[str, ...] = ()
     _index: Mapping[str, StateSpec] = field(init=False, repr=False, compare=False)
     _edges: Mapping[tuple[str, str], tuple[TransitionSpec, ...]] = field(
         init=False, repr=False, compare=False

@@ -320,7 +320,13 @@ class Executor:
     def _resolve(self, st: AsmState, target: Mapping[str, Any]) -> tuple[float, float] | None:
         if "point" in target:
             x, y = target["point"]
-            return (float(x), float(y))
+            near = target.get("near")
+            if near is None:
+                return (float(x), float(y))
+            target = {"element": near}  # an offset from where that element is now
+            base = self.port.resolve(near, None)
+            if not isinstance(base, str):
+                return (base[0] + float(x), base[1] + float(y))
         if "pose" in target:
             where = self.port.resolve(st.arm, target["pose"])
         else:
@@ -343,12 +349,18 @@ class Executor:
         return where
 
     def _via(self, st: AsmState, a: Action, goal: tuple[float, float]) -> list[list[float]]:
-        """Keep a learned via-point only where it is a real detour from the straight line."""
+        """Keep a learned via-point only where it is a real detour from the straight line;
+        through an element's fixed target (in front of a door) always."""
         if not a.via:
             return []
         x0, y0, _ = self.port.tool_pose(st.arm)
         keep = []
         for v in a.via:
+            if isinstance(v[0], str):
+                at = self.port.resolve(str(v[0]), str(v[1]))
+                if not isinstance(at, str):
+                    keep.append([at[0], at[1]])
+                continue
             if len(v) == 3:
                 base = self.port.resolve(v[2], None)
                 if isinstance(base, str):

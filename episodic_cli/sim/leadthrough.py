@@ -30,6 +30,7 @@ LEVELS: dict[int, tuple[float, float, float]] = {
     2: (50.0, 5.0, 3.0),
     3: (250.0, 25.0, 10.0),
 }
+GRIPPER_CLOSED = {"closing", "closed_empty", "holding"}  # the grip key opens these
 TUTOR = "tutor"
 OPERATOR = "operator"
 
@@ -98,6 +99,11 @@ class LeadThrough:
         a = self.arm(arm)
         return a.go([(float(point[0]), float(point[1]))], None, speed, TUTOR, lead=True)
 
+    def go_home(self, arm: str | None = None) -> str | None:
+        """Lead the tool back to the arm's home pose in a straight line (the home key)."""
+        a = self.arm(arm)
+        return self.jog_to(a.name, a.home())
+
     def busy(self, arm: str | None = None) -> bool:
         """Whether the arm (None: any arm of the robot) still has a goal to finish."""
         arms = [self.arm(arm)] if arm is not None else list(self._arms.values())
@@ -119,6 +125,18 @@ class LeadThrough:
         if do not in ("open", "close"):
             return f"{a.gripper}: grip is 'open' or 'close', not {do!r}"
         return self.world.command(Command(a.gripper, do, {}, TUTOR))
+
+    def toggle_grip(self, arm: str | None = None) -> str | None:
+        """The grip key: close an open gripper, open one that is closing or closed."""
+        a = self.arm(arm)
+        state = self.world.elements[a.gripper].state
+        return self.grip(a.side, "open" if state in GRIPPER_CLOSED else "close")
+
+    def is_hand_action(self, element: str, name: str) -> bool:
+        """Whether `name` is a person's hand action on `element` (unload a tray)."""
+        el = self.world.elements.get(element)
+        spec = el.machine.command(name) if el is not None else None
+        return bool(spec is not None and spec.operator)
 
     def command(self, element: str, name: str, args: Mapping[str, Any] | None = None) -> str | None:
         """Send an element command as the tutor."""

@@ -42,7 +42,9 @@ def action_data(action: Action) -> dict[str, Any]:
     if action.args is not None:
         out["args"] = plain(action.args)
     if action.via:
-        out["via"] = [[compact_number(p[0]), compact_number(p[1]), *p[2:]] for p in action.via]
+        out["via"] = [list(p) if isinstance(p[0], str) else
+                      [compact_number(float(p[0])), compact_number(float(p[1])), *p[2:]]
+                      for p in action.via]
     return out
 
 

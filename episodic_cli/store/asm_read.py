@@ -18,6 +18,7 @@ from episodic_cli.model.asm import (
     Literal,
     Provenance,
     Transition,
+    Via,
 )
 from episodic_cli.store.yamlio import (
     Map,
@@ -46,7 +47,7 @@ _TR = "a transition"
 _TARGET_SHAPES = (
     (("element",), ("slot", "interaction")),  # semantic: resolved by the element at run time
     (("pose",), ()),  # a named pose of the arm, e.g. home
-    (("point",), ()),  # a metric point [x, y] in mm
+    (("point",), ("near",)),  # a point [x, y] in mm; with near, an offset from that element
 )
 
 
@@ -245,9 +246,14 @@ def _action(node: Node, refs: Refs) -> Action:
     return Action(do, element, target, args, via)
 
 
-def _via_point(node: Node) -> tuple[float, float] | tuple[float, float, str]:
-    """`[x, y]` in the cell, or `[dx, dy, element]`: an offset from an element's point."""
+def _via_point(node: Node) -> Via:
+    """`[x, y]` in the cell, `[dx, dy, element]`: an offset from an element's point, or
+    `[element, slot]`: through that element's fixed target."""
     seq = expect_seq(node, "a via point")
+    items = list(seq)
+    if len(items) == 2 and all(isinstance(i, Scalar) and isinstance(i.value, str)
+                               for i in items):
+        return (as_str(items[0]), as_str(items[1]))
     if len(seq) == 3:
         items = list(seq)
         x, y = as_point(Seq(tuple(items[:2]), seq.line, seq.col, path=seq.path))
@@ -270,7 +276,11 @@ def _target(node: Node, refs: Refs) -> dict[str, Any] | None:
     else:
         raise error_at(m, "a target needs 'element', 'pose' or 'point'")
     if "point" in required:
-        return {"point": list(as_point(need(m, "point")))}
+        point: dict[str, Any] = {"point": list(as_point(need(m, "point")))}
+        if m.get("near") is not None:
+            point["near"] = as_str(need(m, "near"))
+            refs.append((point["near"], need(m, "near")))
+        return point
     out = {str(k.value): as_str(v) for k, v in m.entries}
     if "element" in out:
         refs.append((out["element"], need(m, "element")))

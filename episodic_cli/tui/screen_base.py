@@ -25,7 +25,6 @@ from episodic_cli.tui.commands import PaletteEntry, valid_entries
 from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
 
 PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks)
-GRIPPER_CLOSING = {"closing", "closed_empty", "holding"}
 
 TEACH_ACTIONS = {"select_arm", "jog", "grip", "speed", "stop_all"}
 
@@ -195,9 +194,8 @@ class CellScreen(Screen[None]):
     def action_grip(self) -> None:
         lead = self.session.lead
         arm = lead.arm()
-        state = self.session.world.elements[arm.gripper].state
-        do = "open" if state in GRIPPER_CLOSING else "close"
-        self.say(lead.grip(lead.selected, do) or f"{arm.gripper}: {do}")
+        refusal = lead.toggle_grip()
+        self.say(refusal or f"{arm.gripper}: {self.session.world.elements[arm.gripper].state}")
 
     def action_speed(self, level: int) -> None:
         self.session.lead.set_speed_level(level)

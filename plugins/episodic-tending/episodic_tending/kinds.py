@@ -108,6 +108,7 @@ _DOOR_OPEN = ("ready_to_get", "part_loaded", "ready_to_give")
 TEST_MACHINE = StateMachine(
     name="test_machine",
     role="machine",
+    targets=("load", "front"),
     description="a machine with a door that tests one part and gives a positive or negative result",
     states=(
         StateSpec("machine_empty", "Machine empty", description="door closed, no part inside"),
