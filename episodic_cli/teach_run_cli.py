@@ -88,40 +88,50 @@ def teach(
         bool, typer.Option("--headless", help="No screen: needs --script.")
     ] = False,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    add: Annotated[
+        bool, typer.Option("--add", help="Add this demonstration to the app's episodes and "
+                           "learn from all of them (default: the new one replaces the app).")
+    ] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Save the app even if it does not reproduce the "
+                           "demonstration.")
+    ] = False,
     broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
-    """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, save it."""
+    """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, check it
+    against the demonstration, save it."""
+    from episodic_cli.run.teaching import NotSaved, replacing
+    from episodic_cli.teach_report import report_not_saved, report_saved
+
     c = _cell(cell)
     name = _app_name(app_name or c.name)
     lib = _library(library)
     kinds = plugin_host().kinds
+    replaces = None if add else replacing(lib, name)
     if headless:
         if script is None:
             fail_with("teach --headless needs --script FILE (a tutor script)")
         from episodic_cli.learn.tutor import TutorError
         from episodic_cli.run.apps import teach_headless
-        from episodic_cli.store.asm_render import render
 
         s = _script(script)
         try:
             if broker is None:
-                new = teach_headless(lib, name, c, kinds, s, seed=seed)
+                new = teach_headless(lib, name, c, kinds, s, seed=seed, add=add, force=force)
             else:
                 from episodic_cli.bus.cli import remote_errors
                 from episodic_cli.bus.remote_apps import teach_headless_remote
 
                 with remote_errors():
-                    new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed)
+                    new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
+                                                add=add, force=force)
         except TutorError as exc:
             fail_with(f"the tutor script failed: {exc}", code=1)
-        states = len(new.asm.states)
-        branches = sum(1 for st in new.asm.states if len(new.asm.successors(st.id)) > 1)
-        typer.echo(
-            f"learned {name}: {states} states, {branches} branch point(s), "
-            f"saved to {lib.app_path(name)}"
-        )
-        typer.echo(render(new, "tree"))
+        except NotSaved as exc:
+            report_not_saved(lib, name, exc, c)
+            raise typer.Exit(1) from None
+        report_saved(lib, new, replaces)
         return
     if broker is not None:
         fail_with("--broker needs --headless: the TUI drives a cell in this process")
@@ -129,36 +139,59 @@ def teach(
     from episodic_cli.tui.entry import run_teach_tui
 
     code = run_teach_tui(
-        Session(c, kinds, seed=seed), name, lib, script=_script(script) if script else None
+        Session(c, kinds, seed=seed), name, lib, script=_script(script) if script else None,
+        add=add, replaces=replaces,
     )
     raise typer.Exit(code)
 
 
 def learn_cmd(
-    app_name: Annotated[str, typer.Argument(metavar="APP", help="The app to relearn.")],
+    app_name: Annotated[str, typer.Argument(metavar="APP", help="The app to learn.")],
     episodes: Annotated[
-        list[str] | None, typer.Argument(help="Episode files of the app (default: all).")
+        list[str] | None,
+        typer.Argument(help="Episode files: the app's (episodes/ID.jsonl) or anywhere; a "
+                       "recording cut short (.jsonl.partial) is recovered first. Default: "
+                       "all of the app's.", show_default=False),
     ] = None,
+    add: Annotated[
+        bool, typer.Option("--add", help="Learn from the app's episodes and these.")
+    ] = False,
+    cell: Annotated[
+        Path | None, typer.Option("--cell", help="The cell file, for an app not saved yet.")
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Save even if it does not reproduce its episodes.")
+    ] = False,
     library: LibraryOpt = None,
 ) -> None:
-    """Learn an app again from its stored episodes (same episodes → same app file)."""
+    """Learn an app (again) from its episodes or from recordings, check it, save it (same
+    episodes → same app file)."""
     from episodic_cli.learn.episode import EpisodeError
-    from episodic_cli.run.apps import relearn
+    from episodic_cli.run.session import Session
+    from episodic_cli.run.teaching import NotSaved, existing, relearn_checked
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.teach_report import adopt_episodes, report_learned, report_not_saved
 
     lib = _library(library)
-    _load_app(lib, app_name)
+    old = existing(lib, app_name)
+    if old is None and lib.app_path(app_name).is_file():
+        _load_app(lib, app_name)  # damaged: say how
+    if old is None and cell is None:
+        fail_with(f"no app {app_name!r} in {lib.root} yet: give --cell CELL (the cell the "
+                  "episodes were recorded in) to learn it")
+    c = _cell(cell if cell is not None else lib.cell_path(old))
+    kinds = plugin_host().kinds
     try:
-        new = relearn(lib, app_name, [_episode_ref(e) for e in episodes or []])
-    except EpisodeError as exc:
+        refs = adopt_episodes(lib, app_name, episodes or [])
+        infos = Session(c, kinds).infos
+        checked, saved = relearn_checked(lib, app_name, c, kinds, infos, refs, add=add,
+                                         force=force)
+    except (EpisodeError, LibraryError) as exc:
         fail_with(str(exc))
-    typer.echo(
-        f"learned {app_name}: {len(new.asm.states)} states from {len(new.episodes)} episode(s)"
-    )
-
-
-def _episode_ref(e: str) -> str:
-    p = Path(e)
-    return f"episodes/{p.name}" if not e.startswith("episodes/") else e
+    except NotSaved as exc:
+        report_not_saved(lib, app_name, exc, c)
+        raise typer.Exit(1) from None
+    report_learned(lib, checked, saved)
 
 
 def run(

@@ -56,10 +56,13 @@ def teach_headless_remote(
     script: TutorScript,
     broker: Broker,
     seed: int = 0,
+    add: bool = False,
+    force: bool = False,
 ) -> App:
-    """`teach_headless` on the served cell: record the script, learn it, save the app."""
+    """`teach_headless` on the served cell: record the script, learn it, check it, save it."""
     with _bus(broker) as bus:
-        return apps.teach_on(session_on(bus, cell, kinds, seed), library, name, cell, script)
+        return apps.teach_on(session_on(bus, cell, kinds, seed), library, name, cell, script,
+                             add, force)
 
 
 def run_headless_remote(

@@ -92,6 +92,10 @@ class EpisodeWriter:
         self._f.write(self._dumps(record))
         self._f.write("\n")
 
+    def flush(self) -> None:
+        """Hand what was written to the OS: a killed process loses none of it."""
+        self._f.flush()
+
     def close(self) -> Path:
         self._f.flush()
         os.fsync(self._f.fileno())

@@ -165,6 +165,8 @@ class Recorder:
         )
         if ev.element in self.arms:
             self._pose(ev.element, ev.tick)
+        # a change is what learning needs: a crash must not take the last ones with it
+        self._writer.flush()
 
     def _on_command(self, cmd: Command, refusal: str | None) -> None:
         if self._writer is None:
@@ -173,6 +175,7 @@ class Recorder:
             {"t": self.port.tick, "ev": "cmd", "el": cmd.element, "name": cmd.name,
              "args": _jsonable(cmd.args), "by": cmd.by, "refused": refusal}
         )
+        self._writer.flush()
 
 
 def _jsonable(args: Mapping[str, Any]) -> dict[str, Any]:

@@ -81,22 +81,22 @@ def teach_headless(
     kinds: Mapping[str, ElementKind],
     script: TutorScript,
     seed: int = 0,
+    add: bool = False,
+    force: bool = False,
 ) -> App:
-    """Record the script's demonstration, learn it, save the app with its episode."""
-    return teach_on(Session(cell, kinds, seed=seed), library, name, cell, script)
+    """Record the script's demonstration, learn it, check it, save the app with its episode
+    (run.teaching.NotSaved when the check fails and `force` is not given)."""
+    return teach_on(Session(cell, kinds, seed=seed), library, name, cell, script, add, force)
 
 
 def teach_on(session: Session, library: Library, name: str, cell: Cell,
-             script: TutorScript) -> App:
-    """Teach on any session (the sim here, a served cell over a bus): record the script as a
-    new episode of `name`, learn the app from it and save it."""
-    eid = new_episode_id()
-    path = library.episode_path(name, eid)
-    session.teach(script, path, episode_id=eid)
-    rel = path.relative_to(library.app_dir(name)).as_posix()
-    app = app_from_episodes(library, name, cell, session.infos, [rel])
-    library.save(app)
-    return app
+             script: TutorScript, add: bool = False, force: bool = False) -> App:
+    """Teach on any session (the sim here, a served cell over a bus): `run.teaching.teach_on`,
+    returning the saved app."""
+    from episodic_cli.run import teaching
+
+    checked, _ = teaching.teach_on(session, library, name, cell, script, add, force)
+    return checked.app
 
 
 def relearn(library: Library, name: str, episodes: list[str] | None = None) -> App:

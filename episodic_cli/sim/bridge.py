@@ -143,6 +143,9 @@ class RobotArm(Protocol):
     robot: str  # the cell entry, "yumi"
     side: str  # "left" | "right"
     jog_speed: float  # default lead-through speed, mm/s
+    # Optional: how far (mm) from the tool point a part may lie for a close to take it; the
+    # teach screen marks the part a close would take and says why a close missed.
+    # grasp_tolerance: float
 
     def pose(self) -> tuple[float, float, float]: ...
 

@@ -8,9 +8,7 @@ is validated before it is written: the library never holds a file it could not r
 from __future__ import annotations
 
 import builtins
-import contextlib
 import os
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -180,18 +178,12 @@ class Library:
         return f"{EPISODES}/{dest.name}"
 
     def sweep(self, older_than: float = 60.0) -> int:
-        """Remove temp files left by killed writers; returns how many were removed."""
+        """Remove temp files left by killed writers; returns how many were removed. A
+        recording cut short (`<id>.jsonl.partial`) is not one: it stays, to be recovered
+        (store.recordings)."""
         if not self.root.is_dir():
             return 0
-        removed = sweep_temp_files(self.root, older_than)
-        # a recording cut short by a kill stays `<id>.jsonl.partial`: it never became an episode
-        now = time.time()
-        for partial in self.root.glob(f"*/{EPISODES}/*.jsonl.partial"):
-            with contextlib.suppress(OSError):
-                if now - partial.stat().st_mtime >= older_than:
-                    partial.unlink()
-                    removed += 1
-        return removed
+        return sweep_temp_files(self.root, older_than)
 
 
 def _copy_atomic(source: Path, dest: Path) -> None:

@@ -9,6 +9,7 @@ from textual.app import App
 from textual.binding import Binding, BindingType
 from textual.screen import Screen
 
+from episodic_cli.tui.choice import Choice
 from episodic_cli.tui.commands import ElementCommands
 
 
@@ -29,14 +30,38 @@ class EpisodicApp(App[int]):
     def on_mount(self) -> None:
         self.push_screen(self._make_screen())
 
+    async def action_quit(self) -> None:
+        """Quit; with work unsaved on the screen, ask first (save / discard / cancel)."""
+        screen = self.screen
+        ask = getattr(screen, "unsaved", None)
+        what = ask() if callable(ask) else None
+        if not what:
+            self.exit()
+            return
+
+        def answered(choice: str | None) -> None:
+            if choice == "s":
+                self.exit(message=screen.keep_work())  # type: ignore[attr-defined]
+            elif choice == "d":
+                screen.drop_work()  # type: ignore[attr-defined]
+                self.exit()
+
+        self.push_screen(
+            Choice(f"{what}. Save it before quitting?",
+                   [("s", "save"), ("d", "discard"), ("c", "cancel")]),
+            answered,
+        )
+
 
 def teach_app(
-    session: Any, app_name: str, library: Any, *, script: Any = None, autorun: bool = True
+    session: Any, app_name: str, library: Any, *, script: Any = None, autorun: bool = True,
+    add: bool = False, replaces: str | None = None,
 ) -> EpisodicApp:
     from episodic_cli.tui.teach_screen import TeachScreen
 
     return EpisodicApp(
-        lambda: TeachScreen(session, app_name, library, script=script, autorun=autorun)
+        lambda: TeachScreen(session, app_name, library, script=script, autorun=autorun,
+                            add=add, replaces=replaces)
     )
 
 

@@ -17,10 +17,11 @@ from textual.strip import Strip
 from textual.widget import Widget
 
 from episodic_cli.sim.snapshot import Snapshot
-from episodic_cli.tui.raster import Background, Frame, Overlay, rasterise
+from episodic_cli.tui.raster import Background, Frame, Overlay, View, rasterise
 
 HALF = "▀"  # foreground paints the top pixel, background the bottom one
 FPS = 30
+ZOOM = 4.0
 
 
 def _rgb(c: int) -> Color:
@@ -141,6 +142,8 @@ class CellView(Widget):
         self.fps = fps  # None: no timer, the owner calls redraw() (tests stepping the sim)
         self.selected_arm: str | None = None
         self.speed_level: int | None = None
+        self.grasp: tuple[float, float] | None = None  # the part a close would take
+        self.zoomed = False  # show the cell around the selected tool, ZOOM times larger
         self.frames = 0  # frames rasterised (tests and the bench read it)
         self._cache = SegmentCache()
         self._background = Background()
@@ -160,7 +163,18 @@ class CellView(Widget):
             if arm == self.selected_arm:
                 tool = (x, y, yaw)
         active = frozenset(e.name for e in snap.elements if e.active)
-        return Overlay(tool, active)
+        return Overlay(tool, active, self.grasp)
+
+    def view(self, snap: Snapshot, overlay: Overlay) -> View | None:
+        """Zoomed: a window ZOOM times smaller than the cell, centred on the tool (kept on
+        the table), where a few mm are a few pixels."""
+        if not self.zoomed or overlay.selected_tool is None:
+            return None
+        w, h = snap.size[0] / ZOOM, snap.size[1] / ZOOM
+        x, y, _ = overlay.selected_tool
+        x0 = min(max(x - w / 2, 0.0), snap.size[0] - w)
+        y0 = min(max(y - h / 2, 0.0), snap.size[1] - h)
+        return (x0, y0, x0 + w, y0 + h)
 
     def redraw(self, force: bool = False) -> None:
         """Take a fresh snapshot and repaint, unless nothing that shows has changed."""
@@ -169,11 +183,12 @@ class CellView(Widget):
             return
         snap = self.source()
         overlay = self.overlay(snap)
-        key = (width, lines, snap.shapes, overlay, self.speed_level)
+        view = self.view(snap, overlay)
+        key = (width, lines, snap.shapes, overlay, self.speed_level, view)
         if not force and key == self._key:
             return
         self._key = key
-        frame = rasterise(snap, width, lines * 2, overlay, self._background)
+        frame = rasterise(snap, width, lines * 2, overlay, self._background, view)
         self._add_caption(frame, snap)
         self._strips = frame_strips(frame, self._cache)
         self.frames += 1
@@ -185,6 +200,8 @@ class CellView(Widget):
             parts.append(f"◆ {self.selected_arm}")
         if self.speed_level:
             parts.append("jog " + "▮" * self.speed_level + "▯" * (3 - self.speed_level))
+        if self.zoomed:
+            parts.append(f"zoom ×{ZOOM:g}")
         if parts:
             frame.labels.append((0, 1, "  ".join(parts), 0x5FD7FF))
 

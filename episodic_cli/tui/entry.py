@@ -7,12 +7,14 @@ from typing import Any
 from episodic_cli.tui.app import run_app, teach_app
 
 
-def run_teach_tui(session: Any, app_name: str, library: Any, script: Any = None) -> int:
-    """Teach screen on a live session; saving writes `app_name` into the library.
+def run_teach_tui(session: Any, app_name: str, library: Any, script: Any = None,
+                  add: bool = False, replaces: str | None = None) -> int:
+    """Teach screen on a live session; saving writes `app_name` into the library (with
+    `add`, learned from its episodes and the new ones; `replaces` says what saving replaces).
 
     With a tutor script, the screen plays it (recording) at the sim clock's pace, then learns.
     """
-    tui = teach_app(session, app_name, library, script=script)
+    tui = teach_app(session, app_name, library, script=script, add=add, replaces=replaces)
     tui.run()
     return tui.return_code or 0
 

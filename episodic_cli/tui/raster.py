@@ -41,10 +41,14 @@ def colour(value: str) -> int:
 
 @dataclass(frozen=True)
 class Overlay:
-    """What the view adds on top of the world: the selected tool point, highlighted labels."""
+    """What the view adds on top of the world: the selected tool point, highlighted labels,
+    the part a close would take."""
 
     selected_tool: tuple[float, float, float] | None = None  # x, y, yaw of the selected arm
     active: frozenset[str] = frozenset()  # element names whose labels are highlighted
+    grasp: tuple[float, float] | None = None  # the part under the open gripper, if it takes it
+
+View = tuple[float, float, float, float]  # x0, y0, x1, y1 of the cell shown, mm
 
 
 @dataclass
@@ -60,18 +64,19 @@ class Frame:
 class Rasteriser:
     """Maps cell millimetres to pixels (keeping aspect, centred) and fills shapes."""
 
-    def __init__(self, width: int, height: int, size: Point) -> None:
+    def __init__(self, width: int, height: int, size: Point, view: View | None = None) -> None:
         self.width, self.height = width, height
-        cw, ch = max(size[0], 1.0), max(size[1], 1.0)
+        x0, y0, x1, y1 = view if view is not None else (0.0, 0.0, size[0], size[1])
+        cw, ch = max(x1 - x0, 1.0), max(y1 - y0, 1.0)
         self.scale = min(width / cw, height / ch)
-        self.ox = (width - cw * self.scale) / 2
+        self.ox = (width - cw * self.scale) / 2 - x0 * self.scale
         self.oy = (height - ch * self.scale) / 2
-        self.ch = ch
+        self.top = y1
         self.pixels = [[BACKDROP] * width for _ in range(height)]
 
     def to_px(self, p: Point) -> tuple[float, float]:
         # Cell +y points away from the robot, which sits at the bottom of the screen.
-        return self.ox + p[0] * self.scale, self.oy + (self.ch - p[1]) * self.scale
+        return self.ox + p[0] * self.scale, self.oy + (self.top - p[1]) * self.scale
 
     def span(self, py: int, x0: float, x1: float, c: int) -> None:
         """Fill the pixels of row py whose centres lie in [x0, x1]."""
@@ -169,6 +174,7 @@ def _band(
 
 HIGHLIGHT = 0xFFD75F
 SELECTED = 0x5FD7FF
+GRASP = 0x5FFF87  # the part a close would take
 
 
 class Background:
@@ -182,7 +188,7 @@ class Background:
 
     def draw(self, r: Rasteriser, shapes: tuple[Shape, ...], active: frozenset[str],
              labels: list[tuple[int, int, str, int]]) -> None:
-        key = (r.width, r.height, r.scale, shapes, active)
+        key = (r.width, r.height, r.scale, r.ox, r.oy, shapes, active)
         if key != self.key:
             for shape in shapes:
                 _draw(r, shape, labels, active)
@@ -193,9 +199,10 @@ class Background:
 
 
 def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None = None,
-              background: Background | None = None) -> Frame:
-    """Draw every shape of the snapshot, back to front, then the overlay."""
-    r = Rasteriser(width, height, snap.size)
+              background: Background | None = None, view: View | None = None) -> Frame:
+    """Draw every shape of the snapshot, back to front, then the overlay; `view` is the part
+    of the cell to show (all of it by default)."""
+    r = Rasteriser(width, height, snap.size, view)
     labels: list[tuple[int, int, str, int]] = []
     overlay = overlay or Overlay()
     shapes = snap.shapes
@@ -214,6 +221,8 @@ def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None =
         tip = (x + ring * 1.6 * math.cos(math.radians(yaw)),
                y + ring * 1.6 * math.sin(math.radians(yaw)))
         r.capsule((x, y), tip, 0.5 / r.scale, SELECTED)
+    if overlay.grasp is not None:
+        r.circle(overlay.grasp, max(12.0, 1.5 / r.scale), GRASP, fill=False)
     return Frame(width, height, r.pixels, labels)
 
 

@@ -56,6 +56,7 @@ class RunScreen(CellScreen):
         self._single_from: int | None = None  # history length when a single step began
         self._save_error = ""
         self._shown_status = INIT
+        self._run_speed: float | None = 1.0  # the run's clock speed while a fix is shown
 
     def compose_extra(self) -> ComposeResult:
         yield ExceptionPanel(id="exception")
@@ -178,8 +179,11 @@ class RunScreen(CellScreen):
         self.session.begin_fix(self.library.episode_path(app.name, new_episode_id()))
         self.fix = [self.library.app_dir(app.name) / e for e in app.episodes]
         self.teaching = True
+        # A person shows the fix at the pace of their hands, whatever speed the run had.
+        self._run_speed, self.clock.speed = self.clock.speed, 1.0
         self.clock.start()
-        self.say("show what to do from here: teaching keys, ctrl+p for commands; f finishes")
+        self.say("show what to do from here (1×): arrows jog, 1/2/3 jog speed, space grip, "
+                 "h home, ctrl+p commands; f finishes")
 
     def action_finish_fix(self) -> None:
         episodes = self.fix
@@ -187,6 +191,7 @@ class RunScreen(CellScreen):
             return
         self.clock.pause()
         self.fix, self.teaching = None, False
+        self.clock.speed = self._run_speed
         try:
             asm, path = self.session.finish_fix(episodes)
         except Exception as exc:  # noqa: BLE001 - the run stays stopped; say why

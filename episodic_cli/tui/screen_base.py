@@ -18,15 +18,17 @@ from textual.screen import Screen
 from textual.widgets import Footer, Static
 
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.sim.aim import aim, miss_reason
 from episodic_cli.tui.asm_tree import AsmTree
 from episodic_cli.tui.cell_view import FPS, CellView
 from episodic_cli.tui.clock import SimClock, speed_text
 from episodic_cli.tui.commands import PaletteEntry, valid_entries
 from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
+from episodic_cli.tui.readout import ToolReadout
 
 PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks)
 
-TEACH_ACTIONS = {"select_arm", "jog", "grip", "speed", "stop_all"}
+TEACH_ACTIONS = {"select_arm", "jog", "grip", "speed", "stop_all", "home"}
 
 LEAD_BINDINGS: list[BindingType] = [
     Binding("tab", "select_arm", "arm", priority=True),
@@ -40,7 +42,9 @@ LEAD_BINDINGS: list[BindingType] = [
     Binding("1", "speed(1)", "speed", key_display="1/2/3", priority=True),
     Binding("2", "speed(2)", "speed", show=False, priority=True),
     Binding("3", "speed(3)", "speed", show=False, priority=True),
+    Binding("h", "home", "home", priority=True),
     Binding("escape", "stop_all", "stop", priority=True),
+    Binding("z", "zoom", "zoom", priority=True),
 ]
 
 
@@ -59,6 +63,7 @@ class CellScreen(Screen[None]):
         self._lines: list[str] = []
         self._message = ""
         self._ready = False
+        self._missed: list[str] = []  # grippers that closed on nothing since the last sync
         session.world.subscribe(self._on_event)
         session.world.subscribe_commands(self._on_command)
 
@@ -69,6 +74,7 @@ class CellScreen(Screen[None]):
                 # Without autorun the view draws when sync() says so, not on a timer.
                 fps = FPS if self.autorun else None
                 yield CellView(self.session.world.snapshot, fps=fps, id="cell")
+                yield ToolReadout(id="readout")
             with Vertical(id="right"):
                 yield AsmTree(id="tree")
                 yield Static("", id="detail")
@@ -134,6 +140,8 @@ class CellScreen(Screen[None]):
     # ---- feeds
     def _on_event(self, ev: ChangeEvent) -> None:
         self._lines.append(event_line(ev.tick * self.session.world.dt, ev))
+        if ev.dst == "closed_empty":
+            self._missed.append(ev.element)  # worded at the next sync, the step being over
 
     def _on_command(self, cmd: Command, refusal: str | None) -> None:
         self._lines.append(command_line(self.session.time, cmd, refusal))
@@ -156,6 +164,7 @@ class CellScreen(Screen[None]):
         view = self.cell_view
         view.selected_arm = lead.arm().name if self.teaching else None
         view.speed_level = lead.speed_level if self.teaching else None
+        self._show_aim(view)
         if not self.autorun:
             view.redraw()
         self.status_bar.set(
@@ -167,6 +176,16 @@ class CellScreen(Screen[None]):
             recording=self.session.recorder is not None,
             message=self._message,
         )
+
+    def _show_aim(self, view: CellView) -> None:
+        lead, world = self.session.lead, self.session.world
+        arm = lead.arm()
+        missed, self._missed = self._missed, []
+        if self.teaching and arm.gripper in missed:
+            self._message = miss_reason(world, arm) or ""
+        a = aim(world, arm) if self.teaching else None
+        view.grasp = a.grasp if a is not None else None
+        self.query_one(ToolReadout).show(a, lead.speed_level, view.zoomed)
 
     def mode_text(self) -> str:
         return self.mode
@@ -200,6 +219,16 @@ class CellScreen(Screen[None]):
     def action_speed(self, level: int) -> None:
         self.session.lead.set_speed_level(level)
         self.say(f"jog speed {level}: {self.session.lead.increment:g} mm per press")
+
+    def action_home(self) -> None:
+        lead = self.session.lead
+        self.say(lead.go_home() or f"{lead.arm().name} → home")
+
+    def action_zoom(self) -> None:
+        view = self.cell_view
+        view.zoomed = not view.zoomed
+        self.say("zoomed ×4 around the tool (z: the whole cell)" if view.zoomed
+                 else "the whole cell")
 
     def action_stop_all(self) -> None:
         self.session.lead.stop_all()

@@ -26,6 +26,7 @@ from episodic_yumi.collision import GRIPPER_LENGTH, body_box
 from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
 from episodic_yumi.sim_clearance import Clearance, Seg, full_check
 from episodic_yumi.sim_glide import Glide
+from episodic_yumi.sim_gripper import GRASP_TOLERANCE
 from episodic_yumi.sim_line import LineStepper
 from episodic_yumi.sim_links import ArmLinks
 from episodic_yumi.sim_profile import SPEED_THRESHOLD, Memo
@@ -71,6 +72,7 @@ class ArmSim:
         self.side = kin.side
         self.kin = kin
         self.default_speed, self.jog_speed = speed, jog_speed
+        self.grasp_tolerance = GRASP_TOLERANCE  # what the teach screen's grasp cue uses
         self.home_point, self.home_yaw = home, yaw
         self.joints = kin.home_joints(home, yaw)
         p = kin.fk(self.joints)
