@@ -123,13 +123,13 @@ def test_a_step_carries_its_command_through_the_drivers_facade(cell):
 
 
 def test_a_carried_command_that_finishes_a_state_makes_a_one_tick_batch(cell):
-    """`first`: the tester's own change from a carried close_door ends the batch at once."""
+    """`first`: the gripper's own change from a carried close ends the batch at once."""
     _, bus, name = cell
     hello(bus, name)
-    command(bus, name, "tester", "open_door")
     step(bus, name, 100, until_change=False)
-    close = CommandMsg(next(ids), "tester", "close_door")
-    update = step(bus, name, 500, quiet=[["*", "*"]], commands=[close], first=[["tester", "*"]])
+    close = CommandMsg(next(ids), "yumi.left_gripper", "close")
+    update = step(bus, name, 500, quiet=[["*", "*"]], commands=[close],
+                  first=[["yumi.left_gripper", "*"]])
     assert update.tick == 101
 
 

@@ -84,16 +84,16 @@ def test_open_door_takes_effect_when_the_door_is_fully_open(world: World) -> Non
     assert world.elements["tester"].variables["door"] == "open"
 
 
-def test_close_door_takes_effect_at_once_while_the_door_slides_shut(world: World) -> None:
-    """close_door: machine_empty at the command's tick; the door is closed 0.5 s later."""
+def test_close_door_takes_effect_when_the_door_is_shut(world: World) -> None:
+    """close_door: the door slides shut for 0.5 s, then machine_empty (the door is closed)."""
     _door(world, "open_door", "ready_to_get")
     events = events_of(world)
     command(world, "tester", "close_door")
-    assert [(e.dst, e.cause, e.command) for e in events] == [
-        ("machine_empty", "tutor", "close_door")]
-    assert world.elements["tester"].variables["door"] == "closing"
+    assert events == [] and world.elements["tester"].variables["door"] == "closing"
     door_settled(world)
     assert world.elements["tester"].variables["door"] == "closed"
+    assert [(e.dst, e.cause, e.command) for e in events] == [
+        ("machine_empty", "tutor", "close_door")]
 
 
 def test_an_arm_rushing_in_is_stopped_by_the_door_still_opening(world: World) -> None:
@@ -108,14 +108,15 @@ def test_an_arm_rushing_in_is_stopped_by_the_door_still_opening(world: World) ->
     move(world, LEFT, world.resolve("tester"))
 
 
-def test_open_door_while_the_door_closes_turns_it_round(world: World) -> None:
-    """open_door 0.1 s into closing: the door is open again 0.1 s later: ready_to_get."""
+def test_open_door_waits_for_a_closing_door_to_shut(world: World) -> None:
+    """open_door 0.1 s into closing is refused (the door is still open); once shut, it opens."""
     _door(world, "open_door", "ready_to_get")
     command(world, "tester", "close_door")
     world.step(10)
-    command(world, "tester", "open_door")
-    world.step(10)
-    assert world.elements["tester"].state == "ready_to_get"
+    refusal = world.command(Command("tester", "open_door", {}, "tutor"))
+    assert refusal is not None and "not valid in ready_to_get" in refusal
+    door_settled(world)
+    _door(world, "open_door", "ready_to_get")
 
 
 def test_a_test_cannot_start_while_the_door_opens(world: World) -> None:
@@ -218,7 +219,7 @@ def test_a_tool_getting_into_the_closing_door_is_an_error_until_reset(world: Wor
     command(world, "tester", "close_door")
     command(world, LEFT, "move_to", by="executor", target=list(world.resolve("tester")))
     wait_state(world, "tester", "error")
-    assert [e.dst for e in events if e.element == "tester"] == ["machine_empty", "error"]
+    assert [e.dst for e in events if e.element == "tester"] == ["error"]
     assert world.elements["tester"].variables["door"] == "stuck"
     run_until(world, lambda: not world.motion(LEFT).busy)
     move(world, LEFT, STAGE)

@@ -2,8 +2,8 @@ format: 1
 name: machine_tending
 cell: machine_tending
 cell_file: cells/machine_tending.yaml
-created: "2026-12-17T12:37:28Z"
-updated: "2026-12-17T12:37:28Z"
+created: "2026-12-17T13:07:36Z"
+updated: "2026-12-17T13:07:36Z"
 elements:
   bad: {kind: tray, machine: tray}
   good: {kind: tray, machine: tray}
@@ -23,7 +23,7 @@ states:
     allowed: [[infeed, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 3.74
     learned_from:
-      - {episode: 20261217T123727986, t: [0.01, 3.75]}
+      - {episode: 20261217T130732543, t: [0.01, 3.75]}
   - id: s2
     type: GM
     arm: yumi.left_arm
@@ -33,8 +33,8 @@ states:
     allowed: [[infeed, giving_object], [yumi.left_arm, standstill], [yumi.left_gripper, closing], [yumi.left_gripper, holding]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261217T123727986, t: [3.6, 4.04]}
-      - {episode: 20261217T123727986, t: [28.25, 28.69]}
+      - {episode: 20261217T130732543, t: [3.6, 4.04]}
+      - {episode: 20261217T130732543, t: [29.25, 29.69]}
   - id: s3
     type: CMD
     label: "tester: open_door"
@@ -43,8 +43,8 @@ states:
     allowed: [[tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_gripper, holding]]
     duration_s: 0.5
     learned_from:
-      - {episode: 20261217T123727986, t: [4.04, 4.54]}
-      - {episode: 20261217T123727986, t: [28.69, 29.19]}
+      - {episode: 20261217T130732543, t: [4.04, 4.54]}
+      - {episode: 20261217T130732543, t: [29.69, 30.19]}
   - id: s4
     type: RM
     arm: yumi.left_arm
@@ -54,8 +54,8 @@ states:
     allowed: [[infeed, partial], [tester, getting_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, opening]]
     duration_s: 3.91
     learned_from:
-      - {episode: 20261217T123727986, t: [4.55, 8.46]}
-      - {episode: 20261217T123727986, t: [29.2, 32.61]}
+      - {episode: 20261217T130732543, t: [4.55, 8.46]}
+      - {episode: 20261217T130732543, t: [30.2, 33.61]}
   - id: s5
     type: GM
     arm: yumi.left_arm
@@ -65,49 +65,49 @@ states:
     allowed: [[tester, getting_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261217T123727986, t: [8.31, 8.75]}
-      - {episode: 20261217T123727986, t: [32.46, 32.9]}
+      - {episode: 20261217T130732543, t: [8.31, 8.75]}
+      - {episode: 20261217T130732543, t: [33.46, 33.9]}
   - id: s6
     type: RM
     arm: yumi.left_arm
     label: move left arm → home
     do:
       - {do: move_to, element: yumi.left_arm, target: {pose: home}, via: [[tester, front]]}
-    allowed: [[tester, machine_full], [tester, part_loaded], [tester, test_running], [yumi.left_arm, moving], [yumi.left_arm, standstill]]
+    allowed: [[tester, part_loaded], [yumi.left_arm, moving], [yumi.left_arm, standstill]]
     duration_s: 3.7
     learned_from:
-      - {episode: 20261217T123727986, t: [8.76, 12.46]}
-      - {episode: 20261217T123727986, t: [32.91, 36.61]}
+      - {episode: 20261217T130732543, t: [8.76, 12.46]}
+      - {episode: 20261217T130732543, t: [33.91, 37.61]}
   - id: s7
     type: CMD
     label: "tester: close_door"
     do:
       - {do: close_door, element: tester}
-    allowed: [[tester, machine_full], [tester, test_running]]
-    duration_s: 0.0
+    allowed: [[tester, machine_full], [tester, test_running], [yumi.left_arm, standstill]]
+    duration_s: 0.5
     learned_from:
-      - {episode: 20261217T123727986, t: [12.31, 12.31]}
-      - {episode: 20261217T123727986, t: [36.46, 36.46]}
+      - {episode: 20261217T130732543, t: [12.31, 12.81]}
+      - {episode: 20261217T130732543, t: [37.46, 37.96]}
   - id: s8
     type: CMD
     label: "tester: start_test"
     do:
       - {do: start_test, element: tester}
-    allowed: [[tester, machine_full], [tester, result_negative], [tester, result_positive], [tester, test_running], [yumi.left_arm, standstill]]
+    allowed: [[tester, machine_full], [tester, result_negative], [tester, result_positive], [tester, test_running]]
     duration_s: 0.0
     learned_from:
-      - {episode: 20261217T123727986, t: [12.31, 12.31]}
-      - {episode: 20261217T123727986, t: [36.46, 36.46]}
+      - {episode: 20261217T130732543, t: [12.81, 12.81]}
+      - {episode: 20261217T130732543, t: [37.96, 37.96]}
   - id: s9
     type: SS
     label: wait for tester
     do:
       - {do: wait}
-    allowed: [[tester, machine_full], [tester, result_negative], [tester, result_positive], [tester, test_running], [yumi.left_arm, standstill]]
+    allowed: [[tester, machine_full], [tester, result_negative], [tester, result_positive], [tester, test_running]]
     duration_s: 3.0
     learned_from:
-      - {episode: 20261217T123727986, t: [12.31, 15.31]}
-      - {episode: 20261217T123727986, t: [36.46, 39.46]}
+      - {episode: 20261217T130732543, t: [12.81, 15.81]}
+      - {episode: 20261217T130732543, t: [37.96, 40.96]}
   - id: s10
     type: CMD
     label: "tester: open_door"
@@ -116,7 +116,7 @@ states:
     allowed: [[tester, ready_to_give], [tester, result_positive], [yumi.left_arm, moving]]
     duration_s: 0.5
     learned_from:
-      - {episode: 20261217T123727986, t: [15.31, 15.81]}
+      - {episode: 20261217T130732543, t: [15.81, 16.31]}
   - id: s11
     type: RM
     arm: yumi.left_arm
@@ -126,7 +126,7 @@ states:
     allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 3.7
     learned_from:
-      - {episode: 20261217T123727986, t: [15.82, 19.52]}
+      - {episode: 20261217T130732543, t: [16.32, 20.02]}
   - id: s12
     type: GM
     arm: yumi.left_arm
@@ -136,7 +136,7 @@ states:
     allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing], [yumi.left_gripper, holding]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261217T123727986, t: [19.37, 19.81]}
+      - {episode: 20261217T130732543, t: [19.87, 20.31]}
   - id: s13
     type: RM
     arm: yumi.left_arm
@@ -146,27 +146,27 @@ states:
     allowed: [[good, getting_object], [tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, opening]]
     duration_s: 4.4
     learned_from:
-      - {episode: 20261217T123727986, t: [19.82, 24.22]}
+      - {episode: 20261217T130732543, t: [20.32, 24.72]}
   - id: s14
     type: GM
     arm: yumi.left_arm
     label: open left gripper
     do:
       - {do: open, element: yumi.left_gripper}
-    allowed: [[good, getting_object], [tester, machine_empty], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
+    allowed: [[good, getting_object], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261217T123727986, t: [24.07, 24.51]}
+      - {episode: 20261217T130732543, t: [24.57, 25.01]}
   - id: s15
     type: CMD
     label: "tester: close_door"
     do:
       - {do: close_door, element: tester}
     allowed: [[tester, machine_empty], [yumi.left_arm, moving], [yumi.left_gripper, open]]
-    duration_s: 0.0
+    duration_s: 0.5
     learned_from:
-      - {episode: 20261217T123727986, t: [24.51, 24.51]}
-      - {episode: 20261217T123727986, t: [50.87, 50.87]}
+      - {episode: 20261217T130732543, t: [25.01, 25.51]}
+      - {episode: 20261217T130732543, t: [52.37, 52.87]}
   - id: s16
     type: RM
     arm: yumi.left_arm
@@ -176,8 +176,8 @@ states:
     allowed: [[bad, partial], [good, partial], [infeed, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 5.37
     learned_from:
-      - {episode: 20261217T123727986, t: [24.52, 28.4]}
-      - {episode: 20261217T123727986, t: [50.88, 56.25]}
+      - {episode: 20261217T130732543, t: [25.52, 29.4]}
+      - {episode: 20261217T130732543, t: [52.88, 58.25]}
   - id: s25
     type: CMD
     label: "tester: open_door"
@@ -186,7 +186,7 @@ states:
     allowed: [[tester, ready_to_give], [tester, result_negative], [yumi.left_arm, moving]]
     duration_s: 0.5
     learned_from:
-      - {episode: 20261217T123727986, t: [39.46, 39.96]}
+      - {episode: 20261217T130732543, t: [40.96, 41.46]}
   - id: s26
     type: RM
     arm: yumi.left_arm
@@ -196,7 +196,7 @@ states:
     allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing]]
     duration_s: 3.7
     learned_from:
-      - {episode: 20261217T123727986, t: [39.97, 43.67]}
+      - {episode: 20261217T130732543, t: [41.47, 45.17]}
   - id: s27
     type: GM
     arm: yumi.left_arm
@@ -206,7 +206,7 @@ states:
     allowed: [[tester, giving_object], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, closing], [yumi.left_gripper, holding]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261217T123727986, t: [43.52, 43.96]}
+      - {episode: 20261217T130732543, t: [45.02, 45.46]}
   - id: s28
     type: RM
     arm: yumi.left_arm
@@ -216,17 +216,17 @@ states:
     allowed: [[bad, getting_object], [tester, ready_to_get], [yumi.left_arm, moving], [yumi.left_arm, standstill], [yumi.left_gripper, opening]]
     duration_s: 6.61
     learned_from:
-      - {episode: 20261217T123727986, t: [43.97, 50.58]}
+      - {episode: 20261217T130732543, t: [45.47, 52.08]}
   - id: s29
     type: GM
     arm: yumi.left_arm
     label: open left gripper
     do:
       - {do: open, element: yumi.left_gripper}
-    allowed: [[bad, getting_object], [tester, machine_empty], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
+    allowed: [[bad, getting_object], [yumi.left_arm, standstill], [yumi.left_gripper, open], [yumi.left_gripper, opening]]
     duration_s: 0.44
     learned_from:
-      - {episode: 20261217T123727986, t: [50.43, 50.87]}
+      - {episode: 20261217T130732543, t: [51.93, 52.37]}
 transitions:
   - {from: s1, to: s2, when: [infeed=giving_object]}
   - {from: s2, to: s3, when: [yumi.left_gripper=holding]}
@@ -252,4 +252,4 @@ transitions:
   - {from: s29, to: s15, when: [yumi.left_gripper=open]}
 allowed_extra: {}
 episodes:
-  - episodes/20261217T123727986.jsonl
+  - episodes/20261217T130732543.jsonl

@@ -130,8 +130,8 @@ def _place(run: list[Segment], touches: Touched, states: States) -> list[Segment
     """One run of pieces with commands between them → commands before, the joined motion,
     commands after; a command whose element both halves touch splits the run there."""
     pieces = [s for s in run if s.type == RM]
-    if len(pieces) == 1:
-        return run
+    if len(pieces) <= 1:
+        return run  # nothing to join (a split may leave commands alone)
     before: list[Segment] = []
     after: list[Segment] = []
     for i, s in enumerate(run):
@@ -139,7 +139,10 @@ def _place(run: list[Segment], touches: Touched, states: States) -> list[Segment
             continue
         head = touches.of_all([p for p in run[:i] if p.type == RM])
         tail = touches.of_all([p for p in run[i + 1 :] if p.type == RM])
-        if s.element not in head:
+        # a command given after something outside happened to its element (the result came,
+        # then the door was opened) may be its answer: it is not moved before that
+        answers = touches.outside_between(s.element, run[0].t0, s.t0)
+        if s.element not in head and not answers:
             before.append(s)
         elif s.element not in tail:
             after.append(s)
@@ -216,7 +219,12 @@ class Touched:
     def __init__(self, events: list[Observed], outside: Outside, settle_ticks: int) -> None:
         self.events = [e for e in events if not outside(e) and e.command is None]
         self.ticks = [e.tick for e in self.events]
+        self.outside = [e for e in events if outside(e)]
         self.settle = settle_ticks
+
+    def outside_between(self, element: str, t0: int, t1: int) -> bool:
+        """Whether something outside the robot changed `element` between the two ticks."""
+        return any(e.element == element and t0 <= e.tick <= t1 for e in self.outside)
 
     def of(self, seg: Segment) -> set[str]:
         if seg.type == CMD:

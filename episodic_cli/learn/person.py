@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,9 +85,7 @@ class PersonTutor(Tutor):
         arm = self.arm(st.arm)
         goal = self._aim_point(st, nxt)
         if will_miss:
-            a = rng.uniform(0, 2 * math.pi)
-            r = rng.uniform(*h.miss_mm)
-            end = (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
+            end = self._miss_point(goal)
         else:
             end = _jitter(rng, goal, h.home_aim_mm if st.to.pose else h.aim_mm)
         x0, y0, _ = self.world.tool_pose(arm)
@@ -111,9 +109,30 @@ class PersonTutor(Tutor):
             ux, uy = (end[0] - x0) / dist, (end[1] - y0) / dist
             points.append((end[0] + ux * over, end[1] + uy * over))
         points.append(end)
+        last = start  # the last place the tool stopped on the way, clear of everything
         for p in points:
-            yield from self._jog_piece(arm, p, end)
+            reached = yield from self._jog_piece(arm, p, end)
+            tries = 0
+            while not reached and p == end:
+                # it ran into something: back to where it was clear, then across and straight
+                # in, the way a person tries again after bumping a wall (a miss that cannot
+                # be reached there misses on another side)
+                tries += 1
+                if tries > 6:
+                    raise TutorError(self.world.motion(arm).refusal or f"{arm} did not arrive")
+                if will_miss:
+                    p = end = self._miss_point(goal)
+                yield from self._jog_piece(arm, last, last)
+                yield from self._jog_piece(arm, (end[0], last[1]), end)
+                reached = yield from self._jog_piece(arm, end, end)
+            if reached:
+                last = p
             yield from self._pause(h.pause_s)
+
+    def _miss_point(self, goal: Pt) -> Pt:
+        a = self.rng.uniform(0, 2 * math.pi)
+        r = self.rng.uniform(*self.habits.miss_mm)
+        return (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
 
     def _aim_point(self, st: Jog, nxt: ScriptStep | None) -> Pt:
         """Where the person aims: the target, or the part they see there for a pick."""
@@ -126,19 +145,15 @@ class PersonTutor(Tutor):
                 return min(near)[1]
         return goal
 
-    def _jog_piece(self, arm: str, point: Pt, end: Pt) -> Iterator[None]:
+    def _jog_piece(self, arm: str, point: Pt, end: Pt) -> Generator[None, None, bool]:
+        """Lead the tool to `point`; whether it got there (a refusal leaves that stop out)."""
         speed = self.rng.choice(self.habits.speeds)
         if math.dist(point, end) < 40.0:
             speed = min(speed, 50.0)  # close to the target a person slows down
-        refusal = self.lead.jog_to(arm, point, speed)
-        if refusal:
-            if point == end:
-                raise TutorError(refusal)
-            return  # the arm will not go there: the person leaves that stop out
+        if self.lead.jog_to(arm, point, speed):
+            return False
         yield from self._until(lambda: not self.lead.busy(arm), 120.0, f"{arm} did not arrive")
-        refusal = self.world.motion(arm).refusal
-        if refusal and point == end:
-            raise TutorError(refusal)
+        return not self.world.motion(arm).refusal
 
     # ---- grips
     def _missed_grip(self, st: Grip, approach: ScriptStep) -> Iterator[None]:
@@ -153,7 +168,8 @@ class PersonTutor(Tutor):
         assert isinstance(approach, Jog)
         goal = self._aim_point(approach, st)
         end = _jitter(self.rng, goal, h.aim_mm)
-        yield from self._jog_piece(self.arm(st.arm), end, end)
+        if not (yield from self._jog_piece(self.arm(st.arm), end, end)):
+            raise TutorError(self.world.motion(self.arm(st.arm)).refusal or "no way to the part")
         yield from self._pause(h.reaction_s)
         yield from self._grip(st.arm, "close")
 
@@ -274,11 +290,8 @@ class KeyPerson:
             yield from self._until(lambda: not self.lead.busy(), 60.0)
             yield from self._settled()
             return
-        goal = _aim(self._tutor, self.world, st, nxt)
-        if will_miss:
-            a = rng.uniform(0, 2 * math.pi)
-            r = rng.uniform(*h.miss_mm)
-            goal = (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
+        aimed = _aim(self._tutor, self.world, st, nxt)
+        goal = self._miss(aimed) if will_miss else aimed
         x, y, _ = self.world.tool_pose(self.arm())
         dist = math.dist((x, y), goal)
         stops: list[Pt] = []
@@ -293,7 +306,14 @@ class KeyPerson:
             stops.append((goal[0] + ux * over, goal[1] + uy * over))
         for p in stops:
             yield from self._keys_to(p, strict=False)
-        yield from self._keys_to(goal, strict=True)
+        for tries in range(8 if will_miss else 1):
+            try:
+                yield from self._keys_to(goal, strict=True)
+                break
+            except TutorError:
+                if tries == 7 or not will_miss:
+                    raise
+                goal = self._miss(aimed)  # that side cannot be reached: miss on another
         yield from self._settled()
 
     def _keys_to(self, goal: Pt, strict: bool) -> Iterator[Input]:
@@ -330,13 +350,9 @@ class KeyPerson:
                         return  # that stop is out of reach: the person goes on to the goal
                     if retreats >= 6:
                         raise TutorError(self.refusal)
-                    # stuck: step aside (away from the robot first), then try again
+                    # stuck: step back towards the arm's home (open space), then try again
                     retreats += 1
-                    side = ("up" if retreats % 2 else "down") if axis == "x" else \
-                        ("right" if retreats % 2 else "left")
-                    for _ in range(rng.randint(2, 4)):
-                        yield side
-                        yield from self._until(lambda: not self.lead.busy(), 5.0)
+                    yield from self._step_back(rng.randint(2, 4) * retreats)
                     first_x = not first_x
                     blocked.clear()
                 continue
@@ -351,6 +367,25 @@ class KeyPerson:
                 yield from self._until(lambda: not self.lead.busy(), 5.0)
                 yield from self._pause(h.halt_s)
         raise TutorError(f"could not jog to ({goal[0]:.0f}, {goal[1]:.0f})")
+
+    def _miss(self, goal: Pt) -> Pt:
+        a = self.rng.uniform(0, 2 * math.pi)
+        r = self.rng.uniform(*self.habits.miss_mm)
+        return (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
+
+    def _step_back(self, presses: int) -> Iterator[Input]:
+        """Presses towards the arm's home, on whichever axis the arm can move."""
+        hx, hy = self.lead.arm().home()
+        for _ in range(presses):
+            x, y, _ = self.world.tool_pose(self.arm())
+            keys = [("right" if hx > x else "left", abs(hx - x)),
+                    ("up" if hy > y else "down", abs(hy - y))]
+            keys.sort(key=lambda k: -k[1])
+            for key, _ in keys:
+                yield key
+                if not self.refusal:
+                    break
+            yield from self._until(lambda: not self.lead.busy(), 5.0)
 
     def _settled(self) -> Iterator[None]:
         arm = self.world.elements[self.arm()]

@@ -10,10 +10,12 @@ A motion's target is, in this order (docs/learning.md):
 4. else a point in free space, kept as an offset from the nearest element, so that it moves
    with that element on another layout; two such ends near the same element are one target.
 
-The way it went becomes via-points: where the path passed an element's fixed target it goes
-through that target (semantic, resolved at run time); other corners of the simplified path are
-kept as offsets from the element they are near. Corners within `END_CORRECTION_MM` of either
-end are the hand's correction (an overshoot and back), not the path.
+The way it went becomes via-points. First the hand's loops are erased: where the path comes
+back to where it was (a try that went nowhere, out and back, an overshoot and back), what lies
+between is cut out. Where the rest passes an element's fixed target it goes through that target
+(semantic, resolved at run time); other corners of the simplified way are kept as offsets from
+the element they are near. Corners within `END_CORRECTION_MM` of either end are the hand's
+correction, not the path.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ TARGET_TOLERANCE_MM = 30.0
 HOME_TOLERANCE_MM = 30.0
 VIA_TOLERANCE_MM = 25.0  # path simplification: the hand's wobble is not the path
 END_CORRECTION_MM = 30.0
+LOOP_MM = 20.0  # a path back this close to where it was closes a loop (erased)
 ANCHOR_RADIUS_MM = 250.0
 INTERACTION = {
     ("container", "giving_object"): ("next_part", "pick from"),
@@ -109,8 +112,10 @@ def path_vias(episode: Episode, seg: Segment, near: list[str],
     if len(path) < 2:
         return ()
     start, end = path[0], path[-1]
-    corners = _simplify(_decimate(path, VIA_TOLERANCE_MM / 3), VIA_TOLERANCE_MM)[1:-1]
-    points = [*corners, *seg.stops]
+    idx = erase_loops(path, _decimate(path, VIA_TOLERANCE_MM / 3), LOOP_MM)
+    way = [path[i] for i in idx]
+    corners = [_sharpest(path, idx, k) for k in _simplify(way, VIA_TOLERANCE_MM)[1:-1]]
+    points = [*corners, *(p for p in seg.stops if _on_way(p, way))]
     fixed = fixed_targets(episode)
     ordered: list[tuple[int, Via]] = []
     seen_slots: set[tuple[str, str]] = set()
@@ -136,6 +141,32 @@ def path_vias(episode: Episode, seg: Segment, near: list[str],
         if v not in out:
             out.append(v)
     return tuple(out)
+
+
+def erase_loops(path: list[Pt], idx: list[int], radius: float) -> list[int]:
+    """The way without the hand's loops (indices into `path`): where the path comes back
+    within `radius` of where it was before, what lies between (a try that went nowhere, out
+    and back) is cut out."""
+    out: list[int] = []
+    for j in idx:
+        for i in range(len(out) - 2, -1, -1):
+            if math.dist(path[out[i]], path[j]) <= radius:
+                del out[i + 1 :]
+                break
+        out.append(j)
+    return out
+
+
+def _sharpest(path: list[Pt], idx: list[int], k: int) -> Pt:
+    """The corner the decimated way's point k stands for: of the recorded samples between
+    its neighbours on the way, the one farthest from the line joining them."""
+    a, b = idx[k - 1], idx[k + 1]
+    pa, pb = path[a], path[b]
+    return max(path[a : b + 1], key=lambda p: _dist_to_segment(p, pa, pb))
+
+
+def _on_way(p: Pt, way: list[Pt]) -> bool:
+    return any(math.dist(p, q) <= LOOP_MM for q in way)
 
 
 def _index_on(path: list[Pt], p: Pt) -> int:
@@ -167,23 +198,26 @@ def arm_word(arm: str | None) -> str:
     return arm.rsplit(".", 1)[-1].replace("_", " ")
 
 
-def _decimate(path: list[Pt], step: float) -> list[Pt]:
-    """Drop samples closer than `step` to the last kept one (a 100 Hz path is dense), in one
-    pass, so the simplification after it works on what the path's shape needs."""
-    out = [path[0]]
+def _decimate(path: list[Pt], step: float) -> list[int]:
+    """The samples (indices) at least `step` from the last kept one (a 100 Hz path is dense),
+    in one pass, so the simplification after it works on what the path's shape needs."""
+    out = [0]
     lx, ly = path[0]
     s2 = step * step
-    for p in path[1:-1]:
+    for i in range(1, len(path) - 1):
+        p = path[i]
         dx, dy = p[0] - lx, p[1] - ly
         if dx * dx + dy * dy >= s2:
-            out.append(p)
+            out.append(i)
             lx, ly = p
-    out.append(path[-1])
+    if len(path) > 1:
+        out.append(len(path) - 1)
     return out
 
 
-def _simplify(path: list[Pt], eps: float) -> list[Pt]:
-    """Douglas–Peucker, iterative so a 60-minute recording cannot hit the recursion limit."""
+def _simplify(path: list[Pt], eps: float) -> list[int]:
+    """Douglas–Peucker (the indices it keeps), iterative so a 60-minute recording cannot hit
+    the recursion limit."""
     keep = [False] * len(path)
     keep[0] = keep[-1] = True
     stack = [(0, len(path) - 1)]
@@ -198,7 +232,7 @@ def _simplify(path: list[Pt], eps: float) -> list[Pt]:
             keep[idx] = True
             stack.append((a, idx))
             stack.append((idx, b))
-    return [p for p, k in zip(path, keep, strict=True) if k]
+    return [i for i, k in enumerate(keep) if k]
 
 
 def _dist_to_segment(p: Pt, a: Pt, b: Pt) -> float:

@@ -18,7 +18,7 @@ from episodic_cli.model.element import ChangeEvent, Command
 OWN_MOTION = {"moving", "standstill", "closing", "opening"}
 GRIPPER_DONE = {"open", "holding", "closed_empty"}
 TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
-VIA_MIN_DETOUR_MM = 40.0
+VIA_MIN_DETOUR_MM = 10.0  # a via-point this close to the straight way is on it
 
 # what decision_key() holds, in its order
 DECISION_FIELDS = ("status", "current", "done", "entered_tick", "deadline", "dirty", "cmd_done",
@@ -349,27 +349,33 @@ class Executor:
         return where
 
     def _via(self, st: AsmState, a: Action, goal: tuple[float, float]) -> list[list[float]]:
-        """Keep a learned via-point only where it is a real detour from the straight line;
-        through an element's fixed target (in front of a door) always."""
+        """The learned way, where it is: through an element's fixed target (in front of a
+        door) always; another via-point unless it lies on the straight way between the point
+        before it and the next, where going through it changes nothing."""
         if not a.via:
             return []
-        x0, y0, _ = self.port.tool_pose(st.arm)
-        keep = []
+        points: list[tuple[tuple[float, float], bool]] = []  # (point, semantic)
         for v in a.via:
             if isinstance(v[0], str):
                 at = self.port.resolve(str(v[0]), str(v[1]))
                 if not isinstance(at, str):
-                    keep.append([at[0], at[1]])
+                    points.append((at, True))
                 continue
             if len(v) == 3:
-                base = self.port.resolve(v[2], None)
+                base = self.port.resolve(str(v[2]), None)
                 if isinstance(base, str):
                     continue
-                p = (base[0] + v[0], base[1] + v[1])
+                points.append(((base[0] + float(v[0]), base[1] + float(v[1])), False))
             else:
-                p = (v[0], v[1])
-            if _dist_to_line(p, (x0, y0), goal) > VIA_MIN_DETOUR_MM:
+                points.append(((float(v[0]), float(v[1])), False))
+        x0, y0, _ = self.port.tool_pose(st.arm)
+        keep: list[list[float]] = []
+        prev = (x0, y0)
+        for k, (p, semantic) in enumerate(points):
+            nxt = points[k + 1][0] if k + 1 < len(points) else goal
+            if semantic or _dist_to_segment(p, prev, nxt) > VIA_MIN_DETOUR_MM:
                 keep.append([p[0], p[1]])
+                prev = p
         return keep
 
     def _command(self, st: AsmState, cmd: Command) -> bool:
@@ -499,10 +505,10 @@ class Executor:
             fn(self)
 
 
-def _dist_to_line(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+def _dist_to_segment(p: tuple[float, float], a: tuple[float, float],
+                     b: tuple[float, float]) -> float:
     ax, ay = a
     dx, dy = b[0] - ax, b[1] - ay
-    n = (dx * dx + dy * dy) ** 0.5
-    if n == 0:
-        return ((p[0] - ax) ** 2 + (p[1] - ay) ** 2) ** 0.5
-    return abs((p[0] - ax) * dy - (p[1] - ay) * dx) / n
+    n = dx * dx + dy * dy
+    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n))
+    return ((p[0] - ax - t * dx) ** 2 + (p[1] - ay - t * dy) ** 2) ** 0.5

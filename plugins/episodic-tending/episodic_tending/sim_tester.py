@@ -8,14 +8,14 @@ chamber is a sensor and the interaction zone. The load point is the chamber's ce
 ``front`` slot is the approach point in front of the door: a straight line from the front
 to the load point passes the doorway, a straight line from most other places hits a wall.
 
-The door body takes ``DOOR_TIME`` to slide and blocks the arm wherever it is. Closed is the
-safe side: close_door changes the state at once (nothing may go in from then on), while
-open_door changes it only once the door is fully open, so "ready_to_get" really means an arm
-can go in. The element variable ``door`` tells where the door is: closed, opening, open,
-closing (or stuck). A
-close_door with a tool in the doorway is ``error`` (the door closes on it), and so is a tool
-getting into the doorway while the door slides shut (the door stops on it, ``stuck``); reset
-needs the doorway clear.
+The door body takes ``DOOR_TIME`` to slide and blocks the arm wherever it is. A door command
+changes the state once the door is all the way: open_door when it is fully open, so
+"ready_to_get" really means an arm can go in, and close_door when it is shut, so
+"machine_full" really means the door is closed (an arm that waits for it does not move off
+past a door still sliding). The element variable ``door`` tells where the door is: closed,
+opening, open, closing (or stuck). A close_door with a tool in the doorway is ``error`` (the
+door closes on it), and so is a tool getting into the doorway while the door slides shut (the
+door stops on it, ``stuck``); reset needs the doorway clear.
 """
 
 from __future__ import annotations
@@ -43,6 +43,8 @@ _STATE_FILL = {"test_running": "#c8b040", "result_positive": "#3c8c50",
 _DOOR_OPENED = {"machine_empty": "ready_to_get", "machine_full": "part_loaded",
                 "result_positive": "ready_to_give", "result_negative": "ready_to_give"}
 _DOOR_CLOSED = {"ready_to_get": "machine_empty", "part_loaded": "machine_full"}
+# the states a closing door can be in when a tool gets in its way (its ESM has → error)
+_MAY_JAM = ("ready_to_get", "part_loaded", "machine_empty", "machine_full")
 
 
 class TestMachineBridge(Bridge):
@@ -88,6 +90,7 @@ class TestMachineBridge(Bridge):
         self.open_mm = 0.0
         self.door_dir = 0  # +1 opening, -1 closing
         self._open_by = "sim"  # who asked for the opening under way
+        self._close_by = "sim"  # … and for the closing
         a, b = at(0, 0), at(side * half, depth)
         self.chamber = Rect(min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1]))
         self.load_point = self.chamber.centre
@@ -143,7 +146,9 @@ class TestMachineBridge(Bridge):
             if self._blocker() is not None:
                 element.enter("error", tick, "sim")  # the door closes on the tool at once
                 return None
-            element.enter(_DOOR_CLOSED[element.state], tick, cmd.by, "close_door")
+            # The state follows when the door is fully closed (_door_tick), as for opening:
+            # "machine_full" means the door is shut, and what waits for it waits until then.
+            self._close_by = cmd.by
             self._move_door(-1)
             return None
         if cmd.name == "reset":
@@ -206,7 +211,7 @@ class TestMachineBridge(Bridge):
             # part open, and the machine is in error until a reset with the doorway clear.
             self._door_stopped()
             self.element.variables["door"] = "stuck"
-            if self.element.state in ("machine_empty", "machine_full"):
+            if self.element.state in _MAY_JAM:
                 self.element.enter("error", self.world.tick, "sim")
             return
         was = self.door_k
@@ -229,6 +234,8 @@ class TestMachineBridge(Bridge):
             if self.door_k and el.state in _DOOR_OPENED:
                 el.enter(_DOOR_OPENED[el.state], self.world.tick, self._open_by, "open_door")
                 self.on_zone(self.zone)
+            elif not self.door_k and el.state in _DOOR_CLOSED:
+                el.enter(_DOOR_CLOSED[el.state], self.world.tick, self._close_by, "close_door")
 
     def _outcome(self) -> str:
         """The next result: drawn with the seeded generator, or the next of the outcomes."""
