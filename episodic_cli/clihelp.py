@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from typing import TYPE_CHECKING, NoReturn
 
 import typer
 
 if TYPE_CHECKING:
-    from episodic_cli.plugins import PluginHost
+    from episodic_cli.plugins import PluginHost, PluginReport
 
 _host: PluginHost | None = None
 
@@ -20,6 +21,23 @@ def plugin_host() -> PluginHost:
     if _host is None:
         _host = load_plugins(report=True)
     return _host
+
+
+def plugin_report() -> PluginReport:
+    """What `plugins list` shows, loaded in a child process so that a plugin which ends the
+    process is named (plugin_probe); this process's own host if it has loaded one already."""
+    if _host is not None:
+        return _host.report()
+    from episodic_cli.plugin_probe import probe_plugins
+
+    report = probe_plugins()
+    if report is None:
+        typer.echo("episodic: could not load the plugins in a child process; loading them here",
+                   err=True)
+        return plugin_host().report()
+    for line in report.errors:
+        print(line, file=sys.stderr)
+    return report
 
 
 def reset_plugin_host() -> None:
@@ -46,12 +64,15 @@ def wants_plugin_commands(argv: list[str], builtin: set[str]) -> bool:
 
 def add_plugin_commands(app: typer.Typer) -> None:
     """Let plugins add subcommands; one that fails is reported and skipped."""
+    from episodic_cli.plugin_guard import stdout_to_stderr
+
     host = plugin_host()
     for name, plugin in host.manager.list_name_plugin():
         hook = getattr(plugin, "register_commands", None)
         if hook is None:
             continue
         try:
-            hook(app=app)
+            with stdout_to_stderr():
+                hook(app=app)
         except (Exception, SystemExit) as exc:  # noqa: BLE001 - never lock the user out
             typer.echo(f"episodic: plugin {name!r} register_commands failed: {exc}", err=True)

@@ -2,28 +2,40 @@
 
 pluggy's ``load_setuptools_entrypoints`` stops at the first import error (llm issue #1280), so
 every entry point is loaded on its own here, and the failure is kept for ``plugins list``.
-A plugin built for another major version of the plugin API (``API_VERSION``) is refused the
-same way: it would fail later, at a worse moment, with a less helpful message.
+A plugin built for another major version of the plugin API is refused the same way
+(plugin_version). Whatever a plugin prints while it loads goes to stderr, an import slower
+than its budget is named while it runs (plugin_guard), and a kind two plugins offer belongs to
+neither until the user picks one (plugin_kinds).
 """
 
 from __future__ import annotations
 
 import os
-import re
 import sys
-import types
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import metadata
+from typing import Any
 
 import pluggy
 
 from episodic_cli import hookspecs
-from episodic_cli.api import API_VERSION
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.kinds import Kinds
+from episodic_cli.plugin_guard import IMPORT_BUDGET_S, stdout_to_stderr, watch
+from episodic_cli.plugin_kinds import Offer, normalise, resolve
+from episodic_cli.plugin_version import (  # noqa: F401 - re-exported: part of this module's API
+    check_api_version,
+    declared_api_version,
+    parse_api_version,
+    shown,
+)
 
 GROUP = "episodic"
 DISABLE_ENV = "EPISODIC_DISABLE_PLUGINS"
-_VERSION_TEXT = re.compile(r"(\d+)(?:\.(\d+))?")
+# Told before each step of loading a plugin ("import", "register_element_kinds") and after it
+# (None): the child process of `plugins list` reports them, to name a plugin that ends it.
+StepHook = Callable[[str, str | None], None]
 
 
 @dataclass(frozen=True)
@@ -34,15 +46,37 @@ class PluginInfo:
     distribution: str
     version: str
     value: str
-    kinds: tuple[str, ...] = ()
+    kinds: tuple[str, ...] = ()  # every kind it registered
     error: str | None = None
     disabled: bool = False
     api_version: str | None = None  # as the plugin declares it; None when it declares none
     warning: str | None = None  # loaded, but something the author should fix
+    import_s: float | None = None  # how long importing it took; None when it was not imported
+    withheld: tuple[str, ...] = ()  # its kinds another plugin offers too, and nobody picked
+    set_aside: tuple[str, ...] = ()  # its kinds the user's pick gave to another plugin
 
 
-class KindClash(Exception):
-    """Two plugins provide an element kind of the same name."""
+@dataclass(frozen=True)
+class PluginReport:
+    """What loading found, without the plugin objects: all that `plugins list` shows."""
+
+    plugins: tuple[PluginInfo, ...]
+    errors: tuple[str, ...] = ()  # one line each, as printed on stderr
+    withheld: Mapping[str, str] = field(default_factory=dict)  # kind → why nobody has it
+    notes: Mapping[str, str] = field(default_factory=dict)  # kind → the pick that decided it
+
+    def to_json(self) -> dict[str, Any]:
+        return {"plugins": [asdict(p) for p in self.plugins], "errors": list(self.errors),
+                "withheld": dict(self.withheld), "notes": dict(self.notes)}
+
+    @classmethod
+    def from_json(cls, doc: Mapping[str, Any]) -> PluginReport:
+        tuples = {f.name for f in fields(PluginInfo) if f.type.startswith("tuple")}
+        plugins = tuple(
+            PluginInfo(**{k: tuple(v) if k in tuples else v for k, v in p.items()})
+            for p in doc["plugins"]
+        )
+        return cls(plugins, tuple(doc["errors"]), dict(doc["withheld"]), dict(doc["notes"]))
 
 
 @dataclass
@@ -51,12 +85,17 @@ class PluginHost:
 
     manager: pluggy.PluginManager
     plugins: list[PluginInfo] = field(default_factory=list)
-    kinds: dict[str, ElementKind] = field(default_factory=dict)
+    kinds: Kinds = field(default_factory=Kinds)
     kind_owner: dict[str, str] = field(default_factory=dict)
+    kind_notes: dict[str, str] = field(default_factory=dict)
     errors: list[str] = field(default_factory=list)
 
     def kind(self, name: str) -> ElementKind | None:
         return self.kinds.get(name)
+
+    def report(self) -> PluginReport:
+        return PluginReport(tuple(self.plugins), tuple(self.errors), dict(self.kinds.withheld),
+                            dict(self.kind_notes))
 
 
 def new_manager() -> pluggy.PluginManager:
@@ -65,13 +104,8 @@ def new_manager() -> pluggy.PluginManager:
     return pm
 
 
-def normalise(name: str) -> str:
-    """Names compare the way pip compares distributions: case and -_. don't matter."""
-    return re.sub(r"[-_.]+", "-", name).lower()
-
-
-def disabled_names() -> set[str]:
-    raw = os.environ.get(DISABLE_ENV, "")
+def disabled_names(environ: Mapping[str, str] | None = None) -> set[str]:
+    raw = (os.environ if environ is None else environ).get(DISABLE_ENV, "")
     return {normalise(n.strip()) for n in raw.split(",") if n.strip()}
 
 
@@ -85,118 +119,97 @@ def list_entry_points() -> list[metadata.EntryPoint]:
     return sorted(metadata.entry_points(group=GROUP), key=lambda ep: ep.name)
 
 
-def _dist_of(ep: metadata.EntryPoint) -> tuple[str, str]:
+def dist_of(ep: metadata.EntryPoint) -> tuple[str, str]:
+    """(distribution name, version) of an entry point, "?" where unknown."""
     dist = ep.dist
     if dist is None:
         return ("?", "?")
     return (dist.metadata["Name"] or "?", dist.version or "?")
 
 
-def parse_api_version(value: object) -> tuple[int, int] | None:
-    """(major, minor) of a declared API_VERSION: an int or a "major.minor" string; else None."""
-    if isinstance(value, bool):  # bool is an int subclass; True is no version
-        return None
-    if isinstance(value, int):
-        return (value, 0) if value >= 0 else None
-    if isinstance(value, str):
-        m = _VERSION_TEXT.fullmatch(value.strip())
-        if m:
-            return (int(m.group(1)), int(m.group(2) or 0))
-    return None
-
-
-def check_api_version(name: str, dist: str, declared: object) -> tuple[str | None, str | None]:
-    """(refusal, warning) for a plugin declaring ``declared``; None declared means missing.
-
-    Only the major number must match: a minor bump adds to the API and breaks nobody.
-    """
-    host = parse_api_version(API_VERSION)
-    assert host is not None, "episodic_cli.api.API_VERSION must be an int or 'major.minor'"
-    if declared is None:
-        return None, f"declares no API_VERSION (this episodic provides plugin API {API_VERSION})"
-    got = parse_api_version(declared)
-    if got is None:
-        return (
-            f"plugin {name!r} declares API_VERSION {declared!r}: "
-            "expected an int or a 'major.minor' string",
-            None,
-        )
-    package = dist if dist != "?" else name
-    if got[0] > host[0]:
-        return (
-            f"plugin {name!r} was built for plugin API {declared}, this episodic provides API "
-            f"{API_VERSION}: upgrade episodic or install an older {package}",
-            None,
-        )
-    if got[0] < host[0]:
-        return (
-            f"plugin {name!r} was built for plugin API {declared}, this episodic provides API "
-            f"{API_VERSION}: upgrade {package} or install an older episodic",
-            None,
-        )
-    if got[1] > host[1]:
-        return None, (
-            f"built for plugin API {declared}, this episodic provides API {API_VERSION}: "
-            "what was added since may be missing (upgrade episodic)"
-        )
-    return None, None
-
-
-def declared_api_version(obj: object) -> object:
-    """The API_VERSION of a plugin object, or of the module it was defined in; None if none."""
-    if hasattr(obj, "API_VERSION"):
-        return obj.API_VERSION  # type: ignore[attr-defined]
-    if not isinstance(obj, types.ModuleType):
-        module = sys.modules.get(getattr(obj, "__module__", "") or "")
-        return getattr(module, "API_VERSION", None)
-    return None
-
-
-def _shown(declared: object) -> str | None:
-    return None if declared is None else str(declared)
-
-
 def load_plugins(
     entry_points: list[metadata.EntryPoint] | None = None,
     extra: dict[str, object] | None = None,
     report: bool = True,
+    *,
+    on_step: StepHook | None = None,
+    refuse: Mapping[str, str] | None = None,
+    budget_s: float = IMPORT_BUDGET_S,
+    environ: Mapping[str, str] | None = None,
 ) -> PluginHost:
     """Load each entry point in its own try/except, then collect the element kinds.
 
     ``extra`` registers plugin objects directly (tests use it instead of installed plugins);
-    they go through the same API_VERSION check.
+    they go through the same API_VERSION check. ``refuse`` names entry points not to import,
+    with the error to record for each. ``environ`` (default os.environ) holds the settings:
+    EPISODIC_DISABLE_PLUGINS and the EPISODIC_KIND_<kind> picks.
     """
-    pm = new_manager()
-    host = PluginHost(manager=pm)
-    blocked = disabled_names()
-    pending: list[tuple[PluginInfo, object]] = []
+    env = os.environ if environ is None else environ
+    with stdout_to_stderr():
+        host = _load(entry_points, extra or {}, on_step or (lambda name, step: None),
+                     refuse or {}, budget_s, env)
+    if report:
+        for line in host.errors:
+            print(line, file=sys.stderr)
+    return host
+
+
+def _load(
+    entry_points: list[metadata.EntryPoint] | None,
+    extra: dict[str, object],
+    on_step: StepHook,
+    refuse: Mapping[str, str],
+    budget_s: float,
+    environ: Mapping[str, str],
+) -> PluginHost:
+    host = PluginHost(manager=new_manager())
+    blocked = disabled_names(environ)
     candidates: list[tuple[PluginInfo, object]] = []
     for ep in entry_points if entry_points is not None else list_entry_points():
-        dist, version = _dist_of(ep)
+        dist, version = dist_of(ep)
         info = PluginInfo(ep.name, dist, version, ep.value)
         if normalise(ep.name) in blocked or normalise(dist) in blocked:
             host.plugins.append(replace(info, disabled=True))
             continue
-        try:
-            obj = ep.load()
-        except (Exception, SystemExit) as exc:  # noqa: BLE001 - contain any plugin failure
-            _fail_import(host, info, one_line(exc))
+        if ep.name in refuse:
+            _fail_import(host, info, refuse[ep.name])
             continue
-        candidates.append((info, obj))
-    candidates += [(PluginInfo(n, n, "test", ""), obj) for n, obj in (extra or {}).items()]
-    for info, obj in candidates:
-        admitted = _admit(host, info, obj)
-        if admitted is not None:
-            pending.append((admitted, obj))
-    for info, obj in pending:
-        kinds, error = _collect_kinds(pm, obj, info.name, host)
-        host.plugins.append(replace(info, kinds=tuple(kinds), error=error))
+        on_step(ep.name, "import")
+        try:
+            with watch(f"importing plugin {ep.name!r} ({dist})", budget_s) as clock:
+                obj = ep.load()
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - contain any plugin failure
+            _fail_import(host, replace(info, import_s=round(clock.seconds, 4)), one_line(exc))
+            continue
+        finally:
+            on_step(ep.name, None)
+        candidates.append((replace(info, import_s=round(clock.seconds, 4)), obj))
+    candidates += [(PluginInfo(n, n, "test", ""), obj) for n, obj in extra.items()]
+    admitted = [(ok, obj) for info, obj in candidates if (ok := _admit(host, info, obj))]
+    offers: list[Offer] = []
+    loaded: list[PluginInfo] = []
+    for info, obj in admitted:
+        on_step(info.name, "register_element_kinds")
+        what = f"plugin {info.name!r} ({info.distribution}) registering its kinds"
+        with watch(what, budget_s):
+            found, error = _collect_kinds(obj)
+        on_step(info.name, None)
+        loaded.append(replace(info, kinds=tuple(k.name for k in found), error=error))
+        offers += [Offer(info.name, info.distribution, k) for k in found]
         if error:
-            where = f"plugin {info.name!r} ({info.distribution})"
-            host.errors.append(f"episodic: {where} failed: {error}")
-    if report:
-        for line in host.errors:
-            print(line, file=sys.stderr)
+            host.errors.append(f"episodic: plugin {info.name!r} ({info.distribution}) failed: "
+                               f"{error}")
+    owned = resolve(offers, environ)
+    host.kinds, host.kind_owner, host.kind_notes = owned.kinds, owned.owner, owned.notes
+    for info in loaded:
+        withheld = owned.withheld.get(info.name, set())
+        given = owned.set_aside.get(info.name, set())
+        host.plugins.append(replace(
+            info,
+            withheld=tuple(k for k in info.kinds if k in withheld),
+            set_aside=tuple(k for k in info.kinds if k in given),
+        ))
+    host.plugins.sort(key=lambda p: p.name)
     return host
 
 
@@ -205,7 +218,7 @@ def _admit(host: PluginHost, info: PluginInfo, obj: object) -> PluginInfo | None
     try:
         declared = declared_api_version(obj)
         refusal, warning = check_api_version(info.name, info.distribution, declared)
-        info = replace(info, api_version=_shown(declared), warning=warning)
+        info = replace(info, api_version=shown(declared), warning=warning)
         if refusal is not None:
             host.plugins.append(replace(info, error=refusal))
             host.errors.append(f"episodic: {refusal}")
@@ -224,32 +237,23 @@ def _fail_import(host: PluginHost, info: PluginInfo, message: str) -> None:
     )
 
 
-def _collect_kinds(
-    pm: pluggy.PluginManager, obj: object, name: str, host: PluginHost
-) -> tuple[list[str], str | None]:
+def _collect_kinds(obj: object) -> tuple[list[ElementKind], str | None]:
+    """The kinds a plugin registers, and what was wrong with what it registered (or None)."""
     hook = getattr(obj, "register_element_kinds", None)
     if hook is None:
         return [], None
-    found: list[ElementKind] = []
+    found: list[object] = []
     try:
         hook(register=found.append)
     except (Exception, SystemExit) as exc:  # noqa: BLE001
         return [], f"register_element_kinds raised {one_line(exc)}"
-    names: list[str] = []
+    kinds: list[ElementKind] = []
     problems: list[str] = []
     for kind in found:
         if not isinstance(kind, ElementKind):
             problems.append(f"registered {kind!r}, which is not an ElementKind")
-            continue
-        owner = host.kind_owner.get(kind.name)
-        if owner is not None:
-            # the first provider keeps the name; every clash is reported, none is silent
-            problems.append(
-                f"element kind {kind.name!r} is provided by both {owner!r} and {name!r}"
-            )
-            continue
-        host.kinds[kind.name] = kind
-        host.kind_owner[kind.name] = name
-        names.append(kind.name)
-    return names, "; ".join(problems) or None
-
+        elif any(k.name == kind.name for k in kinds):
+            problems.append(f"registered element kind {kind.name!r} twice")
+        else:
+            kinds.append(kind)
+    return kinds, "; ".join(problems) or None

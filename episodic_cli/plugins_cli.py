@@ -15,9 +15,10 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.clihelp import fail_with, plugin_host, plugin_report
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
     from importlib import metadata
 
 plugins_app = typer.Typer(
@@ -39,47 +40,62 @@ def canonical(name: str) -> str:
 def plugins_list(
     as_json: Annotated[bool, typer.Option("--json", help="One JSON document on stdout.")] = False,
 ) -> None:
-    """Show installed plugins: distribution, version, element kinds, and errors."""
-    host = plugin_host()
-    rows = [
-        {
-            "name": p.name,
-            "distribution": p.distribution,
-            "version": p.version,
-            "kinds": list(p.kinds),
-            "error": p.error,
-            "disabled": p.disabled,
-            "api_version": p.api_version,
-            "warning": p.warning,
-        }
-        for p in host.plugins
-    ]
+    """Show installed plugins: distribution, version, import time, element kinds, and errors.
+
+    The plugins are loaded in a child process, so that one which ends the process when
+    imported is named here instead of silently ending every command.
+    """
+    from dataclasses import asdict
+
+    report = plugin_report()
+    rows = [asdict(p) for p in report.plugins]
     if as_json:
-        typer.echo(json.dumps({"plugins": rows}, indent=2))
+        doc = {"plugins": rows, "clashes": dict(report.withheld), "picks": dict(report.notes)}
+        typer.echo(json.dumps(doc, indent=2))
         return
     if not rows:
         typer.echo("no plugins installed (element kinds come from plugins: see docs/plugins.md)")
         return
-    for line in _table(rows):
+    for line in _table(rows, report.withheld, report.notes):
         typer.echo(line)
 
 
-def _table(rows: list[dict[str, Any]]) -> list[str]:
+def _status(r: dict[str, Any]) -> str:
+    if r["disabled"]:
+        return "disabled"
+    return "BROKEN" if r["error"] else ("CLASH" if r["withheld"] else "ok")
+
+
+def _kinds(r: dict[str, Any]) -> str:
+    def shown(kind: str) -> str:
+        if kind in r["withheld"]:
+            return f"{kind} (clash)"
+        return f"{kind} (set aside)" if kind in r["set_aside"] else kind
+
+    return ", ".join(shown(k) for k in r["kinds"]) or "-"
+
+
+def _import_time(seconds: float | None) -> str:
+    return "    -   " if seconds is None else f"{seconds * 1000:5.0f} ms"
+
+
+def _table(
+    rows: list[dict[str, Any]], withheld: Mapping[str, str], notes: Mapping[str, str]
+) -> list[str]:
     name_w = max(12, *(len(r["name"]) for r in rows))
     dist_w = max(len(r["distribution"]) for r in rows)
     version_w = max(8, *(len(r["version"]) for r in rows))
     lines = []
     for r in rows:
-        status = "disabled" if r["disabled"] else ("BROKEN" if r["error"] else "ok")
-        kinds = ", ".join(r["kinds"]) or "-"
         lines.append(
             f"{r['name']:<{name_w}} {r['distribution']:<{dist_w}} {r['version']:<{version_w}} "
-            f"{status:<8} kinds: {kinds}"
+            f"{_status(r):<8} {_import_time(r['import_s'])}  kinds: {_kinds(r)}"
         )
-        if r["error"]:
-            lines.append(f"{'':<{name_w}} error: {r['error']}")
-        if r["warning"]:
-            lines.append(f"{'':<{name_w}} warning: {r['warning']}")
+        notes_of = [("error", r["error"])]
+        notes_of += [("clash", withheld[k]) for k in r["withheld"]]
+        notes_of += [("set aside", notes[k]) for k in r["set_aside"] if k in notes]
+        notes_of += [("warning", r["warning"])]
+        lines += [f"{'':<{name_w}} {label}: {text}" for label, text in notes_of if text]
     return lines
 
 
@@ -259,7 +275,7 @@ def plugins_new(
     from episodic_cli.scaffold import ScaffoldError, create_plugin
 
     # Kinds come from loading plugins; a broken one is reported and does not stop this.
-    taken = set(plugin_host().kinds) | {ep.name for ep in list_entry_points()}
+    taken = plugin_host().kinds.taken() | {ep.name for ep in list_entry_points()}
     try:
         root, files = create_plugin(name, directory, taken=taken)
     except ScaffoldError as exc:

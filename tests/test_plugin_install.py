@@ -124,18 +124,21 @@ def test_install_exits_0_and_names_the_plugin(story: Story) -> None:
 
 def test_plugins_list_shows_the_installed_plugin(story: Story) -> None:
     """The new plugin is listed as ok, with its distribution, version and kind."""
-    assert row(story.listing.stdout, ENTRY) == [
-        ENTRY, DIST, VERSION, "ok", "kinds:", "lamp",
-    ]
+    words = row(story.listing.stdout, ENTRY)
+    assert words is not None
+    assert words[:4] + words[5:] == [ENTRY, DIST, VERSION, "ok", "ms", "kinds:", "lamp"]
 
 
 def test_plugins_list_json_shows_the_installed_plugin(story: Story) -> None:
     """`plugins list --json` has the plugin with its kind, API version and no error."""
     plugins = {p["name"]: p for p in json.loads(story.listing_json.stdout)["plugins"]}
-    assert plugins[ENTRY] == {
-        "name": ENTRY, "distribution": DIST, "version": VERSION, "kinds": ["lamp"],
-        "error": None, "disabled": False, "api_version": str(API_VERSION), "warning": None,
-    }
+    got = dict(plugins[ENTRY])
+    seconds = got.pop("import_s")
+    assert (got, type(seconds)) == ({
+        "name": ENTRY, "distribution": DIST, "version": VERSION, "value": PACKAGE,
+        "kinds": ["lamp"], "error": None, "disabled": False, "api_version": str(API_VERSION),
+        "warning": None, "withheld": [], "set_aside": [],
+    }, float)
 
 
 def test_a_cell_using_the_plugins_kind_validates(story: Story) -> None:

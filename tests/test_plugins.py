@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
-import textwrap
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
 import pytest
-from typer.testing import Result
+from plugin_support import write_dist
+from typer.testing import CliRunner, Result
 
-from episodic_cli import hookimpl
-from episodic_cli.api import ElementKind
+from episodic_cli import clihelp, hookimpl
+from episodic_cli.api import ElementKind, Member, StateMachine, StateSpec
+from episodic_cli.cli import app
 from episodic_cli.plugins import DISABLE_ENV, PluginHost, PluginInfo, load_plugins
 from episodic_tending.kinds import TRAY_KIND
 
@@ -27,22 +29,11 @@ BROKEN_DIST = "episodic-test-broken"
 BROKEN_MESSAGE = "RuntimeError: episodic_test_broken refuses to import"
 BROKEN_LINE = f"episodic: plugin 'broken' ({BROKEN_DIST}) failed to load: {BROKEN_MESSAGE}"
 GOOD_CELL = "tests/data/good_small.yaml"
-
-
-def write_dist(root: Path, dist: str, module: str, ep_name: str, body: str) -> Path:
-    """Write a tiny installed distribution into root: a module and its *.dist-info folder.
-
-    With root on sys.path (or PYTHONPATH), importlib.metadata discovers its `episodic` entry
-    point exactly as it would for one installed by pip.
-    """
-    pkg = root / module
-    pkg.mkdir(parents=True)
-    (pkg / "__init__.py").write_text(textwrap.dedent(body))
-    info = root / f"{module}-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text(f"[episodic]\n{ep_name} = {module}\n")
-    return root
+BELL = ElementKind(
+    name="bell",
+    members=(Member("", StateMachine(name="bell", states=(StateSpec("silent", "Silent"),),
+                                     transitions=())),),
+)
 
 
 @pytest.fixture
@@ -143,16 +134,28 @@ def test_plugins_list_shows_distribution_version_status_and_kinds(invoke: Invoke
     """Each plugin gets a line with its distribution, version, ok and its kinds."""
     result = invoke("plugins", "list")
     rows = {line.split()[0]: line.split() for line in result.stdout.splitlines()}
-    assert rows["tending"] == [
+    assert rows["tending"][:4] + rows["tending"][6:] == [
         "tending", "episodic-tending", metadata.version("episodic-tending"), "ok",
         "kinds:", "tray,", "test_machine,", "bin,", "part",
     ]
 
 
+def test_plugins_list_shows_each_plugins_import_time(invoke: InvokeCli) -> None:
+    """After the status comes how long importing the plugin took, in milliseconds."""
+    result = invoke("plugins", "list")
+    times = {line.split()[0]: line.split()[4:6] for line in result.stdout.splitlines()}
+    assert {name: (t[0].isdigit(), t[1]) for name, t in times.items()} == {
+        "tending": (True, "ms"), "yumi": (True, "ms"),
+    }
+
+
 def test_plugins_list_aligns_its_columns(invoke: InvokeCli) -> None:
-    """Version, status and kinds start in the same column on every plugin's line."""
+    """Version, status, import time and kinds start in the same column on every line."""
     lines = invoke("plugins", "list").stdout.splitlines()
-    starts = {(line.index(" 0."), line.index(" ok "), line.index("kinds:")) for line in lines}
+    starts = {
+        (line.index(" 0."), line.index(" ok "), line.index(" ms "), line.index("kinds:"))
+        for line in lines
+    }
     assert len(starts) == 1
 
 
@@ -166,13 +169,23 @@ def test_plugins_list_json(invoke: InvokeCli) -> None:
     doc = json.loads(invoke("plugins", "list", "--json").stdout)
     yumi = next(p for p in doc["plugins"] if p["name"] == "yumi")
     assert {k: yumi.get(k) for k in ("name", "distribution", "version", "kinds", "error",
-                                     "disabled")} == {
+                                     "disabled", "withheld", "set_aside")} == {
         "name": "yumi",
         "distribution": "episodic-yumi",
         "version": metadata.version("episodic-yumi"),
         "kinds": ["yumi"],
         "error": None,
         "disabled": False,
+        "withheld": [],
+        "set_aside": [],
+    }
+
+
+def test_plugins_list_json_has_each_plugins_import_time(invoke: InvokeCli) -> None:
+    """--json gives import_s, the seconds importing each plugin took."""
+    doc = json.loads(invoke("plugins", "list", "--json").stdout)
+    assert {p["name"]: type(p["import_s"]) for p in doc["plugins"]} == {
+        "tending": float, "yumi": float,
     }
 
 
@@ -232,37 +245,111 @@ def test_plugins_list_marks_a_disabled_plugin(run_cli: RunCli) -> None:
     """`plugins list` shows a blocked plugin as disabled, with no kinds."""
     done = run_cli("plugins", "list", env={DISABLE_ENV: "yumi"})
     row = next(line.split() for line in done.stdout.splitlines() if line.startswith("yumi"))
-    assert (done.returncode, row[3:]) == (0, ["disabled", "kinds:", "-"])
+    assert (done.returncode, row[3:]) == (0, ["disabled", "-", "kinds:", "-"])
 
 
 # ----------------------------------------------------------------------------- conflicts, failures
 
 
-def test_a_kind_provided_twice_names_both_plugins(first_party: EntryPoints) -> None:
-    """A second plugin registering `tray` gets an error naming the first one and itself."""
-    host = load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)},
-                        report=False)
-    assert by_name(host)["copycat"].error == (
-        "element kind 'tray' is provided by both 'tending' and 'copycat'"
-    )
+TRAY_CLASH = (
+    "element kind 'tray' is provided by both 'tending' (episodic-tending) and 'copycat' "
+    "(copycat): pick one with EPISODIC_KIND_tray=episodic-tending or EPISODIC_KIND_tray=copycat, "
+    "or uninstall one"
+)
 
 
-def test_the_first_provider_of_a_kind_keeps_it(first_party: EntryPoints) -> None:
-    """After a clash the kind still belongs to the plugin that registered it first."""
-    host = load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)},
-                        report=False)
-    assert (host.kind_owner["tray"], host.kinds["tray"]) == ("tending", TRAY_KIND)
+def clash_host(first_party: EntryPoints, **environ: str) -> PluginHost:
+    """The first-party plugins plus 'copycat', which registers a tray of its own."""
+    return load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)},
+                        report=False, environ={DISABLE_ENV: FOREIGN, **environ})
 
 
-def test_a_clash_is_reported_on_stderr(
-    capsys: pytest.CaptureFixture[str], first_party: EntryPoints
+FOREIGN = os.environ.get(DISABLE_ENV, "")
+
+
+def test_a_kind_provided_twice_belongs_to_neither(first_party: EntryPoints) -> None:
+    """With no pick, neither provider gets `tray`: there is no silent winner."""
+    assert "tray" not in clash_host(first_party).kinds
+
+
+def test_a_kind_provided_twice_says_why_naming_both(first_party: EntryPoints) -> None:
+    """The withheld kind's reason names both plugins and how to pick one."""
+    assert clash_host(first_party).kinds.why_missing("tray") == TRAY_CLASH
+
+
+def test_both_providers_of_a_clashing_kind_are_marked(first_party: EntryPoints) -> None:
+    """Each provider lists the kind as withheld; neither is broken as a whole."""
+    got = {p.name: (p.withheld, p.error) for p in clash_host(first_party).plugins}
+    assert (got["tending"], got["copycat"]) == ((("tray",), None), (("tray",), None))
+
+
+def test_a_clash_leaves_the_other_kinds_in_use(first_party: EntryPoints) -> None:
+    """Every first-party kind but the contested one is still there."""
+    assert sorted(clash_host(first_party).kinds) == ["bin", "part", "test_machine", "yumi"]
+
+
+def test_a_clash_is_no_load_error(first_party: EntryPoints) -> None:
+    """Commands that do not use the kind are not bothered: no stderr line at loading."""
+    assert clash_host(first_party).errors == []
+
+
+def test_the_users_pick_by_distribution_gets_the_kind(first_party: EntryPoints) -> None:
+    """EPISODIC_KIND_tray=episodic-tending gives tending's tray to tending."""
+    host = clash_host(first_party, EPISODIC_KIND_tray="episodic-tending")
+    assert (host.kinds["tray"], host.kind_owner["tray"]) == (TRAY_KIND, "tending")
+
+
+def test_the_users_pick_by_plugin_name_gets_the_kind(first_party: EntryPoints) -> None:
+    """The entry-point name picks too: EPISODIC_KIND_tray=copycat gives it to copycat."""
+    assert clash_host(first_party, EPISODIC_KIND_tray="copycat").kind_owner["tray"] == "copycat"
+
+
+def test_the_plugin_not_picked_has_the_kind_set_aside(first_party: EntryPoints) -> None:
+    """The other provider shows the kind as set aside, and is not broken."""
+    host = clash_host(first_party, EPISODIC_KIND_tray="episodic-tending")
+    copycat = by_name(host)["copycat"]
+    assert (copycat.set_aside, copycat.withheld, copycat.error) == (("tray",), (), None)
+
+
+def test_a_pick_naming_no_provider_withholds_the_kind(first_party: EntryPoints) -> None:
+    """A pick that names neither provider gives the kind to nobody, and says so."""
+    host = clash_host(first_party, EPISODIC_KIND_tray="episodic-nothing")
+    assert ("tray" in host.kinds, host.kinds.why_missing("tray")) == (False, (
+        "EPISODIC_KIND_tray=episodic-nothing names no plugin that provides element kind 'tray' "
+        "(provided by 'tending' (episodic-tending) and 'copycat' (copycat)): set it to one of "
+        "those, or unset it"
+    ))
+
+
+def test_a_cell_using_a_clashing_kind_names_both_at_its_position(
+    monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
 ) -> None:
-    """With report=True a clash is one line on stderr naming the plugin."""
-    load_plugins(entry_points=first_party, extra={"copycat": Provides(TRAY_KIND)})
-    assert capsys.readouterr().err.splitlines() == [
-        "episodic: plugin 'copycat' (copycat) failed: "
-        "element kind 'tray' is provided by both 'tending' and 'copycat'"
-    ]
+    """`cells validate` exits 2 with file:line:col and the clash, for each tray entry."""
+    monkeypatch.setattr(clihelp, "_host", clash_host(first_party))
+    result = CliRunner().invoke(app, ["cells", "validate", GOOD_CELL])
+    assert (result.exit_code, result.stderr) == (2, f"{GOOD_CELL}:6:18: {TRAY_CLASH}\n")
+
+
+def test_plugins_list_marks_a_clash_on_both_providers(
+    monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
+) -> None:
+    """Both providers are CLASH, the kind marked (clash), the reason on the next line."""
+    monkeypatch.setattr(clihelp, "_host", clash_host(first_party))
+    lines = CliRunner().invoke(app, ["plugins", "list"]).stdout.splitlines()
+    got = {}
+    for name in ("tending", "copycat"):
+        at = next(i for i, line in enumerate(lines) if line.startswith(name))
+        got[name] = (lines[at].split()[3], "tray (clash)" in lines[at], lines[at + 1].strip())
+    assert got == dict.fromkeys(("tending", "copycat"), ("CLASH", True, f"clash: {TRAY_CLASH}"))
+
+
+def test_a_plugin_registering_a_kind_twice_is_an_error(first_party: EntryPoints) -> None:
+    """The same kind twice from one plugin is that plugin's mistake, reported."""
+    host = load_plugins(entry_points=first_party, extra={"twice": Provides(BELL, BELL)},
+                        report=False)
+    assert (by_name(host)["twice"].error, host.kind_owner["bell"]) == (
+        "registered element kind 'bell' twice", "twice",
+    )
 
 
 def test_a_raising_register_hook_is_reported_and_others_still_load(

@@ -13,6 +13,7 @@ from typing import Any
 
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.esm import ElementKind, OptionSpec
+from episodic_cli.model.kinds import why_missing
 from episodic_cli.store.yamlio import (
     FileError,
     FileErrors,
@@ -154,7 +155,10 @@ def _entry_kind(
     if kind_name is None:
         return None
     kind = kinds.get(kind_name)
-    if kind is None:
+    withheld = why_missing(kinds, kind_name) if kind is None else None
+    if withheld is not None:
+        problems.add(error_at(node, withheld))
+    elif kind is None:
         installed = ", ".join(sorted(kinds)) or "none"
         problems.add(
             error_at(

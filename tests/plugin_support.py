@@ -1,0 +1,22 @@
+"""Test plugin distributions written straight into a folder, found through their metadata."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+
+def write_dist(root: Path, dist: str, module: str, ep_name: str, body: str) -> Path:
+    """Write a tiny installed distribution into root: a module and its *.dist-info folder.
+
+    With root on sys.path (or PYTHONPATH), importlib.metadata discovers its `episodic` entry
+    point exactly as it would for one installed by pip.
+    """
+    pkg = root / module
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text(textwrap.dedent(body))
+    info = root / f"{module}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[episodic]\n{ep_name} = {module}\n")
+    return root
