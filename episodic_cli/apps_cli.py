@@ -64,6 +64,8 @@ def apps_list(
 ) -> None:
     """List the apps; with --cell, which of them the cell can run and what the others lack."""
     lib = open_library(library)
+    if not lib.exists():
+        fail_with(lib.missing())
     loaded = load_cell(cell) if cell is not None else None
     available = cell_elements(loaded) if loaded is not None else None
     rows = [row(entry, available) for entry in lib.list()]
@@ -76,8 +78,7 @@ def apps_list(
         typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
         return
     if not rows:
-        why = "" if lib.root.is_dir() else " (the folder does not exist)"
-        typer.echo(f"no apps in {lib.root}{why}")
+        typer.echo(f"no apps in {lib.root}")
         return
     if loaded is not None:
         typer.echo(f"apps in {lib.root} for cell {loaded.name} ({loaded.path}):")

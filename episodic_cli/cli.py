@@ -109,4 +109,13 @@ def main() -> NoReturn:
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         sys.exit(130)
+    except Exception as exc:
+        # The library refusing a write mid-command (disk full, made read-only meanwhile) is
+        # the user's to fix: a message, not a traceback. Imported here: not on the start path.
+        from episodic_cli.store.library import LibraryError
+
+        if not isinstance(exc, LibraryError):
+            raise
+        typer.echo(f"episodic: {exc}", err=True)
+        sys.exit(2)
     sys.exit(0)

@@ -10,6 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.cliopts import MAX_PARTS, MAX_SIM_TIME_S, SeedOpt, app_name, seconds_in, whole_in
 
 BrokerOpt = Annotated[
     str | None,
@@ -27,10 +28,17 @@ LibraryOpt = Annotated[
 ]
 
 
-def _library(option: Path | None) -> Any:
-    from episodic_cli.store.library import Library, resolve_root
+def _library(option: Path | None, saves: str | None = None) -> Any:
+    """The library; when the command ``saves`` that app, checked first that it can (exit 2)."""
+    from episodic_cli.store.library import Library, LibraryError, resolve_root
 
-    return Library(resolve_root(option, os.environ))
+    lib = Library(resolve_root(option, os.environ))
+    if saves is not None:
+        try:
+            lib.check_writable(saves)
+        except LibraryError as exc:
+            fail_with(str(exc))
+    return lib
 
 
 def _cell(path: Path) -> Any:
@@ -80,21 +88,25 @@ def register(app: typer.Typer) -> None:
 
 def teach(
     cell: Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)],
-    app_name: Annotated[str, typer.Option("--app", help="Name of the app to learn.")] = "",
+    app_name: Annotated[
+        str | None,
+        typer.Option("--app", help="Name of the app to learn (default: the cell's name).",
+                     callback=app_name),
+    ] = None,
     script: Annotated[
         Path | None, typer.Option("--script", help="A tutor script instead of the keyboard.")
     ] = None,
     headless: Annotated[
         bool, typer.Option("--headless", help="No screen: needs --script.")
     ] = False,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    seed: SeedOpt = 0,
     broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, save it."""
     c = _cell(cell)
-    name = _app_name(app_name or c.name)
-    lib = _library(library)
+    name = _app_name(app_name if app_name is not None else c.name)
+    lib = _library(library, saves=name)
     kinds = plugin_host().kinds
     if headless:
         if script is None:
@@ -168,12 +180,16 @@ def run(
     ] = None,
     headless: Annotated[bool, typer.Option("--headless", help="No screen.")] = False,
     parts: Annotated[
-        int | None, typer.Option("--parts", help="Stop after this many parts.")
+        int | None,
+        typer.Option("--parts", help=f"Stop after this many parts (1 to {MAX_PARTS}).",
+                     callback=whole_in("--parts", 1, MAX_PARTS)),
     ] = None,
     max_sim_time: Annotated[
-        float, typer.Option("--max-sim-time", help="Sim seconds at most.")
+        float,
+        typer.Option("--max-sim-time", help=f"Sim seconds at most (up to {MAX_SIM_TIME_S:g}).",
+                     callback=seconds_in("--max-sim-time", 0.0, MAX_SIM_TIME_S)),
     ] = 3600.0,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    seed: SeedOpt = 0,
     on_exception: Annotated[
         str, typer.Option("--on-exception", help="stop | continue | learn:TUTOR_SCRIPT")
     ] = "stop",
@@ -184,7 +200,8 @@ def run(
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
-    lib = _library(library)
+    # continue and learn:SCRIPT save the app as it runs
+    lib = _library(library, saves=app_name if on_exception != "stop" else None)
     app = _load_app(lib, app_name)
     c = _cell(cell if cell is not None else lib.cell_path(app))
     missing = _missing(app, c)
@@ -221,14 +238,17 @@ def run(
         on_exception=on_exception,
         progress=progress,
     )
-    if broker is None:
-        report, _ = run_headless(lib, app, c, kinds, **options)
-    else:
-        from episodic_cli.bus.cli import remote_errors
-        from episodic_cli.bus.remote_apps import run_headless_remote
+    from episodic_cli.plugin_guard import stdout_to_stderr
 
-        with remote_errors():
-            report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
+    with stdout_to_stderr():  # plugin code runs in the sim: stdout is for the report alone
+        if broker is None:
+            report, _ = run_headless(lib, app, c, kinds, **options)
+        else:
+            from episodic_cli.bus.cli import remote_errors
+            from episodic_cli.bus.remote_apps import run_headless_remote
+
+            with remote_errors():
+                report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
     if as_json:
         typer.echo(json.dumps(report))
     else:

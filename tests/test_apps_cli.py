@@ -161,11 +161,12 @@ def test_list_with_a_bad_cell_file(invoke: InvokeCli, lib: Library, data_dir: Pa
 
 
 def test_list_of_a_missing_library(invoke: InvokeCli, tmp_path: Path) -> None:
-    """A library folder that does not exist has no apps, and the listing says why."""
+    """A library folder that does not exist is bad input (exit 2), and the message says so."""
     result = invoke("apps", "list", "--library", str(tmp_path / "none"))
-    assert (result.exit_code, result.stdout) == (
-        0,
-        f"no apps in {tmp_path / 'none'} (the folder does not exist)\n",
+    assert (result.exit_code, result.stderr) == (
+        2,
+        f"no apps library at {tmp_path / 'none'}: it does not exist (choose one with --library "
+        "DIR or $EPISODIC_LIBRARY)\n",
     )
 
 

@@ -83,14 +83,15 @@ def test_save_writes_the_app_file_bytes(lib: Library) -> None:
 
 
 def test_failed_save_keeps_the_old_app(lib: Library, monkeypatch: pytest.MonkeyPatch) -> None:
-    """A save that fails at the rename leaves the previous app loadable, unchanged."""
+    """A save that fails at the rename says why, and leaves the previous app unchanged."""
     lib.save(machine_tending())
 
     def full_disk(src: object, dst: object) -> None:
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(atomic.os, "replace", full_disk)
-    with pytest.raises(OSError):
+    with pytest.raises(LibraryError, match="cannot save app 'machine_tending' to .*app.yaml: "
+                       "No space left on device"):
         lib.save(replace(machine_tending(), updated="later"))
     monkeypatch.undo()
     assert lib.load("machine_tending") == machine_tending()

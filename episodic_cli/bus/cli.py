@@ -21,6 +21,8 @@ from typing import Annotated, Any
 
 import typer
 
+from episodic_cli.cliopts import SeedOpt
+
 cell_app = typer.Typer(
     help="Serve a cell, or one element's driver, on a message broker (RabbitMQ).",
     no_args_is_help=True,
@@ -59,7 +61,7 @@ def remote_errors() -> Iterator[None]:
 def serve(
     cell: CellArg,
     broker: BrokerOpt,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    seed: SeedOpt = 0,
     external: Annotated[
         list[str] | None,
         typer.Option("--external", help="An entry whose driver runs elsewhere "

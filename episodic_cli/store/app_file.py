@@ -36,6 +36,7 @@ from episodic_cli.store.yamlio import (
 __all__ = [
     "APP_NAME",
     "FORMAT",
+    "MAX_APP_NAME",
     "App",
     "ElementNeed",
     "Fit",
@@ -44,7 +45,8 @@ __all__ = [
     "load_app_text",
 ]
 
-APP_NAME = re.compile(r"[a-z][a-z0-9_-]*")
+MAX_APP_NAME = 100  # an app's folder name: far below any file system's 255 bytes
+APP_NAME = re.compile(rf"[a-z][a-z0-9_-]{{0,{MAX_APP_NAME - 1}}}")
 _EPISODE = re.compile(r"episodes/[A-Za-z0-9][A-Za-z0-9_.-]*\.jsonl")
 _REQUIRED = ("format", "name", "cell", "cell_file", "elements", "trigger", "first", "states")
 _OPTIONAL = ("transitions", "allowed_extra", "episodes", "created", "updated")
@@ -173,7 +175,11 @@ def _read(parsed: Parsed) -> App:
 def _app_name(node: Node) -> str:
     name = as_str(node)
     if not APP_NAME.fullmatch(name):
-        raise error_at(node, f"an app name is lowercase letters, digits, _ and -, got {name!r}")
+        raise error_at(
+            node,
+            f"an app name is lowercase letters, digits, _ and -, starting with a letter, at most "
+            f"{MAX_APP_NAME} characters, got {name!r}",
+        )
     return name
 
 

@@ -10,12 +10,20 @@ from __future__ import annotations
 import builtins
 import contextlib
 import os
+import secrets
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from episodic_cli.store.app_file import APP_NAME, App, app_to_yaml, load_app, load_app_text
+from episodic_cli.store.app_file import (
+    APP_NAME,
+    MAX_APP_NAME,
+    App,
+    app_to_yaml,
+    load_app,
+    load_app_text,
+)
 from episodic_cli.store.atomic import atomic_write_bytes, atomic_write_text, sweep_temp_files
 from episodic_cli.store.yamlio import FileError, FileErrors
 
@@ -43,7 +51,17 @@ def resolve_root(
 
 
 def check_name(name: str) -> str:
-    """Return the app name, or raise LibraryError saying what a name may hold."""
+    """Return the app name, or raise LibraryError saying what a name may hold.
+
+    A name is a folder of the library: checked before any file is read or written, so that no
+    name reaches the disk that the file system would refuse (too long) or that means a path.
+    """
+    if not name:
+        raise LibraryError("an app name cannot be empty")
+    if len(name) > MAX_APP_NAME:
+        raise LibraryError(
+            f"bad app name {name[:20]!r}...: at most {MAX_APP_NAME} characters, got {len(name)}"
+        )
     if not APP_NAME.fullmatch(name):
         raise LibraryError(
             f"bad app name {name!r}: use lowercase letters, digits, _ and -, starting with a letter"
@@ -107,7 +125,7 @@ class Library:
     def names(self) -> list[str]:
         """The folders that hold an app file, sorted (valid names or not)."""
         self.sweep()
-        if not self.root.is_dir():
+        if not self.exists():
             return []
         return sorted(
             d.name
@@ -133,6 +151,8 @@ class Library:
 
     def _load(self, name: str) -> App:
         path = self.app_path(name)
+        if not self.exists():
+            raise LibraryError(self.missing())
         if not path.is_file():
             known = ", ".join(self.names()) or "none"
             raise LibraryError(f"no app {name!r} in {self.root} (apps: {known})")
@@ -144,7 +164,64 @@ class Library:
             )
         return app
 
+    def exists(self) -> bool:
+        """Whether the library folder is there (a path the system refuses is not)."""
+        try:
+            return self.root.is_dir()
+        except OSError:  # a name too long, say: pathlib only hides "not found"
+            return False
+
+    def missing(self) -> str:
+        """The message for a library folder that is not there."""
+        try:
+            what = "is not a folder" if self.root.exists() else "does not exist"
+        except OSError as err:
+            what = f"cannot be read ({err.strerror or err})"
+        return (
+            f"no apps library at {self.root}: it {what} (choose one with --library DIR or "
+            f"${ENV})"
+        )
+
     # ------------------------------------------------------------------------- writing
+
+    def check_writable(self, app: str | None = None) -> None:
+        """Raise LibraryError unless ``app`` (or any app) can be saved here; leaves no file.
+
+        The folders may not exist yet (the first save makes them), but the folder the library
+        goes in must. Called before a command that saves does any work, so that a tutor never
+        teaches a task for nothing.
+        """
+        root = self.root
+        chain = [root] if app is None else [root, self.app_dir(app), self.app_dir(app) / EPISODES]
+        try:
+            deepest = None
+            for folder in chain:
+                if not folder.exists():
+                    break
+                if not folder.is_dir():
+                    raise LibraryError(
+                        f"the apps library {root} is not a folder" if folder == root
+                        else f"cannot save app {app!r}: {folder} is in the way (not a folder)"
+                    )
+                deepest = folder
+            if deepest is not None:
+                probe = deepest / f".write-check.{secrets.token_hex(4)}.tmp"  # a sweepable name
+                os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+                os.unlink(probe)
+            elif not root.parent.is_dir():
+                raise LibraryError(
+                    f"the apps library {root} does not exist, nor does the folder {root.parent} "
+                    "it would be made in"
+                )
+            elif not os.access(root.parent, os.W_OK | os.X_OK):
+                raise LibraryError(
+                    f"the apps library {root} does not exist and cannot be made: {root.parent} "
+                    "is not writable"
+                )
+        except OSError as err:
+            raise LibraryError(
+                f"cannot write to the apps library {root}: {err.strerror or err}"
+            ) from None
 
     def save(self, app: App) -> Path:
         """Write an app's file atomically (creating `<app>/episodes/`); returns its path."""
@@ -160,8 +237,13 @@ class Library:
             ) from None
         if again != text:
             raise ValueError(f"refusing to save app {app.name!r}: its file does not read back")
-        (path.parent / EPISODES).mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, text)
+        try:
+            (path.parent / EPISODES).mkdir(parents=True, exist_ok=True)
+            atomic_write_text(path, text)
+        except OSError as err:
+            raise LibraryError(
+                f"cannot save app {app.name!r} to {path}: {err.strerror or err}"
+            ) from None
         return path
 
     def add_episode(self, name: str, src: str | os.PathLike[str]) -> str:
@@ -171,17 +253,19 @@ class Library:
         if source.suffix != ".jsonl":
             raise LibraryError(f"{source}: an episode file ends in .jsonl")
         dest = self.episode_path(name, source.stem)
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        if source.resolve() != dest.resolve():
-            try:
+        try:
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            if source.resolve() != dest.resolve():
                 _copy_atomic(source, dest)
-            except OSError as err:
-                raise LibraryError(f"cannot copy {source}: {err.strerror or err}") from None
+        except OSError as err:
+            raise LibraryError(
+                f"cannot copy {source} to {dest}: {err.strerror or err}"
+            ) from None
         return f"{EPISODES}/{dest.name}"
 
     def sweep(self, older_than: float = 60.0) -> int:
         """Remove temp files left by killed writers; returns how many were removed."""
-        if not self.root.is_dir():
+        if not self.exists():
             return 0
         removed = sweep_temp_files(self.root, older_than)
         # a recording cut short by a kill stays `<id>.jsonl.partial`: it never became an episode
