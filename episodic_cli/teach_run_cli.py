@@ -186,7 +186,7 @@ def run(
     ] = None,
     max_sim_time: Annotated[
         float,
-        typer.Option("--max-sim-time", help=f"Sim seconds at most (up to {MAX_SIM_TIME_S:g}).",
+        typer.Option("--max-sim-time", help=f"Sim seconds at most (up to {MAX_SIM_TIME_S:.0f}).",
                      callback=seconds_in("--max-sim-time", 0.0, MAX_SIM_TIME_S)),
     ] = 3600.0,
     seed: SeedOpt = 0,
