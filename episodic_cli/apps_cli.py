@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.clihelp import fail_with, plugin_host, write_output
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import Cell
@@ -39,6 +39,15 @@ class Format(StrEnum):
     mermaid = "mermaid"
     dot = "dot"
     json = "json"
+    svg = "svg"
+    png = "png"
+
+
+OutputOption = Annotated[
+    Path | None,
+    typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
+                 show_default=False),
+]
 
 
 def open_library(option: Path | None) -> Library:
@@ -151,21 +160,36 @@ def cell_elements(cell: Cell) -> dict[str, str]:
 def apps_show(
     name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
     fmt: Annotated[
-        Format, typer.Option("--format", "-f", help="tree (for people), mermaid, dot or json.")
+        Format,
+        typer.Option("--format", "-f", help="tree (for people), mermaid, dot, json, or a "
+                     "picture drawn by Graphviz: svg, png (needs -o)."),
     ] = Format.tree,
+    output: OutputOption = None,
     library: LibraryOption = None,
 ) -> None:
-    """Show an app's state machine: a tree from Init, a Mermaid or Graphviz drawing, or JSON."""
+    """Show an app's state machine: a tree from Init, a Mermaid or Graphviz drawing, JSON, or
+    a picture (SVG, PNG)."""
     from episodic_cli.store.asm_render import render
     from episodic_cli.store.library import LibraryError
     from episodic_cli.store.yamlio import FileError, FileErrors
 
+    if fmt is Format.png and output is None:
+        fail_with("--format png writes a file: give it with -o FILE")
     lib = open_library(library)
     try:
         app = lib.load(name)
     except (LibraryError, FileError, FileErrors) as err:
         fail_with(str(err))
-    typer.echo(render(app, fmt.value), nl=False)
+    if fmt in (Format.svg, Format.png):
+        from episodic_cli.store.asm_picture import PictureError, render_picture
+
+        try:
+            data = render_picture(app, fmt.value)
+        except PictureError as err:
+            fail_with(str(err))
+        write_output(output, data)
+        return
+    write_output(output, render(app, fmt.value).encode())
 
 
 @apps_app.command("verify")

@@ -9,10 +9,11 @@ from typing import Annotated, NoReturn
 
 import typer
 
-from episodic_cli import __version__, teach_run_cli
+from episodic_cli import __version__, export_cli, teach_run_cli
 from episodic_cli.apps_cli import apps_app
 from episodic_cli.bus import cli as bus_cli
 from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.episodes_cli import episodes_app
 from episodic_cli.plugins_cli import plugins_app
 
 app = typer.Typer(
@@ -29,6 +30,8 @@ cells_app = typer.Typer(help="Validate and inspect cell files.", no_args_is_help
 app.add_typer(plugins_app, name="plugins")
 app.add_typer(cells_app, name="cells")
 app.add_typer(apps_app, name="apps")
+app.add_typer(episodes_app, name="episodes")
+export_cli.register(apps_app)
 teach_run_cli.register(app)
 bus_cli.register(app)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
 import typer
@@ -55,3 +56,17 @@ def add_plugin_commands(app: typer.Typer) -> None:
             hook(app=app)
         except (Exception, SystemExit) as exc:  # noqa: BLE001 - never lock the user out
             typer.echo(f"episodic: plugin {name!r} register_commands failed: {exc}", err=True)
+
+
+def write_output(output: Path | None, data: bytes) -> None:
+    """Write to the file (atomically: a kill leaves the old file or the new) or to stdout."""
+    if output is None:
+        typer.echo(data.decode(), nl=False)
+        return
+    from episodic_cli.store.atomic import atomic_write_bytes
+
+    try:
+        atomic_write_bytes(output, data)
+    except OSError as err:
+        fail_with(f"cannot write {output}: {err.strerror}")
+    typer.echo(f"wrote {output}", err=True)

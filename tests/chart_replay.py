@@ -120,3 +120,18 @@ def replay(scxml: str, chart: Chart, inputs: list[Input]) -> Replay:
         listener.index = i
         sm.send(name, **data)
     return listener.replay
+
+
+def differences(rec: Recording, rp: Replay) -> list[str]:
+    """How the chart's replay differs from the executor's run (empty: the same run)."""
+    out = []
+    if rp.entered != rec.entered:
+        n = next((i for i, (a, b) in enumerate(zip(rec.entered, rp.entered, strict=False))
+                  if a != b), min(len(rec.entered), len(rp.entered)))
+        out.append(f"states differ at #{n}: executor {rec.entered[n:n + 3]}, "
+                   f"chart {rp.entered[n:n + 3]}")
+    if rp.exception_at != rec.stopped_at:
+        out.append(f"exception at input {rp.exception_at}, executor stopped at {rec.stopped_at}")
+    if rp.idle != (rec.status == "completed"):
+        out.append(f"chart idle: {rp.idle}, executor {rec.status}")
+    return out

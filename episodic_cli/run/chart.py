@@ -37,6 +37,7 @@ from episodic_cli.model.asm import (
     SS,
     START,
     SYSTEM_CONFIG,
+    Asm,
     AsmState,
     Condition,
 )
@@ -112,6 +113,17 @@ def timeout_s(state: AsmState) -> float:
     return round(state.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S, 3)
 
 
+def cycle_source(asm: Asm, st: AsmState) -> tuple[str, str | None] | None:
+    """The part source (element, slot) of a cycle start, else None: a move to the trigger's
+    element, which episodic makes only while that element has a part (executor._enter)."""
+    trigger = {lit.element for lit in asm.trigger.literals}
+    a = st.actions[0] if st.actions else None
+    if st.type != RM or a is None or a.target is None:
+        return None
+    el = a.target.get("element")
+    return (el, a.target.get("slot")) if el in trigger else None
+
+
 def chart_of(app: App, machines: Mapping[str, StateMachine]) -> Chart:
     """The app's ASM as a chart; `machines` is every app element's ESM (from its kind)."""
     return _Mapper(app, machines).chart()
@@ -146,12 +158,7 @@ class _Mapper:
 
     # ---- what the executor decides on
     def _source(self, st: AsmState) -> tuple[str, str | None] | None:
-        """The part source of a cycle start (executor._is_cycle_start), else None."""
-        a = st.actions[0] if st.actions else None
-        if st.type != RM or a is None or a.target is None:
-            return None
-        el = a.target.get("element")
-        return (el, a.target.get("slot")) if el in self.trigger_elements else None
+        return cycle_source(self.asm, st)
 
     def _states_of(self, element: str) -> list[str]:
         m = self.machines.get(element)
@@ -356,5 +363,5 @@ def machines_for(app: App, kinds: Mapping[str, Any]) -> dict[str, StateMachine]:
     return out
 
 
-__all__ = ["Chart", "ChartError", "Edge", "Guard", "Node", "chart_of",
+__all__ = ["Chart", "ChartError", "Edge", "Guard", "Node", "chart_of", "cycle_source",
            "machines_for", "state_data"]

@@ -1,0 +1,116 @@
+"""`episodic episodes`: an app's recorded episodes, as the paper's state-trajectory table."""
+
+from __future__ import annotations
+
+import io
+import os
+import sys
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from episodic_cli.clihelp import fail_with, write_output
+
+if TYPE_CHECKING:
+    from episodic_cli.learn.trajectory import Trajectory
+    from episodic_cli.store.app_file import App
+
+episodes_app = typer.Typer(
+    help="Show an app's recorded demonstrations and fixes.", no_args_is_help=True
+)
+
+
+class TableFormat(StrEnum):
+    table = "table"
+    csv = "csv"
+    json = "json"
+
+
+@episodes_app.command("show")
+def episodes_show(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    episode: Annotated[
+        str | None,
+        typer.Argument(metavar="[EPISODE]", show_default=False,
+                       help="An episode id or file (default: the app's first episode)."),
+    ] = None,
+    fmt: Annotated[
+        TableFormat,
+        typer.Option("--format", "-f", help="table (paged in a terminal), csv or json."),
+    ] = TableFormat.table,
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
+                     show_default=False),
+    ] = None,
+    library: Annotated[
+        Path | None,
+        typer.Option("--library", metavar="DIR", show_default=False,
+                     help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
+    ] = None,
+) -> None:
+    """An episode as the paper's state-trajectory table: one row per system state (SS0, RM0,
+    GM0, …) with its time, every element's state, the command given and the ASM state it
+    became."""
+    from episodic_cli.apps_cli import open_library
+    from episodic_cli.learn.episode import EpisodeError, read_episode
+    from episodic_cli.learn.trajectory import trajectory
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    lib = open_library(library)
+    try:
+        app = lib.load(name)
+        path = lib.app_dir(name) / pick_episode(app, episode)
+        table = trajectory(read_episode(path), app.asm)
+    except (LibraryError, FileError, FileErrors, EpisodeError) as err:
+        fail_with(str(err))
+    if fmt is TableFormat.csv:
+        write_output(output, table.to_csv().encode())
+    elif fmt is TableFormat.json:
+        write_output(output, table.to_json(app.name).encode())
+    else:
+        show_table(app, table, output)
+
+
+def pick_episode(app: App, wanted: str | None) -> str:
+    """The app's episode file named by id or file name; an unknown one lists the others."""
+    from episodic_cli.store.library import LibraryError
+
+    if not app.episodes:
+        raise LibraryError(f"{app.name} has no recorded episode")
+    if wanted is None:
+        return app.episodes[0]
+    for rel in app.episodes:
+        if wanted in (rel, Path(rel).name, Path(rel).stem):
+            return rel
+    known = ", ".join(Path(e).stem for e in app.episodes)
+    raise LibraryError(f"{app.name} has no episode {wanted!r} (episodes: {known})")
+
+
+def show_table(app: App, table: Trajectory, output: Path | None) -> None:
+    """A Rich table: paged when stdout is a terminal, else printed as wide as it needs."""
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=f"{app.name} · episode {table.episode}", header_style="bold",
+              show_lines=False)
+    for col in table.header():
+        t.add_column(col, no_wrap=True, justify="right" if col.endswith("_s") else "left")
+    for r in table.rows:
+        t.add_row(r.index, r.type, f"{r.t_start:.2f}", f"{r.t_end:.2f}", *r.states, r.command,
+                  r.asm_state or "—")
+    if output is not None:
+        console = Console(record=True, width=10_000, file=io.StringIO())
+        console.print(t)
+        write_output(output, console.export_text().encode())
+        return
+    if sys.stdout.isatty():
+        console = Console()
+        os.environ.setdefault("LESS", "-RS")  # colours, and long lines scroll sideways
+        with console.pager(styles=True):
+            console.print(t)
+        return
+    Console(width=10_000, no_color=True).print(t, crop=False)

@@ -1,0 +1,51 @@
+"""`episodic apps export`: an app as a document another tool runs (W3C SCXML, docs/export.md)."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from episodic_cli.clihelp import fail_with, plugin_host, write_output
+
+
+class ExportFormat(StrEnum):
+    scxml = "scxml"
+
+
+def register(apps_app: typer.Typer) -> None:
+    apps_app.command("export")(apps_export)
+
+
+def apps_export(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    fmt: Annotated[
+        ExportFormat, typer.Option("--format", "-f", help="scxml: a W3C SCXML statechart.")
+    ] = ExportFormat.scxml,
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
+                     show_default=False),
+    ] = None,
+    library: Annotated[
+        Path | None,
+        typer.Option("--library", metavar="DIR", show_default=False,
+                     help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
+    ] = None,
+) -> None:
+    """Export an app's state machine, with the Init, Idle and Exception states, as SCXML."""
+    from episodic_cli.apps_cli import open_library
+    from episodic_cli.run.chart import ChartError
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.scxml import export_scxml
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    lib = open_library(library)
+    try:
+        app = lib.load(name)
+        text = export_scxml(app, plugin_host().kinds)
+    except (LibraryError, FileError, FileErrors, ChartError) as err:
+        fail_with(str(err))
+    write_output(output, text.encode())
