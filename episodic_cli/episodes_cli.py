@@ -91,26 +91,27 @@ def pick_episode(app: App, wanted: str | None) -> str:
 
 
 def show_table(app: App, table: Trajectory, output: Path | None) -> None:
-    """A Rich table: paged when stdout is a terminal, else printed as wide as it needs."""
+    """A Rich table as wide as it needs: paged when stdout is a terminal, else printed."""
     from rich.console import Console
     from rich.table import Table
 
-    t = Table(title=f"{app.name} · episode {table.episode}", header_style="bold",
-              show_lines=False)
+    t = Table(title=f"{app.name} · episode {table.episode}", title_justify="left",
+              header_style="bold")
     for col in table.header():
         t.add_column(col, no_wrap=True, justify="right" if col.endswith("_s") else "left")
     for r in table.rows:
-        t.add_row(r.index, r.type, f"{r.t_start:.2f}", f"{r.t_end:.2f}", *r.states, r.command,
-                  r.asm_state or "—")
-    if output is not None:
-        console = Console(record=True, width=10_000, file=io.StringIO())
-        console.print(t)
-        write_output(output, console.export_text().encode())
-        return
-    if sys.stdout.isatty():
-        console = Console()
+        t.add_row(r.index, r.type, f"{r.t_start:.2f}", f"{r.t_end:.2f}", r.command,
+                  r.asm_state or "—", *r.states)
+    # As wide as the table needs, not the terminal: the pager scrolls sideways (less -S)
+    # instead of every column being squeezed to nothing.
+    width = max(Console().width, Console(width=10_000).measure(t).maximum)
+    if output is None and sys.stdout.isatty():
+        console = Console(width=width)
         os.environ.setdefault("LESS", "-RS")  # colours, and long lines scroll sideways
         with console.pager(styles=True):
             console.print(t)
         return
-    Console(width=10_000, no_color=True).print(t, crop=False)
+    plain = Console(record=True, width=width, file=io.StringIO())
+    plain.print(t)
+    lines = plain.export_text(styles=False).splitlines()
+    write_output(output, "".join(line.rstrip() + "\n" for line in lines).encode())

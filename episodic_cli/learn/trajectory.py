@@ -45,15 +45,17 @@ class Trajectory:
     rows: tuple[Row, ...]
 
     def header(self) -> list[str]:
-        return ["index", "type", "t_start_s", "t_end_s", *self.elements, "command", "asm_state"]
+        # what was done first, then the states: in a terminal the states scroll sideways
+        return ["index", "type", "t_start_s", "t_end_s", "command", "asm_state",
+                *self.elements]
 
     def to_csv(self) -> str:
         out = io.StringIO()
         w = csv.writer(out, lineterminator="\n")
         w.writerow(self.header())
         for r in self.rows:
-            w.writerow([r.index, r.type, f"{r.t_start:.3f}", f"{r.t_end:.3f}", *r.states,
-                        r.command, r.asm_state])
+            w.writerow([r.index, r.type, f"{r.t_start:.3f}", f"{r.t_end:.3f}", r.command,
+                        r.asm_state, *r.states])
         return out.getvalue()
 
     def to_json(self, app: str) -> str:

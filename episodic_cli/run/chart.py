@@ -329,10 +329,10 @@ def state_data(st: AsmState) -> dict[str, Any]:
         act: dict[str, Any] = {"do": a.do}
         if a.element:
             act["element"] = a.element
-        if a.target:
-            act["target"] = dict(a.target)
+        if a.target:  # sorted: the same app gives the same document, however it was read
+            act["target"] = dict(sorted(a.target.items()))
         if a.args:
-            act["args"] = dict(a.args)
+            act["args"] = dict(sorted(a.args.items()))
         if a.via:
             act["via"] = [list(v) for v in a.via]
         actions.append(act)
