@@ -134,3 +134,26 @@ def test_the_table_in_a_terminal_goes_through_the_pager(tmp_path: Path) -> None:
         os.close(master)
     text = paged.read_text(encoding="utf-8")
     assert "SS0" in text and "RM10" in text
+
+
+@pytest.mark.slow
+def test_a_fix_episode_starts_at_the_exception(tmp_path: Path) -> None:
+    """A learned fix's table: SS0 is the protective stop, and its overflow step is a state."""
+    import shutil
+
+    from teach_support import kinds, script_variant
+    from test_run_e2e import FIX, _small_good
+
+    from episodic_cli.run.apps import run_headless
+    from episodic_cli.store.cell_file import load_cell
+
+    shutil.copytree(LIB, tmp_path / "lib")
+    lib, k = Library(tmp_path / "lib"), kinds()
+    fix = script_variant(tmp_path, FIX, "fix.yaml")
+    run_headless(lib, lib.load(APP), load_cell(str(_small_good(tmp_path)), k), k,
+                 on_exception=f"learn:{fix}")
+    app = lib.load(APP)
+    rows = trajectory(read_episode(lib.app_dir(APP) / app.episodes[-1]), app.asm).rows
+    assert rows[0].asm_state == "exception" and "good" in rows[0].command
+    overflow = [r for r in rows if r.command == "move left arm → place into overflow"]
+    assert len(overflow) == 1 and app.asm.state(overflow[0].asm_state).label == overflow[0].command

@@ -5,7 +5,8 @@ initial standstill, then every robot motion (RM), gripper motion (GM) and stands
 order, numbered per kind, with every element's state. Here the rows are the steps the learner
 makes of the recording (learn/chain.py), so each row names the ASM state `apps show`
 attributes it to (the state whose `learned_from` holds the row's time span); element commands
-are rows of their own (CMD). SS0 is the recording's start, attributed to Init.
+are rows of their own (CMD). SS0 is the recording's start: Init for a demonstration, the
+Exception state for a fix (recorded from the protective stop it answers).
 
 Each row shows every element's state as the system state begins, after the change that
 begins it (the arm `moving` in an RM row).
@@ -22,7 +23,7 @@ from typing import Any
 
 from episodic_cli.learn.episode import Episode
 from episodic_cli.learn.learner import chain_of
-from episodic_cli.model.asm import INIT, SS, Asm
+from episodic_cli.model.asm import EXCEPTION, INIT, SS, Asm
 
 START_LABEL = "(recording starts)"
 
@@ -113,8 +114,13 @@ def trajectory(episode: Episode, asm: Asm | None = None) -> Trajectory:
             owner.setdefault((p.episode, p.t_start, p.t_end, s.type, s.actions[0].key()), s.id)
     begin = next((r["t"] for r in episode.records if r["ev"] == "begin"), 0)
     first = steps[0].provenance.t_start if steps else begin * episode.dt
-    rows = [Row(f"{SS}0", SS, round(begin * episode.dt, 3), first, vectors.at(begin),
-                START_LABEL, INIT)]
+    start, where = START_LABEL, INIT
+    if episode.fix:  # a fix is recorded from the protective stop it answers
+        fix = episode.fix
+        start = f"(fix of the stop in {fix.get('asm_state')}: {fix.get('reason')})"
+        where = EXCEPTION
+    rows = [Row(f"{SS}0", SS, round(begin * episode.dt, 3), first, vectors.at(begin), start,
+                where)]
     counts = {SS: 1}
     for st in steps:
         n = counts.get(st.type, 0)
