@@ -10,7 +10,6 @@ from __future__ import annotations
 import builtins
 import os
 import secrets
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
