@@ -231,5 +231,5 @@ def test_a_save_failing_mid_command_is_a_message(
     with pytest.raises(SystemExit) as exited:
         cli.main()
     assert (exited.value.code, capsys.readouterr().err) == (
-        2, f"episodic: cannot save app 'machine_tending' to {path}: No space left on device\n",
+        2, f"cannot save app 'machine_tending' to {path}: No space left on device\n",
     )
