@@ -66,24 +66,47 @@ def apps_list(
     lib = open_library(library)
     loaded = load_cell(cell) if cell is not None else None
     available = cell_elements(loaded) if loaded is not None else None
-    rows = [row(entry, available) for entry in lib.list()]
+    entries = lib.list()
+    rows = [row(entry, available) for entry in entries]
+    waiting = recordings_waiting(lib, entries)
     if as_json:
         doc = {
             "library": str(lib.root),
             "cell": loaded.name if loaded is not None else None,
             "apps": rows,
+            "unlearned": waiting,
         }
         typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
         return
     if not rows:
         why = "" if lib.root.is_dir() else " (the folder does not exist)"
         typer.echo(f"no apps in {lib.root}{why}")
-        return
-    if loaded is not None:
-        typer.echo(f"apps in {lib.root} for cell {loaded.name} ({loaded.path}):")
-    width = max(len(r["name"]) for r in rows)
-    for r in rows:
-        typer.echo(f"{r['name']:<{width}}  {line(r)}")
+    else:
+        if loaded is not None:
+            typer.echo(f"apps in {lib.root} for cell {loaded.name} ({loaded.path}):")
+        width = max(len(r["name"]) for r in rows)
+        for r in rows:
+            typer.echo(f"{r['name']:<{width}}  {line(r)}")
+    for name, recs in waiting.items():
+        typer.echo(f"{name}: {len(recs)} recording(s) not learned into the app "
+                   f"({', '.join(recs)}): episodic learn {name} {' '.join(recs)} [--add] "
+                   "[--cell CELL]")
+
+
+def recordings_waiting(lib: Any, entries: list[AppSummary]) -> dict[str, list[str]]:
+    """Per app folder, the recordings no app lists (cut short ones too): nothing is lost."""
+    from episodic_cli.store.recordings import unlearned
+
+    if not lib.root.is_dir():
+        return {}
+    learned = {e.name: e.app.episodes for e in entries if e.app is not None}
+    out = {}
+    for folder in sorted(p for p in lib.root.iterdir() if p.is_dir()
+                         and not p.name.startswith(".")):
+        recs = unlearned(folder, learned.get(folder.name, ()))
+        if recs:
+            out[folder.name] = recs
+    return out
 
 
 def row(entry: AppSummary, available: dict[str, str] | None) -> dict[str, Any]:

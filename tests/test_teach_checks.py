@@ -110,3 +110,19 @@ def test_the_library_keeps_recordings_cut_short(tmp_path: Path) -> None:
     partial.write_text('{"type": "episode"}\n')
     lib.sweep(older_than=0.0)
     assert partial.exists() and unlearned(tmp_path / "lib" / "x") == ["episodes/1.jsonl.partial"]
+
+
+def test_apps_list_names_recordings_no_app_has_learned(run_cli, tmp_path: Path) -> None:
+    """A recording left in an app's folder (cut short or not learned) is listed with how to
+    learn it."""
+    lib = tmp_path / "lib"
+    _teach(run_cli, lib)
+    episode = next((lib / "mt" / "episodes").glob("*.jsonl"))
+    lost = lib / "lost" / "episodes" / "20261201T000000000.jsonl.partial"
+    lost.parent.mkdir(parents=True)
+    lost.write_bytes(episode.read_bytes())
+    done = run_cli("apps", "list", "--library", str(lib))
+    assert done.returncode == 0, done.stderr
+    assert ("lost: 1 recording(s) not learned into the app "
+            "(episodes/20261201T000000000.jsonl.partial): episodic learn lost") in done.stdout
+    assert "mt:" not in done.stdout
