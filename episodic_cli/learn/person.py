@@ -60,12 +60,7 @@ class PersonTutor(Tutor):
 
     def ticks(self, script: TutorScript) -> Iterator[None]:
         steps = script.steps
-        picks = [k for k, st in enumerate(steps)
-                 if isinstance(st, Grip) and st.do == "close" and k > 0
-                 and isinstance(steps[k - 1], Jog)]
-        # the misses fall in the first two cycles: the first half of the picks
-        early = picks[: max(1, len(picks) // 2 + 1)]
-        miss = set(self.rng.sample(early, min(self.habits.misses, len(early))))
+        miss = missed_grips(steps, self.rng, self.habits.misses)
         for k, st in enumerate(steps):
             try:
                 if isinstance(st, Jog):
@@ -130,9 +125,7 @@ class PersonTutor(Tutor):
             yield from self._pause(h.pause_s)
 
     def _miss_point(self, goal: Pt) -> Pt:
-        a = self.rng.uniform(0, 2 * math.pi)
-        r = self.rng.uniform(*self.habits.miss_mm)
-        return (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
+        return miss_point(self.rng, goal, self.habits.miss_mm)
 
     def _aim_point(self, st: Jog, nxt: ScriptStep | None) -> Pt:
         """Where the person aims: the target, or the part they see there for a pick."""
@@ -179,6 +172,23 @@ class PersonTutor(Tutor):
     def _pause(self, span: tuple[float, float]) -> Iterator[None]:
         for _ in range(round(self.rng.uniform(*span) / self.world.dt)):
             yield
+
+
+def missed_grips(steps: tuple[ScriptStep, ...], rng: random.Random, n: int) -> set[int]:
+    """Which of the script's picks (a close right after a jog) the person misses: `n` of
+    those in the first two cycles (the first half of the picks)."""
+    picks = [k for k, st in enumerate(steps)
+             if isinstance(st, Grip) and st.do == "close" and k > 0
+             and isinstance(steps[k - 1], Jog)]
+    early = picks[: max(1, len(picks) // 2 + 1)]
+    return set(rng.sample(early, min(n, len(early))))
+
+
+def miss_point(rng: random.Random, goal: Pt, span: tuple[float, float]) -> Pt:
+    """A point `span` mm off `goal`, in any direction: where a missed grip closes."""
+    a = rng.uniform(0, 2 * math.pi)
+    r = rng.uniform(*span)
+    return (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
 
 
 def _jitter(rng: random.Random, p: Pt, radius: float) -> Pt:
@@ -240,11 +250,7 @@ class KeyPerson:
         from episodic_cli.learn.tutor_script import ElementCommand, Operator, Wait
 
         steps = script.steps
-        picks = [k for k, st in enumerate(steps)
-                 if isinstance(st, Grip) and st.do == "close" and k > 0
-                 and isinstance(steps[k - 1], Jog)]
-        early = picks[: max(1, len(picks) // 2 + 1)]
-        miss = set(self.rng.sample(early, min(self.habits.misses, len(early))))
+        miss = missed_grips(steps, self.rng, self.habits.misses)
         for k, st in enumerate(steps):
             try:
                 if isinstance(st, Jog):
@@ -369,9 +375,7 @@ class KeyPerson:
         raise TutorError(f"could not jog to ({goal[0]:.0f}, {goal[1]:.0f})")
 
     def _miss(self, goal: Pt) -> Pt:
-        a = self.rng.uniform(0, 2 * math.pi)
-        r = self.rng.uniform(*self.habits.miss_mm)
-        return (goal[0] + r * math.cos(a), goal[1] + r * math.sin(a))
+        return miss_point(self.rng, goal, self.habits.miss_mm)
 
     def _step_back(self, presses: int) -> Iterator[Input]:
         """Presses towards the arm's home, on whichever axis the arm can move."""
