@@ -1,24 +1,34 @@
-"""CLI startup: `episodic --help` against `python -c "import typer"`, measured in the same run.
+"""Whole commands as processes against `python -c "import typer"`, measured in the same run.
 
 The console script of this interpreter's venv is run as a subprocess, interleaved with the
-baseline so that both see the same machine load; medians of each are reported. Target:
-help_vs_import_typer <= 1.5 (the help path must not import plugins, YAML, the TUI or the sim).
-`plugins list` (which loads every plugin) is measured too, for reference.
+baseline so that all see the same machine load; medians of each are reported. The baseline is
+the least any Typer command can cost (the interpreter and Typer itself); the commands are timed
+as a user meets them, with their bytecode cached (PYTHONDONTWRITEBYTECODE is dropped for the
+children, as an installed package has its .pyc files), after one warm-up run each.
+Targets (issue 16):
 
-Usage: python bench/cli_startup.py [--runs N]
+    help_vs_import_typer          `episodic --help`                              <= 1.3
+    plugins_list_vs_import_typer  `episodic plugins list` (discovers plugins)    <= 1.5
+    run_process_vs_import_typer   `episodic run machine_tending --headless --json`, the shipped
+                                  app on the shipped cell, whole process         <= 3
+
+Usage: python bench/cli_startup.py [--runs N] [--quick]
 Prints its figures last, one per line, as `name: value`.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-TARGET = 1.5
+ROOT = Path(__file__).resolve().parents[1]
+TARGETS = {"help": 1.3, "plugins_list": 1.5, "run_process": 3.0}
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
 def episodic_script() -> Path:
@@ -29,7 +39,8 @@ def episodic_script() -> Path:
 def wall_ms(argv: list[str]) -> float:
     """Wall time of one run of argv, in milliseconds; a failing run is an error."""
     start = time.perf_counter()
-    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, check=False)
+    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, check=False,
+                          cwd=ROOT, env=ENV)
     elapsed = (time.perf_counter() - start) * 1000.0
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} exited {done.returncode}: {done.stderr.decode()}")
@@ -39,7 +50,9 @@ def wall_ms(argv: list[str]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=21, help="runs of each command (min 15)")
-    runs = max(15, parser.parse_args().runs)
+    parser.add_argument("--quick", action="store_true", help="3 runs each (CI: the bench runs)")
+    args = parser.parse_args()
+    runs = 3 if args.quick else max(15, args.runs)
 
     script = episodic_script()
     if not script.exists():
@@ -48,6 +61,8 @@ def main() -> None:
         "help": [str(script), "--help"],
         "import_typer": [sys.executable, "-c", "import typer"],
         "plugins_list": [str(script), "plugins", "list"],
+        "run_process": [str(script), "run", "machine_tending", "--headless", "--json",
+                        "--library", str(ROOT / "apps_library")],
     }
     for argv in commands.values():  # warm the file cache and the bytecode once
         wall_ms(argv)
@@ -57,15 +72,16 @@ def main() -> None:
             times[name].append(wall_ms(argv))
 
     med = {name: statistics.median(values) for name, values in times.items()}
-    ratio = med["help"] / med["import_typer"]
+    base = med["import_typer"]
     print(f"{runs} interleaved runs each; script {script}")
-    print(f"help target <= {TARGET}: {'met' if ratio <= TARGET else 'MISSED'}")
+    for name, target in TARGETS.items():
+        ratio = med[name] / base
+        print(f"{name} target <= {target}: {'met' if ratio <= target else 'MISSED'}")
     print(f"runs: {runs}")
-    print(f"help_ms: {med['help']:.1f}")
-    print(f"import_typer_ms: {med['import_typer']:.1f}")
-    print(f"plugins_list_ms: {med['plugins_list']:.1f}")
-    print(f"help_vs_import_typer: {ratio:.2f}")
-    print(f"plugins_list_vs_import_typer: {med['plugins_list'] / med['import_typer']:.2f}")
+    for name in commands:
+        print(f"{name}_ms: {med[name]:.1f}")
+    for name in TARGETS:
+        print(f"{name}_vs_import_typer: {med[name] / base:.2f}")
 
 
 if __name__ == "__main__":

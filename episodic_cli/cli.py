@@ -9,12 +9,14 @@ from typing import Annotated, NoReturn
 
 import typer
 
-from episodic_cli import __version__, export_cli, teach_run_cli
+from episodic_cli import __version__, cli_coerce, export_cli, teach_run_cli
 from episodic_cli.apps_cli import apps_app
 from episodic_cli.bus import cli as bus_cli
 from episodic_cli.clihelp import fail_with, plugin_host
 from episodic_cli.episodes_cli import episodes_app
 from episodic_cli.plugins_cli import plugins_app
+
+cli_coerce.install()  # plain option values converted without importing pydantic
 
 app = typer.Typer(
     name="episodic",
