@@ -176,6 +176,50 @@ class _Loader(yaml.SafeLoader):
         return super().resolve(kind, value, implicit)
 
 
+_CSafeLoader: type | None = getattr(yaml, "CSafeLoader", None)  # None: PyYAML without libyaml
+
+
+def _c_resolve(self: Any, kind: type, value: Any, implicit: tuple[bool, bool] | None) -> str:
+    if kind is yaml.ScalarNode and implicit and implicit[0]:
+        return _PLAIN_TAG
+    return yaml.resolver.Resolver.resolve(self, kind, value, implicit)
+
+
+_CLoader = type("_CLoader", (_CSafeLoader,), {"resolve": _c_resolve}) if _CSafeLoader else None
+
+
+def _shares_nodes(root: yaml.Node) -> bool:
+    """Whether a node appears twice in the tree: libyaml composed an alias (*name)."""
+    seen: set[int] = set()
+    todo = [root]
+    while todo:
+        node = todo.pop()
+        if id(node) in seen:
+            return True
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            todo.extend(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            for pair in node.value:
+                todo.extend(pair)
+    return False
+
+
+def _compose(text: str) -> yaml.Node | None:
+    """The node tree of `text`: libyaml's C parser (about 10× faster) when it is installed and
+    the text is one it reads without trouble; otherwise, and for every error, the pure parser,
+    so that every message and its line:col are those of `_Loader`."""
+    if _CLoader is not None:
+        try:
+            node = yaml.compose(text, Loader=_CLoader)
+        except yaml.YAMLError:
+            node = None  # the pure parser finds the same problem and words it our way
+        else:
+            if node is None or not _shares_nodes(node):
+                return node
+    return yaml.compose(text, Loader=_Loader)
+
+
 def load_file(path: str | PathLike[str]) -> Node:
     """Read and parse a YAML file, raising FileError for its first problem."""
     return _first_problem(parse_file(path))
@@ -203,7 +247,7 @@ def parse_file(path: str | PathLike[str]) -> Parsed:
 def parse_text(text: str, path: str = "<string>") -> Parsed:
     """Parse YAML text; duplicate keys come back as problems, anything worse raises FileError."""
     try:
-        node = yaml.compose(text, Loader=_Loader)
+        node = _compose(text)
     except yaml.YAMLError as err:
         raise _syntax_error(err, path, text) from None
     if node is None:
