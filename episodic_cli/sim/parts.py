@@ -1,6 +1,9 @@
 """Workpieces: one pymunk body per part, and the registry that knows where each part is.
 
-A part is *stored* (at rest in a container: a kinematic body that does not move), *held*
+A part is *stored* (at rest in a container: a kinematic body while it glides into its slot,
+then a static one, so that a tray full of parts costs the physics nothing per step: static
+shapes sit in pymunk's static index, never re-indexed nor integrated, yet a loose part still
+bumps into them; taking it out makes it kinematic again), *held*
 (kinematic, driven by velocity to follow a tool point) or *loose* (a dynamic body on the table,
 slowed by top-down floor friction: a pivot and a gear joint to the static body with
 ``max_bias = 0`` and a bounded force, as in pymunk's tank example). Kinematic parts move only by
@@ -61,10 +64,14 @@ class PartRegistry:
         self.settling: list[Part] = []  # kinematic parts given a velocity this tick
         self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
+        self._moving_bodies: list[pymunk.Body] | None = None  # see _movers
+        self._bodies_seen = -1
 
     def create(self, x: float, y: float, where: str | None = None, slot: int | None = None,
                result: str | None = None, element: str | None = None) -> int:
-        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        # Made in place: at rest in its container at once (static), or loose on the table.
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC if where is None
+                           else pymunk.Body.STATIC)
         body.position = (x, y)
         shape = pymunk.Circle(body, PART_RADIUS)
         shape.density = PART_DENSITY
@@ -130,6 +137,7 @@ class PartRegistry:
                 moving.remove(part)
         part.mode, part.where, part.slot = "loose", None, None
         body = part.body
+        self._moving_bodies = None
         body.body_type = pymunk.Body.DYNAMIC  # mass comes back from the shape's density
         body.velocity = (vx, vy)
         body.angular_velocity = 0.0
@@ -154,12 +162,31 @@ class PartRegistry:
         self.space.remove(part.body, part.shape)
 
     def settle(self) -> None:
-        """Before the physics step: stop the kinematic parts that nothing drives this tick."""
+        """Before the physics step: stop the kinematic parts that nothing drives this tick;
+        a stored part that has reached its slot comes to rest as a static body."""
         for part in self.moved:
             if part not in self.settling:
-                part.body.velocity = (0.0, 0.0)
+                body = part.body
+                body.velocity = (0.0, 0.0)
+                if part.mode == "stored" and body.body_type == pymunk.Body.KINEMATIC:
+                    body.body_type = pymunk.Body.STATIC
+                    self._moving_bodies = None
         self.moved = self.settling
         self.settling = []
+
+    def can_move(self) -> bool:
+        """Whether a physics step could move anything: a kinematic body with a velocity (an
+        arm, a door, a held part) or a dynamic one awake (a loose part). With nothing of the
+        sort, a step changes no position, velocity or contact, and can be skipped."""
+        kinematic, dynamic = pymunk.Body.KINEMATIC, pymunk.Body.DYNAMIC
+        for body in self._movers():
+            kind = body.body_type
+            if kind == kinematic:
+                if body.velocity != (0.0, 0.0) or body.angular_velocity != 0.0:
+                    return True
+            elif kind == dynamic and not body.is_sleeping:
+                return True
+        return False
 
     def position(self, part: Part) -> tuple[float, float]:
         if part.mode == "loose":
@@ -186,8 +213,21 @@ class PartRegistry:
             out.append(PartInfo(part.id, part.result, part.where, x, y, part.element))
         return out
 
+    def _movers(self) -> list[pymunk.Body]:
+        """The space's bodies that are not static, remembered until a body is added, removed
+        or a part changes type (bridges keep the type of their own bodies)."""
+        n = len(self.space.bodies)
+        if self._moving_bodies is None or n != self._bodies_seen:
+            static = pymunk.Body.STATIC
+            self._moving_bodies = [b for b in self.space.bodies if b.body_type != static]
+            self._bodies_seen = n
+        return self._moving_bodies
+
     def _kinematic(self, part: Part) -> None:
-        if part.mode == "loose":
+        self._moving_bodies = None  # the part's body changes type (or may)
+        if part.body.body_type == pymunk.Body.STATIC:  # a stored part at rest leaves its slot
+            part.body.body_type = pymunk.Body.KINEMATIC
+        elif part.mode == "loose":
             p = part.body.position
             part.x, part.y = p.x, p.y
             self.space.remove(*part.joints)

@@ -14,7 +14,9 @@ A bridge is due every tick while awake (``wake``), or on one tick it asked for (
 A bridge that planned several ticks ahead in one go (an arm gliding along a line) is
 *deferred*: before any command the world has it ``commit()`` its state at the current tick,
 and before a query it ``materialize()`` it (without changing what comes next). Ticks on which
-no bridge is due cost only the physics step.
+no bridge is due cost only the physics step, and none at all when nothing can move (every
+kinematic body at rest, every loose part asleep): parts at rest in containers are static
+bodies (parts.py), so a full tray costs no physics either.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from episodic_cli.sim.snapshot import Snapshot
 from episodic_cli.sim.zones import Zone, ZoneIndex
 
 RESULTS = ("positive", "negative", "untested")
+SKIP_LOOK_TICKS = 4  # quiet stretches at least this long are skipped when nothing can move
 
 
 class SimError(Exception):
@@ -264,8 +267,12 @@ class World:
             if not (schedule.awake or reg.settling or reg.moved):  # quiet_ticks, inlined
                 quiet = min(schedule.next_tick() - 1, end) - tick
                 if quiet > 0:  # nobody is due: only the physics runs
-                    for _ in range(quiet):
-                        space_step(dt)
+                    # No velocity changes until a bridge is due: if nothing moves now, nothing
+                    # will in the whole stretch, and its steps would change nothing at all.
+                    # (A look costs a few steps: short stretches are simply stepped.)
+                    if quiet < SKIP_LOOK_TICKS or reg.can_move():
+                        for _ in range(quiet):
+                            space_step(dt)
                     tick += quiet
                     self.tick = tick
                     continue

@@ -6,7 +6,8 @@ them reads the world itself, so what they show is what a headless run's report w
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 from rich.text import Text
@@ -102,17 +103,33 @@ class StatusBar(Static):
     StatusBar { height: 1; background: $boost; padding: 0 1; }
     """
 
-    def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
+    # The sim clock alone changes the bar 50 times a second; a person reads it a few times a
+    # second at most, so a change of time alone is shown at this wall-clock rate (anything
+    # else — mode, arm, a refusal — at once).
+    TIME_EVERY_S = 0.25
+
+    def __init__(self, *, id: str | None = None, classes: str | None = None,
+                 now: Callable[[], float] = time.monotonic) -> None:
         super().__init__("", id=id, classes=classes)
         self.status = Status()
         self._text = ""
+        self._now = now
+        self._shown_at = -1e9
 
     def set(self, **changes: object) -> None:
-        self.status = replace(self.status, **changes)  # type: ignore[arg-type]
+        new = replace(self.status, **changes)  # type: ignore[arg-type]
+        now = self._now()
+        if (replace(new, time_s=self.status.time_s) == self.status
+                and now - self._shown_at < self.TIME_EVERY_S):
+            return  # only the clock moved, and it was shown a moment ago
+        self.status = new
         text = self.render_status()
         if text.plain != self._text:
             self._text = text.plain
-            self.update(text)
+            self._shown_at = now
+            # One line docked at the bottom: its size never depends on its text, so no
+            # layout pass (which repaints the whole screen) is needed, only this line.
+            self.update(text, layout=False)
 
     @property
     def text(self) -> str:
@@ -122,7 +139,7 @@ class StatusBar(Static):
         s = self.status
         out = Text()
         out.append(f" {s.mode.upper()} ", style="bold reverse")
-        out.append(f"  t {s.time_s:8.2f} s   speed {s.speed}")
+        out.append(f"  t {s.time_s:8.1f} s   speed {s.speed}")
         if s.arm:
             out.append(f"   arm {s.arm}")
         if s.jog_level:
