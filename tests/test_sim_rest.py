@@ -79,3 +79,40 @@ def test_skipping_keeps_runs_identical(shipped_cell, sim_kinds) -> None:  # type
             seen.append(w.state_hash())
         hashes.append(seen)
     assert hashes[0] == hashes[1]
+
+
+def test_single_ticks_at_rest_are_skipped_too(world: World) -> None:
+    """Stepped one tick at a time (as the screen's clock does), a cell at rest runs no physics."""
+    world.step(300)
+    calls = []
+    original = world.space.step
+    world.space.step = lambda dt: (calls.append(dt), original(dt))  # type: ignore[method-assign]
+    for _ in range(200):
+        world.step(1)
+    assert len(calls) <= 1  # at most the tick of the first look
+
+
+def test_a_part_let_loose_after_a_rest_slides(world: World) -> None:
+    """A part set sliding by the registry between two steps at rest moves on the next steps."""
+    world.step(300)
+    world.step(50)
+    assert world.part_registry.at_rest
+    pid = world.part_registry.create(600.0, 600.0)
+    world.part_registry.loose(pid, 300.0, 0.0)
+    world.step(20)
+    x = world.part_registry.position(world.part_registry.get(pid))[0]
+    assert x > 605.0  # floor friction stops it within 18 mm
+
+
+def test_a_snapshot_at_rest_is_the_same_picture_at_the_new_time(world: World) -> None:
+    """At rest the revision stays and the snapshot keeps its shapes; a command changes both."""
+    world.step(300)
+    world.step(10)
+    first, rev = world.snapshot(), world.revision
+    world.step(50)
+    later = world.snapshot()
+    assert world.revision == rev and later.shapes is first.shapes
+    assert later.tick == first.tick + 50
+    command(world, LEFT, "move_to", target=[275.0, 340.0])
+    world.step(20)
+    assert world.revision != rev and world.snapshot().tools != first.tools

@@ -65,10 +65,14 @@ class PartRegistry:
         self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
         self._moving_bodies: list[pymunk.Body] | None = None  # see _movers
+        # Nothing could move at the last look (World.step skips the physics meanwhile);
+        # anything that sets a part going clears it.
+        self.at_rest = False
         self._bodies_seen = -1
 
     def create(self, x: float, y: float, where: str | None = None, slot: int | None = None,
                result: str | None = None, element: str | None = None) -> int:
+        self.at_rest = False
         # Made in place: at rest in its container at once (static), or loose on the table.
         body = pymunk.Body(body_type=pymunk.Body.KINEMATIC if where is None
                            else pymunk.Body.STATIC)
@@ -93,6 +97,7 @@ class PartRegistry:
 
     def store(self, pid: int, where: str, slot: int | None, x: float, y: float) -> None:
         """Put a part at rest into a container; it glides to (x, y) within one tick."""
+        self.at_rest = False
         part = self.parts[pid]
         self._kinematic(part)
         part.mode, part.where, part.slot = "stored", where, slot
@@ -100,6 +105,7 @@ class PartRegistry:
 
     def hold(self, pid: int, gripper: str, x: float, y: float) -> None:
         """A gripper took the part: from now on it follows that tool point."""
+        self.at_rest = False
         part = self.parts[pid]
         self._kinematic(part)
         part.mode, part.where, part.slot = "held", gripper, None
@@ -107,6 +113,7 @@ class PartRegistry:
 
     def follow(self, pid: int, x: float, y: float) -> None:
         """Drive a held part so that it is at (x, y) after this tick."""
+        self.at_rest = False
         part = self.parts[pid]
         dt = self.dt
         part.body.velocity = ((x - part.x) / dt, (y - part.y) / dt)
@@ -116,6 +123,7 @@ class PartRegistry:
 
     def carry(self, pid: int, vx: float, vy: float) -> None:
         """Drive a held part with (vx, vy) from now until ``carried_to``: not stopped per tick."""
+        self.at_rest = False
         part = self.parts[pid]
         part.body.velocity = (vx, vy)
         for moving in (self.settling, self.moved):
@@ -124,6 +132,7 @@ class PartRegistry:
 
     def carried_to(self, pid: int, x: float, y: float) -> None:
         """A carried part is at (x, y) now; it stops next tick unless driven again."""
+        self.at_rest = False
         part = self.parts[pid]
         part.x, part.y = x, y
         if part not in self.moved and part not in self.settling:
@@ -131,6 +140,7 @@ class PartRegistry:
 
     def loose(self, pid: int, vx: float, vy: float) -> None:
         """The part lies free on the table, sliding with (vx, vy) until friction stops it."""
+        self.at_rest = False
         part = self.parts[pid]
         for moving in (self.settling, self.moved):
             if part in moving:
@@ -153,6 +163,7 @@ class PartRegistry:
 
     def remove(self, pid: int) -> None:
         """The part leaves the cell (a person took it away)."""
+        self.at_rest = False
         part = self.parts.pop(pid)
         for moving in (self.settling, self.moved):
             if part in moving:

@@ -21,6 +21,7 @@ bodies (parts.py), so a full tray costs no physics either.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import random
 from collections.abc import Callable, Mapping
@@ -39,6 +40,7 @@ from episodic_cli.sim.zones import Zone, ZoneIndex
 
 RESULTS = ("positive", "negative", "untested")
 SKIP_LOOK_TICKS = 4  # quiet stretches at least this long are skipped when nothing can move
+LOOK_AGAIN_TICKS = 10  # after a look that found motion, the ticks before the next look
 
 
 class SimError(Exception):
@@ -77,6 +79,11 @@ class World:
         # The events of construction (every element's boot chain), before anyone could listen.
         self.boot_events: list[ChangeEvent] = []
         self.schedule = Schedule()
+        # Bumped on every tick that did anything and every command: equal revisions, equal
+        # scene (a screen need not redraw); the ticks skipped at rest leave it alone.
+        self.revision = 0
+        self._next_look = 0
+        self._drawn: tuple[int, Snapshot | None] = (-1, None)  # snapshot() of that revision
         self._build()
 
     # -- construction ----------------------------------------------------------------------
@@ -230,6 +237,7 @@ class World:
         return None
 
     def _emit(self, event: ChangeEvent) -> None:
+        self.revision += 1
         if self._held_events is not None:
             self._held_events.append(event)
             return
@@ -268,16 +276,24 @@ class World:
                 quiet = min(schedule.next_tick() - 1, end) - tick
                 if quiet > 0:  # nobody is due: only the physics runs
                     # No velocity changes until a bridge is due: if nothing moves now, nothing
-                    # will in the whole stretch, and its steps would change nothing at all.
-                    # (A look costs a few steps: short stretches are simply stepped.)
-                    if quiet < SKIP_LOOK_TICKS or reg.can_move():
+                    # will until then, and the steps would change nothing at all. A look costs
+                    # a few steps, so it is taken only before a long quiet stretch, and not
+                    # again for a while when something was moving.
+                    if (not reg.at_rest and tick >= self._next_look
+                            and schedule.next_tick() - 1 - tick >= SKIP_LOOK_TICKS):
+                        reg.at_rest = not reg.can_move()
+                        self._next_look = tick + LOOK_AGAIN_TICKS
+                    if not reg.at_rest:
                         for _ in range(quiet):
                             space_step(dt)
+                        self.revision += 1
                     tick += quiet
                     self.tick = tick
                     continue
             tick += 1
             self.tick = tick
+            reg.at_rest = False  # a bridge may set something going
+            self.revision += 1
             for bridge in schedule.due(tick):
                 bridge.advance()
             if reg.settling or reg.moved:
@@ -290,6 +306,8 @@ class World:
         Returns the reason it was refused, or None.
         """
         self.commit()
+        self.part_registry.at_rest = False  # the command may set something going
+        self.revision += 1
         element = self.elements.get(cmd.element)
         held: list[ChangeEvent] = []
         if element is None:
@@ -357,9 +375,16 @@ class World:
         return out
 
     def snapshot(self) -> Snapshot:
-        """A plain-data picture of the scene for drawing (no pymunk objects)."""
+        """A plain-data picture of the scene for drawing (no pymunk objects); the same
+        revision draws the same scene, so only its clock is brought up to date."""
         self.materialize()
-        return draw_snapshot(self)
+        revision, snap = self._drawn
+        if snap is None or revision != self.revision:
+            snap = draw_snapshot(self)
+            self._drawn = (self.revision, snap)
+        elif snap.tick != self.tick:
+            snap = dataclasses.replace(snap, tick=self.tick, time=self.time)
+        return snap
 
     def state_hash(self) -> str:
         """A hash of every element state and variable, bridge state, part and body (1e-6)."""

@@ -63,6 +63,7 @@ class CellScreen(Screen[None]):
         self._lines: list[str] = []
         self._message = ""
         self._ready = False
+        self._synced = -1  # the world revision the panels show (see pump)
         self._missed: list[str] = []  # grippers that closed on nothing since the last sync
         session.world.subscribe(self._on_event)
         session.world.subscribe_commands(self._on_command)
@@ -118,9 +119,18 @@ class CellScreen(Screen[None]):
 
     # ---- the clock
     def pump(self) -> None:
-        """What the timer calls: step the sim by the wall time elapsed, then refresh panels."""
+        """What the timer calls: step the sim by the wall time elapsed, then refresh panels.
+
+        When the world did nothing meanwhile (same revision: the cell at rest, no event, no
+        command) and no run is going, only the clock moved: the status bar shows it, and the
+        panels, which would all come out the same, are left alone."""
         if self.clock.pump():
-            self.sync()
+            world = self.session.world
+            if (world.revision == self._synced and not self._lines
+                    and self.session.executor is None):
+                self.status_bar.set(time_s=self.session.time)
+            else:
+                self.sync()
 
     def advance(self, ticks: int) -> int:
         """Step the session up to `ticks` ticks (fewer if something asks to halt)."""
@@ -155,6 +165,7 @@ class CellScreen(Screen[None]):
         """Bring the panels up to date with the session (cheap: each skips what is unchanged)."""
         if not self._ready:
             return
+        self._synced = self.session.world.revision
         snap = self.session.world.snapshot()
         self.query_one(ElementPanel).show(snap.elements)
         if self._lines:
