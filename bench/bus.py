@@ -17,7 +17,9 @@ stretch at a time, run_ahead), runs interleaved so all see the same machine load
 the in-process bus (the protocol's own cost), the round trips a run takes, and the run over
 the broker in lock-step (one round trip per executor decision, as teaching and the TUI step).
 
-Usage: python bench/bus.py [--requests N] [--runs N]
+Usage: python bench/bus.py [--requests N] [--runs N] [--quick]
+(--quick, for CI: 200 round trips and 3 runs of each; without rabbitmq-server installed it
+measures the in-process round trip only, and says so.)
 Prints its figures last, one per line, as `name: value`.
 """
 
@@ -229,6 +231,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--requests", type=int, default=2000, help="round trips of each bus")
     parser.add_argument("--runs", type=int, default=5, help="headless runs of each kind")
+    parser.add_argument("--quick", action="store_true", help="200 round trips, 3 runs (CI)")
     parser.add_argument("--serve", metavar="URL", help=argparse.SUPPRESS)
     parser.add_argument("--serve-bare", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -238,11 +241,17 @@ def main() -> None:
         warnings.simplefilter("ignore", DeprecationWarning)
         (serve if args.serve else bare_serve)(args.serve or args.serve_bare)
         return
+    if args.quick:
+        args.requests, args.runs = 200, 3
     n = max(200, args.requests)
 
     local = InProcessBus("bench")
     local.subscribe(TOPIC, Facade(Door(), "door"))
     inproc = round_trips(local, n, "local")
+    if not installed() and args.quick:
+        print("rabbitmq-server is not installed: the AMQP figures are not measured")
+        print(f"inprocess_rtt_median_ms: {statistics.median(inproc):.4f}")
+        return
     if not installed():
         raise SystemExit("rabbitmq-server is not installed: apt-get install -y rabbitmq-server")
     with tempfile.TemporaryDirectory(prefix="bench-rabbit-") as tmp, RabbitNode(Path(tmp)) as node:

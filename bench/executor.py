@@ -3,9 +3,10 @@
 Prints, last, one per line:
 - cycle_vs_handcoded: the learned app's mean machine-tending cycle over the hand-written
   program's (bench/handcoded_tending.py), same cell and outcomes (target ≤ 1.05);
-- cycle_vs_demo: the learned app's mean cycle over the tutor's demonstrated cycle (≤ 0.5);
-- executor_overhead: wall time per tick of the run over the bare simulation replaying the very
-  same commands at the same ticks, without the executor (≤ 1.2).
+- cycle_vs_demo: the learned app's mean cycle over the tutor's demonstrated cycle (≤ 0.5).
+
+The executor's own cost (executor_overhead, against a replay that steps as the run does) is
+measured by bench/executor_overhead.py. `--quick` (CI) is accepted: this bench is one run.
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from handcoded_tending import HandcodedTending  # noqa: E402
 from teach_support import CELL, SCRIPT, kinds  # noqa: E402
 
 from episodic_cli.learn.tutor_script import load_script  # noqa: E402
-from episodic_cli.model.element import Command  # noqa: E402
 from episodic_cli.run.apps import teach_headless  # noqa: E402
 from episodic_cli.run.session import Session  # noqa: E402
 from episodic_cli.sim.world import World  # noqa: E402
@@ -52,10 +52,8 @@ def main() -> None:
         episode = lib.app_dir("machine_tending") / app.episodes[0]
         demo = demo_cycle(episode)
 
-        # the learned app, and every command it gives, with its tick
+        # the learned app
         session = Session(cell, k)
-        given: list[tuple[int, Command]] = []
-        session.world.subscribe_commands(lambda c, r: given.append((session.world.tick, c)))
         ex = session.start_run(app.asm)
         t0 = time.perf_counter()
         status = session.run_until_settled(3600.0)
@@ -66,36 +64,15 @@ def main() -> None:
         ends = [*picks[1:], ex.stats.end_time]
         learned = statistics.mean(b - a for a, b in zip(picks, ends, strict=True))
 
-        # the same commands, replayed on a bare world at the same ticks
-        bare_times = []
-        for _ in range(3):
-            world = World(cell, k)
-            queue = list(given)
-            t0 = time.perf_counter()
-            while world.tick < ticks:
-                while queue and queue[0][0] == world.tick:
-                    world.command(queue.pop(0)[1])
-                world.step()
-            bare_times.append(time.perf_counter() - t0)
-        runs = [run_wall]
-        for _ in range(2):
-            s2 = Session(cell, k)
-            s2.start_run(app.asm)
-            t0 = time.perf_counter()
-            s2.run_until_settled(3600.0)
-            runs.append(time.perf_counter() - t0)
-
         world = World(cell, k)
         prog = HandcodedTending(world, world.step)
         prog.run()
         handcoded = prog.mean_cycle()
 
     print(f"learned app: {len(picks)} cycles, mean {learned:.2f} s; handcoded {handcoded:.2f} s;"
-          f" tutor {demo:.2f} s; run {statistics.median(runs) * 1000:.0f} ms wall for "
-          f"{ticks} ticks, bare {statistics.median(bare_times) * 1000:.0f} ms")
+          f" tutor {demo:.2f} s; run {run_wall * 1000:.0f} ms wall for {ticks} ticks")
     print(f"cycle_vs_handcoded: {learned / handcoded:.3f}")
     print(f"cycle_vs_demo: {learned / demo:.3f}")
-    print(f"executor_overhead: {statistics.median(runs) / statistics.median(bare_times):.3f}")
 
 
 if __name__ == "__main__":

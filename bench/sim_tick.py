@@ -10,14 +10,20 @@ along the line, a speed profile, the clearance of everything the arm sweeps (sim
 looks at zone boundaries and the landing. Plans, sweeps and zone crossings are remembered
 by exact start, goal and surroundings, as a cell repeats its moves cycle after cycle; so the
 legs after the first cost less. For reference: the same legs with nothing remembered (every
-leg planned and swept afresh, as a move never made before), and the same cell at rest
-(nothing moving or timing: only the physics runs). Figures are medians over several repeats,
-printed last as `name: value`:
+leg planned and swept afresh, as a move never made before), and the same cell at rest.
+The baseline is pymunk stepping the very same space (same bodies, in the state the world
+left them), measured alternately in the same run: the least any simulation of this cell costs.
+Both cases are reported because a cell repeats its moves (warm) but a new app or a new cell
+meets every move for the first time (cold). Figures are medians over several repeats, printed
+last as `name: value`:
 
-    tick_vs_step          World.step time / space.step time, left arm moving (target <= 2.0)
+    tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
+    cold_tick_vs_step     the same, every leg planned and swept afresh (<= 2.5)
     realtime_factor       sim seconds per wall second, headless (target >= 150)
-    cold_tick_vs_step     the same, every leg planned and swept afresh
-    idle_tick_vs_step     World.step time / space.step time, the cell at rest
+    idle_tick_vs_step     World.step / space.step, the cell at rest (the world skips the
+                          physics when nothing can move, so this is far below 1)
+
+    python bench/sim_tick.py [--quick]     (--quick: 400 ticks, 2 repeats: CI)
 """
 
 from __future__ import annotations
@@ -78,6 +84,9 @@ def run_space(world: World, ticks: int, clock=time.perf_counter) -> float:
 
 
 def main() -> int:
+    global TICKS, REPEATS
+    if "--quick" in sys.argv[1:]:
+        TICKS, REPEATS = 400, 2
     world = make_world()
     leg = [1]
     run_world(world, 500, leg)  # warm up

@@ -12,7 +12,10 @@ realtime_at_1x  sim seconds per wall second on the real teach screen at 1×, its
                 (sim pump 50 Hz, cell view 30 fps) while the arm is jogged back and forth so that
                 every frame has something new to draw; target ≥ 0.98.
 
-Usage: python bench/tui_frame.py [--frames N] [--seconds S]
+The terminal's side (the compositor, the bytes written to a real pty, idle CPU, frames per
+second at 220×60) is measured by bench/tui_pty.py.
+
+Usage: python bench/tui_frame.py [--frames N] [--seconds S] [--quick]
 Prints its figures last, one per line, as `name: value`.
 """
 
@@ -123,7 +126,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--quick", action="store_true", help="30 frames, 1.5 s (CI)")
     args = ap.parse_args()
+    if args.quick:
+        args.frames, args.seconds = 30, 1.5
     cell_ms, static_ms = asyncio.run(frame_times(args.frames))
     factor, fps = asyncio.run(realtime(args.seconds))
     print(f"static frame {static_ms:.2f} ms; cell view drew {fps:.1f} frames/s during the "

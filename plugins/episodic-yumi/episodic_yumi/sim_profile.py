@@ -159,7 +159,10 @@ class Memo:
     """The last results of a pure function, by exact key: a cell repeats its moves cycle
     after cycle, so most plans and sweeps have been worked out before."""
 
-    def __init__(self, size: int = 256) -> None:
+    # A leg is keyed by its exact start and goal, so a cell of N targets has up to N² of
+    # them (and sweeps more, by surroundings): 256 held the legs of 16 targets and a cell with
+    # many trays and slots re-planned every cycle. An entry is a few hundred bytes.
+    def __init__(self, size: int = 4096) -> None:
         self.size = size
         self._d: OrderedDict[Hashable, Any] = OrderedDict()
 
