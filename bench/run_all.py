@@ -23,7 +23,7 @@ from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
 NOT_BENCHES = {"run_all.py"}
-FIGURE = re.compile(r"^([a-z][a-z0-9_]*): (-?[0-9.]+(?:e-?[0-9]+)?|[0-9]+/[0-9]+)$")
+FIGURE = re.compile(r"^([a-z][a-z0-9_.]*): (-?[0-9.]+(?:e-?[0-9]+)?|[0-9]+/[0-9]+)$")
 OPS = {"<=": operator.le, ">=": operator.ge}
 
 # figure -> target ("<= 1.5": at most; ">= 29": at least; "N/N": every case)
@@ -117,9 +117,9 @@ def main() -> int:
             rows.append((path.stem, name, value, TARGETS.get(name, ""), verdict(name, value)))
     width = max([len(r[1]) for r in rows] + [6])
     print()
-    print(f"{'bench':<14} {'figure':<{width}} {'value':>10}  {'target':<8} ")
+    print(f"{'bench':<17} {'figure':<{width}} {'value':>10}  {'target':<8} ")
     for bench, name, value, target, mark in rows:
-        print(f"{bench:<14} {name:<{width}} {value:>10}  {target:<8} {mark}")
+        print(f"{bench:<17} {name:<{width}} {value:>10}  {target:<8} {mark}")
     if args.quick:
         print("(quick mode: short runs, figures are not held to their targets)")
     for failure in failed:

@@ -18,7 +18,7 @@ import threading
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from episodic_cli.plugins import PluginReport, list_entry_points, load_plugins
+from episodic_cli.plugins import PluginReport, discovered, load_plugins
 
 _BROKE = 70  # the child's own code failed (not a plugin): load in this process instead
 
@@ -27,7 +27,7 @@ def probe_plugins(use_fork: bool | None = None) -> PluginReport | None:
     """Every plugin's status as loaded in a child; None if the child could not report."""
     fork = hasattr(os, "fork") if use_fork is None else use_fork
     refused: dict[str, str] = {}
-    names = {ep.name for ep in list_entry_points()}
+    names = {ep.name for ep in discovered()}
     shown: set[str] = set()  # the children's output lines already passed on to our stderr
     for _ in range(len(names) + 1):
         events, code = _run_child(refused, fork, shown)

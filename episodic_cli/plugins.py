@@ -14,14 +14,15 @@ import os
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
-from importlib import metadata
-from typing import Any
+from typing import TYPE_CHECKING, Any, Union
 
 import pluggy
 
 from episodic_cli import hookspecs
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.kinds import Kinds
+from episodic_cli.plugin_cache import FoundEntryPoint
+from episodic_cli.plugin_cache import entry_points as cached_entry_points
 from episodic_cli.plugin_guard import IMPORT_BUDGET_S, stdout_to_stderr, watch
 from episodic_cli.plugin_kinds import Offer, normalise, resolve
 from episodic_cli.plugin_version import (  # noqa: F401 - re-exported: part of this module's API
@@ -30,6 +31,12 @@ from episodic_cli.plugin_version import (  # noqa: F401 - re-exported: part of t
     parse_api_version,
     shown,
 )
+
+if TYPE_CHECKING:
+    from importlib import metadata
+
+# What discovery gives: importlib.metadata's own, or the cache's (plugin_cache) on commands.
+AnyEntryPoint = Union["metadata.EntryPoint", FoundEntryPoint]
 
 GROUP = "episodic"
 DISABLE_ENV = "EPISODIC_DISABLE_PLUGINS"
@@ -116,11 +123,20 @@ def one_line(exc: BaseException) -> str:
 
 def list_entry_points() -> list[metadata.EntryPoint]:
     """Entry points of group ``episodic``, read from metadata without importing anything."""
+    from importlib import metadata
+
     return sorted(metadata.entry_points(group=GROUP), key=lambda ep: ep.name)
 
 
-def dist_of(ep: metadata.EntryPoint) -> tuple[str, str]:
+def discovered() -> list[FoundEntryPoint]:
+    """The same, remembered between commands until a distribution changes (plugin_cache)."""
+    return cached_entry_points(GROUP)
+
+
+def dist_of(ep: AnyEntryPoint) -> tuple[str, str]:
     """(distribution name, version) of an entry point, "?" where unknown."""
+    if isinstance(ep, FoundEntryPoint):
+        return (ep.dist_name, ep.version)
     dist = ep.dist
     if dist is None:
         return ("?", "?")
@@ -128,7 +144,7 @@ def dist_of(ep: metadata.EntryPoint) -> tuple[str, str]:
 
 
 def load_plugins(
-    entry_points: list[metadata.EntryPoint] | None = None,
+    entry_points: list[AnyEntryPoint] | None = None,
     extra: dict[str, object] | None = None,
     report: bool = True,
     *,
@@ -155,7 +171,7 @@ def load_plugins(
 
 
 def _load(
-    entry_points: list[metadata.EntryPoint] | None,
+    entry_points: list[AnyEntryPoint] | None,
     extra: dict[str, object],
     on_step: StepHook,
     refuse: Mapping[str, str],
@@ -165,7 +181,7 @@ def _load(
     host = PluginHost(manager=new_manager())
     blocked = disabled_names(environ)
     candidates: list[tuple[PluginInfo, object]] = []
-    for ep in entry_points if entry_points is not None else list_entry_points():
+    for ep in entry_points if entry_points is not None else discovered():
         dist, version = dist_of(ep)
         info = PluginInfo(ep.name, dist, version, ep.value)
         if normalise(ep.name) in blocked or normalise(dist) in blocked:
