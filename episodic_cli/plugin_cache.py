@@ -22,7 +22,6 @@ import importlib
 import json
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -108,6 +107,8 @@ def _write(path: Path, group: str, known: dict[str, list[FoundEntryPoint]]) -> N
            "found": {stamp: [{"name": e.name, "value": e.value, "dist": e.dist_name,
                               "version": e.version} for e in found]
                      for stamp, found in known.items()}}
+    import tempfile  # only when the cache is written: tempfile brings shutil and random
+
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=".plugins-", dir=path.parent)
