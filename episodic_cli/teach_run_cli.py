@@ -16,9 +16,17 @@ BrokerOpt = Annotated[
     str | None,
     typer.Option(
         "--broker",
+        show_default=False,
         help="Drive a cell served on this RabbitMQ broker (`episodic cell serve`), "
-        "amqp://user:pass@host:port/; needs --headless.",
+        "amqp://user:pass@host:port/; needs --headless. On the command line it shows in "
+        "`ps`: prefer $EPISODIC_BROKER_URL (used by headless commands) or --broker-url-file.",
     ),
+]
+BrokerFileOpt = Annotated[
+    Path | None,
+    typer.Option("--broker-url-file", show_default=False,
+                 help="A file holding the broker URL, readable by its owner only (chmod 600); "
+                 "needs --headless."),
 ]
 LibraryOpt = Annotated[
     Path | None,
@@ -39,6 +47,23 @@ def _library(option: Path | None, saves: str | None = None) -> Any:
         except LibraryError as exc:
             fail_with(str(exc))
     return lib
+
+
+def _broker(option: str | None, url_file: Path | None, headless: bool) -> str | None:
+    """The broker a teach or run uses, or None for the cell in this process.
+
+    `$EPISODIC_BROKER_URL` counts for headless commands only: a screen always drives a cell in
+    this process, and a variable set for the shell must not stop it from opening."""
+    from episodic_cli.broker_url import ENV, BrokerUrlError, choose
+
+    if not headless:
+        if url_file is not None or option is not None:
+            fail_with("--broker needs --headless: the TUI drives a cell in this process")
+        return None
+    try:
+        return choose(option, url_file, os.environ.get(ENV))
+    except BrokerUrlError as exc:
+        fail_with(str(exc))
 
 
 def _cell(path: Path) -> Any:
@@ -109,11 +134,14 @@ def teach(
                            "demonstration.")
     ] = False,
     broker: BrokerOpt = None,
+    broker_url_file: BrokerFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, check it
     against the demonstration, save it."""
     from episodic_cli.run.teaching import NotSaved, replacing
+
+    broker = _broker(broker, broker_url_file, headless)
     from episodic_cli.teach_report import report_not_saved, report_saved
 
     c = _cell(cell)
@@ -135,7 +163,7 @@ def teach(
                 from episodic_cli.bus.cli import remote_errors
                 from episodic_cli.bus.remote_apps import teach_headless_remote
 
-                with remote_errors():
+                with remote_errors(broker):
                     new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
                                                 add=add, force=force)
         except TutorError as exc:
@@ -145,8 +173,6 @@ def teach(
             raise typer.Exit(1) from None
         report_saved(lib, new, replaces)
         return
-    if broker is not None:
-        fail_with("--broker needs --headless: the TUI drives a cell in this process")
     from episodic_cli.run.session import Session
     from episodic_cli.tui.entry import run_teach_tui
 
@@ -230,9 +256,11 @@ def run(
         bool, typer.Option("--json", help="The run report as JSON on stdout.")
     ] = False,
     broker: BrokerOpt = None,
+    broker_url_file: BrokerFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
+    broker = _broker(broker, broker_url_file, headless)
     # continue and learn:SCRIPT save the app as it runs
     lib = _library(library, saves=app_name if on_exception != "stop" else None)
     app = _load_app(lib, app_name)
@@ -245,8 +273,6 @@ def run(
     if on_exception.startswith("learn:"):
         _script(Path(on_exception[6:]))
     kinds = plugin_host().kinds
-    if broker is not None and not headless:
-        fail_with("--broker needs --headless: the TUI drives a cell in this process")
     if not headless:
         from episodic_cli.run.session import Session
         from episodic_cli.tui.entry import run_run_tui
@@ -280,7 +306,7 @@ def run(
             from episodic_cli.bus.cli import remote_errors
             from episodic_cli.bus.remote_apps import run_headless_remote
 
-            with remote_errors():
+            with remote_errors(broker):
                 report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
     if as_json:
         typer.echo(json.dumps(report))

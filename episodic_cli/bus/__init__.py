@@ -96,7 +96,10 @@ def connect(url: str | None = None, client: str | None = None) -> Bus:
 
         return InProcessBus(client or "local")
     if not url.startswith(("amqp://", "amqps://")):
-        raise ValueError(f"not a broker URL: {url!r} (expected amqp://user:pass@host:port/)")
+        from episodic_cli.broker_url import redact
+
+        raise ValueError(f"not a broker URL: {redact(url)!r} "
+                         f"(expected amqp://user:pass@host:port/ or amqps://…)")
     from episodic_cli.bus.amqp import AmqpBus
 
     return AmqpBus(url, client)

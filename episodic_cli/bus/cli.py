@@ -12,12 +12,11 @@ answer on the broker, then serve until interrupted (Ctrl-C, SIGTERM) or, for `se
 from __future__ import annotations
 
 import contextlib
-import logging
+import os
 import signal
-import sys
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NoReturn
 
 import typer
 
@@ -29,8 +28,16 @@ cell_app = typer.Typer(
 )
 
 BrokerOpt = Annotated[
-    str,
-    typer.Option("--broker", help="The broker, amqp://user:pass@host:port/.", show_default=False),
+    str | None,
+    typer.Option("--broker", show_default=False,
+                 help="The broker, amqp://user:pass@host:port/ (amqps:// for TLS). On the "
+                 "command line it shows in `ps`: prefer $EPISODIC_BROKER_URL or "
+                 "--broker-url-file."),
+]
+BrokerFileOpt = Annotated[
+    Path | None,
+    typer.Option("--broker-url-file", show_default=False,
+                 help="A file holding the broker URL, readable by its owner only (chmod 600)."),
 ]
 CellArg = Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)]
 
@@ -41,8 +48,11 @@ def register(app: typer.Typer) -> None:
 
 
 @contextlib.contextmanager
-def remote_errors() -> Iterator[None]:
-    """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2)."""
+def remote_errors(url: str | None = None) -> Iterator[None]:
+    """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2).
+
+    The message never holds the password of `url`."""
+    from episodic_cli.broker_url import scrub
     from episodic_cli.bus.ahead_replay import Diverged
     from episodic_cli.bus.base import BusError
     from episodic_cli.bus.remote_cell import CellDown, CellError
@@ -51,16 +61,19 @@ def remote_errors() -> Iterator[None]:
     try:
         yield
     except Diverged as exc:  # both ends answer: they do not agree on what the executor does
-        fail_with(f"{exc} (do both ends run the same episodic and plugins?)")
+        fail_with(scrub(f"{exc} (do both ends run the same episodic and plugins?)", url))
     except (BusError, CellDown, CellError) as exc:
-        fail_with(f"the served cell cannot be driven: {exc} (is `episodic cell serve` running "
-                  f"on that broker?)")
+        fail_with(scrub(f"the served cell cannot be driven: {exc} (is `episodic cell serve` "
+                        f"running on that broker?)", url))
+    except ValueError as exc:  # connect's "not a broker URL"
+        fail_with(scrub(str(exc), url))
 
 
 @cell_app.command("serve")
 def serve(
     cell: CellArg,
-    broker: BrokerOpt,
+    broker: BrokerOpt = None,
+    broker_url_file: BrokerFileOpt = None,
     seed: SeedOpt = 0,
     external: Annotated[
         list[str] | None,
@@ -71,8 +84,9 @@ def serve(
     """Run the cell's world and its element drivers, and serve them on the broker."""
     from episodic_cli.bus.cell_server import CellServer
 
+    url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
-    with _connected(broker) as bus:
+    with _connected(url) as bus:
         try:
             server = CellServer(bus, c, kinds, seed=seed, external=external or ())
         except ValueError as exc:
@@ -90,14 +104,16 @@ def serve(
 def driver(
     cell: CellArg,
     element: Annotated[str, typer.Argument(help="The entry to drive (served with --external).")],
-    broker: BrokerOpt,
+    broker: BrokerOpt = None,
+    broker_url_file: BrokerFileOpt = None,
 ) -> None:
     """Run one element's driver (Façade + Decorator) in this process, for a served cell."""
     from episodic_cli.bus.facade import Retry
     from episodic_cli.bus.remote_driver import serve_driver
 
+    url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
-    with _connected(broker) as bus:
+    with _connected(url) as bus:
         try:
             serve_driver(bus, c, kinds, element)
         except (ValueError, Retry) as exc:
@@ -108,6 +124,19 @@ def driver(
 
 
 # ---- helpers
+def broker_needed(option: str | None, url_file: Path | None) -> str:
+    """The broker URL a command that serves needs: from the option, its variable or the file."""
+    from episodic_cli.broker_url import ENV, BrokerUrlError, choose
+
+    try:
+        url = choose(option, url_file, os.environ.get(ENV))
+    except BrokerUrlError as exc:
+        _fail(str(exc))
+    if url is None:
+        _fail(f"which broker? give --broker URL, --broker-url-file FILE or set ${ENV}")
+    return url
+
+
 def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
     from episodic_cli.clihelp import fail_with, plugin_host
     from episodic_cli.store.cell_file import load_cell
@@ -122,14 +151,14 @@ def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
 
 @contextlib.contextmanager
 def _connected(url: str) -> Iterator[Any]:
+    from episodic_cli.broker_url import log_to_stderr_redacted, redact, scrub
     from episodic_cli.bus import BusError, connect
 
-    logging.basicConfig(level=logging.WARNING, stream=sys.stderr,
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    log_to_stderr_redacted(url)
     try:
         bus = connect(url)
     except (BusError, ValueError) as exc:
-        _fail(f"cannot use broker {url!r}: {exc}")
+        _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
     # SIGTERM (a supervisor, a test) ends the process as Ctrl-C does: cleanly, bus closed
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -145,7 +174,7 @@ def _interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     from episodic_cli.clihelp import fail_with
 
     fail_with(message)
