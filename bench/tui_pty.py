@@ -10,8 +10,10 @@ synchronized output (mode 2026) as tmux and modern terminals do, so each frame a
     tui_idle_cpu          share of one core the teach screen uses while nobody touches it
                           (10 s, after it has drawn; target <= 0.05)
     tui_idle_bytes_per_s  bytes written to the terminal per second meanwhile
-    tui_fps_220x60        frames per second while the left arm is jogged back and forth at the
-                          maximum jog speed (a held arrow key: ~30 presses/s; target >= 29)
+    tui_fps_220x60        frames per second that repaint the cell view (they carry its half
+                          blocks, ▀) while the left arm is jogged back and forth at the maximum
+                          jog speed (a held arrow key: ~30 presses/s; target >= 29)
+    tui_frames_per_s      every frame sent meanwhile (the status bar and readout too)
     tui_bytes_per_frame   bytes per frame meanwhile (printed: the terminal's share of the work)
 
     python bench/tui_pty.py [--idle S] [--jog S] [--quick]
@@ -37,6 +39,7 @@ COLS, ROWS = 220, 60
 QUERY, SUPPORTED = b"\x1b[?2026$p", b"\x1b[?2026;2$y"
 FRAME_END = b"\x1b[?2026l"
 RIGHT, LEFT = b"\x1b[C", b"\x1b[D"
+HALF_BLOCK = "▀".encode()  # the cell view draws with it; no other panel does
 
 
 class Terminal:
@@ -107,20 +110,23 @@ def idle(term: Terminal, seconds: float) -> tuple[float, float]:
     return (term.cpu_s() - cpu0) / wall, len(sent) / wall
 
 
-def jog(term: Terminal, seconds: float) -> tuple[float, float]:
+def jog(term: Terminal, seconds: float) -> tuple[float, float, float]:
     os.write(term.fd, b"3")  # the maximum jog speed
     term.pump(0.3)
-    frames = bytes_ = 0
+    frames = view_frames = bytes_ = 0
+    pending = b""
     t0 = time.perf_counter()
     k = 0
     while time.perf_counter() - t0 < seconds:
         os.write(term.fd, RIGHT if (k // 12) % 2 == 0 else LEFT)
         k += 1
         chunk = term.pump(1 / 30)
-        frames += chunk.count(FRAME_END)
         bytes_ += len(chunk)
+        *done, pending = (pending + chunk).split(FRAME_END)
+        frames += len(done)
+        view_frames += sum(1 for frame in done if HALF_BLOCK in frame)
     wall = time.perf_counter() - t0
-    return frames / wall, bytes_ / max(1, frames)
+    return view_frames / wall, frames / wall, bytes_ / max(1, frames)
 
 
 def main() -> None:
@@ -137,13 +143,14 @@ def main() -> None:
             term.until(b"TEACH", 60.0)
             term.pump(1.5)  # the first frames and the timers settle
             cpu, idle_rate = idle(term, args.idle)
-            fps, per_frame = jog(term, args.jog)
+            fps, all_fps, per_frame = jog(term, args.jog)
         finally:
             term.close()
     print(f"{COLS}x{ROWS} pty; idle {args.idle:g} s, jog {args.jog:g} s")
     print(f"tui_idle_cpu: {cpu:.3f}")
     print(f"tui_idle_bytes_per_s: {idle_rate:.0f}")
     print(f"tui_fps_220x60: {fps:.1f}")
+    print(f"tui_frames_per_s: {all_fps:.1f}")
     print(f"tui_bytes_per_frame: {per_frame:.0f}")
 
 
