@@ -7,12 +7,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from episodic_cli.learn.episode import read_episode
-from episodic_cli.learn.learner import learn
-from episodic_cli.learn.recorder import new_episode_id
-from episodic_cli.learn.tutor_script import TutorScript, load_script
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run.executor import EXCEPTION
@@ -20,6 +16,12 @@ from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
 from episodic_cli.store.library import Library
+
+if TYPE_CHECKING:
+    from episodic_cli.learn.tutor_script import TutorScript
+
+# The learner, the recorder and the tutor scripts are imported where they are used: a headless
+# run of an app that needs none of them is a whole process, and they cost a tenth of it.
 
 
 def _now() -> str:
@@ -36,6 +38,9 @@ def app_from_episodes(
 ) -> App:
     """Learn the ASM from the app's stored episodes (relative names) and build the App."""
     paths = [library.app_dir(name) / e for e in episodes]
+    from episodic_cli.learn.episode import read_episode
+    from episodic_cli.learn.learner import learn
+
     asm = learn([read_episode(p) for p in paths])
     needs = needs_for(asm, session_infos)
     return App(
@@ -104,6 +109,9 @@ def relearn(library: Library, name: str, episodes: list[str] | None = None) -> A
     app = library.load(name)
     eps = list(episodes) if episodes else list(app.episodes)
     paths = [library.app_dir(name) / e for e in eps]
+    from episodic_cli.learn.episode import read_episode
+    from episodic_cli.learn.learner import learn
+
     asm = learn([read_episode(p) for p in paths])
     new = replace(app, asm=asm, episodes=tuple(eps))
     if new != app:
@@ -147,7 +155,11 @@ def drive_run(
     port = session.world
     wall0 = time.perf_counter()
     end_tick = port.tick + round(max_sim_time / port.dt)
-    fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
+    fix_script = None
+    if on_exception.startswith("learn:"):
+        from episodic_cli.learn.tutor_script import load_script
+
+        fix_script = load_script(on_exception[6:])
     while True:
         remaining = (end_tick - port.tick) * port.dt
         status = session.run_until_settled(min(remaining, 10.0))
@@ -181,6 +193,8 @@ def drive_run(
 
 
 def _learn_fix(library: Library, app: App, session: Session, script: TutorScript) -> App:
+    from episodic_cli.learn.recorder import new_episode_id
+
     eid = new_episode_id()
     path = library.episode_path(app.name, eid)
     episodes = [library.app_dir(app.name) / e for e in app.episodes]
