@@ -14,7 +14,9 @@ leg planned and swept afresh, as a move never made before), and the same cell at
 The baseline is pymunk stepping the very same space (same bodies, in the state the world
 left them), measured alternately in the same run: the least any simulation of this cell costs.
 Both cases are reported because a cell repeats its moves (warm) but a new app or a new cell
-meets every move for the first time (cold). Figures are medians over several repeats, printed
+meets every move for the first time (cold). The world skips the physics on quiet stretches
+where nothing can move (a leg just ended, before the next is commanded); the baseline steps
+every tick, as pymunk alone would have to. Figures are medians over several repeats, printed
 last as `name: value`:
 
     tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
