@@ -185,26 +185,46 @@ def _joined(pieces: list[Segment], pulled: list[Segment]) -> Segment:
 class States:
     """The state vector at any tick of the recording: the boot vector and every change."""
 
+    EVERY = 64  # events between two remembered vectors
+
     def __init__(self, boot: dict[str, str], events: list[Observed]) -> None:
         self.boot = boot
         self.events = events
         self.ticks = [e.tick for e in events]
+        # The vector after every EVERY-th event: a look at tick t replays at most EVERY
+        # events from the one before it, not the whole recording (an hour has 10⁵ events
+        # and a step for each few: replaying from the boot made learning quadratic).
+        self._marks: list[dict[str, str]] = []
+        out = dict(boot)
+        for k, e in enumerate(events):
+            if k % self.EVERY == 0:
+                self._marks.append(dict(out))
+            out[e.element] = e.dst
+
+    def _after(self, n: int) -> dict[str, str]:
+        """The vector after the first n events (a fresh dict)."""
+        k = n // self.EVERY
+        if k >= len(self._marks):
+            k = len(self._marks) - 1
+        if k < 0:
+            return dict(self.boot)
+        out = dict(self._marks[k])
+        for e in self.events[k * self.EVERY: n]:
+            out[e.element] = e.dst
+        return out
 
     def at(self, tick: int) -> dict[str, str]:
         """Every element's state after the changes of `tick`."""
-        out = dict(self.boot)
-        for e in self.events[: bisect_right(self.ticks, tick)]:
-            out[e.element] = e.dst
-        return out
+        return self._after(bisect_right(self.ticks, tick))
 
     def before(self, seg: Segment) -> dict[str, str]:
         """The cell as a step finds it when it starts: every change up to its first tick but
         its own (a command's effect can show on the tick it is given)."""
-        out = dict(self.boot)
+        first = bisect_left(self.ticks, seg.t0)  # the changes before its first tick: all
+        out = self._after(first)
         own = {seg.element, seg.arm}
-        for e in self.events[: bisect_right(self.ticks, seg.t0)]:
-            mine = e.tick == seg.t0 and e.element in own and (
-                seg.type != CMD or e.command == seg.command)
+        for e in self.events[first: bisect_right(self.ticks, seg.t0)]:
+            mine = e.element in own and (seg.type != CMD or e.command == seg.command)
             if not mine:
                 out[e.element] = e.dst
         return out
