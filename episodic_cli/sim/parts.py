@@ -64,7 +64,7 @@ class PartRegistry:
         self.settling: list[Part] = []  # kinematic parts given a velocity this tick
         self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
-        self._moving_bodies: list[pymunk.Body] | None = None  # see _movers
+        self._moving_bodies: tuple[list[pymunk.Body], list[pymunk.Body]] | None = None
         # Nothing could move at the last look (World.step skips the physics meanwhile);
         # anything that sets a part going clears it.
         self.at_rest = False
@@ -189,48 +189,23 @@ class PartRegistry:
         """Whether a physics step could move anything: a kinematic body with a velocity (an
         arm, a door, a held part) or a dynamic one awake (a loose part). With nothing of the
         sort, a step changes no position, velocity or contact, and can be skipped."""
-        kinematic, dynamic = pymunk.Body.KINEMATIC, pymunk.Body.DYNAMIC
-        for body in self._movers():
-            kind = body.body_type
-            if kind == kinematic:
-                if body.velocity != (0.0, 0.0) or body.angular_velocity != 0.0:
-                    return True
-            elif kind == dynamic and not body.is_sleeping:
+        kinematic, dynamic = self._movers()
+        for body in kinematic:
+            v = body.velocity
+            if v.x or v.y or body.angular_velocity:
                 return True
-        return False
+        return any(not body.is_sleeping for body in dynamic)
 
-    def position(self, part: Part) -> tuple[float, float]:
-        if part.mode == "loose":
-            p = part.body.position
-            return (p.x, p.y)
-        return (part.x, part.y)
-
-    def part_at(self, x: float, y: float, tol: float) -> int | None:
-        """The nearest part that is not held, within ``tol`` of (x, y)."""
-        best, best_d2 = None, tol * tol
-        for part in self.parts.values():
-            if part.mode == "held":
-                continue
-            px, py = self.position(part)
-            d2 = (px - x) ** 2 + (py - y) ** 2
-            if d2 <= best_d2:
-                best, best_d2 = part.id, d2
-        return best
-
-    def info(self) -> list[PartInfo]:
-        out = []
-        for part in self.parts.values():
-            x, y = self.position(part)
-            out.append(PartInfo(part.id, part.result, part.where, x, y, part.element))
-        return out
-
-    def _movers(self) -> list[pymunk.Body]:
-        """The space's bodies that are not static, remembered until a body is added, removed
-        or a part changes type (bridges keep the type of their own bodies)."""
+    def _movers(self) -> tuple[list[pymunk.Body], list[pymunk.Body]]:
+        """The space's kinematic and dynamic bodies, remembered until a body is added or
+        removed or a part changes type (bridges keep the type of their own bodies)."""
         n = len(self.space.bodies)
         if self._moving_bodies is None or n != self._bodies_seen:
-            static = pymunk.Body.STATIC
-            self._moving_bodies = [b for b in self.space.bodies if b.body_type != static]
+            kinds: dict[int, list[pymunk.Body]] = {pymunk.Body.KINEMATIC: [],
+                                                   pymunk.Body.DYNAMIC: []}
+            for body in self.space.bodies:
+                kinds.get(body.body_type, []).append(body)
+            self._moving_bodies = (kinds[pymunk.Body.KINEMATIC], kinds[pymunk.Body.DYNAMIC])
             self._bodies_seen = n
         return self._moving_bodies
 

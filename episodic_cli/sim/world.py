@@ -40,7 +40,7 @@ from episodic_cli.sim.zones import Zone, ZoneIndex
 
 RESULTS = ("positive", "negative", "untested")
 SKIP_LOOK_TICKS = 4  # quiet stretches at least this long are skipped when nothing can move
-LOOK_AGAIN_TICKS = 10  # after a look that found motion, the ticks before the next look
+LOOK_AGAIN_TICKS = 50  # after a look that found motion, the ticks before the next look
 
 
 class SimError(Exception):
@@ -273,14 +273,15 @@ class World:
         end = tick + n
         while tick < end:
             if not (schedule.awake or reg.settling or reg.moved):  # quiet_ticks, inlined
-                quiet = min(schedule.next_tick() - 1, end) - tick
+                due = schedule.next_tick() - 1  # the last quiet tick
+                quiet = min(due, end) - tick
                 if quiet > 0:  # nobody is due: only the physics runs
                     # No velocity changes until a bridge is due: if nothing moves now, nothing
                     # will until then, and the steps would change nothing at all. A look costs
                     # a few steps, so it is taken only before a long quiet stretch, and not
                     # again for a while when something was moving.
                     if (not reg.at_rest and tick >= self._next_look
-                            and schedule.next_tick() - 1 - tick >= SKIP_LOOK_TICKS):
+                            and due - tick >= SKIP_LOOK_TICKS):
                         reg.at_rest = not reg.can_move()
                         self._next_look = tick + LOOK_AGAIN_TICKS
                     if not reg.at_rest:
