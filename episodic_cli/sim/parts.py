@@ -196,6 +196,31 @@ class PartRegistry:
                 return True
         return any(not body.is_sleeping for body in dynamic)
 
+    def position(self, part: Part) -> tuple[float, float]:
+        if part.mode == "loose":
+            p = part.body.position
+            return (p.x, p.y)
+        return (part.x, part.y)
+
+    def part_at(self, x: float, y: float, tol: float) -> int | None:
+        """The nearest part that is not held, within ``tol`` of (x, y)."""
+        best, best_d2 = None, tol * tol
+        for part in self.parts.values():
+            if part.mode == "held":
+                continue
+            px, py = self.position(part)
+            d2 = (px - x) ** 2 + (py - y) ** 2
+            if d2 <= best_d2:
+                best, best_d2 = part.id, d2
+        return best
+
+    def info(self) -> list[PartInfo]:
+        out = []
+        for part in self.parts.values():
+            x, y = self.position(part)
+            out.append(PartInfo(part.id, part.result, part.where, x, y, part.element))
+        return out
+
     def _movers(self) -> tuple[list[pymunk.Body], list[pymunk.Body]]:
         """The space's kinematic and dynamic bodies, remembered until a body is added or
         removed or a part changes type (bridges keep the type of their own bodies)."""
