@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from episodic_cli.model.asm import CMD, GM, RM, SS, Action, Asm, AsmState
+from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
 
 OWN_MOTION = {"moving", "standstill", "closing", "opening"}
@@ -285,9 +285,11 @@ class Executor:
         )
 
     def _do(self, st: AsmState, a: Action) -> bool:
-        if st.type == SS:
+        # by what the action does, not by the state's type: an optimised app issues an element
+        # command in the same state as a motion or a grip, so that the two overlap
+        if a.do == "wait":
             return True
-        if st.type == RM:
+        if a.do == "move_to":
             target = a.target or {}
             where = self._resolve(st, target)
             if where is None:
@@ -300,8 +302,6 @@ class Executor:
             if self.speed:
                 args["speed"] = self.speed
             return self._command(st, Command(a.element or "", "move_to", args, "executor"))
-        if st.type == GM:
-            return self._command(st, Command(a.element or "", a.do, {}, "executor"))
         return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), "executor"))
 
     def _detour(self, st: AsmState) -> bool:
