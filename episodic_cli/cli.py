@@ -9,7 +9,7 @@ from typing import Annotated, NoReturn
 
 import typer
 
-from episodic_cli import __version__, export_cli, teach_run_cli
+from episodic_cli import __version__, export_cli, optimize_cli, teach_run_cli
 from episodic_cli.apps_cli import apps_app
 from episodic_cli.bus import cli as bus_cli
 from episodic_cli.clihelp import fail_with, plugin_host
@@ -32,6 +32,7 @@ app.add_typer(cells_app, name="cells")
 app.add_typer(apps_app, name="apps")
 app.add_typer(episodes_app, name="episodes")
 export_cli.register(apps_app)
+optimize_cli.register(apps_app)
 teach_run_cli.register(app)
 bus_cli.register(app)
 

@@ -30,6 +30,7 @@ from episodic_cli.model.asm import CMD, GM, RM, SS, Asm, AsmState, Transition, V
 
 HOSTS = (RM, GM, SS)  # states a command may be overlapped with
 SAME_PLACE_MM = 30.0  # two via-points this close are the same place (a person's hand)
+WAIT_NEAR = "→ wait near"  # the label of a move the optimiser ended near an element
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,12 @@ def optimize(asm: Asm, timeline: Timeline, skip: frozenset[str] = frozenset()) -
             asm, change = moved
             changes.append(change)
     return Optimized(asm, tuple(changes), tuple(kept))
+
+
+def is_optimized(asm: Asm) -> bool:
+    """Whether an ASM has changes `optimize` makes: it no longer follows its demonstrations
+    step by step (what learn.check traces), only to the same effect (what the sim replays)."""
+    return any(len(s.actions) > 1 or WAIT_NEAR in s.label for s in asm.states)
 
 
 # ----------------------------------------------------------------------------- overlap
@@ -258,7 +265,7 @@ def _wait_near(asm: Asm, move: AsmState) -> tuple[Asm, Change] | Kept:
                     f"where the arm goes next, so no place near {el} is known to be clear")
     k = a.via.index(place)
     new_action = replace(a, target=_as_target(place), via=a.via[:k])
-    label = f"move {_arm_words(move)} → wait in front of {el}"
+    label = f"move {_arm_words(move)} {WAIT_NEAR} {el}"
     new_state = replace(move, actions=(new_action, *move.actions[1:]), label=label)
     states = tuple(new_state if s.id == move.id else s for s in asm.states)
     return replace(asm, states=states), Change(

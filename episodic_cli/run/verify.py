@@ -8,6 +8,9 @@ What a person's hand does on the way is not compared: a tray that became active 
 the tool paused over it in passing, and stopped being so with nothing gripped meanwhile, is a
 transit, not a step of the task (the executor does not pause there).
 
+An optimised app (`apps optimize`) no longer takes the tutor's steps one by one, only to the
+same effect: its demonstrations are replayed in the sim, not traced.
+
 A fix episode starts in the middle of a run, in a cell the recording does not hold whole, so
 it is not replayed in the sim: it is traced through the learned ASM (`learn.check`) instead,
 step by step on the states it recorded, like every demonstration too.
@@ -148,10 +151,12 @@ def verify_app(
     """Replay the demonstrations in the sim and trace every episode, fixes too, through the
     app's ASM."""
     from episodic_cli.learn.check import trace
+    from episodic_cli.learn.optimize import is_optimized
 
     episodes = [read_episode(p) for p in episode_paths]
     out = []
-    traced = {t.episode: t for t in trace(app.asm, episodes)}
+    # an optimised app is judged by the replay alone (module docstring)
+    traced = {} if is_optimized(app.asm) else {t.episode: t for t in trace(app.asm, episodes)}
     for ep in episodes:
         t = traced.get(ep.id)
         if ep.fix is None:

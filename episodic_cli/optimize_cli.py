@@ -1,0 +1,102 @@
+"""`episodic apps optimize`: an optimised copy of a learned app, checked in the sim first.
+
+The learned app stays as it is and stays what `episodic run APP` runs; the optimised one is
+saved beside it (`--as NAME`, default `<APP>_optimized`) and run by its own name.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from episodic_cli.clihelp import fail_with, plugin_host
+
+if TYPE_CHECKING:
+    from episodic_cli.store.app_file import App
+    from episodic_cli.store.library import Library
+
+SUFFIX = "_optimized"
+
+
+def register(apps_app: typer.Typer) -> None:
+    apps_app.command("optimize")(apps_optimize)
+
+
+def apps_optimize(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    save_as: Annotated[
+        str | None,
+        typer.Option("--as", metavar="NAME", show_default=False,
+                     help=f"Save the optimised app as NAME (default: APP{SUFFIX})."),
+    ] = None,
+    cell: Annotated[
+        Path | None, typer.Option("--cell", help="Check on another cell (default: the app's).")
+    ] = None,
+    library: Annotated[
+        Path | None,
+        typer.Option("--library", metavar="DIR", show_default=False,
+                     help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
+    ] = None,
+) -> None:
+    """Make a faster copy of an app: overlap what its demonstrations show to be independent,
+    check it in the sim, say what changed. Exit 1 when nothing can be changed safely."""
+    from episodic_cli.apps_cli import load_cell, open_library
+    from episodic_cli.learn.episode import EpisodeError, read_episode
+    from episodic_cli.learn.optimize import is_optimized
+    from episodic_cli.run.optimize_check import optimize_app
+    from episodic_cli.store.library import LibraryError, check_name
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    lib = open_library(library)
+    target = save_as if save_as is not None else f"{name}{SUFFIX}"
+    try:
+        check_name(target)
+        app = lib.load(name)
+        if target == name:
+            fail_with(f"--as {target}: that is the app itself; the learned app is kept as it is")
+        if target in lib.names() and not is_optimized(lib.load(target).asm):
+            fail_with(f"--as {target}: a learned app of that name exists; choose another name")
+        c = load_cell(cell) if cell is not None else load_cell(lib.cell_path(app))
+        episodes = [read_episode(lib.app_dir(name) / e) for e in app.episodes]
+    except (LibraryError, FileError, FileErrors, EpisodeError) as err:
+        fail_with(str(err))
+    if not any(ep.fix is None for ep in episodes):
+        fail_with(f"{name} has no demonstration to check an optimisation against", code=1)
+    out = optimize_app(app, episodes, c, plugin_host().kinds, target)
+    for change in out.changes:
+        typer.echo(f"changed: {change.text}")
+    for kept in out.kept:
+        typer.echo(f"kept:    {kept.text}")
+    if out.app is None:
+        typer.echo(f"{name} was not optimised:", err=True)
+        for p in out.problems:
+            typer.echo(f"  {p}", err=True)
+        raise typer.Exit(1)
+    demos = sum(1 for ep in episodes if ep.fix is None)
+    typer.echo(f"checked: {demos} demonstration(s) replayed in the sim with the same element "
+               "states; every part of a full batch ends where the learned app puts it")
+    if out.before and out.after and out.before.cycle_s and out.after.cycle_s:
+        typer.echo(f"cycle:   {out.before.cycle_s:.2f} s → {out.after.cycle_s:.2f} s "
+                   f"({out.after.cycle_s / out.before.cycle_s:.2f}×)")
+    try:
+        where = save_optimized(lib, app, out.app)
+    except (LibraryError, ValueError) as err:
+        fail_with(str(err))
+    typer.echo(f"saved:   {where}; `episodic run {target}` runs it, "
+               f"`episodic run {name}` still runs the learned app")
+
+
+def save_optimized(lib: Library, original: App, optimized: App) -> Path:
+    """Keep the optimised app beside the original, with the original's episodes (the one place
+    that decides where an optimised app goes: a revision of the original, not made current,
+    once the library keeps revisions)."""
+    from dataclasses import replace
+
+    from episodic_cli.run.apps import _now
+
+    for e in original.episodes:
+        lib.add_episode(optimized.name, lib.app_dir(original.name) / e)
+    now = _now()
+    return lib.save(replace(optimized, created=now, updated=now))
