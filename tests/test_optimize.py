@@ -1,0 +1,145 @@
+"""`learn.optimize` and `episodic apps optimize`: what is overlapped, what is kept, and that the
+sim does the same with the optimised app (the shipped app and one taught in this run)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from run_support import library, taught  # noqa: F401 (fixtures)
+from teach_support import CELL, cell_variant, kinds
+
+from episodic_cli.learn.episode import read_episode
+from episodic_cli.learn.optimize import Optimized, Timeline, is_optimized, optimize
+from episodic_cli.model.asm import Asm
+from episodic_cli.run.optimize_check import optimize_app, run_batch
+from episodic_cli.store.cell_file import load_cell
+from episodic_cli.store.library import Library
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = Library(ROOT / "apps_library")
+
+
+def shipped() -> tuple[Asm, Optimized]:
+    app = SHIPPED.load("machine_tending")
+    eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
+    return app.asm, optimize(app.asm, Timeline(eps))
+
+
+def by_label(asm: Asm, label: str) -> list[str]:
+    return [s.id for s in asm.states if s.label == label]
+
+
+def test_the_door_opens_while_the_arm_fetches_the_part_in_the_shipped_app() -> None:
+    """open_door (after the grip in the demonstration) goes out with every move to the infeed."""
+    asm, opt = shipped()
+    picks = by_label(asm, "move left arm → pick from infeed")
+    assert picks
+    for sid in picks:
+        assert [a.do for a in opt.asm.state(sid).actions] == ["move_to", "open_door"]
+    opened_after_grip = [s.id for s in asm.states if s.label == "tester: open_door"
+                         and any(t.src in by_label(asm, "close left gripper")
+                                 for t in asm.predecessors(s.id))]
+    assert opened_after_grip and not set(opened_after_grip) & {s.id for s in opt.asm.states}
+
+
+def test_the_skipped_command_state_leaves_both_conditions_on_the_way() -> None:
+    """After the grip the app still waits for the part held and for the door open."""
+    asm, opt = shipped()
+    put = by_label(opt.asm, "move left arm → put into tester")[0]
+    (into,) = opt.asm.predecessors(put)
+    assert into.condition.to_list() == ["tester=ready_to_get", "yumi.left_gripper=holding"]
+
+
+def test_no_condition_of_the_learned_app_is_lost() -> None:
+    """Every literal the learned transitions require is required by the optimised ones."""
+    asm, opt = shipped()
+    before = {lit for t in asm.transitions for lit in t.condition.literals}
+    after = {lit for t in opt.asm.transitions for lit in t.condition.literals}
+    assert before <= after and opt.asm.trigger == asm.trigger
+
+
+def test_a_command_whose_precondition_comes_from_the_preceding_motion_stays() -> None:
+    """close_door after the move out of the tester is kept: part_loaded came during that move."""
+    asm, opt = shipped()
+    (close,) = [s for s in asm.states if s.label == "tester: close_door"
+                and any(asm.state(t.src).label == "move left arm → home"
+                        for t in asm.predecessors(s.id))]
+    assert close.id in {s.id for s in opt.asm.states}
+    (why,) = [k.text for k in opt.kept if k.state == close.id]
+    assert "tester became part_loaded during 'move left arm → home'" in why
+
+
+def test_the_arm_waits_for_the_test_in_front_of_the_tester() -> None:
+    """The move home before the test ends at the tester's front, which the tutor passed."""
+    asm, opt = shipped()
+    (home,) = by_label(asm, "move left arm → home")
+    moved = opt.asm.state(home).actions[0]
+    assert moved.target == {"element": "tester", "slot": "front"} and moved.via == ()
+    assert [c.kind for c in opt.changes if c.state == home] == ["wait_near"]
+
+
+def test_an_optimised_asm_has_nothing_more_to_overlap() -> None:
+    """Optimising twice changes nothing the second time."""
+    app = SHIPPED.load("machine_tending")
+    eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
+    once = optimize(app.asm, Timeline(eps))
+    assert is_optimized(once.asm) and not is_optimized(app.asm)
+    assert optimize(once.asm, Timeline(eps)).changes == ()
+
+
+@pytest.mark.parametrize("outcomes", ["[positive, negative]", "[negative, negative, positive]"])
+def test_every_part_ends_where_the_learned_app_puts_it(tmp_path: Path, outcomes: str) -> None:
+    """A full batch in the sim: each part in the same tray with the optimised app."""
+    k = kinds()
+    app = SHIPPED.load("machine_tending")
+    eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
+    out = optimize_app(app, eps, load_cell(str(CELL), k), k, "mt_optimized")
+    assert out.app is not None, out.problems
+    variant = cell_variant(tmp_path, **{r"outcomes: \[positive, negative\]": f"outcomes: {outcomes}"})
+    cell = load_cell(str(variant), k)
+    plain = run_batch(app.asm, {}, cell, k)
+    fast = run_batch(out.app.asm, {}, cell, k)
+    assert plain.status == fast.status == "completed"
+    assert fast.placed == plain.placed
+    assert {where for _, where, _ in fast.placed} == {"good", "bad"}
+
+
+def test_apps_optimize_says_what_it_changed_and_keeps_the_learned_app(
+        library: Library, invoke) -> None:  # noqa: F811
+    """The CLI prints each change, saves APP_optimized, leaves the app's file as it was."""
+    before = library.app_path("machine_tending").read_bytes()
+    result = invoke("apps", "optimize", "machine_tending", "--library", str(library.root))
+    assert result.exit_code == 0, result.output
+    assert "changed: tester: open_door" in result.output
+    assert "kept:    'tester: close_door'" in result.output
+    assert library.app_path("machine_tending").read_bytes() == before
+    opt = library.load("machine_tending_optimized")
+    assert is_optimized(opt.asm) and opt.episodes == library.load("machine_tending").episodes
+
+
+def test_apps_optimize_refuses_with_the_reason_when_nothing_can_change(
+        library: Library, invoke) -> None:  # noqa: F811
+    """Optimising the optimised app again: exit 1, and why."""
+    assert invoke("apps", "optimize", "machine_tending", "--as", "fast",
+                  "--library", str(library.root)).exit_code == 0
+    result = invoke("apps", "optimize", "fast", "--library", str(library.root))
+    assert result.exit_code == 1
+    assert "fast was not optimised" in result.output
+    assert "nothing the demonstrations show to be independent" in result.output
+    assert "fast_optimized" not in library.names()
+
+
+def test_apps_optimize_will_not_overwrite_the_app_itself(library: Library, invoke) -> None:  # noqa: F811
+    """--as APP is bad input (exit 2): the learned app stays the default."""
+    result = invoke("apps", "optimize", "machine_tending", "--as", "machine_tending",
+                    "--library", str(library.root))
+    assert result.exit_code == 2 and "the learned app is kept" in result.output
+
+
+def test_apps_verify_replays_the_optimised_app(library: Library, invoke) -> None:  # noqa: F811
+    """`apps verify` on the optimised app: its demonstration is reproduced in the sim."""
+    invoke("apps", "optimize", "machine_tending", "--library", str(library.root))
+    result = invoke("apps", "verify", "machine_tending_optimized", "--library", str(library.root))
+    assert result.exit_code == 0, result.output
+    assert "reproduced (completed)" in result.output
