@@ -6,13 +6,18 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from human_support import demonstrate
 from run_support import library, taught  # noqa: F401 (fixtures)
-from teach_support import CELL, cell_variant, kinds
+from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
 from episodic_cli.learn.episode import read_episode
 from episodic_cli.learn.optimize import Optimized, Timeline, is_optimized, optimize
+from episodic_cli.learn.tutor_script import load_script
 from episodic_cli.model.asm import Asm
+from episodic_cli.run.apps import teach_headless
 from episodic_cli.run.optimize_check import optimize_app, run_batch
+from episodic_cli.run.session import Session
+from episodic_cli.run.teaching import learn_checked
 from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library
 
@@ -96,7 +101,8 @@ def test_every_part_ends_where_the_learned_app_puts_it(tmp_path: Path, outcomes:
     eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
     out = optimize_app(app, eps, load_cell(str(CELL), k), k, "mt_optimized")
     assert out.app is not None, out.problems
-    variant = cell_variant(tmp_path, **{r"outcomes: \[positive, negative\]": f"outcomes: {outcomes}"})
+    pattern = r"outcomes: \[positive, negative\]"
+    variant = cell_variant(tmp_path, **{pattern: f"outcomes: {outcomes}"})
     cell = load_cell(str(variant), k)
     plain = run_batch(app.asm, {}, cell, k)
     fast = run_batch(out.app.asm, {}, cell, k)
@@ -143,3 +149,46 @@ def test_apps_verify_replays_the_optimised_app(library: Library, invoke) -> None
     result = invoke("apps", "verify", "machine_tending_optimized", "--library", str(library.root))
     assert result.exit_code == 0, result.output
     assert "reproduced (completed)" in result.output
+
+
+# The shipped script, leaving the tester for home through a point farther out than its front.
+OUT_ANOTHER_WAY = SCRIPT.read_text().replace(
+    "  - jog: {arm: left, to: {element: tester, slot: front}}\n"
+    "  - jog: {arm: left, to: home}\n",
+    "  - jog: {arm: left, to: [275, 260]}\n  - jog: {arm: left, to: home}\n")
+
+
+def test_the_wait_stays_at_home_when_the_tutor_left_another_way(tmp_path: Path) -> None:
+    """No place near the tester is known clear on the way back in: the move home is kept."""
+    assert OUT_ANOTHER_WAY.count("[275, 260]") == 2
+    k = kinds()
+    cell = load_cell(str(CELL), k)
+    lib = Library(tmp_path / "lib")
+    app = teach_headless(lib, "out", cell, k, load_script(script_variant(tmp_path,
+                                                                         OUT_ANOTHER_WAY)))
+    eps = [read_episode(lib.app_dir("out") / e) for e in app.episodes]
+    out = optimize_app(app, eps, cell, k, "out_optimized")
+    assert out.app is not None, out.problems
+    (home,) = by_label(app.asm, "move left arm → home")
+    assert out.app.asm.state(home).actions[0].target == {"pose": "home"}
+    (why,) = [k.text for k in out.kept if k.state == home]
+    assert "does not pass where the arm goes next" in why
+    assert [c.kind for c in out.changes] == ["overlap", "overlap"]
+
+
+@pytest.mark.parametrize(("seed", "keyboard"), [(1, False), (2, True)])
+def test_a_persons_demonstration_is_optimised_and_sorts_the_same(
+        tmp_path: Path, seed: int, keyboard: bool) -> None:
+    """A person's demonstration (noise, stop-and-go, a missed grip): the door still opens
+    during the fetch, and the sim sorts every part as the learned app does."""
+    k = kinds()
+    cell = load_cell(str(CELL), k)
+    lib = Library(tmp_path / "lib")
+    ref, _, _ = demonstrate(lib, "person", seed, keyboard=keyboard)
+    app = learn_checked(lib, "person", cell, k, Session(cell, k).infos, [ref]).app
+    out = optimize_app(app, [read_episode(lib.app_dir("person") / ref)], cell, k, "fast")
+    assert out.app is not None, out.problems
+    for sid in by_label(app.asm, "move left arm → pick from infeed"):
+        assert "open_door" in [a.do for a in out.app.asm.state(sid).actions]
+    assert out.before is not None and out.after is not None
+    assert out.after.placed == out.before.placed and out.after.status == "completed"
