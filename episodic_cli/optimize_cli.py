@@ -14,6 +14,7 @@ import typer
 from episodic_cli.clihelp import fail_with, plugin_host
 
 if TYPE_CHECKING:
+    from episodic_cli.model.cell import Cell
     from episodic_cli.store.app_file import App
     from episodic_cli.store.library import Library
 
@@ -43,9 +44,6 @@ def apps_optimize(
     """Make a faster copy of an app: overlap what its demonstrations show to be independent,
     check it in the sim, say what changed. Exit 1 when nothing can be changed safely."""
     from episodic_cli.apps_cli import load_cell, open_library
-    from episodic_cli.learn.episode import EpisodeError, read_episode
-    from episodic_cli.learn.optimize import is_optimized
-    from episodic_cli.run.optimize_check import optimize_app
     from episodic_cli.store.library import LibraryError, check_name
     from episodic_cli.store.yamlio import FileError, FileErrors
 
@@ -54,26 +52,49 @@ def apps_optimize(
     try:
         check_name(target)
         app = lib.load(name)
-        if target == name:
-            fail_with(f"--as {target}: that is the app itself; the learned app is kept as it is")
-        if target in lib.names() and not is_optimized(lib.load(target).asm):
-            fail_with(f"--as {target}: a learned app of that name exists; choose another name")
         c = load_cell(cell) if cell is not None else load_cell(lib.cell_path(app))
-        episodes = [read_episode(lib.app_dir(name) / e) for e in app.episodes]
-    except (LibraryError, FileError, FileErrors, EpisodeError) as err:
+    except (LibraryError, FileError, FileErrors) as err:
+        fail_with(str(err))
+    code = optimize_saved(lib, app, c, target)
+    if code:
+        raise typer.Exit(code)
+
+
+def optimize_saved(lib: Library, app: App, cell: Cell, target: str) -> int:
+    """Optimise a saved app, check it in the sim, print what changed and save it as `target`;
+    the exit code (1: refused, with the reasons on stderr). `learn --optimize` calls it too."""
+    from episodic_cli.learn.episode import EpisodeError, read_episode
+    from episodic_cli.learn.optimize import is_optimized
+    from episodic_cli.run.optimize_check import optimize_app
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    if target == app.name:
+        fail_with(f"--as {target}: that is the app itself; the learned app is kept as it is")
+    try:
+        if target in lib.names() and not is_optimized(lib.load(target).asm):
+            fail_with(f"{target}: a learned app of that name exists; choose another name "
+                      "(--as NAME)")
+    except (LibraryError, FileError, FileErrors) as err:
+        fail_with(f"{target} exists and cannot be read, so it is not replaced: {err}")
+    try:
+        episodes = [read_episode(lib.app_dir(app.name) / e) for e in app.episodes]
+    except EpisodeError as err:
         fail_with(str(err))
     if not any(ep.fix is None for ep in episodes):
-        fail_with(f"{name} has no demonstration to check an optimisation against", code=1)
-    out = optimize_app(app, episodes, c, plugin_host().kinds, target)
+        typer.echo(f"{app.name} has no demonstration to check an optimisation against",
+                   err=True)
+        return 1
+    out = optimize_app(app, episodes, cell, plugin_host().kinds, target)
     for change in out.changes:
         typer.echo(f"changed: {change.text}")
     for kept in out.kept:
         typer.echo(f"kept:    {kept.text}")
     if out.app is None:
-        typer.echo(f"{name} was not optimised:", err=True)
+        typer.echo(f"{app.name} was not optimised:", err=True)
         for p in out.problems:
             typer.echo(f"  {p}", err=True)
-        raise typer.Exit(1)
+        return 1
     demos = sum(1 for ep in episodes if ep.fix is None)
     typer.echo(f"checked: {demos} demonstration(s) replayed in the sim with the same element "
                "states; every part of a full batch ends where the learned app puts it")
@@ -85,7 +106,8 @@ def apps_optimize(
     except (LibraryError, ValueError) as err:
         fail_with(str(err))
     typer.echo(f"saved:   {where}; `episodic run {target}` runs it, "
-               f"`episodic run {name}` still runs the learned app")
+               f"`episodic run {app.name}` still runs the learned app")
+    return 0
 
 
 def save_optimized(lib: Library, original: App, optimized: App) -> Path:

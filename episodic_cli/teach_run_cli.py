@@ -174,6 +174,9 @@ def learn_cmd(
     force: Annotated[
         bool, typer.Option("--force", help="Save even if it does not reproduce its episodes.")
     ] = False,
+    optimize: Annotated[
+        bool, typer.Option("--optimize", help="Also save APP_optimized (`apps optimize`).")
+    ] = False,
     library: LibraryOpt = None,
 ) -> None:
     """Learn an app (again) from its episodes or from recordings, check it, save it (same
@@ -204,6 +207,12 @@ def learn_cmd(
         report_not_saved(lib, app_name, exc, c)
         raise typer.Exit(1) from None
     report_learned(lib, checked, saved)
+    if optimize:
+        from episodic_cli.optimize_cli import SUFFIX, optimize_saved
+
+        code = optimize_saved(lib, lib.load(app_name), c, f"{app_name}{SUFFIX}")
+        if code:
+            raise typer.Exit(code)
 
 
 def run(

@@ -3,6 +3,7 @@ sim does the same with the optimised app (the shipped app and one taught in this
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -192,3 +193,23 @@ def test_a_persons_demonstration_is_optimised_and_sorts_the_same(
         assert "open_door" in [a.do for a in out.app.asm.state(sid).actions]
     assert out.before is not None and out.after is not None
     assert out.after.placed == out.before.placed and out.after.status == "completed"
+
+
+def test_learn_optimize_saves_the_optimised_app_too(library: Library, invoke) -> None:  # noqa: F811
+    """`episodic learn APP --optimize`: the app learned again, and APP_optimized beside it."""
+    result = invoke("learn", "machine_tending", "--optimize", "--library", str(library.root))
+    assert result.exit_code == 0, result.output
+    assert "changed: tester: open_door" in result.output
+    assert is_optimized(library.load("machine_tending_optimized").asm)
+    assert not is_optimized(library.load("machine_tending").asm)
+
+
+def test_optimize_will_not_replace_a_learned_app_of_the_name_asked(
+        library: Library, invoke) -> None:  # noqa: F811
+    """--as the name of another learned app: exit 2, that app untouched."""
+    library.save(replace(library.load("machine_tending"), name="mine"))
+    before = library.app_path("mine").read_bytes()
+    result = invoke("apps", "optimize", "machine_tending", "--as", "mine",
+                    "--library", str(library.root))
+    assert result.exit_code == 2 and "a learned app of that name exists" in result.output
+    assert library.app_path("mine").read_bytes() == before
