@@ -13,8 +13,8 @@ and waits for every element the way the app does (on its state, tick by tick). `
 is the naive program that copies the tutor step by step (home between load and unload, door
 opened after the grip), kept to show what the tuning is worth.
 
-Run alone: `python bench/handcoded_tending.py` sorts the shipped cell's infeed and prints the
-mean cycle time of both programs.
+Run alone: `python bench/handcoded_tending.py [--quick]` sorts the shipped cell's infeed (3
+parts with --quick) and prints the mean cycle time of both programs.
 """
 
 from __future__ import annotations
@@ -124,16 +124,21 @@ class HandcodedTending:
 
 
 def main() -> None:
+    import argparse
+
     from teach_support import CELL, kinds
 
     from episodic_cli.sim.world import World
     from episodic_cli.store.cell_file import load_cell
 
+    parser = argparse.ArgumentParser(description="the hand-written programs' cycle times")
+    parser.add_argument("--quick", action="store_true", help="3 parts instead of 6")
+    parts = 3 if parser.parse_args().quick else None
     k = kinds()
     for tuned in (True, False):
         world = World(load_cell(str(CELL), k), k)
         prog = HandcodedTending(world, world.step, tuned=tuned)
-        prog.run()
+        prog.run(parts)
         name = "tuned" if tuned else "naive"
         print(f"{name}: parts {len(prog.cycle_starts)}, contents {world.container_contents()}")
         print(f"handcoded_{name}_mean_cycle_s: {prog.mean_cycle():.2f}")

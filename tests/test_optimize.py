@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 from human_support import demonstrate
-from run_support import library, taught  # noqa: F401 (fixtures)
+from run_support import library, run, taught  # noqa: F401 (fixtures)
 from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
 from episodic_cli.learn.episode import read_episode
@@ -213,3 +213,30 @@ def test_optimize_will_not_replace_a_learned_app_of_the_name_asked(
                     "--library", str(library.root))
     assert result.exit_code == 2 and "a learned app of that name exists" in result.output
     assert library.app_path("mine").read_bytes() == before
+
+
+@pytest.mark.parametrize("lock_step", [False, True], ids=["run ahead", "lock-step"])
+def test_the_optimised_app_runs_over_the_bus_as_it_runs_in_process(
+        library: Library, invoke, lock_step: bool) -> None:  # noqa: F811
+    """A served cell: the states with two actions step, batch and run ahead exactly."""
+    from bus_support import same_run
+
+    from episodic_cli.bus.cell_server import CellServer
+    from episodic_cli.bus.inprocess import InProcessBus
+    from episodic_cli.bus.remote_apps import run_headless_remote
+
+    assert invoke("apps", "optimize", "machine_tending", "--library",
+                  str(library.root)).exit_code == 0
+    k = kinds()
+    cell = load_cell(str(CELL), k)
+    bus = InProcessBus("test")
+    CellServer(bus, cell, k)
+    app = library.load("machine_tending_optimized")
+
+    def hook(session) -> None:
+        session.run_ahead = not lock_step
+
+    remote, _ = run_headless_remote(library, app, cell, k, bus, session_hook=hook)
+    direct, _ = run(library, app="machine_tending_optimized")
+    assert remote["status"] == "completed"
+    assert same_run(remote, direct) == {}
