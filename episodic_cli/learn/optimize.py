@@ -208,7 +208,10 @@ def _apply_overlap(asm: Asm, cmd: AsmState, hosts: set[str], crossed: set[str],
             new_trans.append(Transition(t.src, out.dst, t.condition.and_(out.condition.literals)))
         else:
             new_trans.append(t)
-    events = frozenset(ev for ev in cmd.allowed if ev[0] == el)
+    # what the command makes the element do, now while the hosts and the steps after them run
+    events = frozenset(ev for ev in cmd.allowed if ev[0] == el) | frozenset(
+        (lit.element, lit.state) for lit in out.condition.literals
+        if lit.element == el and not lit.negated)
     states = []
     for s in asm.states:
         if s.id == cmd.id:
