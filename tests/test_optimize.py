@@ -240,3 +240,27 @@ def test_the_optimised_app_runs_over_the_bus_as_it_runs_in_process(
     direct, _ = run(library, app="machine_tending_optimized")
     assert remote["status"] == "completed"
     assert same_run(remote, direct) == {}
+
+
+def test_the_sim_check_catches_a_door_closed_on_the_arm() -> None:
+    """close_door moved into the move out of the tester (what the optimiser refuses): the
+    replay in the sim does not do what the learned app does."""
+    from episodic_cli.model.asm import Condition, Literal, Transition
+    from episodic_cli.run.optimize_check import prove, with_asm
+
+    k = kinds()
+    app = SHIPPED.load("machine_tending")
+    asm = app.asm
+    (home,) = by_label(asm, "move left arm → home")
+    (close,) = [t.dst for t in asm.successors(home)]
+    (after,) = asm.successors(close)
+    states = tuple(
+        replace(s, actions=(*s.actions, asm.state(close).actions[0]),
+                allowed=s.allowed | {("tester", "machine_full")}) if s.id == home else s
+        for s in asm.states if s.id != close)
+    trans = tuple(t for t in asm.transitions if close not in (t.src, t.dst)) + (
+        Transition(home, after.dst, Condition(frozenset({Literal("tester", "machine_full")}))),)
+    bad = with_asm(app, replace(asm, states=states, transitions=trans), "bad")
+    eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
+    problems, _, _ = prove(app, bad, eps, load_cell(str(CELL), k), k)
+    assert any("close_door is not valid" in p for p in problems)
