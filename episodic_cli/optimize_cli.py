@@ -115,10 +115,9 @@ def save_optimized(lib: Library, original: App, optimized: App) -> Path:
     that decides where an optimised app goes: a revision of the original, not made current,
     once the library keeps revisions)."""
     from dataclasses import replace
-
-    from episodic_cli.run.apps import _now
+    from datetime import UTC, datetime
 
     for e in original.episodes:
         lib.add_episode(optimized.name, lib.app_dir(original.name) / e)
-    now = _now()
+    now = datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
     return lib.save(replace(optimized, created=now, updated=now))

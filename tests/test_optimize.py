@@ -264,3 +264,22 @@ def test_the_sim_check_catches_a_door_closed_on_the_arm() -> None:
     eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
     problems, _, _ = prove(app, bad, eps, load_cell(str(CELL), k), k)
     assert any("close_door is not valid" in p for p in problems)
+
+
+def test_the_optimised_apps_scxml_export_runs_as_the_executor_does() -> None:
+    """The exported chart of the optimised app, fed a real run's inputs, passes through the
+    states the executor entered."""
+    from chart_replay import differences, record_run, replay
+
+    from episodic_cli.run.chart import chart_of, machines_for
+    from episodic_cli.store.scxml import to_scxml
+
+    k = kinds()
+    app = SHIPPED.load("machine_tending")
+    eps = [read_episode(SHIPPED.app_dir("machine_tending") / e) for e in app.episodes]
+    opt = optimize_app(app, eps, load_cell(str(CELL), k), k, "fast").app
+    assert opt is not None
+    chart = chart_of(opt, machines_for(opt, k))
+    rec = record_run(opt, CELL, k, chart)
+    assert rec.status == "completed"
+    assert differences(rec, replay(to_scxml(chart, opt), chart, rec.inputs)) == []
