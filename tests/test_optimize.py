@@ -3,6 +3,7 @@ sim does the same with the optimised app (the shipped app and one taught in this
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -283,3 +284,28 @@ def test_the_optimised_apps_scxml_export_runs_as_the_executor_does() -> None:
     rec = record_run(opt, CELL, k, chart)
     assert rec.status == "completed"
     assert differences(rec, replay(to_scxml(chart, opt), chart, rec.inputs)) == []
+
+
+def test_an_app_with_a_learned_fix_keeps_its_fix_when_optimised(tmp_path: Path) -> None:
+    """The shipped app after learning the overflow fix, optimised and checked on the cell whose
+    good tray fills up: every part ends where the learned app puts it, overflow too."""
+    from test_run_e2e import FIX, _small_good
+
+    from episodic_cli.run.apps import run_headless
+
+    k = kinds()
+    lib = Library(tmp_path / "apps_library")
+    shutil.copytree(SHIPPED.root, lib.root)
+    small = load_cell(str(_small_good(tmp_path)), k)
+    fix = script_variant(tmp_path, FIX, "fix.yaml")
+    report, _ = run_headless(lib, lib.load("machine_tending"), small, k,
+                             on_exception=f"learn:{fix}")
+    assert report["status"] == "completed", report["exception"]
+    app = lib.load("machine_tending")
+    eps = [read_episode(lib.app_dir("machine_tending") / e) for e in app.episodes]
+    assert any(ep.fix is not None for ep in eps)
+    out = optimize_app(app, eps, small, k, "fast")
+    assert out.app is not None, out.problems
+    assert out.before is not None and out.after is not None
+    assert out.after.placed == out.before.placed
+    assert "overflow" in {where for _, where, _ in out.after.placed}

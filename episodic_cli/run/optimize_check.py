@@ -1,8 +1,8 @@
 """`episodic apps optimize`: make the optimised app and prove it in the sim before it is kept.
 
 The change itself is pure (`learn.optimize`); here it is checked the way `apps verify` checks
-a learned app: every demonstration is replayed in the sim with the optimised ASM and must go
-through the same element states, and a whole batch run with each demonstration's seed must put
+a learned app: every demonstration the learned app reproduces on this cell is replayed in the
+sim with the optimised ASM and must go through the same element states, and a whole batch run with each demonstration's seed must put
 every part where the learned app puts it. A change the replay refuses is left out and the rest
 are tried again; if nothing is left the optimisation is refused, with the reasons.
 """
@@ -73,6 +73,8 @@ def prove(app: App, opt: App, episodes: list[Episode], cell: Cell,
     problems: list[str] = []
     demos = [ep for ep in episodes if ep.fix is None]
     for ep in demos:
+        if not verify_episode(app, ep, cell, kinds).ok:
+            continue  # not even the learned app does it again on this cell: nothing to compare
         v = verify_episode(opt, ep, cell, kinds)
         problems += [f"{ep.id}: {d}" for d in v.differences]
     before = after = None
