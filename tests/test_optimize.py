@@ -13,7 +13,8 @@ from run_support import library, run, taught  # noqa: F401 (fixtures)
 from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
 from episodic_cli.learn.episode import read_episode
-from episodic_cli.learn.optimize import Optimized, Timeline, is_optimized, optimize
+from episodic_cli.learn.optimize import Optimized, is_optimized, optimize
+from episodic_cli.learn.timeline import Timeline
 from episodic_cli.learn.tutor_script import load_script
 from episodic_cli.model.asm import Asm
 from episodic_cli.run.apps import teach_headless

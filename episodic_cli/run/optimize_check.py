@@ -2,9 +2,10 @@
 
 The change itself is pure (`learn.optimize`); here it is checked the way `apps verify` checks
 a learned app: every demonstration the learned app reproduces on this cell is replayed in the
-sim with the optimised ASM and must go through the same element states, and a whole batch run with each demonstration's seed must put
-every part where the learned app puts it. A change the replay refuses is left out and the rest
-are tried again; if nothing is left the optimisation is refused, with the reasons.
+sim with the optimised ASM and must go through the same element states, and a whole batch run
+with each demonstration's seed must put every part where the learned app puts it. A change the
+replay refuses is left out and the rest are tried again; if nothing is left the optimisation
+is refused, with the reasons.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from episodic_cli.learn.episode import Episode
-from episodic_cli.learn.optimize import Change, Kept, Optimized, Timeline, optimize
+from episodic_cli.learn.optimize import Change, Kept, Optimized, optimize
+from episodic_cli.learn.timeline import Timeline
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
