@@ -15,6 +15,10 @@ tester outcomes, measured in this run. The tutor teaches as fast as the jog keys
 shipped script teaches at 100 mm/s, which would flatter the app 2.5×). Cycles are sim time, so
 the figures do not depend on the machine. `--quick` sorts 3 parts instead of the 6 of a full
 infeed (a few seconds; figures printed, no target asserted).
+
+Also printed: how long the arm stands per optimised cycle while a grip, a door or the test
+runs. No overlap of one arm's steps shortens that time, so it bounds what optimising can reach
+against the tutor.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import statistics
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
@@ -35,8 +40,10 @@ from teach_support import CELL, SCRIPT, kinds  # noqa: E402
 
 from episodic_cli.learn.episode import read_episode  # noqa: E402
 from episodic_cli.learn.tutor_script import load_script  # noqa: E402
+from episodic_cli.model.asm import RM, Asm  # noqa: E402
 from episodic_cli.run.apps import teach_headless  # noqa: E402
 from episodic_cli.run.optimize_check import optimize_app, run_batch  # noqa: E402
+from episodic_cli.run.session import Session  # noqa: E402
 from episodic_cli.sim.world import World  # noqa: E402
 from episodic_cli.store.cell_file import load_cell  # noqa: E402
 from episodic_cli.store.library import Library  # noqa: E402
@@ -50,6 +57,19 @@ def demo_cycle(episode: Path) -> float:
     arrivals = [r["t"] * ep.dt for r in ep.records
                 if r["ev"] == "state" and r["el"] == "infeed" and r["to"] == "giving_object"]
     return statistics.mean(b - a for a, b in zip(arrivals, arrivals[1:], strict=False))
+
+
+def standing_s(asm: Asm, cell: Any, k: Any, parts: int | None) -> float:
+    """Per cycle, the time the arm stands while a grip, a door or the test runs: what no
+    overlap of one arm's steps can shorten (where the optimised cycle's time goes)."""
+    session = Session(cell, k)
+    ex = session.start_run(asm, parts=parts)
+    spans: list[tuple[float, str | None]] = []
+    ex.on_state_change(lambda e: spans.append((session.world.time, e.current)))
+    session.run_until_settled(3600.0)
+    standing = sum(b[0] - a[0] for a, b in zip(spans, spans[1:], strict=False)
+                   if a[1] is not None and ex.by_id[a[1]].type != RM)
+    return standing / max(1, len(ex.stats.picks))
 
 
 def main() -> None:
@@ -80,11 +100,13 @@ def main() -> None:
     naive = HandcodedTending(world, world.step, tuned=False)
     naive.run(parts)
     assert plain.cycle_s is not None and opt.cycle_s is not None
+    standing = standing_s(out.app.asm, cell, k, parts)
     for c in out.changes:
         print(f"optimised: {c.text}")
     print(f"cycles (s): plain app {plain.cycle_s:.2f}, optimised app {opt.cycle_s:.2f}, "
           f"tuned program {tuned.mean_cycle():.2f}, naive program {naive.mean_cycle():.2f}, "
-          f"tutor at {MAX_JOG:g} mm/s {demo:.2f}")
+          f"tutor at {MAX_JOG:g} mm/s {demo:.2f}; in the optimised cycle the arm stands "
+          f"{standing:.2f} s for grips, doors and the test")
     print(f"cycle_vs_naive_handcoded (plain): {plain.cycle_s / naive.mean_cycle():.3f}")
     print(f"cycle_vs_tuned_handcoded (plain): {plain.cycle_s / tuned.mean_cycle():.3f}")
     print(f"cycle_vs_tuned_handcoded (optimised): {opt.cycle_s / tuned.mean_cycle():.3f}")
