@@ -310,3 +310,25 @@ def test_an_app_with_a_learned_fix_keeps_its_fix_when_optimised(tmp_path: Path) 
     assert out.before is not None and out.after is not None
     assert out.after.placed == out.before.placed
     assert "overflow" in {where for _, where, _ in out.after.placed}
+
+
+def test_a_wait_place_learned_as_an_offset_from_the_element_is_kept_as_one() -> None:
+    """A person's way out through a point near the tester (an offset, not its slot), and back in
+    within a hand's width of it: the arm waits at that offset from the tester."""
+    from episodic_cli.model.asm import SS, Action, AsmState, Condition, Literal, Transition
+
+    arm = "yumi.left_arm"
+    states = (
+        AsmState("m", "RM", arm, (Action("move_to", arm, {"pose": "home"},
+                                         via=((0.0, -180.0, "tester"),)),), label="home"),
+        AsmState("w", SS, None, (Action("wait"),), label="wait for tester"),
+        AsmState("r", "RM", arm, (Action("move_to", arm, {"element": "tester",
+                                                          "interaction": "take from"},
+                                         via=((8.0, -172.0, "tester"),)),), label="take"),
+    )
+    done = Condition(frozenset({Literal("tester", "result_positive")}))
+    asm = Asm(states, (Transition("m", "w"), Transition("w", "r", done)), Condition(), "m")
+    opt = optimize(asm, Timeline([]))
+    moved = opt.asm.state("m").actions[0]
+    assert moved.target == {"point": [0.0, -180.0], "near": "tester"} and moved.via == ()
+    assert [c.kind for c in opt.changes] == ["wait_near"]
