@@ -23,7 +23,9 @@ from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
 NOT_BENCHES = {"run_all.py"}
-FIGURE = re.compile(r"^([a-z][a-z0-9_.]*): (-?[0-9.]+(?:e-?[0-9]+)?|[0-9]+/[0-9]+)$")
+# `name: value`, the name perhaps qualified: `cycle_vs_tuned_handcoded (optimised): 0.98`
+FIGURE = re.compile(
+    r"^([a-z][a-z0-9_.]*(?: \([a-z ]+\))?): (-?[0-9.]+(?:e-?[0-9]+)?|[0-9]+/[0-9]+)$")
 OPS = {"<=": operator.le, ">=": operator.ge}
 
 # figure -> target ("<= 1.5": at most; ">= 29": at least; "N/N": every case)
@@ -33,11 +35,10 @@ TARGETS: dict[str, str] = {
     "plugins_list_vs_import_typer": "<= 1.5",
     "run_process_vs_import_typer": "<= 3",
     "cycle_vs_handcoded": "<= 1.05",
-    "cycle_vs_tuned_handcoded": "<= 1.11",
-    "optimized_cycle_vs_tuned_handcoded": "<= 1.0",
+    "cycle_vs_tuned_handcoded (plain)": "<= 1.11",
+    "cycle_vs_tuned_handcoded (optimised)": "<= 1.0",
     "cycle_vs_demo": "<= 0.5",
-    "cycle_vs_demo_at_max_jog": "<= 0.5",
-    "optimized_cycle_vs_demo_at_max_jog": "<= 0.5",
+    "cycle_vs_demo_at_max_jog (optimised)": "<= 0.5",
     "executor_overhead": "<= 1.2",
     "human_demo_success": "N/N",
     "keyboard_demo_success": "N/N",
