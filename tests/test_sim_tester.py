@@ -246,3 +246,30 @@ def test_the_load_point_is_the_chamber_centre(world: World, slot: str | None) ->
 def test_the_front_slot_is_the_approach_point_before_the_door(world: World) -> None:
     """`front` lies 95 mm in front of the door line, in line with the chamber's centre."""
     assert world.resolve("tester", "front") == STAGE == (275.0, 435.0 - 95.0)
+
+
+_DOOR_OPEN_STATES = {"ready_to_get", "part_loaded", "ready_to_give"}
+_DOOR_SHUT_STATES = {"machine_empty", "machine_full", "test_running", "result_positive",
+                     "result_negative"}
+
+
+@pytest.mark.parametrize("opened", [False, True], ids=["shut", "open"])
+@pytest.mark.parametrize("order", [("open_door", "close_door", "open_door"),
+                                   ("close_door", "open_door", "close_door"),
+                                   ("open_door",), ("close_door",)])
+def test_door_commands_in_one_tick_end_in_a_consistent_state(
+    world: World, opened: bool, order: tuple[str, ...]
+) -> None:
+    """Door commands in any order within one tick, as the tester's driver gets them: once the
+    door has come to rest, its variable says open or closed and the state agrees."""
+    if opened:
+        _door(world, "open_door", "ready_to_get")
+    tester = world.elements["tester"]
+    bridge = world.owner("tester")
+    assert bridge is not None
+    for name in order:
+        bridge.command(tester, Command("tester", name, {}, "tutor"))
+    world.step(round(2.0 / world.dt))
+    door = tester.variables["door"]
+    assert door in ("open", "closed")
+    assert tester.state in (_DOOR_OPEN_STATES if door == "open" else _DOOR_SHUT_STATES)

@@ -227,15 +227,23 @@ class TestMachineBridge(Bridge):
         self.door.b = (q[0] + off * self.u[0], q[1] + off * self.u[1])
         self.world.obstacle_moved(abs(step))
         if was == self.door_k:
-            self._door_stopped()  # the tick after the last step: the door body comes to rest
+            # The tick after the last step (the door body comes to rest), or a command that
+            # asked for the way the door already is: either way it is at an end now, and the
+            # variable and the state say which, whatever order the commands came in.
+            self._door_stopped()
+            self._arrived()
         elif self.door_k in (0, self.door_ticks):  # there at the end of this tick
-            self.element.variables["door"] = "open" if self.door_k else "closed"
-            el = self.element
-            if self.door_k and el.state in _DOOR_OPENED:
-                el.enter(_DOOR_OPENED[el.state], self.world.tick, self._open_by, "open_door")
-                self.on_zone(self.zone)
-            elif not self.door_k and el.state in _DOOR_CLOSED:
-                el.enter(_DOOR_CLOSED[el.state], self.world.tick, self._close_by, "close_door")
+            self._arrived()
+
+    def _arrived(self) -> None:
+        """The door is at an end: say so, and take the state that follows from it."""
+        self.element.variables["door"] = "open" if self.door_k else "closed"
+        el = self.element
+        if self.door_k and el.state in _DOOR_OPENED:
+            el.enter(_DOOR_OPENED[el.state], self.world.tick, self._open_by, "open_door")
+            self.on_zone(self.zone)
+        elif not self.door_k and el.state in _DOOR_CLOSED:
+            el.enter(_DOOR_CLOSED[el.state], self.world.tick, self._close_by, "close_door")
 
     def _outcome(self) -> str:
         """The next result: drawn with the seeded generator, or the next of the outcomes."""
