@@ -141,3 +141,26 @@ def test_learning_the_full_tray_fix_by_keys_completes_the_run(
         assert saved.asm == ex.asm and len(saved.episodes) == len(app.episodes) + 1
 
     run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
+
+
+def test_the_event_log_keeps_following_after_a_protective_stop(
+    shipped: tuple[App, Library], tmp_path: Path
+) -> None:
+    """After a stop (the panel takes room from the log) and continue, new events scroll into
+    view: the log shows its newest line."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        log = screen.event_log
+        await pilot.press("space")
+        assert run_until_stopped(screen) == "exception"
+        await pilot.pause()
+        await pilot.press("c")
+        seen = len(log.history)
+        SimTime(screen).wall(20.0)
+        await pilot.pause()
+        assert len(log.history) > seen
+        assert log.max_scroll_y > 0 and log.scroll_y == log.max_scroll_y
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)

@@ -76,12 +76,32 @@ class EventLog(Log):
     def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
         super().__init__(max_lines=1000, auto_scroll=True, id=id, classes=classes)
         self.history: list[str] = []  # everything written, for tests and copy-out
+        self._followed_to = 0.0  # where the last write left the view, following the end
+
+    @property
+    def following(self) -> bool:
+        """Whether new lines scroll into view: unless the user has scrolled up. Being at the
+        end is not the test: a panel shown above (the exception panel) shrinks the log, which
+        leaves the view short of the end without anyone having scrolled."""
+        return self.scroll_y >= self._followed_to or self.is_vertical_scroll_end
 
     def add(self, lines: Sequence[str]) -> None:
         if lines:
+            follow = self.following
             self.history.extend(lines)
             del self.history[:-1000]
-            self.write_lines(lines)
+            self.write_lines(lines, scroll_end=False)
+            if follow:
+                self._to_end()
+
+    def _to_end(self) -> None:
+        self.scroll_end(animate=False, immediate=True, x_axis=False)
+        self._followed_to = self.max_scroll_y
+
+    def on_resize(self) -> None:
+        # Shrunk by a panel shown above: the newest lines stay in view if they were.
+        if self.following:
+            self.call_after_refresh(self._to_end)
 
 
 @dataclass(frozen=True)
