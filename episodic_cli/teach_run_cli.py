@@ -284,6 +284,8 @@ def run(
                 report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
     if as_json:
         typer.echo(json.dumps(report))
+        if report.get("error"):
+            typer.echo(f"episodic run: {report['error']}", err=True)
     else:
         typer.echo("", err=True)
         for line in summary_lines(report):

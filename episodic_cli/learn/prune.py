@@ -138,10 +138,16 @@ def _splice_fix(g: Graph, ch: Chain, j: int) -> None:
     """A fix starts where the run stopped: it continues the interrupted step, or branches off
     it on the event that stopped the run."""
     assert ch.fix is not None
-    sid = ch.fix.get("asm_state", "")
-    if not sid.startswith("s") or not sid[1:].isdigit() or int(sid[1:]) - 1 >= j:
+    x = _fix_origin(g, ch, j)
+    if x is None:
         return
-    x = g.find(int(sid[1:]) - 1)
+    if ch.fix.get("kind") == "command":
+        # The step was refused (no free slot): it can never run in that situation, so the
+        # fix branches off the step before it, where the cell already shows why.
+        before = sorted(g.predecessors(x))
+        if len(before) != 1:
+            return  # no single step before: the fix stays unattached (learn says so)
+        x = before[0]
     if g.ident[x] == g.ident[j] and try_merge(g, x, j):
         return
     g._set_edges(x, g.edges.get(x, []) + [(g.steps[j].condition, j)])
@@ -149,8 +155,25 @@ def _splice_fix(g: Graph, ch: Chain, j: int) -> None:
         g.edges[x] = [e for e in g.edges[x] if e[1] != j]
 
 
+def _fix_origin(g: Graph, ch: Chain, j: int) -> int | None:
+    """The step (root) the run stopped in, for a fix whose first step is `j`."""
+    sid = (ch.fix or {}).get("asm_state", "")
+    if not sid.startswith("s") or not sid[1:].isdigit() or int(sid[1:]) - 1 >= j:
+        return None
+    return g.find(int(sid[1:]) - 1)
+
+
+def attached(g: Graph, ch: Chain) -> bool:
+    """Whether a fix's first step can be reached from the rest of the ASM."""
+    j = g.find(ch.first_index)
+    return any(g.find(d) == j for r, edges in g.edges.items() if g.find(r) != j
+               for _c, d in edges)
+
+
 def link_ends(g: Graph, chains: Sequence[Chain]) -> None:
-    """The end of a demonstration links to the step whose condition it matches."""
+    """The end of a demonstration links to the step whose condition it matches; a fix that
+    ends where no step matches (hand actions alone: the tray swapped) goes back to the step
+    it interrupted, which is done again (its motion was held by the stop)."""
     for ch in chains:
         if not ch.steps:
             continue
@@ -158,16 +181,24 @@ def link_ends(g: Graph, chains: Sequence[Chain]) -> None:
         r = g.find(last)
         if g.successors(r):
             continue
-        outcome = g.steps[last].outcome
-        for x in sorted({g.find(i) for i in range(len(g.steps))}):
-            if outcome in g.incoming[x] and any(
-                p != r and g.ident[p] == g.ident[r]
-                for p in g.predecessors(x)
-            ):
-                g._set_edges(r, g.edges[r] + [(outcome, x)])
-                if _deterministic(g, r):
-                    break
-                g.edges[r] = g.edges[r][:-1]
+        _link_end(g, r, last)
+        if ch.fix is not None and not g.successors(r) and ch.fix.get("kind") != "command":
+            x = _fix_origin(g, ch, ch.first_index)
+            if x is not None and x != r:
+                g._set_edges(r, g.edges[r] + [(Condition(), x)])
+
+
+def _link_end(g: Graph, r: int, last: int) -> None:
+    outcome = g.steps[last].outcome
+    for x in sorted({g.find(i) for i in range(len(g.steps))}):
+        if outcome in g.incoming[x] and any(
+            p != r and g.ident[p] == g.ident[r]
+            for p in g.predecessors(x)
+        ):
+            g._set_edges(r, g.edges[r] + [(outcome, x)])
+            if _deterministic(g, r):
+                break
+            g.edges[r] = g.edges[r][:-1]
 
 
 def try_merge(g: Graph, i: int, j: int) -> bool:

@@ -114,7 +114,9 @@ def segment(episode: Episode) -> tuple[list[Segment], list[Observed], dict[str, 
             boot = {k: v for k, v in r["states"].items() if roles.get(k) != "workpiece"}
     robot = frozenset(n for n, r in roles.items() if r in ("robot_arm", "gripper"))
     events = filter_flicker(raw, episode.dt, robot)
-    segs = _build(events, cmds, roles, boot)
+    # In a fix, the operator's hand actions are the remedy itself (the paper's operator swaps
+    # the full tray): steps the run asks for again. In a demonstration they are outside events.
+    segs = _build(events, cmds, roles, boot, hand_steps=episode.fix is not None)
     from episodic_cli.learn.normalize import States
 
     states = States(boot, events)
@@ -130,6 +132,7 @@ def _build(
     cmds: list[dict[str, Any]],
     roles: Mapping[str, str],
     boot: Mapping[str, str],
+    hand_steps: bool = False,
 ) -> list[Segment]:
     state = dict(boot)
     active: dict[str, str] = {}
@@ -149,7 +152,8 @@ def _build(
             ending = []
         if kind == "cmd":
             el = item["el"]
-            if item.get("by") == "operator" or roles.get(el) in ("robot_arm", "gripper"):
+            if (item.get("by") == "operator" and not hand_steps) or roles.get(el) in (
+                    "robot_arm", "gripper"):
                 continue  # operator actions are outside events; arm/gripper come from states
             seg = Segment(CMD, el, None, tick, tick, item["name"], dict(item.get("args") or {}),
                           vector=dict(state))

@@ -11,7 +11,6 @@ from typing import Any
 
 from episodic_cli.learn.episode import read_episode
 from episodic_cli.learn.learner import learn
-from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor_script import TutorScript, load_script
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
@@ -142,12 +141,16 @@ def drive_run(
     """The headless run loop, on any session (the sim here, a served cell over a bus):
     step until settled, answer each exception as asked, report. `on_held(session, status)`
     is asked first after each stretch and says whether to go on (a bus that went down)."""
+    from episodic_cli.run.operator import Operator
+
     extra = {k: set(v) for k, v in app.allowed_extra.items()}
     ex = session.start_run(app.asm, extra, parts=parts)
+    operator = Operator(session, library, app)
     port = session.world
     wall0 = time.perf_counter()
     end_tick = port.tick + round(max_sim_time / port.dt)
     fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
+    error: str | None = None
     while True:
         remaining = (end_tick - port.tick) * port.dt
         status = session.run_until_settled(min(remaining, 10.0))
@@ -158,36 +161,28 @@ def drive_run(
                 continue
             break
         if status == EXCEPTION and ex.exception is not None:
+            answer = None
             if on_exception == "continue":
                 if ex.exception.kind != "event":
                     break  # allowing an event cannot make an impossible command possible
-                where = ex.exception.asm_state
-                ev = ex.allow_and_continue()
-                if ev is not None:
-                    app = app.with_allowed(where, ev[0], ev[1])
-                    library.save(app)
-                continue
-            if fix_script is not None:
-                app = _learn_fix(library, app, session, fix_script)
-                continue
-            break
+                answer = operator.continue_run()
+            elif fix_script is not None:
+                answer = operator.learn_script(fix_script)
+            if answer is None:
+                break
+            if answer.error is not None:
+                error = answer.error
+                break
+            continue
         if status not in ("init", "running") or port.tick >= end_tick:
             break
     if ex.status in ("init", "running"):
         ex.status = "stopped"
-    report = run_report(app.name, cell.name, ex, port.tick * port.dt,
+    report = run_report(operator.app.name, cell.name, ex, port.tick * port.dt,
                         time.perf_counter() - wall0)
-    return report, app
-
-
-def _learn_fix(library: Library, app: App, session: Session, script: TutorScript) -> App:
-    eid = new_episode_id()
-    path = library.episode_path(app.name, eid)
-    episodes = [library.app_dir(app.name) / e for e in app.episodes]
-    asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
-    new = app_after_fix(library, app, session.infos, asm, path)
-    library.save(new)
-    return new
+    if error is not None:
+        report["error"] = error
+    return report, operator.app
 
 
 def app_after_fix(

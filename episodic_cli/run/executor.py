@@ -9,7 +9,7 @@ is a protective stop: motion held, state kept, nothing resumes without the opera
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, SS, Action, Asm, AsmState
@@ -35,22 +35,44 @@ INIT, RUNNING, EXCEPTION, COMPLETED, STOPPED = (
 
 @dataclass(frozen=True)
 class ExceptionInfo:
-    """Why the run stopped: which element did what, in which ASM state, what was expected."""
+    """Why the run stopped: which element did what, in which ASM state, what was expected.
+
+    For a timeout, `element` and `state` are what the run waited on and the state it stayed
+    in; `waited_for` names every element and the states it waited for, `waited_s` how long.
+    `learned_from` is the demonstration time ranges the ASM state was learned from."""
 
     asm_state: str
     element: str | None
     state: str | None
     reason: str
     expected: tuple[str, ...] = ()
-    kind: str = "event"  # event | command | timeout
+    kind: str = "event"  # event | command | timeout | bus
+    waited_for: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    waited_s: float | None = None
+    learned_from: tuple[tuple[str, float, float], ...] = ()
+    label: str = ""
 
     def to_json(self) -> dict[str, Any]:
         return {
             "asm_state": self.asm_state,
+            "label": self.label,
+            "kind": self.kind,
             "element": self.element,
             "state": self.state,
             "reason": self.reason,
+            "expected": list(self.expected),
+            "waited_for": [{"element": e, "states": list(s)} for e, s in self.waited_for],
+            "waited_s": self.waited_s,
+            "learned_from": [{"episode": ep, "t": [a, b]} for ep, a, b in self.learned_from],
         }
+
+
+def described(info: ExceptionInfo, st: AsmState | None) -> ExceptionInfo:
+    """The exception with what the ASM state itself tells: its label and where it was learned."""
+    if st is None:
+        return info
+    return replace(info, label=info.label or st.label, learned_from=info.learned_from or tuple(
+        (p.episode, p.t_start, p.t_end) for p in st.provenance))
 
 
 @dataclass
@@ -93,6 +115,7 @@ class Executor:
         self._dirty = True
         self._deadline = 0
         self._last_target: tuple[float, float] | None = None
+        self._picking = False  # a cycle's first move was entered, its grip not yet
         self._listeners: list[Any] = []
         port.subscribe(self.on_event)
 
@@ -241,16 +264,34 @@ class Executor:
         limit = self._limit(st)
         waited = (self.port.tick - self.entered_tick) * self.port.dt
         if waited > limit:
+            waits = self.waited_for(st)
+            now = self.states()
+            el = waits[0][0] if waits else None
+            what = "; ".join(f"{e} to be {' or '.join(s)} (it is {now.get(e)})" for e, s in waits)
             self._stop(
                 ExceptionInfo(
                     st.id,
-                    None,
-                    None,
-                    f"in '{st.label}' ({st.id}) nothing expected happened within {limit:.0f} s",
+                    el,
+                    now.get(el) if el else None,
+                    f"in '{st.label}' ({st.id}) nothing expected happened within {limit:.0f} s"
+                    + (f": waited for {what}" if what else ""),
                     self.expected(st),
                     kind="timeout",
+                    waited_for=waits,
+                    waited_s=round(waited, 2),
                 )
             )
+
+    def waited_for(self, st: AsmState) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """The elements the successors' conditions wait on, each with the states awaited."""
+        want: dict[str, set[str]] = {}
+        for t in self.succ[st.id]:
+            for lit in t.condition.literals:
+                if not lit.negated:
+                    want.setdefault(lit.element, set()).add(lit.state)
+        if not want and st.type == CMD:
+            want[st.actions[0].element or ""] = {f"(the event of {st.actions[0].do})"}
+        return tuple((e, tuple(sorted(v))) for e, v in sorted(want.items()))
 
     def expected(self, st: AsmState) -> tuple[str, ...]:
         return tuple(t.condition.text() for t in self.succ[st.id])
@@ -265,7 +306,11 @@ class Executor:
             if isinstance(self.port.resolve(target["element"], target.get("slot")), str):
                 self._finish()  # the source ran out: the batch is done, back to Init
                 return
-            self.stats.picks.append(self.port.tick * self.port.dt)
+            if not self._picking:  # the same pick taken up again after a fix is one cycle
+                self.stats.picks.append(self.port.tick * self.port.dt)
+            self._picking = True
+        elif st.type == GM:
+            self._picking = False
         self.current, self.done, self._cmd_done = sid, False, False
         self._deadline = self.port.tick + round(self._limit(st) / self.port.dt)
         self._detoured, self._last_target = False, None
@@ -302,7 +347,16 @@ class Executor:
             return self._command(st, Command(a.element or "", "move_to", args, "executor"))
         if st.type == GM:
             return self._command(st, Command(a.element or "", a.do, {}, "executor"))
-        return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), "executor"))
+        # A hand action learned in a fix (swap the full tray) is asked of the operator; in the
+        # simulation the simulated operator does it when asked.
+        by = "operator" if self._by_hand(a) else "executor"
+        return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), by))
+
+    def _by_hand(self, a: Action) -> bool:
+        el = self.port.elements.get(a.element or "")
+        machine = getattr(el, "machine", None)
+        spec = machine.command(a.do) if machine is not None else None
+        return bool(spec is not None and getattr(spec, "operator", False))
 
     def _detour(self, st: AsmState) -> bool:
         """A straight path blocked on the way: try once more through the arm's home pose,
@@ -443,7 +497,7 @@ class Executor:
     # ---- stops and answers
     def _stop(self, info: ExceptionInfo) -> None:
         self.status = EXCEPTION
-        self.exception = info
+        self.exception = described(info, self.by_id.get(info.asm_state))
         for name, role in self.roles.items():
             if role == "robot_arm":
                 self.port.command(Command(name, "stop", {}, "executor"))

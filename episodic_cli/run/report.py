@@ -39,4 +39,15 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
     if report["exception"]:
         e = report["exception"]
         lines.append(f"  exception in {e['asm_state']}: {e['reason']}")
+        if e.get("element"):
+            lines.append(f"    element {e['element']}, state {e['state']} ({e.get('kind')})")
+        for w in e.get("waited_for") or ():
+            lines.append(f"    waited {e.get('waited_s')} s for {w['element']} to be "
+                         + " or ".join(w["states"]))
+        spans = [f"{p['episode']} {p['t'][0]:.1f}–{p['t'][1]:.1f} s"
+                 for p in e.get("learned_from") or ()]
+        if spans:
+            lines.append("    learned from " + ", ".join(spans))
+    if report.get("error"):
+        lines.append(f"  error: {report['error']}")
     return lines

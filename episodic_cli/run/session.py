@@ -153,6 +153,7 @@ class Session:
             "element": info.element,
             "state": info.state,
             "reason": info.reason,
+            "kind": info.kind,
         }
 
     def learn_fix(
@@ -198,9 +199,19 @@ class Session:
         path = self.end_fix()
         ex = self.executor
         assert ex is not None
-        asm = learn([read_episode(p) for p in [*episodes, path]])
+        fix = read_episode(path)
+        asm = learn([*(read_episode(p) for p in episodes), fix])
+        sid = resume_state(asm, fix)
+        if sid is None:
+            # Hand actions and robot steps alike are steps of a fix; none means it showed
+            # nothing the run could take up: the run resumes the step it stopped in.
+            raise FixRefused("the fix changed nothing the run can take up: show what to do "
+                             "(hand actions, element commands or robot motions)", path)
+        reason = unattached(asm, fix)
+        if reason is not None:
+            raise FixRefused(reason, path)
         ex.replace_asm(asm)
-        ex.resume_here(resume_state(asm, read_episode(path)), done=True)
+        ex.resume_here(sid, done=True)
         return asm, path
 
 
@@ -219,17 +230,45 @@ def calm_ticks(world: Any, ex: Executor | None, limit: int) -> int:
     return calm
 
 
-def resume_state(asm: Asm, fix_episode: Any) -> str:
-    """Where the run picks up after a fix: the ASM state the fix's last step became."""
+class FixRefused(Exception):
+    """A learned fix the ASM cannot use: nothing was learned into the app; says why."""
+
+    def __init__(self, reason: str, episode: Path) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.episode = episode
+
+
+def _state_of_step(asm: Asm, fix_episode: Any, index: int) -> str | None:
     from episodic_cli.learn.learner import chain_of
 
     steps, _ = chain_of(fix_episode)
-    if steps:
-        last = steps[-1].provenance
-        for s in asm.states:
-            if last in s.provenance:
-                return s.id
-    return asm.first or asm.states[0].id
+    if not steps:
+        return None
+    prov = steps[index].provenance
+    return next((s.id for s in asm.states if prov in s.provenance), None)
+
+
+def resume_state(asm: Asm, fix_episode: Any) -> str | None:
+    """Where the run picks up after a fix: the ASM state the fix's last step became (None:
+    the fix has no step)."""
+    return _state_of_step(asm, fix_episode, -1)
+
+
+def unattached(asm: Asm, fix_episode: Any) -> str | None:
+    """Why the fix can never run (its first step has no way in), or None when it can."""
+    first = _state_of_step(asm, fix_episode, 0)
+    if first is None:
+        return "the fix has no step"
+    if any(t.src != first for t in asm.predecessors(first)):
+        return None
+    fix = fix_episode.fix or {}
+    where = fix.get("asm_state", "?")
+    if fix.get("kind") == "command":
+        return (f"the fix cannot be attached: {where} was refused and no single step leads "
+                f"into it, so nothing tells where to take the fix instead")
+    return (f"the fix cannot be attached at {where}: its first step clashes with what the "
+            f"ASM already does there and no element state tells them apart")
 
 
 def new_id() -> str:

@@ -1,23 +1,21 @@
 """The run screen: watch the learned app work, step it, and answer its exceptions inline.
 
-The executor is the session's (`Session.start_run`); answers go to `allow_and_continue`,
-`Session.begin_fix`/`finish_fix` and `abort`, and what they change in the app is saved
-to the library the way `episodic run --headless --on-exception …` saves it.
+The executor is the session's (`Session.start_run`); answers go to the same
+`run.operator.Operator` that `episodic run --headless --on-exception …` answers with, so what
+they change in the app, what they save and where the run resumes are the same.
 """
 
 from __future__ import annotations
 
 import contextlib
-from pathlib import Path
 from typing import Any
 
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 
-from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.run.executor import COMPLETED, EXCEPTION, INIT, RUNNING, STOPPED, Executor
+from episodic_cli.run.operator import Operator
 from episodic_cli.store.app_file import App as LearnedApp
-from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.exception_panel import Answer, ExceptionPanel
 from episodic_cli.tui.screen_base import LEAD_BINDINGS, TEACH_ACTIONS, CellScreen
 
@@ -52,7 +50,8 @@ class RunScreen(CellScreen):
         self.library = library
         self.parts = parts
         self.executor: Executor | None = None
-        self.fix: list[Path] | None = None  # while a fix is shown: the episodes it adds to
+        self.fix: bool | None = None  # True while a fix is shown
+        self.operator: Operator | None = None
         self._single_from: int | None = None  # history length when a single step began
         self._save_error = ""
         self._shown_status = INIT
@@ -70,6 +69,7 @@ class RunScreen(CellScreen):
         ex = self.session.start_run(self.learned.asm, extra, parts=self.parts)
         ex.on_state_change(self._on_exec)
         self.executor = ex
+        self.operator = Operator(self.session, self.library, self.learned)
         self.tree.show(ex.asm)
         self.say("space starts the run, n steps one state, +/- speed")
 
@@ -152,22 +152,16 @@ class RunScreen(CellScreen):
 
     def action_answer(self, answer: Answer) -> None:
         ex = self.executor
-        if ex is None or ex.status != EXCEPTION or ex.exception is None:
+        op = self.operator
+        if ex is None or op is None or not op.stopped:
             return
         if answer == "continue":
-            where = ex.exception.asm_state
-            added = ex.allow_and_continue()
-            note = "continued"
-            if added is not None:
-                self.learned = self.learned.with_allowed(where, added[0], added[1])
-                note = f"continued: {added[0]} {added[1]} allowed in {where}"
-                if not self._save():
-                    note += f"; NOT SAVED: {self._save_error}"
-            self.say(note)
+            done = op.continue_run()
+            self.learned = done.app
+            self.say(done.note)
             self.clock.start()
         elif answer == "abort":
-            ex.abort()
-            self.say("run aborted")
+            self.say(op.abort().note)
         else:
             self._begin_fix()
         self.refresh_bindings()
@@ -175,59 +169,41 @@ class RunScreen(CellScreen):
 
     # ---- learn: the tutor shows the fix with the teaching keys, f finishes
     def _begin_fix(self) -> None:
-        app = self.learned
-        self.session.begin_fix(self.library.episode_path(app.name, new_episode_id()))
-        self.fix = [self.library.app_dir(app.name) / e for e in app.episodes]
+        assert self.operator is not None
+        self.operator.begin_learn()
+        self.fix = True
         self.teaching = True
         # A person shows the fix at the pace of their hands, whatever speed the run had.
         self._run_speed, self.clock.speed = self.clock.speed, 1.0
         self.clock.start()
         self.say("show what to do from here (1×): arrows jog, 1/2/3 jog speed, space grip, "
-                 "h home, ctrl+p commands; f finishes")
+                 "h home, ctrl+p commands and hand actions; f finishes")
 
     def action_finish_fix(self) -> None:
-        episodes = self.fix
-        if episodes is None:
+        op = self.operator
+        if not self.fix or op is None:
             return
         self.clock.pause()
         self.fix, self.teaching = None, False
         self.clock.speed = self._run_speed
         try:
-            asm, path = self.session.finish_fix(episodes)
+            done = op.finish_learn()
         except Exception as exc:  # noqa: BLE001 - the run stays stopped; say why
             self.say(f"learning the fix failed: {type(exc).__name__}: {exc}")
             self.refresh_bindings()
             self.sync()
             return
-        self.learned = self._with_fix(asm, path)
-        self.tree.show(asm)
-        saved = self._save()
-        self.say(f"fix learned ({len(asm.states)} states), run resumed"
-                 + ("" if saved else f"; NOT SAVED: {self._save_error}"))
-        self.clock.start()
+        self.learned = done.app
+        self.say(done.note)
+        if done.error is None:
+            self.tree.show(done.app.asm)
+            self.clock.start()
         self.refresh_bindings()
         self.sync()
 
-
     def on_unmount(self) -> None:
-        # Quitting mid-fix: the recording closes as a whole episode file; nothing is saved to
-        # the app.
-        fix, self.fix = self.fix, None
-        if fix is not None and self.session.fixing:
+        # Quitting mid-fix: nothing is learned or saved, and the fix leaves no recording.
+        self.fix = None
+        if self.operator is not None:
             with contextlib.suppress(Exception):  # the app is closing either way
-                self.session.end_fix()
-
-    def _save(self) -> bool:
-        """Save the app; a refusal (the library validates) is shown, it must not end the run."""
-        try:
-            self.library.save(self.learned)
-        except (OSError, ValueError, LibraryError) as exc:
-            self._save_error = str(exc).splitlines()[-1]
-            return False
-        return True
-
-    def _with_fix(self, asm: Any, path: Any) -> LearnedApp:
-        """The app after a fix: the same one a headless run builds."""
-        from episodic_cli.run.apps import app_after_fix
-
-        return app_after_fix(self.library, self.learned, self.session.infos, asm, path)
+                self.operator.give_up_learn()
