@@ -222,6 +222,12 @@ def run(
         typer.Option("--max-sim-time", help=f"Sim seconds at most (up to {MAX_SIM_TIME_S:.0f}).",
                      callback=seconds_in("--max-sim-time", 0.0, MAX_SIM_TIME_S)),
     ] = 3600.0,
+    batches: Annotated[
+        int,
+        typer.Option("--batches", help="Run this many batches (1 to 1000): after each, the "
+                     "run goes back to Init and the operator refills the infeed.",
+                     callback=whole_in("--batches", 1, 1000)),
+    ] = 1,
     seed: SeedOpt = 0,
     on_exception: Annotated[
         str, typer.Option("--on-exception", help="stop | continue | learn:TUTOR_SCRIPT")
@@ -271,6 +277,10 @@ def run(
         on_exception=on_exception,
         progress=progress,
     )
+    if batches != 1:
+        if broker is not None:
+            fail_with("--batches runs the cell in this process: it cannot go with --broker")
+        options["batches"] = batches
     from episodic_cli.plugin_guard import stdout_to_stderr
 
     with stdout_to_stderr():  # plugin code runs in the sim: stdout is for the report alone

@@ -123,3 +123,31 @@ def test_the_exception_says_where_its_state_was_learned(library, tmp_path):
     e = report["exception"]
     assert (e["kind"], e["element"], e["state"]) == ("event", "good", "full")
     assert e["label"] and e["learned_from"] and CELL.exists()
+
+
+def test_two_batches_sort_twelve_parts(run_cli, library):
+    """--batches 2: after the first six the run goes back to Init, the operator refills the
+    infeed (and takes the sorted parts away), and the second batch sorts six more."""
+    done = run_cli("run", "machine_tending", "--headless", "--json", "--batches", "2",
+                   "--library", str(library.root))
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert (report["status"], report["batches"], report["parts_done"]) == ("completed", 2, 12)
+    c = report["containers"]
+    assert (c["good"]["positive"], c["bad"]["negative"]) == (6, 6)
+    assert c["good"]["negative"] == 0 and c["bad"]["positive"] == 0
+
+
+def test_a_refill_mid_run_that_was_not_taught_is_an_exception_saying_so(library):
+    """The infeed filled by hand while the run is on: a stop that says it was a hand action."""
+    k = kinds()
+    session = Session(load_cell(str(CELL), k), k, seed=0)
+    app = library.load("machine_tending")
+    ex = session.start_run(app.asm, {})
+    session.run_until_settled(30.0)  # a part or two taken
+    assert ex.status == "running"
+    assert session.lead.operator("infeed", "fill") is None
+    session.step(1)
+    assert ex.status == "exception" and ex.exception is not None
+    assert (ex.exception.element, ex.exception.state) == ("infeed", "full")
+    assert "by hand" in ex.exception.reason

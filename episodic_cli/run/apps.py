@@ -21,6 +21,9 @@ from episodic_cli.store.app_file import App, ElementNeed
 from episodic_cli.store.library import Library
 
 
+REFILL_S = 5.0  # sim seconds the headless operator takes to bring a full infeed
+
+
 def _now() -> str:
     return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
@@ -121,10 +124,12 @@ def run_headless(
     seed: int = 0,
     on_exception: str = "stop",
     progress: Any = None,
+    batches: int | None = 1,
 ) -> tuple[dict[str, Any], App]:
     """Run an app in the sim until done; answer exceptions as asked. Returns the report."""
     session = Session(cell, kinds, seed=seed)
-    return drive_run(library, app, cell, session, parts, max_sim_time, on_exception, progress)
+    return drive_run(library, app, cell, session, parts, max_sim_time, on_exception, progress,
+                     batches=batches)
 
 
 def drive_run(
@@ -137,6 +142,7 @@ def drive_run(
     on_exception: str = "stop",
     progress: Any = None,
     on_held: Callable[[Session, str], bool] | None = None,
+    batches: int | None = 1,
 ) -> tuple[dict[str, Any], App]:
     """The headless run loop, on any session (the sim here, a served cell over a bus):
     step until settled, answer each exception as asked, report. `on_held(session, status)`
@@ -144,7 +150,7 @@ def drive_run(
     from episodic_cli.run.operator import Operator
 
     extra = {k: set(v) for k, v in app.allowed_extra.items()}
-    ex = session.start_run(app.asm, extra, parts=parts)
+    ex = session.start_run(app.asm, extra, parts=parts, batches=batches)
     operator = Operator(session, library, app)
     port = session.world
     wall0 = time.perf_counter()
@@ -174,6 +180,16 @@ def drive_run(
                 error = answer.error
                 break
             continue
+        if port.tick < end_tick and ex.waiting_for_trigger:
+            # A shift: after a batch the operator refills the source and the run goes on.
+            # A person takes a while to bring the next tray; the cell settles meanwhile (the
+            # last part comes to rest in its tray while the run waits in Init).
+            session.step(min(round(REFILL_S / port.dt), max(end_tick - port.tick, 1)))
+            refusal = session.refill()
+            if refusal is None:
+                continue
+            error = f"cannot start the next batch: {refusal}"
+            break
         if status not in ("init", "running") or port.tick >= end_tick:
             break
     if ex.status in ("init", "running"):

@@ -78,6 +78,8 @@ def described(info: ExceptionInfo, st: AsmState | None) -> ExceptionInfo:
 @dataclass
 class RunStats:
     picks: list[float] = field(default_factory=list)  # sim times a cycle began
+    # parts the operator took away between batches, by container and result
+    carried: dict[str, dict[str, int]] = field(default_factory=dict)
     end_time: float | None = None
 
 
@@ -92,6 +94,7 @@ class Executor:
         speed: float | None = None,
         roles: Mapping[str, str] | None = None,
         parts_goal: int | None = None,
+        batches: int | None = 1,
     ) -> None:
         self.asm = asm
         self.port = port
@@ -103,6 +106,8 @@ class Executor:
         self.trigger_elements = {lit.element for lit in asm.trigger.literals}
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.parts_goal = parts_goal
+        self.batches = batches  # None: batch after batch until stopped
+        self.batches_done = 0
         self.status = INIT
         self.current: str | None = None
         self.done = False
@@ -116,6 +121,7 @@ class Executor:
         self._deadline = 0
         self._last_target: tuple[float, float] | None = None
         self._picking = False  # a cycle's first move was entered, its grip not yet
+        self._next_batch_at: str | None = None
         self._listeners: list[Any] = []
         port.subscribe(self.on_event)
 
@@ -212,7 +218,7 @@ class Executor:
         if self.status == INIT:
             if self.asm.first and self.asm.trigger.holds(self.states()):
                 self.status = RUNNING
-                self._enter(self.asm.first)
+                self._enter(self._next_batch_at or self.asm.first)
             return
         if self.status != RUNNING or self.current is None:
             return
@@ -253,6 +259,12 @@ class Executor:
                 self._enter(t.dst)
                 return
         if not self.succ[st.id]:
+            left = self.parts_left()
+            if left:
+                self._stop(ExceptionInfo(st.id, left[0][0], left[0][1],
+                                         f"the ASM ends at '{st.label}' ({st.id}) but the batch "
+                                         f"is not done: {_left_text(left)}", kind="batch"))
+                return
             self._finish()
             return
         self._check_timeout(st)
@@ -304,7 +316,7 @@ class Executor:
                 return
             target = st.actions[0].target or {}
             if isinstance(self.port.resolve(target["element"], target.get("slot")), str):
-                self._finish()  # the source ran out: the batch is done, back to Init
+                self._batch_end(sid)  # the source ran out: the batch is done, back to Init
                 return
             if not self._picking:  # the same pick taken up again after a fix is one cycle
                 self.stats.picks.append(self.port.tick * self.port.dt)
@@ -388,7 +400,7 @@ class Executor:
         if isinstance(where, str):
             el = target.get("element")
             if el in self.trigger_elements and target.get("slot") == "next_part":
-                self._finish()  # the source ran out: the batch is done, back to Init
+                self._batch_end(st.id)  # the source ran out: the batch is done, back to Init
                 return None
             self._stop(
                 ExceptionInfo(
@@ -472,7 +484,8 @@ class Executor:
                 not lit.negated and (lit.element, lit.state) == key for lit in t.condition.literals
             ):
                 return
-        if ev.element in self.trigger_elements and (
+        by_hand = ev.cause == "operator"
+        if not by_hand and ev.element in self.trigger_elements and (
             any(e == ev.element for e, _ in st.allowed) or key in self._seen_anywhere
         ):
             # the source changes on its own clock (running empty ends the batch; a conveyor
@@ -484,6 +497,9 @@ class Executor:
             if seen
             else (f"{ev.element} was not expected to change here")
         )
+        if by_hand:
+            expect = (f"it was changed by hand ({ev.command or 'an operator action'}), which "
+                      f"this app was not taught here; {expect}")
         self._stop(
             ExceptionInfo(
                 st.id,
@@ -502,6 +518,49 @@ class Executor:
             if role == "robot_arm":
                 self.port.command(Command(name, "stop", {}, "executor"))
         self._notify()
+
+    def parts_left(self) -> list[tuple[str, str, str]]:
+        """Parts not where a finished batch leaves them: (element, its state, what): still
+        in the source, in a machine, or in a gripper."""
+        left: list[tuple[str, str, str]] = []
+        contents = self.port.container_contents()
+        for name, el in sorted(self.port.elements.items()):
+            role = self.roles.get(name)
+            n = sum(contents.get(name, {}).values())
+            if role == "machine" and n:
+                left.append((name, el.state, f"{n} part(s) in {name}"))
+            elif role == "gripper" and el.state == "holding":
+                left.append((name, el.state, f"a part in {name}"))
+            elif name in self.trigger_elements and n:
+                left.append((name, el.state, f"{n} part(s) still in {name}"))
+        return left
+
+    def _batch_end(self, sid: str) -> None:
+        """The source ran out: with every part out of the way the batch is done, and the run
+        goes back to Init to wait for the trigger (a refilled source) until its batches are
+        done; a part left anywhere is an exception."""
+        st = self.state
+        left = [p for p in self.parts_left() if p[0] not in self.trigger_elements]
+        if left:
+            sid = st.id if st is not None else (self.current or "init")
+            self._stop(ExceptionInfo(sid, left[0][0], left[0][1],
+                                     f"the source ran out but the batch is not done: "
+                                     f"{_left_text(left)}", kind="batch"))
+            return
+        self.batches_done += 1
+        if self.batches is not None and self.batches_done >= self.batches:
+            self._finish()
+            return
+        # The next batch starts where this one found the source empty: that step knows the
+        # cell as a batch leaves it (the arm over the last tray it placed into).
+        self.status, self.current, self._next_batch_at = INIT, None, sid
+        self._notify()
+
+    @property
+    def waiting_for_trigger(self) -> bool:
+        """Back in Init after a batch, the trigger (a full source) not there yet."""
+        return (self.status == INIT and self.batches_done > 0
+                and not self.asm.trigger.holds(self.states()))
 
     def _finish(self) -> None:
         self.status = COMPLETED
@@ -547,6 +606,9 @@ class Executor:
     def parts_done(self) -> int:
         contents = self.port.container_contents()
         return sum(
+            n for counts in self.stats.carried.values() for res, n in counts.items()
+            if res != "untested"
+        ) + sum(
             n
             for el, counts in contents.items()
             if el not in self.trigger_elements and self.roles.get(el) == "container"
@@ -557,6 +619,10 @@ class Executor:
     def _notify(self) -> None:
         for fn in self._listeners:
             fn(self)
+
+
+def _left_text(left: list[tuple[str, str, str]]) -> str:
+    return ", ".join(what for _e, _s, what in left)
 
 
 def _dist_to_segment(p: tuple[float, float], a: tuple[float, float],

@@ -10,7 +10,11 @@ from episodic_cli.run.executor import Executor
 def run_report(
     app: str, cell: str, ex: Executor, sim_time: float, wall_time: float
 ) -> dict[str, Any]:
-    contents = ex.port.container_contents()
+    contents = {k: dict(v) for k, v in ex.port.container_contents().items()}
+    for name, counts in ex.stats.carried.items():  # taken away between batches
+        into = contents.setdefault(name, {})
+        for res, n in counts.items():
+            into[res] = into.get(res, 0) + n
     picks = ex.stats.picks
     ends = [*picks[1:], ex.stats.end_time] if ex.stats.end_time is not None else picks[1:]
     cycles = [b - a for a, b in zip(picks, ends, strict=False) if b is not None]
@@ -19,6 +23,7 @@ def run_report(
         "cell": cell,
         "status": ex.status,
         "parts_done": ex.parts_done(),
+        "batches": ex.batches_done,
         "cycles": len(picks),
         "containers": {k: dict(sorted(v.items())) for k, v in sorted(contents.items())},
         "exception": ex.exception.to_json() if ex.exception else None,

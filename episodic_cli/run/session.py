@@ -131,11 +131,43 @@ class Session:
         allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
         parts: int | None = None,
         speed: float | None = None,
+        batches: int | None = 1,
     ) -> Executor:
         self.executor = Executor(
-            asm, self.world, allowed_extra, speed=speed, roles=self.roles, parts_goal=parts
+            asm, self.world, allowed_extra, speed=speed, roles=self.roles, parts_goal=parts,
+            batches=batches,
         )
         return self.executor
+
+    def refill(self) -> str | None:
+        """Between batches the operator, by hand, takes the sorted parts away (what is in
+        each outfeed is counted as the run's) and brings the trigger back (a full infeed
+        tray). The refusal, if any."""
+        ex = self.executor
+        assert ex is not None
+        contents = self.world.container_contents()
+        for name, counts in sorted(contents.items()):
+            if (name in ex.trigger_elements or self.roles.get(name) != "container"
+                    or not sum(counts.values())
+                    or not self.lead.is_hand_action(name, "unload")):
+                continue
+            if self.lead.operator(name, "unload") is None:
+                carried = ex.stats.carried.setdefault(name, {})
+                for res, n in counts.items():
+                    carried[res] = carried.get(res, 0) + n
+        for lit in ex.asm.trigger.sorted():
+            el = self.world.elements.get(lit.element)
+            if el is None or lit.negated or el.state == lit.state:
+                continue
+            acts = [t.command for t in el.machine.transitions
+                    if t.dst == lit.state and t.command and self.lead.is_hand_action(
+                        lit.element, t.command)]
+            if not acts:
+                return f"{lit.element} cannot be made {lit.state} by hand"
+            refusal = self.lead.operator(lit.element, acts[0])
+            if refusal:
+                return refusal
+        return None
 
     def run_until_settled(self, max_sim_time: float) -> str:
         """Step until the run completes, stops in an exception, or the sim time runs out."""
@@ -143,6 +175,8 @@ class Session:
         assert ex is not None
         end = self.world.tick + round(max_sim_time / self.world.dt)
         while self.world.tick < end and ex.status in ("init", RUNNING):
+            if ex.waiting_for_trigger:
+                break  # back in Init after a batch: the operator's turn
             quiet = self.recorder is None and not self._tick_hooks
             self.step(max(1, self._calm(end - self.world.tick)) if quiet else 1)
         return ex.status
