@@ -20,7 +20,6 @@ from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
 from episodic_cli.store.library import Library
 
-
 REFILL_S = 5.0  # sim seconds the headless operator takes to bring a full infeed
 
 
