@@ -16,7 +16,7 @@ from episodic_cli.store.yamlio import FileErrors
 MARK = "⟨"  # in a damaged text: where the error must point (removed before parsing)
 
 SMALL = """\
-format: 1
+format: 2
 name: tiny
 cell: bench
 cell_file: cells/bench.yaml
@@ -40,10 +40,21 @@ states:
       - {episode: e1, t: [0.0, 1.5]}
 transitions:
   - {from: s1, to: s1, when: [tray!=empty]}
+fixed_states: [start, init, idle, exception]
+fixed:
+  - {from: start, to: init, event: boot}
+  - {from: init, to: s1, event: trigger, when: [tray=full]}
+  - {from: s1, to: init, event: source_empty}
+  - {from: init, to: idle, event: shift_over}
+  - {from: s1, to: exception, event: stop}
+  - {from: exception, to: idle, event: abort}
 allowed_extra: {}
 episodes:
   - episodes/e1.jsonl
 """
+# The same app in format 1, as episodic wrote it before the fixed states were written out.
+SMALL_V1 = SMALL.replace("format: 2", "format: 1").replace(
+    SMALL[SMALL.index("fixed_states:"):SMALL.index("allowed_extra:")], "")
 
 
 def small_app() -> App:
@@ -244,7 +255,7 @@ DAMAGE = [
         "  - ⟨id: s1\n",
         "a state is missing the required key 'type'",
     ),
-    ("missing_top_key", "format: 1\nname:", "⟨name:", "missing the required key 'format'"),
+    ("missing_top_key", "format: 2\nname:", "⟨name:", "missing the required key 'format'"),
     ("dangling_transition", "to: s1,", "to: ⟨s7,", "the transition names no state: 's7'"),
     ("dangling_first", "first: s1", "first: ⟨s0", "first names no state: 's0' (states: s1)"),
     ("unknown_state_type", "type: RM", "type: ⟨XX", "expected one of RM, GM, SS, CMD"),
@@ -270,7 +281,13 @@ DAMAGE = [
         "a target needs 'element', 'pose' or 'point'",
     ),
     ("bad_name", "name: tiny", "name: ⟨Tiny App", "an app name is lowercase letters"),
-    ("old_format", "format: 1", "format: ⟨0", "expected format 1, got 0"),
+    ("old_format", "format: 2", "format: ⟨0", "expected format 2, got 0"),
+    (
+        "fixed_not_learned",
+        "  - {from: s1, to: exception, event: stop}\n",
+        "  - ⟨{from: s1, to: idle, event: done}\n",
+        "does not follow from the learned states: expected {from: s1, to: exception",
+    ),
     ("bad_time_span", "t: [0.0, 1.5]", "t: ⟨[1.5, 0.0]", "the time span ends before it starts"),
 ]
 
@@ -303,12 +320,29 @@ def test_every_problem_is_reported_at_once() -> None:
 
 def test_newer_format_says_upgrade() -> None:
     """An app from a newer episodic is one clear error, however strange the rest looks to us."""
-    text = SMALL.replace("format: 1", "format: 2").replace("first: s1\n", "wormholes: 3\n")
+    text = SMALL.replace("format: 2", "format: 3").replace("first: s1\n", "wormholes: 3\n")
     with pytest.raises(FileErrors) as caught:
         load_app_text(text, "app.yaml")
     assert [str(e) for e in caught.value.errors] == [
-        "app.yaml:1:9: this app is format 2, this episodic reads format 1: upgrade episodic"
+        "app.yaml:1:9: this app is format 3, this episodic reads format 2: upgrade episodic"
     ]
+
+
+def test_a_format_1_app_is_read_with_the_fixed_states_it_implies() -> None:
+    """The reader for format 1 stays: the same app, its fixed states implied, not written."""
+    old = load_app_text(SMALL_V1)
+    assert old == small_app()
+    assert old.asm.frame() == small_app().asm.frame()
+    assert app_to_yaml(old) == SMALL
+
+
+def test_the_app_file_shows_every_state_s_transition_to_exception() -> None:
+    """Start, Init, Idle and Exception are in the file, each learned state going to Exception."""
+    data = load_app_text(SMALL)
+    frame = data.asm.frame()
+    assert {(t.src, t.dst) for t in frame if t.dst == "exception"} == {
+        (s.id, "exception") for s in data.asm.states}
+    assert "fixed_states: [start, init, idle, exception]" in SMALL
 
 
 def test_missing_file_is_a_file_error(tmp_path: Path) -> None:

@@ -224,11 +224,11 @@ def test_show_unknown_format(invoke: InvokeCli, lib: Library) -> None:
 def test_show_newer_app_says_upgrade(invoke: InvokeCli, lib: Library) -> None:
     """An app written by a newer episodic: exit 2 and "upgrade episodic"."""
     path = lib.root / "pick_only" / "app.yaml"
-    path.write_text(path.read_text(encoding="utf-8").replace("format: 1", "format: 3"))
+    path.write_text(path.read_text(encoding="utf-8").replace("format: 2", "format: 3"))
     result = invoke("apps", "show", "pick_only", "--library", str(lib.root))
     assert (result.exit_code, result.stderr) == (
         2,
-        f"{path}:1:9: this app is format 3, this episodic reads format 1: upgrade episodic\n",
+        f"{path}:1:9: this app is format 3, this episodic reads format 2: upgrade episodic\n",
     )
 
 

@@ -1,4 +1,4 @@
-format: 1
+format: 2
 name: machine_tending
 cell: machine_tending
 cell_file: cells/machine_tending.yaml
@@ -250,6 +250,35 @@ transitions:
   - {from: s27, to: s28, when: [yumi.left_gripper=holding]}
   - {from: s28, to: s29, when: [bad=getting_object]}
   - {from: s29, to: s15, when: [yumi.left_gripper=open]}
+fixed_states: [start, init, idle, exception]
+fixed:
+  - {from: start, to: init, event: boot}
+  - {from: init, to: s1, event: trigger, when: [infeed=full]}
+  - {from: s1, to: init, event: source_empty}
+  - {from: s16, to: init, event: source_empty}
+  - {from: init, to: idle, event: shift_over}
+  - {from: s1, to: exception, event: stop}
+  - {from: s2, to: exception, event: stop}
+  - {from: s3, to: exception, event: stop}
+  - {from: s4, to: exception, event: stop}
+  - {from: s5, to: exception, event: stop}
+  - {from: s6, to: exception, event: stop}
+  - {from: s7, to: exception, event: stop}
+  - {from: s8, to: exception, event: stop}
+  - {from: s9, to: exception, event: stop}
+  - {from: s10, to: exception, event: stop}
+  - {from: s11, to: exception, event: stop}
+  - {from: s12, to: exception, event: stop}
+  - {from: s13, to: exception, event: stop}
+  - {from: s14, to: exception, event: stop}
+  - {from: s15, to: exception, event: stop}
+  - {from: s16, to: exception, event: stop}
+  - {from: s25, to: exception, event: stop}
+  - {from: s26, to: exception, event: stop}
+  - {from: s27, to: exception, event: stop}
+  - {from: s28, to: exception, event: stop}
+  - {from: s29, to: exception, event: stop}
+  - {from: exception, to: idle, event: abort}
 allowed_extra: {}
 episodes:
   - episodes/20261217T130732543.jsonl

@@ -18,6 +18,18 @@ STATE_TYPES = (RM, GM, SS, CMD)
 # The fixed states every ASM has (paper, "Single shot learning of task").
 START, SYSTEM_CONFIG, INIT, IDLE, EXCEPTION = "start", "system_config", "init", "idle", "exception"
 FIXED_STATES = (START, SYSTEM_CONFIG, INIT, IDLE, EXCEPTION)
+# The fixed states an app's ASM goes through (System Config is the cell's, before an app runs).
+APP_FIXED_STATES = (START, INIT, IDLE, EXCEPTION)
+# What takes the ASM along a fixed transition, in words.
+ON_TEXT = {
+    "boot": "the cell is up",
+    "trigger": "the trigger holds",
+    "source_empty": "the source has no part left: the batch is done, wait for the next",
+    "shift_over": "the batches asked for are done",
+    "done": "the task ends here",
+    "stop": "an unexpected event, a refused command or a timeout",
+    "abort": "the operator aborts",
+}
 
 
 @dataclass(frozen=True, order=True)
@@ -150,6 +162,16 @@ class Transition:
 
 
 @dataclass(frozen=True)
+class FixedTransition:
+    """A transition into or out of a fixed state: `on` what (ON_TEXT), when `condition`."""
+
+    src: str
+    dst: str
+    on: str
+    condition: Condition = field(default_factory=Condition)
+
+
+@dataclass(frozen=True)
 class Asm:
     """States by id in learned order, the transitions out of each, and the start trigger."""
 
@@ -180,3 +202,29 @@ class Asm:
                     if a.dst != b.dst and a.condition.compatible(b.condition):
                         found.append((s.id, a, b))
         return found
+
+    def batch_ends(self) -> frozenset[str]:
+        """The states that take the next part from the source (the trigger's element): when
+        it has none left the batch is done and the ASM goes back to Init."""
+        source = {lit.element for lit in self.trigger.literals}
+        return frozenset(
+            s.id for s in self.states
+            if s.type == "RM" and s.actions and s.actions[0].target is not None
+            and s.actions[0].target.get("element") in source
+        )
+
+    def frame(self) -> tuple[FixedTransition, ...]:
+        """The fixed states' transitions (paper: Start, Init, Idle, Exception; each learned
+        state has its transition to Exception). They follow from the learned states alone,
+        so an app file shows them and the executor goes by them."""
+        out = [FixedTransition(START, INIT, "boot")]
+        if self.first is not None:
+            out.append(FixedTransition(INIT, self.first, "trigger", self.trigger))
+        ends = self.batch_ends()
+        out += [FixedTransition(s.id, INIT, "source_empty") for s in self.states if s.id in ends]
+        out.append(FixedTransition(INIT, IDLE, "shift_over"))
+        out += [FixedTransition(s.id, IDLE, "done") for s in self.states
+                if not self.successors(s.id)]
+        out += [FixedTransition(s.id, EXCEPTION, "stop") for s in self.states]
+        out.append(FixedTransition(EXCEPTION, IDLE, "abort"))
+        return tuple(out)

@@ -104,6 +104,8 @@ class Executor:
         self.speed = speed
         self.roles = dict(roles or {n: e.machine.role for n, e in port.elements.items()})
         self.trigger_elements = {lit.element for lit in asm.trigger.literals}
+        # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
+        self._batch_ends = _batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.parts_goal = parts_goal
         self.batches = batches  # None: batch after batch until stopped
@@ -334,12 +336,7 @@ class Executor:
         self._notify()
 
     def _is_cycle_start(self, st: AsmState) -> bool:
-        a = st.actions[0]
-        return (
-            st.type == RM
-            and a.target is not None
-            and a.target.get("element") in self.trigger_elements
-        )
+        return st.id in self._batch_ends
 
     def _do(self, st: AsmState, a: Action) -> bool:
         if st.type == SS:
@@ -599,6 +596,7 @@ class Executor:
 
     def replace_asm(self, asm: Asm) -> None:
         self.asm = asm
+        self._batch_ends = _batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.by_id = {s.id: s for s in asm.states}
         self.succ = {s.id: asm.successors(s.id) for s in asm.states}
@@ -619,6 +617,10 @@ class Executor:
     def _notify(self) -> None:
         for fn in self._listeners:
             fn(self)
+
+
+def _batch_ends(asm: Asm) -> frozenset[str]:
+    return frozenset(t.src for t in asm.frame() if t.on == "source_empty" and t.dst == INIT)
 
 
 def _left_text(left: list[tuple[str, str, str]]) -> str:

@@ -1,4 +1,5 @@
-"""App files (`apps_library/<app>/app.yaml`, format 1): the App value, writing and reading.
+"""App files (`apps_library/<app>/app.yaml`, format 2; format 1 is read too): the App value,
+writing and reading. docs/app-file.md describes the format.
 
 Writing is byte-stable (same App, same bytes), so relearning from the same episodes reproduces
 the file exactly and a diff shows only what was learned. Reading is strict: every problem is
@@ -17,6 +18,8 @@ from typing import Any
 from episodic_cli.model.asm import Asm
 from episodic_cli.store.app_write import FORMAT, app_to_yaml
 from episodic_cli.store.asm_read import Refs, need, pair_set, passes, read_asm
+from episodic_cli.store.frame_read import KEYS as FRAME_KEYS
+from episodic_cli.store.frame_read import check_frame, format_of
 from episodic_cli.store.yamlio import (
     FileError,
     FileErrors,
@@ -151,8 +154,11 @@ def _read(parsed: Parsed) -> App:
     if root is None:
         problems.raise_if_any()
     assert root is not None
-    check_format(root, problems, FORMAT, "app")
-    passes(problems, check_keys, root, _REQUIRED, _OPTIONAL, _WHAT)
+    version = format_of(root, problems)
+    if version != 1:  # the reader for format 1 (no fixed states written) stays
+        check_format(root, problems, FORMAT, "app")
+    required = _REQUIRED if version == 1 else (*_REQUIRED, *FRAME_KEYS)
+    passes(problems, check_keys, root, required, (*_OPTIONAL, *FRAME_KEYS), _WHAT)
 
     def text(key: str, convert: Callable[[Node], str] = as_str) -> str:
         node = root.get(key)
@@ -163,6 +169,7 @@ def _read(parsed: Parsed) -> App:
     elements = _elements(root.get("elements"), problems)
     refs: Refs = []
     asm = read_asm(root, problems, refs)
+    check_frame(root, asm, problems, version)
     ids = {s.id for s in asm.states}
     extra = _allowed_extra(root.get("allowed_extra"), ids, problems, refs)
     episodes = _episodes(root.get("episodes"), problems)

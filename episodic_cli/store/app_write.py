@@ -10,13 +10,14 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from episodic_cli.model.asm import Action, Asm, AsmState
+from episodic_cli.model.asm import APP_FIXED_STATES, Action, Asm, AsmState, FixedTransition
 from episodic_cli.store.yamlout import compact_number, flow, number
 
 if TYPE_CHECKING:
     from episodic_cli.store.app_file import App
 
-FORMAT = 1  # the app file format this episodic writes and reads
+FORMAT = 2  # the app file format this episodic writes (it reads format 1 too)
+# Format 2 adds the fixed states (Start, Init, Idle, Exception) and their transitions.
 
 
 def plain(value: Any) -> Any:
@@ -76,6 +77,19 @@ def asm_data(asm: Asm) -> dict[str, Any]:
     }
 
 
+def fixed_data(t: FixedTransition) -> dict[str, Any]:
+    out: dict[str, Any] = {"from": t.src, "to": t.dst, "event": t.on}
+    if t.condition.literals:
+        out["when"] = t.condition.to_list()
+    return out
+
+
+def frame_data(asm: Asm) -> dict[str, Any]:
+    """The fixed states and their transitions, as the app file writes them."""
+    return {"fixed_states": list(APP_FIXED_STATES),
+            "fixed": [fixed_data(t) for t in asm.frame()]}
+
+
 def app_data(app: App) -> dict[str, Any]:
     """The whole app file as plain data, `format` first."""
     order = {s.id: i for i, s in enumerate(app.asm.states)}
@@ -95,6 +109,7 @@ def app_data(app: App) -> dict[str, Any]:
             for n in sorted(app.elements)
         },
         **asm_data(app.asm),
+        **frame_data(app.asm),
         "allowed_extra": {
             sid: [[e, s] for e, s in sorted(app.allowed_extra[sid])]
             for sid in sorted(app.allowed_extra, key=by_state)
@@ -142,6 +157,7 @@ _LAYOUT: Mapping[str, Callable[[str, Any], list[str]]] = {
     "elements": _mapping_block,
     "states": _states_block,
     "transitions": _list_block,
+    "fixed": _list_block,
     "allowed_extra": _mapping_block,
     "episodes": _list_block,
 }
