@@ -37,12 +37,12 @@ def shipped():
 
 
 def test_the_svg_names_every_state(dot: None) -> None:
-    """Every learned state, Init, Idle and Exception is a node of the SVG, with its label."""
+    """Every learned state, Start, Init, Idle and Exception is a node of the SVG, with its label."""
     app = shipped()
     root = ET.fromstring(render_picture(app, "svg"))
     nodes = {g.findtext(f"{SVG}title") for g in root.iter(f"{SVG}g") if g.get("class") == "node"}
     texts = {t.text for t in root.iter(f"{SVG}text")}
-    assert nodes == {s.id for s in app.asm.states} | {"init", "idle", "exception"}
+    assert nodes == {s.id for s in app.asm.states} | {"start", "init", "idle", "exception"}
     assert {f"{s.id} · {s.type}" for s in app.asm.states} <= texts
 
 

@@ -27,7 +27,21 @@ init
    └─ s8 RM move left arm → place into bad  [when tester=result_negative]
       s9 SS wait  [when bad=getting_object]
       ↩ back to s1 (move left arm → pick from infeed)  [when yumi.left_arm=standstill]
+
+fixed states: start, init, idle, exception
+  start → init: the cell is up
+  init → s1: the trigger holds [when infeed=full]
+  s1 → init: the source has no part left: the batch is done, wait for the next
+  init → idle: the batches asked for are done
+  s1, s2, s3, s4, s5, s6, s7, s8, s9 → exception: an unexpected event, a refused command, a timeout
+  exception → idle: the operator aborts
 """
+
+
+def tree_part(text: str) -> list[str]:
+    """The tree's lines before the fixed states' section."""
+    lines = text.splitlines()
+    return lines[:lines.index("fixed states: start, init, idle, exception") - 1]
 
 
 def with_asm(states: tuple[AsmState, ...], transitions: tuple[Transition, ...]) -> App:
@@ -73,25 +87,25 @@ def test_tree_joins_are_links_forward() -> None:
         Transition("s2", "s4"),
         Transition("s3", "s4"),
     )
-    lines = render(with_asm(states, transitions), "tree").splitlines()
+    lines = tree_part(render(with_asm(states, transitions), "tree"))
     assert lines[-2:] == ["   └─ s3 SS step s3  [when a=y]", "      ↪ on to s4 (step s4)"]
 
 
 def test_tree_lists_unreachable_states() -> None:
     """A state no transition reaches is still shown, under its own heading."""
     app = with_asm((step("s1"), step("s2")), ())
-    assert render(app, "tree").splitlines()[-2:] == ["not reachable from init:", "s2 SS step s2"]
+    assert tree_part(render(app, "tree"))[-2:] == ["not reachable from init:", "s2 SS step s2"]
 
 
 def test_tree_shows_fixed_state_targets() -> None:
     """A transition into a fixed state (exception, idle) ends its branch as a leaf."""
     app = with_asm((step("s1"),), (Transition("s1", "idle", when("infeed=empty")),))
-    assert render(app, "tree").splitlines()[-1] == "   → idle  [when infeed=empty]"
+    assert tree_part(render(app, "tree"))[-1] == "   → idle  [when infeed=empty]"
 
 
 def test_tree_of_an_empty_asm() -> None:
     """An app with nothing learned says so."""
-    assert render(with_asm((), ()), "tree") == "init\n└─ (nothing learned yet)\n"
+    assert tree_part(render(with_asm((), ()), "tree")) == ["init", "└─ (nothing learned yet)"]
 
 
 def test_tree_label_falls_back_to_the_actions() -> None:
@@ -104,14 +118,16 @@ def test_tree_label_falls_back_to_the_actions() -> None:
 
 
 def test_mermaid_has_every_transition() -> None:
-    """Mermaid: a state line per state, an edge per transition plus the one out of Init."""
-    lines = render(machine_tending(), "mermaid").splitlines()
+    """Mermaid: a state line per state, an edge per learned and per fixed transition."""
+    app = machine_tending()
+    lines = render(app, "mermaid").splitlines()
     edges = [line for line in lines if " --> " in line]
-    assert (lines[0], len(edges), edges[1]) == (
+    assert (lines[0], len(edges), edges[2]) == (
         "stateDiagram-v2",
-        1 + 1 + 10,
+        1 + len(app.asm.frame()) + 10,
         "    init --> s1 : infeed=full",
     )
+    assert "    s5 --> exception : stop" in edges and "    exception --> idle : abort" in edges
 
 
 def test_mermaid_escapes_quotes_in_labels() -> None:
@@ -121,14 +137,16 @@ def test_mermaid_escapes_quotes_in_labels() -> None:
 
 
 def test_dot_has_every_transition() -> None:
-    """Graphviz: a node per state, an edge per transition plus the one out of Init."""
-    text = render(machine_tending(), "dot")
+    """Graphviz: a node per state, an edge per learned and per fixed transition."""
+    app = machine_tending()
+    text = render(app, "dot")
     edges = [line for line in text.splitlines() if " -> " in line]
-    assert (len(edges), edges[0], text.endswith("}\n")) == (
-        11,
+    assert (len(edges), edges[1], text.endswith("}\n")) == (
+        len(app.asm.frame()) + 10,
         '  "init" -> "s1" [label="infeed=full"];',
         True,
     )
+    assert '  "s9" -> "exception" [label="stop"];' in edges
 
 
 def test_dot_escapes_quotes_and_backslashes() -> None:

@@ -27,7 +27,7 @@ ON_TEXT = {
     "source_empty": "the source has no part left: the batch is done, wait for the next",
     "shift_over": "the batches asked for are done",
     "done": "the task ends here",
-    "stop": "an unexpected event, a refused command or a timeout",
+    "stop": "an unexpected event, a refused command, a timeout",
     "abort": "the operator aborts",
 }
 

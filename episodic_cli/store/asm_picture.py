@@ -16,7 +16,7 @@ import shutil
 import subprocess
 from collections.abc import Iterator
 
-from episodic_cli.model.asm import CMD, EXCEPTION, GM, IDLE, INIT, RM, SS, Asm, AsmState
+from episodic_cli.model.asm import CMD, EXCEPTION, GM, IDLE, INIT, RM, SS, START, Asm, AsmState
 from episodic_cli.run.chart import cycle_source
 from episodic_cli.store.app_file import App
 from episodic_cli.store.asm_render import condition_text, label
@@ -78,6 +78,8 @@ def picture_dot(app: App) -> str:
     ]
     for s in asm.states:
         lines.append(f"  {_q(s.id)} [{_node_attrs(s, asm)}];")
+    lines.append(f"  {_q(START)} [shape=circle, fillcolor=\"#ffffff\", label=\"Start\"];")
+    lines.append(f"  {_q(START)} -> {_q(INIT)};")
     lines.append(f"  {_q(IDLE)} [shape=doublecircle, fillcolor=\"#ffffff\", label=\"Idle\"];")
     stop = _q("Exception: from every state on an unexpected event,\na refused command or a timeout")
     lines.append(f"  {_q(EXCEPTION)} [shape=octagon, color=\"#b00020\", fillcolor=\"#fde7ea\", "
@@ -102,6 +104,7 @@ def picture_dot(app: App) -> str:
                          f"label={_q(f'{src[0]} has no part left')}];")
         elif not asm.successors(s.id):
             lines.append(f"  {_q(s.id)} -> {_q(IDLE)} [style=dotted];")
+    lines.append(f"  {_q(EXCEPTION)} -> {_q(IDLE)} [style=dotted, label=\"abort\"];")
     lines.append("}")
     return "\n".join(lines) + "\n"
 

@@ -1,6 +1,8 @@
 """An app's ASM as text: an indented tree for people, Mermaid and Graphviz for drawings, JSON.
 
-The tree starts at Init and follows the transitions. A run of states with one successor each
+All of them show the fixed states (Start, Init, Idle, Exception) with their transitions, as
+the app file has them (`Asm.frame()`). The tree starts at Init and follows the transitions,
+then lists the fixed transitions. A run of states with one successor each
 stays at one indentation level, so a long cycle reads top to bottom; only a branch indents.
 A state already shown is a link instead ("↩ back to s1" when it closes a loop), so every
 state appears once and the tree stays finite.
@@ -12,7 +14,7 @@ import json
 import re
 from collections.abc import Callable, Mapping
 
-from episodic_cli.model.asm import INIT, AsmState, Condition
+from episodic_cli.model.asm import INIT, ON_TEXT, START, Asm, AsmState, Condition
 from episodic_cli.store.app_file import App
 from episodic_cli.store.app_write import app_data
 
@@ -99,7 +101,22 @@ class _Tree:
             for s in orphans:
                 if s.id not in self.shown:
                     self.chain(s.id, Condition(), "", "", set())
+        self.lines += ["", *fixed_lines(asm)]
         return "\n".join(self.lines) + "\n"
+
+
+def fixed_lines(asm: Asm) -> list[str]:
+    """The fixed transitions in words; the many into Exception on one line."""
+    lines = ["fixed states: start, init, idle, exception"]
+    stops = [t.src for t in asm.frame() if t.on == "stop"]
+    for t in asm.frame():
+        if t.on == "stop":
+            if t.src == stops[0]:
+                lines.append(f"  {', '.join(stops)} → exception: {ON_TEXT['stop']}")
+            continue
+        when = condition_text(t.condition)
+        lines.append(f"  {t.src} → {t.dst}: {ON_TEXT[t.on]}" + (f" [when {when}]" if when else ""))
+    return lines
 
 
 def _tree(app: App) -> str:
@@ -127,15 +144,21 @@ def _mermaid(app: App) -> str:
         return ids[sid]
 
     asm = app.asm
-    lines = ["stateDiagram-v2", f"    [*] --> {INIT}"]
+    lines = ["stateDiagram-v2", f"    [*] --> {START}"]
     lines += [f'    state "{_mermaid_text(state_line(s))}" as {node(s.id)}' for s in asm.states]
-    edges = [(INIT, asm.first, asm.trigger)] if asm.first else []
-    edges += [(t.src, t.dst, t.condition) for t in asm.transitions]
-    for src, dst, cond in edges:
-        when = condition_text(cond)
+    for src, dst, when in _edges(asm):
         tail = f" : {_mermaid_text(when)}" if when else ""
         lines.append(f"    {node(src)} --> {node(dst)}{tail}")
     return "\n".join(lines) + "\n"
+
+
+def _edges(asm: Asm) -> list[tuple[str, str, str]]:
+    """Every edge: the fixed transitions (labelled with their condition or event) in the
+    frame's order, the learned ones after Init's."""
+    fixed = [(t.src, t.dst, condition_text(t.condition) or t.on) for t in asm.frame()]
+    learned = [(t.src, t.dst, condition_text(t.condition)) for t in asm.transitions]
+    at = next((k + 1 for k, t in enumerate(asm.frame()) if t.on == "trigger"), 1)
+    return fixed[:at] + learned + fixed[at:]
 
 
 def _dot_text(text: str) -> str:
@@ -149,15 +172,15 @@ def _dot(app: App) -> str:
         f"digraph {_dot_text(app.name)} {{",
         "  rankdir=TB;",
         "  node [shape=box, style=rounded];",
+        f"  {_dot_text(START)} [shape=circle];",
         f"  {_dot_text(INIT)} [shape=ellipse];",
+        '  "idle" [shape=doublecircle];',
+        '  "exception" [shape=octagon];',
     ]
     for s in asm.states:
         text = _dot_text(f"{s.id} {s.type}\n{label(s)}")
         lines.append(f"  {_dot_text(s.id)} [label={text}];")
-    edges = [(INIT, asm.first, asm.trigger)] if asm.first else []
-    edges += [(t.src, t.dst, t.condition) for t in asm.transitions]
-    for src, dst, cond in edges:
-        when = condition_text(cond)
+    for src, dst, when in _edges(asm):
         attrs = f" [label={_dot_text(when)}]" if when else ""
         lines.append(f"  {_dot_text(src)} -> {_dot_text(dst)}{attrs};")
     lines.append("}")
