@@ -76,6 +76,8 @@ def run_until_stopped(screen: RunScreen, seconds: float = 300.0) -> str:
         clock.wall(0.5)
         if ex.status not in ("init", "running"):
             break
+        if ex.waiting_for_trigger:
+            return "batch done"
     return ex.status
 
 
@@ -133,7 +135,7 @@ def test_learning_the_full_tray_fix_by_keys_completes_the_run(
         assert not screen.teaching and screen.tree.rebuilds == 2
         assert any(a.target and a.target.get("element") == "overflow"
                    for s in ex.asm.states for a in s.actions)
-        assert run_until_stopped(screen, 600.0) == "completed", ex.exception
+        assert run_until_stopped(screen, 600.0) == "batch done", ex.exception
         contents = screen.session.world.container_contents()
         assert contents["good"]["positive"] == 2 and contents["overflow"]["positive"] >= 1
         assert contents["bad"]["positive"] == 0 and contents["good"]["negative"] == 0

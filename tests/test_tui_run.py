@@ -109,3 +109,34 @@ def test_answer_keys_do_nothing_without_an_exception(shipped: tuple[App, Library
         assert not screen.panel.shown
 
     run_pilot(run_tui(app, lib), body)
+
+
+def test_after_a_batch_the_run_waits_in_init_and_a_refill_by_hand_goes_on(
+    shipped: tuple[App, Library],
+) -> None:
+    """The infeed runs empty: the run waits in Init and says so; the operator fills the
+    infeed from the command palette and the next batch starts."""
+    from tui_support import KeyTutor
+
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        ex = screen.executor
+        assert ex is not None
+        await pilot.press("space")
+        clock = SimTime(screen)
+        for _ in range(600):
+            clock.wall(0.5)
+            if ex.waiting_for_trigger or ex.status not in ("init", "running"):
+                break
+        assert ex.waiting_for_trigger and ex.batches_done == 1, ex.exception
+        await pilot.pause()
+        assert "batch 1 done" in screen.status_bar.text
+        picks = len(ex.stats.picks)
+        await KeyTutor(pilot, screen).palette("operator: infeed fill")
+        assert screen.session.world.elements["infeed"].state == "full"
+        clock.wall(5.0)
+        assert ex.status == "running" and len(ex.stats.picks) == picks + 1
+
+    run_pilot(run_tui(app, lib), body)

@@ -66,7 +66,9 @@ class RunScreen(CellScreen):
 
     def started(self) -> None:
         extra = {k: set(v) for k, v in self.learned.allowed_extra.items()}
-        ex = self.session.start_run(self.learned.asm, extra, parts=self.parts)
+        # A shift: batch after batch, the operator refilling the infeed by hand (ctrl+p)
+        # while the run waits in Init; --parts ends it after that many parts.
+        ex = self.session.start_run(self.learned.asm, extra, parts=self.parts, batches=None)
         ex.on_state_change(self._on_exec)
         self.executor = ex
         self.operator = Operator(self.session, self.library, self.learned)
@@ -97,13 +99,16 @@ class RunScreen(CellScreen):
         if ex is None or not self._ready:
             return
         self.tree.set_current(ex.current)
-        if ex.status != self._shown_status:
-            self._shown_status = ex.status
+        waiting = "waiting" if ex.waiting_for_trigger else ex.status
+        if waiting != self._shown_status:
+            self._shown_status = waiting
             note = {
+                "waiting": f"batch {ex.batches_done} done ({ex.parts_done()} parts): the run "
+                           "waits in Init for the trigger; refill by hand (ctrl+p: infeed fill)",
                 COMPLETED: f"run completed: {ex.parts_done()} parts done",
                 STOPPED: "run stopped",
                 EXCEPTION: "protective stop: c continue, l learn, a abort",
-            }.get(ex.status)
+            }.get(waiting)
             if note:
                 self._message = note
                 self.status_bar.set(message=note)
