@@ -283,10 +283,16 @@ DAMAGE = [
     ("bad_name", "name: tiny", "name: ⟨Tiny App", "an app name is lowercase letters"),
     ("old_format", "format: 2", "format: ⟨0", "expected format 2, got 0"),
     (
-        "fixed_not_learned",
+        "fixed_names_no_state",
         "  - {from: s1, to: exception, event: stop}\n",
-        "  - ⟨{from: s1, to: idle, event: done}\n",
-        "does not follow from the learned states: expected {from: s1, to: exception",
+        "  - ⟨{from: s7, to: exception, event: stop}\n",
+        "the fixed transition names no state: 's7'",
+    ),
+    (
+        "fixed_unknown_event",
+        "{from: exception, to: idle, event: abort}",
+        "{from: exception, to: idle, event: ⟨explode}",
+        "expected one of boot, trigger",
     ),
     ("bad_time_span", "t: [0.0, 1.5]", "t: ⟨[1.5, 0.0]", "the time span ends before it starts"),
 ]

@@ -1,10 +1,11 @@
 """Reading an app file's fixed states (format 2): Start, Init, Idle, Exception and their
 transitions, as `Asm.frame()` has them.
 
-They follow from the learned states alone, so the file shows them for whoever reads or
-exports the app, and reading checks that they are the ones the learned states imply: an edit
-that adds a transition to Exception or drops one is an error at its line, not silently another
-machine. A format 1 file has none written: its frame is the same one, implied.
+They follow from the learned states alone (`Asm.frame()`): the file shows them for whoever
+reads, reviews or exports the app, and reading checks their form (keys, events, the states
+they name). What they say is taken from the learned states again, so an ASM edited by hand
+(and learned again with `episodic learn`) needs no edit here. A format 1 file has none
+written: its frame is the same one, implied.
 """
 
 from __future__ import annotations
@@ -58,22 +59,15 @@ def check_frame(root: Map, asm: Asm, problems: Problems, version: int | None) ->
             problems.add(error_at(states_node, "expected fixed_states: "
                                   f"[{', '.join(APP_FIXED_STATES)}]"))
     items = problems.attempt(expect_seq, fixed_node, "fixed")
-    if items is None:
-        return
-    want = asm.frame()
-    for k, item in enumerate(items.items):
+    known = {st.id for st in asm.states} | set(APP_FIXED_STATES)
+    for item in items.items if items is not None else ():
         got = problems.attempt(_fixed, item)
         if got is None:
             continue
-        if k >= len(want) or got != want[k]:
-            expected = _text(want[k]) if k < len(want) else "no more fixed transitions"
-            problems.add(error_at(item, "this fixed transition does not follow from the "
-                                  f"learned states: expected {expected}"))
-            return
-    if len(items.items) < len(want):
-        missing = len(want) - len(items.items)
-        problems.add(error_at(fixed_node, f"{missing} fixed transition(s) missing, the first "
-                              f"{_text(want[len(items.items)])}"))
+        for name in (got.src, got.dst):
+            if name not in known:
+                problems.add(error_at(item, f"the fixed transition names no state: {name!r}"))
+                break
 
 
 def _fixed(node: Node) -> FixedTransition:
