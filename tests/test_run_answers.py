@@ -151,3 +151,33 @@ def test_a_refill_mid_run_that_was_not_taught_is_an_exception_saying_so(library)
     assert ex.status == "exception" and ex.exception is not None
     assert (ex.exception.element, ex.exception.state) == ("infeed", "full")
     assert "by hand" in ex.exception.reason
+
+
+def test_a_fix_that_shows_nothing_is_refused_and_changes_nothing(library, tmp_path):
+    """learn with a fix that only waits: refused with the reason, the run still stopped, the
+    app unsaved and no recording left behind."""
+    k = kinds()
+    session = Session(load_cell(str(_small_good(tmp_path)), k), k, seed=0)
+    app = library.load("machine_tending")
+    ex = session.start_run(app.asm, {})
+    op = Operator(session, library, app)
+    assert session.run_until_settled(300.0) == "exception"
+    before = library.app_path("machine_tending").read_bytes()
+    episodes = sorted(library.app_dir("machine_tending").glob("episodes/*"))
+    done = op.learn_script(load_script(script_variant(
+        tmp_path, "format: 1\nsteps:\n  - wait: {seconds: 1.0}\n", "idle.yaml")))
+    assert done.error is not None and "changed nothing" in done.error
+    assert ex.status == "exception" and done.app == app
+    assert library.app_path("machine_tending").read_bytes() == before
+    assert sorted(library.app_dir("machine_tending").glob("episodes/*")) == episodes
+
+
+def test_a_fix_episode_is_named_by_its_id(library, tmp_path):
+    """The fix's recording file is named by the episode id it holds."""
+    from episodic_cli.learn.episode import read_episode
+
+    cell = _small_good(tmp_path)
+    fix = script_variant(tmp_path, SWAP_TRAY, "swap.yaml")
+    _, app = run(library, cell, on_exception=f"learn:{fix}")
+    path = library.app_dir(app.name) / app.episodes[-1]
+    assert read_episode(path).id == path.name.removesuffix(".jsonl")

@@ -212,7 +212,9 @@ class Session:
         """The tutor has the cell from here, recorded as a fix of the run's exception."""
         ex = self.executor
         assert ex is not None and ex.status == EXCEPTION and ex.exception is not None
-        self.start_recording(fix_path, fix=self.fix_header(ex.exception))
+        # the episode's id is its file name, as for a demonstration
+        self.start_recording(fix_path, fix=self.fix_header(ex.exception),
+                             episode_id=fix_path.name.removesuffix(".jsonl"))
         self._fixing, self.executor = ex, None  # the executor waits while the fix is shown
 
     @property
