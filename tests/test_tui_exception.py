@@ -166,3 +166,31 @@ def test_the_event_log_keeps_following_after_a_protective_stop(
         assert log.max_scroll_y > 0 and log.scroll_y == log.max_scroll_y
 
     run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
+
+
+def test_a_fix_by_hand_on_the_screen_resumes_the_run(
+    shipped: tuple[App, Library], tmp_path: Path
+) -> None:
+    """l, the full good tray emptied by hand from the palette, f: the fix is learned and
+    saved through the same operator as headless, and the run goes on from where it stopped."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        ex = screen.executor
+        assert ex is not None
+        await pilot.press("space")
+        assert run_until_stopped(screen) == "exception"
+        stopped = ex.exception
+        assert stopped is not None and (stopped.element, stopped.state) == ("good", "full")
+        await pilot.press("l")
+        await KeyTutor(pilot, screen).palette("operator: good unload")
+        assert screen.session.world.elements["good"].state == "empty"
+        await pilot.press("f")
+        await pilot.pause()
+        assert ex.status == "running", ex.exception
+        assert any(s.actions[0].do == "unload" for s in ex.asm.states)
+        assert "saved to" in screen.status_bar.text or "saved to" in screen._message
+        assert lib.load(app.name).asm == ex.asm
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)

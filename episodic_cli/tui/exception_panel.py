@@ -24,10 +24,15 @@ def reason_text(info: ExceptionInfo) -> str:
 
 def expected_text(info: ExceptionInfo) -> str:
     if info.expected:
-        return "Expected: " + "; ".join(info.expected)
-    if info.kind == "command":
-        return "Expected: the step to be carried out"
-    return "Expected: nothing else to change in this state"
+        text = "Expected: " + "; ".join(info.expected)
+    elif info.kind == "command":
+        text = "Expected: the step to be carried out"
+    else:
+        text = "Expected: nothing else to change in this state"
+    if info.learned_from:
+        text += " — learned from " + ", ".join(
+            f"{ep} {a:.1f}–{b:.1f} s" for ep, a, b in info.learned_from[:3])
+    return text
 
 
 class ExceptionPanel(Vertical):
