@@ -76,6 +76,8 @@ def run_until_stopped(screen: RunScreen, seconds: float = 300.0) -> str:
         clock.wall(0.5)
         if ex.status not in ("init", "running"):
             break
+        if ex.waiting_for_trigger:
+            return "batch done"
     return ex.status
 
 
@@ -133,11 +135,62 @@ def test_learning_the_full_tray_fix_by_keys_completes_the_run(
         assert not screen.teaching and screen.tree.rebuilds == 2
         assert any(a.target and a.target.get("element") == "overflow"
                    for s in ex.asm.states for a in s.actions)
-        assert run_until_stopped(screen, 600.0) == "completed", ex.exception
+        assert run_until_stopped(screen, 600.0) == "batch done", ex.exception
         contents = screen.session.world.container_contents()
         assert contents["good"]["positive"] == 2 and contents["overflow"]["positive"] >= 1
         assert contents["bad"]["positive"] == 0 and contents["good"]["negative"] == 0
         saved = lib.load(app.name)
         assert saved.asm == ex.asm and len(saved.episodes) == len(app.episodes) + 1
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
+
+
+def test_the_event_log_keeps_following_after_a_protective_stop(
+    shipped: tuple[App, Library], tmp_path: Path
+) -> None:
+    """After a stop (the panel takes room from the log) and continue, new events scroll into
+    view: the log shows its newest line."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        log = screen.event_log
+        await pilot.press("space")
+        assert run_until_stopped(screen) == "exception"
+        await pilot.pause()
+        await pilot.press("c")
+        seen = len(log.history)
+        SimTime(screen).wall(20.0)
+        await pilot.pause()
+        assert len(log.history) > seen
+        assert log.max_scroll_y > 0 and log.scroll_y == log.max_scroll_y
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
+
+
+def test_a_fix_by_hand_on_the_screen_resumes_the_run(
+    shipped: tuple[App, Library], tmp_path: Path
+) -> None:
+    """l, the full good tray emptied by hand from the palette, f: the fix is learned and
+    saved through the same operator as headless, and the run goes on from where it stopped."""
+    app, lib = shipped
+
+    async def body(pilot: Pilot) -> None:
+        screen = screen_of(pilot)
+        ex = screen.executor
+        assert ex is not None
+        await pilot.press("space")
+        assert run_until_stopped(screen) == "exception"
+        stopped = ex.exception
+        assert stopped is not None and (stopped.element, stopped.state) == ("good", "full")
+        await pilot.press("l")
+        await KeyTutor(pilot, screen).palette("operator: good unload")
+        assert screen.session.world.elements["good"].state == "empty"
+        await pilot.press("f")
+        await pilot.pause()
+        assert ex.status == "running", ex.exception
+        assert any(s.actions[0].do == "unload" for s in ex.asm.states)
+        assert "saved to" in screen.status_bar.text or "saved to" in screen._message
+        assert lib.load(app.name).asm == ex.asm
 
     run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)

@@ -131,11 +131,43 @@ class Session:
         allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
         parts: int | None = None,
         speed: float | None = None,
+        batches: int | None = 1,
     ) -> Executor:
         self.executor = Executor(
-            asm, self.world, allowed_extra, speed=speed, roles=self.roles, parts_goal=parts
+            asm, self.world, allowed_extra, speed=speed, roles=self.roles, parts_goal=parts,
+            batches=batches,
         )
         return self.executor
+
+    def refill(self) -> str | None:
+        """Between batches the operator, by hand, takes the sorted parts away (what is in
+        each outfeed is counted as the run's) and brings the trigger back (a full infeed
+        tray). The refusal, if any."""
+        ex = self.executor
+        assert ex is not None
+        contents = self.world.container_contents()
+        for name, counts in sorted(contents.items()):
+            if (name in ex.trigger_elements or self.roles.get(name) != "container"
+                    or not sum(counts.values())
+                    or not self.lead.is_hand_action(name, "unload")):
+                continue
+            if self.lead.operator(name, "unload") is None:
+                carried = ex.stats.carried.setdefault(name, {})
+                for res, n in counts.items():
+                    carried[res] = carried.get(res, 0) + n
+        for lit in ex.asm.trigger.sorted():
+            el = self.world.elements.get(lit.element)
+            if el is None or lit.negated or el.state == lit.state:
+                continue
+            acts = [t.command for t in el.machine.transitions
+                    if t.dst == lit.state and t.command and self.lead.is_hand_action(
+                        lit.element, t.command)]
+            if not acts:
+                return f"{lit.element} cannot be made {lit.state} by hand"
+            refusal = self.lead.operator(lit.element, acts[0])
+            if refusal:
+                return refusal
+        return None
 
     def run_until_settled(self, max_sim_time: float) -> str:
         """Step until the run completes, stops in an exception, or the sim time runs out."""
@@ -143,6 +175,8 @@ class Session:
         assert ex is not None
         end = self.world.tick + round(max_sim_time / self.world.dt)
         while self.world.tick < end and ex.status in ("init", RUNNING):
+            if ex.waiting_for_trigger:
+                break  # back in Init after a batch: the operator's turn
             quiet = self.recorder is None and not self._tick_hooks
             self.step(max(1, self._calm(end - self.world.tick)) if quiet else 1)
         return ex.status
@@ -153,6 +187,7 @@ class Session:
             "element": info.element,
             "state": info.state,
             "reason": info.reason,
+            "kind": info.kind,
         }
 
     def learn_fix(
@@ -177,7 +212,9 @@ class Session:
         """The tutor has the cell from here, recorded as a fix of the run's exception."""
         ex = self.executor
         assert ex is not None and ex.status == EXCEPTION and ex.exception is not None
-        self.start_recording(fix_path, fix=self.fix_header(ex.exception))
+        # the episode's id is its file name, as for a demonstration
+        self.start_recording(fix_path, fix=self.fix_header(ex.exception),
+                             episode_id=fix_path.name.removesuffix(".jsonl"))
         self._fixing, self.executor = ex, None  # the executor waits while the fix is shown
 
     @property
@@ -198,9 +235,19 @@ class Session:
         path = self.end_fix()
         ex = self.executor
         assert ex is not None
-        asm = learn([read_episode(p) for p in [*episodes, path]])
+        fix = read_episode(path)
+        asm = learn([*(read_episode(p) for p in episodes), fix])
+        sid = resume_state(asm, fix)
+        if sid is None:
+            # Hand actions and robot steps alike are steps of a fix; none means it showed
+            # nothing the run could take up: the run resumes the step it stopped in.
+            raise FixRefused("the fix changed nothing the run can take up: show what to do "
+                             "(hand actions, element commands or robot motions)", path)
+        reason = unattached(asm, fix)
+        if reason is not None:
+            raise FixRefused(reason, path)
         ex.replace_asm(asm)
-        ex.resume_here(resume_state(asm, read_episode(path)), done=True)
+        ex.resume_here(sid, done=True)
         return asm, path
 
 
@@ -219,17 +266,45 @@ def calm_ticks(world: Any, ex: Executor | None, limit: int) -> int:
     return calm
 
 
-def resume_state(asm: Asm, fix_episode: Any) -> str:
-    """Where the run picks up after a fix: the ASM state the fix's last step became."""
+class FixRefused(Exception):
+    """A learned fix the ASM cannot use: nothing was learned into the app; says why."""
+
+    def __init__(self, reason: str, episode: Path) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.episode = episode
+
+
+def _state_of_step(asm: Asm, fix_episode: Any, index: int) -> str | None:
     from episodic_cli.learn.learner import chain_of
 
     steps, _ = chain_of(fix_episode)
-    if steps:
-        last = steps[-1].provenance
-        for s in asm.states:
-            if last in s.provenance:
-                return s.id
-    return asm.first or asm.states[0].id
+    if not steps:
+        return None
+    prov = steps[index].provenance
+    return next((s.id for s in asm.states if prov in s.provenance), None)
+
+
+def resume_state(asm: Asm, fix_episode: Any) -> str | None:
+    """Where the run picks up after a fix: the ASM state the fix's last step became (None:
+    the fix has no step)."""
+    return _state_of_step(asm, fix_episode, -1)
+
+
+def unattached(asm: Asm, fix_episode: Any) -> str | None:
+    """Why the fix can never run (its first step has no way in), or None when it can."""
+    first = _state_of_step(asm, fix_episode, 0)
+    if first is None:
+        return "the fix has no step"
+    if any(t.src != first for t in asm.predecessors(first)):
+        return None
+    fix = fix_episode.fix or {}
+    where = fix.get("asm_state", "?")
+    if fix.get("kind") == "command":
+        return (f"the fix cannot be attached: {where} was refused and no single step leads "
+                f"into it, so nothing tells where to take the fix instead")
+    return (f"the fix cannot be attached at {where}: its first step clashes with what the "
+            f"ASM already does there and no element state tells them apart")
 
 
 def new_id() -> str:
