@@ -3,6 +3,7 @@ a bus that loses chosen requests, and report comparison."""
 
 from __future__ import annotations
 
+import itertools
 import os
 import queue
 import re
@@ -17,8 +18,10 @@ from typing import Any
 
 from teach_support import CELL, kinds
 
-from episodic_cli.bus.base import BusDown, Pending, settled
+from episodic_cli.bus.base import Bus, BusDown, Pending, settled
 from episodic_cli.bus.inprocess import InProcessBus
+from episodic_cli.bus.lease import LeaseRequest, lease_id, new_token
+from episodic_cli.bus.topics import ctl_topic
 from episodic_cli.bus.messages import Message
 from episodic_cli.store.cell_file import load_cell
 
@@ -36,6 +39,15 @@ def own_cell(tmp: Path) -> Path:
 
 def cell_of(path: Path) -> Any:
     return load_cell(str(path), kinds())
+
+
+def leased(bus: Bus, cell: str, holder: str = "the test") -> Iterator[str]:
+    """Take the served cell's lease; the ids that carry it, for the requests to send."""
+    token = new_token()
+    ids = (lease_id(token, i) for i in itertools.count(1))
+    reply = bus.request(ctl_topic(cell, "lease"), LeaseRequest(next(ids), "take", holder))
+    assert reply.ok, reply
+    return ids
 
 
 def same_run(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:

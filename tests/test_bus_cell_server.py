@@ -6,6 +6,7 @@ import itertools
 
 import pytest
 from bus_fuzz import fuzz_inputs
+from bus_support import leased
 from teach_support import CELL, kinds
 
 from episodic_cli.bus.cell_messages import CellHello, CellInfo, CellUpdate, Shutdown, StepUntil
@@ -16,7 +17,7 @@ from episodic_cli.bus.topics import cmd_topic, ctl_topic
 from episodic_cli.store.cell_file import load_cell
 
 ARM = "yumi.left_arm"
-ids = (f"t-{i}" for i in itertools.count())
+ids = iter(())  # the lease's ids, taken anew for each served cell (the `cell` fixture)
 
 
 @pytest.fixture
@@ -24,7 +25,10 @@ def cell():
     """A served shipped cell: (server, bus, name)."""
     bus = InProcessBus("client")
     c = load_cell(str(CELL), kinds())
-    return CellServer(bus, c, kinds()), bus, c.name
+    server = CellServer(bus, c, kinds())
+    global ids
+    ids = leased(bus, c.name)
+    return server, bus, c.name
 
 
 def ask(bus, name, what, msg):

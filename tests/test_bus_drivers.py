@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from bus_support import same_run
+from bus_support import leased, same_run
 from run_support import run
 from teach_support import CELL, kinds
 
@@ -66,27 +66,29 @@ def test_the_decorator_passes_an_allowed_command_to_its_bridge():
     assert bridge.done == ["open_door"]
 
 
-def served(**kw):
+def served(lease: bool = True, **kw):
+    """A served shipped cell, its lease held by the test: (server, bus, cell, ids)."""
     bus = InProcessBus("test")
     cell = load_cell(str(CELL), kinds())
-    return CellServer(bus, cell, kinds(), **kw), bus, cell
+    server = CellServer(bus, cell, kinds(), **kw)
+    return server, bus, cell, leased(bus, cell.name) if lease else iter(())
 
 
 def test_the_robot_driver_takes_lead_through_for_its_arms():
     """A jog_to goes to the arm as hand guidance: it moves, and no command was given."""
-    server, bus, cell = served()
+    server, bus, cell, ids = served()
     given = []
     server.world.subscribe_commands(lambda cmd, refusal: given.append(cmd))
-    bus.request(ctl_topic(cell.name, "hello"), CellHello("h"))
-    reply = bus.request(lead_topic(cell.name, ARM), LeadRequest("j", ARM, "jog_to", [420.0, 320.0]))
+    bus.request(ctl_topic(cell.name, "hello"), CellHello(next(ids)))
+    reply = bus.request(lead_topic(cell.name, ARM), LeadRequest(next(ids), ARM, "jog_to", [420.0, 320.0]))
     assert reply.ok and server.world.motion(ARM).busy and given == []
 
 
 def test_an_external_element_is_not_driven_by_the_world():
     """Served with external=[tester] and no driver elsewhere: nobody answers its commands."""
-    _, bus, cell = served(external=["tester"])
+    _, bus, cell, ids = served(external=["tester"])
     try:
-        bus.request(cmd_topic(cell.name, "tester"), CommandMsg("a", "tester", "open_door"))
+        bus.request(cmd_topic(cell.name, "tester"), CommandMsg(next(ids), "tester", "open_door"))
     except Exception as e:
         assert type(e).__name__ == "NoReply"
     else:
@@ -95,27 +97,27 @@ def test_an_external_element_is_not_driven_by_the_world():
 
 def test_a_driver_elsewhere_checks_commands_on_its_own_state_machine():
     """The tester's driver refuses start_test itself: the world's device is not asked."""
-    server, bus, cell = served(external=["tester"])
+    server, bus, cell, ids = served(external=["tester"])
     serve_driver(bus.peer("tester_driver"), cell, kinds(), "tester")
-    reply = bus.request(cmd_topic(cell.name, "tester"), CommandMsg("a", "tester", "start_test"))
+    reply = bus.request(cmd_topic(cell.name, "tester"), CommandMsg(next(ids), "tester", "start_test"))
     assert not reply.ok and "machine_empty" in reply.refusal
     assert server.devices["tester"].stats.accepted == 0
 
 
 def test_a_driver_elsewhere_publishes_its_elements_changes():
     """The world posts the device's change; the driver's Decorator publishes it."""
-    server, bus, cell = served(external=["tester"])
+    server, bus, cell, ids = served(external=["tester"])
     serve_driver(bus.peer("tester_driver"), cell, kinds(), "tester")
     seen = []
     bus.subscribe(f"cell.{cell.name}.state.tester", lambda d: seen.append(d.message().dst))
-    bus.request(cmd_topic(cell.name, "tester"), CommandMsg("a", "tester", "open_door"))
+    bus.request(cmd_topic(cell.name, "tester"), CommandMsg(next(ids), "tester", "open_door"))
     server.world.step(60)
     assert seen == ["ready_to_get"]
 
 
 def test_a_run_with_the_testers_driver_elsewhere_reports_as_in_process(library):
     """Tester commands go through its own driver and its device half: the same run."""
-    server, bus, cell = served(external=["tester"])
+    server, bus, cell, _ = served(lease=False, external=["tester"])
     facade, _ = serve_driver(bus.peer("tester_driver"), cell, kinds(), "tester")
     report, _ = run_headless_remote(library, library.load("machine_tending"), cell, kinds(), bus)
     assert facade.stats.accepted > 10

@@ -4,7 +4,7 @@ and any difference between the stand-in and the client's executor is caught, not
 from __future__ import annotations
 
 import pytest
-from bus_support import same_run
+from bus_support import leased, same_run
 from run_support import run
 from teach_support import CELL, kinds
 
@@ -32,8 +32,9 @@ def serve(**kw):
 
 
 def ask_ahead(bus, cell, library, **fields) -> CellUpdate:
-    bus.request(ctl_topic(cell.name, "hello"), CellHello("h-1"))
-    msg = {"id": "r-1", "ticks": 100, "executor": SNAPSHOT, "roles": {},
+    ids = leased(bus, cell.name)
+    bus.request(ctl_topic(cell.name, "hello"), CellHello(next(ids)))
+    msg = {"id": next(ids), "ticks": 100, "executor": SNAPSHOT, "roles": {},
            "asm": asm_data(library.load("machine_tending").asm), "version": __version__,
            **fields}
     reply = bus.request(ctl_topic(cell.name, "run"), RunAhead(**msg))

@@ -35,11 +35,13 @@ from episodic_cli.bus.cell_messages import (
     CellHello,
     CellInfo,
     CellUpdate,
+    LeadRequest,
     Shutdown,
     StepUntil,
 )
 from episodic_cli.bus.driver import world_driver
 from episodic_cli.bus.facade import Facade
+from episodic_cli.bus.lease import CellLease, LeaseReply, LeaseRequest
 from episodic_cli.bus.messages import (
     CommandMsg,
     CommandReply,
@@ -103,6 +105,7 @@ class CellServer:
                              f"elsewhere (entries: {', '.join(sorted(entries))})")
         self.external = frozenset(external)
         self.stopping = False
+        self.lease = CellLease(self.name)  # who may command it (lease.py)
         # a resend is answered from memory; run-ahead answers are large, and only a client's
         # last request is ever sent again
         self.control = Facade(self, f"{cell.name} cell", with_delivery=True, remember=64)
@@ -124,10 +127,13 @@ class CellServer:
             names = [m.element_name(entry.name) for m in self.kinds[entry.kind].members]
             if entry.name in self.external:
                 for n in names:
-                    self.devices[n] = Facade(DeviceSide(world), f"{n} device", elements={n},
-                                             with_delivery=True)
+                    device = Facade(DeviceSide(world), f"{n} device", elements={n},
+                                    with_delivery=True)
+                    device.gate = self._gate_device
+                    self.devices[n] = device
                 continue
             driver = world_driver(self.bus, self.name, world, entry, names, self._answer)
+            driver.gate = self._gate
             self.drivers.update(dict.fromkeys(names, driver))
         world.subscribe(self._post_device_state)
 
@@ -154,6 +160,38 @@ class CellServer:
             return refusal  # the Façade turns it into a plain command_reply
         return self.view.update(request_id, client, refusal)
 
+    # ---- the lease (lease.py): what changes the world needs it
+    def _gate(self, msg: Message, delivery: Delivery) -> Message | None:
+        """A driver's door: a command or a lead-through move without the lease is refused
+        (answered as the driver answers a refusal), logged, and goes no further."""
+        if not isinstance(msg, CommandMsg | LeadRequest):
+            return None
+        what = msg.name if isinstance(msg, CommandMsg) else f"lead {msg.op}"
+        why = self.lease.refusal(msg.id, f"{msg.element}: {what}")
+        if why is None:
+            return None
+        reply = self._answer(msg.id, why, delivery)
+        if isinstance(reply, Message):
+            return reply
+        if isinstance(msg, CommandMsg):
+            return CommandReply(msg.id, False, why)
+        return CellUpdate(msg.id, False, why, self.world.tick)
+
+    def _gate_device(self, msg: Message, delivery: Delivery) -> Message | None:
+        """A device command from a driver elsewhere: its id is the client's command id plus a
+        suffix, so it carries the client's lease, or it is refused."""
+        if not isinstance(msg, CommandMsg):
+            return None
+        why = self.lease.refusal(msg.id, f"{msg.element}: {msg.name}")
+        return None if why is None else CommandReply(msg.id, False, why)
+
+    def _refused(self, request_id: str, what: str) -> CellUpdate | None:
+        why = self.lease.refusal(request_id, what)
+        return None if why is None else CellUpdate(request_id, False, why, self.world.tick)
+
+    def on_lease(self, msg: LeaseRequest, delivery: Delivery) -> LeaseReply:
+        return self.lease.answer(msg, delivery.reply_to)
+
     def _post_device_state(self, ev: ChangeEvent) -> None:
         if ev.element in self.devices:
             try:
@@ -163,8 +201,11 @@ class CellServer:
                 log.warning("device state of %s not posted: %s", ev.element, e)
 
     # ---- the cell's own requests (the control Façade calls these)
-    def on_cell_hello(self, msg: CellHello, delivery: Delivery) -> CellInfo:
+    def on_cell_hello(self, msg: CellHello, delivery: Delivery) -> Message:
         if msg.reset:
+            refused = self._refused(msg.id, "a reset of the world")
+            if refused is not None:
+                return refused
             self._build(self.seed if msg.seed is None else msg.seed)
             log.info("%s: world rebuilt (seed %d) for %s", self.name, self.world.seed,
                      delivery.reply_to)
@@ -176,6 +217,10 @@ class CellServer:
         client = self.view.client(delivery.reply_to)
         if client is None:
             return CellUpdate(msg.id, False, "say cell_hello first", self.world.tick)
+        if msg.ticks > 0 or msg.carried():  # a step of no ticks only looks: anyone may
+            refused = self._refused(msg.id, "a step of the clock")
+            if refused is not None:
+                return refused
         try:
             mark = self.view.end
             answers = {c.id: self._carry(c) for c in msg.carried()}
@@ -212,6 +257,9 @@ class CellServer:
         client = self.view.client(delivery.reply_to)
         if client is None:
             return CellUpdate(msg.id, False, "say cell_hello first", self.world.tick)
+        refused = self._refused(msg.id, "a run ahead")
+        if refused is not None:
+            return refused
         if self.devices:
             return CellUpdate(msg.id, False, f"drivers of {', '.join(sorted(self.devices))} run "
                               "elsewhere: this cell is driven in lock-step", self.world.tick)
@@ -239,11 +287,18 @@ class CellServer:
             self._asms.popitem(last=False)
         return asm
 
-    def on_step_request(self, msg: StepRequest, delivery: Delivery) -> StepDone:
+    def on_step_request(self, msg: StepRequest, delivery: Delivery) -> Message:
+        refused = self._refused(msg.id, "a step of the clock")
+        if refused is not None:
+            return refused
         self.world.step(min(msg.ticks, MAX_TICKS))
         return StepDone(msg.id, self.world.tick)
 
     def on_shutdown(self, msg: Shutdown, delivery: Delivery) -> Message:
+        if self.lease.live:  # nobody's run is ended from under it
+            refused = self._refused(msg.id, "a shutdown")
+            if refused is not None:
+                return refused
         log.info("%s: shutting down (%s)", self.name, msg.reason)
         self.stopping = True
         return CellUpdate(msg.id, True, None, self.world.tick)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import logging
 from collections import OrderedDict
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Any
 
@@ -72,6 +72,9 @@ class Facade:
         self._replies: OrderedDict[str, object] = OrderedDict()
         self._counts = {"accepted": 0, "rejected": 0, "duplicates": 0, "failed": 0}
         self.last_rejection: str | None = None
+        # gate(msg, delivery): None lets a valid message through, a Message refuses it (the
+        # reply to send); it runs before de-duplication, so a refused id is not remembered
+        self.gate: Callable[[Message, Delivery], Message | None] | None = None
 
     @property
     def stats(self) -> FacadeStats:
@@ -103,6 +106,12 @@ class Facade:
         method = getattr(self.handler, f"on_{msg.TYPE}", None)
         if not callable(method):
             return self._reject(delivery, f"{self.name} takes no {msg.TYPE} messages")
+        if self.gate is not None:
+            refused = self.gate(msg, delivery)
+            if refused is not None:
+                self._count(rejected=1)
+                self.last_rejection = getattr(refused, "refusal", None) or "refused"
+                return refused if delivery.is_request else None
         if msg.ONCE:
             return self._once(delivery, msg, method)
         self._count(accepted=1)

@@ -3,7 +3,9 @@ with the world on a bus, returning the same app and the same report.
 
 Both start by resetting the served world from the seed, because the in-process commands start
 from a fresh world too; so a run here and a run in process tick the same and report the same.
-A bus stop is answered by `on_exception` as any exception is: `stop` ends the run with it (the
+Both hold the cell's lease (lease.py) from the start to the end, so no other client commands
+or resets the cell meanwhile; a cell leased to somebody else is a CellError. A bus stop is
+answered by `on_exception` as any exception is: `stop` ends the run with it (the
 report says so), `continue` (or `learn:…`, which has nothing to learn from a lost broker)
 waits for the bus, at most `recover_timeout` seconds, and resumes.
 """
@@ -61,8 +63,11 @@ def teach_headless_remote(
 ) -> App:
     """`teach_headless` on the served cell: record the script, learn it, check it, save it."""
     with _bus(broker) as bus:
-        return apps.teach_on(session_on(bus, cell, kinds, seed), library, name, cell, script,
-                             add, force)
+        session = session_on(bus, cell, kinds, seed)
+        try:
+            return apps.teach_on(session, library, name, cell, script, add, force)
+        finally:
+            session.port.release_lease()
 
 
 def run_headless_remote(
@@ -97,6 +102,9 @@ def run_headless_remote(
                 return False  # still down: the run ends in its protective stop
             return True
 
-        report, app = apps.drive_run(library, app, cell, session, parts, max_sim_time,
-                                     on_exception, progress, on_held)
+        try:
+            report, app = apps.drive_run(library, app, cell, session, parts, max_sim_time,
+                                         on_exception, progress, on_held)
+        finally:
+            session.port.release_lease()
     return report, app

@@ -20,7 +20,6 @@ import contextlib
 import itertools
 import logging
 import time
-import uuid
 from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -34,6 +33,7 @@ from episodic_cli.bus.cell_messages import (
     LeadRequest,
     StepUntil,
 )
+from episodic_cli.bus.lease import LeaseReply, LeaseRequest, lease_id, new_token
 from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message
 from episodic_cli.bus.mirror import CellError, Mirror, Motion
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
@@ -61,14 +61,16 @@ class RequestLine:
         self.bus = bus
         self.cell = cell
         self.timeout = timeout
+        # the lease's secret: every id starts with it, so whatever this line sends carries the
+        # lease once it is taken (lease.py)
+        self.token = new_token()
         self.fault: str | None = None
         self.pending: list[Request] = []  # to send again, in order, once the bus is back
         self.requests: Counter[str] = Counter()  # round trips by op
         self._ids = itertools.count(1)
-        self._run = uuid.uuid4().hex[:8]
 
     def new_id(self) -> str:
-        return f"{self.cell}-{self._run}-{next(self._ids)}"
+        return lease_id(self.token, next(self._ids))
 
     def ask(self, topic: str, msg: Message, op: str, cmd: Command | None = None) -> Message:
         """Send a request and wait for its answer (CellDown when the bus fails)."""
@@ -126,6 +128,8 @@ class RemoteCell(Mirror):
         reset: bool = False,
         seed: int | None = None,
         timeout: float = 30.0,
+        holder: str | None = None,
+        watch: bool = False,
     ) -> None:
         self.bus = bus
         name = check_word(cell)
@@ -138,12 +142,41 @@ class RemoteCell(Mirror):
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
         self.replaying: Any = None  # an AheadReplay while a run-ahead is replayed
+        self.leased = False
+        if not watch:
+            self.take_lease(holder)
         info = bus.request(ctl_topic(name, "hello"), CellHello(self.line.new_id(), reset, seed),
                            timeout)
+        if isinstance(info, CellUpdate) and not info.ok:
+            raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
         if not isinstance(info, CellInfo):
             raise CellError(f"cell {cell!r} answered hello with a {info.TYPE}")
         super().__init__(name, info, kinds)
         self.sync()
+
+    # ---- the lease (lease.py): the right to command the cell
+    def take_lease(self, holder: str | None = None) -> None:
+        """Take the cell's lease (CellError when another client holds it)."""
+        who = holder or default_holder(getattr(self.bus, "client", None))
+        cell = self.line.cell  # the Mirror's name comes with the hello, after this
+        reply = self.bus.request(ctl_topic(cell, "lease"),
+                                 LeaseRequest(self.line.new_id(), "take", who), self.line.timeout)
+        if not isinstance(reply, LeaseReply):
+            raise CellError(f"cell {cell!r} answered a lease request with a {reply.TYPE}")
+        if not reply.ok:
+            raise CellError(str(reply.refusal))
+        self.leased = True
+
+    def release_lease(self) -> None:
+        """Give the lease back, if held; a bus that is down leaves it to expire."""
+        if not self.leased:
+            return
+        self.leased = False
+        try:
+            self.bus.request(ctl_topic(self.line.cell, "lease"),
+                             LeaseRequest(self.line.new_id(), "release"), 5.0)
+        except (BusDown, NoReply) as e:
+            log.info("%s: lease not released (%s); it expires on its own", self.cell, e)
 
     # ---- the port surface (World's, for the executor, recorder and tutor)
     def command(self, cmd: Command) -> str | None:
@@ -313,3 +346,17 @@ class RemoteCell(Mirror):
         if self._carry and self.fault is None:
             with contextlib.suppress(CellDown):  # the session sees the fault after the tick
                 self._flush()
+
+
+def default_holder(client: str | None) -> str:
+    """Who holds a lease, in the words others see: user, host, process (and bus client)."""
+    import getpass
+    import os
+    import socket
+
+    try:
+        user = getpass.getuser()
+    except Exception:  # no user name in this environment: the rest still says who
+        user = "?"
+    tail = f", client {client}" if client else ""
+    return f"{user}@{socket.gethostname()} pid {os.getpid()}{tail}"[:200]
