@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import pytest
 from bus_fuzz import fuzz_inputs
 from bus_support import leased

@@ -9,7 +9,7 @@ import pytest
 from bus_support import leased
 from teach_support import CELL, kinds
 
-from episodic_cli.bus.cell_messages import CellHello, CellInfo, LeadRequest, Shutdown, StepUntil
+from episodic_cli.bus.cell_messages import CellHello, LeadRequest, Shutdown, StepUntil
 from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.lease import CellLease, LeaseRequest, lease_id, new_token
