@@ -80,7 +80,8 @@ def test_the_robot_driver_takes_lead_through_for_its_arms():
     given = []
     server.world.subscribe_commands(lambda cmd, refusal: given.append(cmd))
     bus.request(ctl_topic(cell.name, "hello"), CellHello(next(ids)))
-    reply = bus.request(lead_topic(cell.name, ARM), LeadRequest(next(ids), ARM, "jog_to", [420.0, 320.0]))
+    reply = bus.request(lead_topic(cell.name, ARM),
+                        LeadRequest(next(ids), ARM, "jog_to", [420.0, 320.0]))
     assert reply.ok and server.world.motion(ARM).busy and given == []
 
 
@@ -99,7 +100,8 @@ def test_a_driver_elsewhere_checks_commands_on_its_own_state_machine():
     """The tester's driver refuses start_test itself: the world's device is not asked."""
     server, bus, cell, ids = served(external=["tester"])
     serve_driver(bus.peer("tester_driver"), cell, kinds(), "tester")
-    reply = bus.request(cmd_topic(cell.name, "tester"), CommandMsg(next(ids), "tester", "start_test"))
+    reply = bus.request(cmd_topic(cell.name, "tester"),
+                        CommandMsg(next(ids), "tester", "start_test"))
     assert not reply.ok and "machine_empty" in reply.refusal
     assert server.devices["tester"].stats.accepted == 0
 
