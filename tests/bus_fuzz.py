@@ -19,6 +19,7 @@ from episodic_cli.bus.cell_messages import (
     event_frame,
     sample_frame,
 )
+from episodic_cli.bus.heartbeat import Alive
 from episodic_cli.bus.lease import LeaseReply, LeaseRequest
 from episodic_cli.bus.messages import (
     TYPES,
@@ -55,6 +56,7 @@ SAMPLES: list[Message] = [
     ),
     LeadRequest("lead-1", "yumi.left_arm", "jog_to", [310.0, 120.5], 100.0),
     Shutdown("bye-1", "tests are done"),
+    Alive("machine_tending", "s0123456789ab", 41),
     LeaseRequest("k0123456789abcdef0123456789abcdef:1", "take", "ana@cell-pc pid 4242"),
     LeaseReply("k0123456789abcdef0123456789abcdef:1", False,
                "cell 'machine_tending' is leased to bo@pc2", "bo@pc2", 10.0),

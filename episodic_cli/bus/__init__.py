@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING, Any
 # `episodic` command does at every start — costs nothing until a bus is really used.
 _WHERE = {
     **dict.fromkeys(
-        ("DEFAULT_TIMEOUT", "Bus", "BusDown", "BusError", "BusStatus", "Delivery", "Handler",
+        ("DEFAULT_TIMEOUT", "Bus", "BusDown", "BusError", "BusRefused", "BusStatus", "Delivery",
+         "Handler",
          "NoReply", "Pending", "StatusHandler", "Subscription"),
         "base",
     ),
@@ -55,6 +56,7 @@ __all__ = [
     "Bus",
     "BusDown",
     "BusError",
+    "BusRefused",
     "BusStatus",
     "CellHello",
     "CellInfo",
@@ -87,10 +89,13 @@ __all__ = [
 ]
 
 
-def connect(url: str | None = None, client: str | None = None) -> Bus:
-    """The bus for `url`: in process when None, else a RabbitMQ broker (`amqp://` or `amqps://`).
+def connect(url: str | None = None, client: str | None = None,
+            ca_file: str | None = None) -> Bus:
+    """The bus for `url`: in process when None, else a RabbitMQ broker (`amqp://` or `amqps://`,
+    TLS, its certificate checked against `ca_file` or else the system's CAs).
 
-    Raises BusDown when the broker cannot be reached, ValueError for any other kind of URL."""
+    Raises BusDown when the broker cannot be reached (BusRefused when it will not have this
+    client), ValueError for any other kind of URL."""
     if url is None:
         from episodic_cli.bus.inprocess import InProcessBus
 
@@ -99,4 +104,4 @@ def connect(url: str | None = None, client: str | None = None) -> Bus:
         raise ValueError(f"not a broker URL: {url!r} (expected amqp://user:pass@host:port/)")
     from episodic_cli.bus.amqp import AmqpBus
 
-    return AmqpBus(url, client)
+    return AmqpBus(url, client, ca_file=ca_file)

@@ -30,15 +30,17 @@ import threading
 import time
 import uuid
 from collections import Counter, OrderedDict, deque
+from collections.abc import Callable
 from typing import Any
 
 from episodic_cli.bus.amqp_inbox import Inbox, Post, body_and_type
 from episodic_cli.bus.amqp_keeper import Keeper
-from episodic_cli.bus.amqp_link import Link, LinkError, describe
+from episodic_cli.bus.amqp_link import Link, LinkError, describe, refusal
 from episodic_cli.bus.base import (
     DEFAULT_TIMEOUT,
     BusDown,
     BusError,
+    BusRefused,
     Handler,
     NoReply,
     Pending,
@@ -50,6 +52,7 @@ from episodic_cli.bus.messages import Message, parse
 from episodic_cli.bus.topics import check_pattern, check_topic, check_word, reply_for
 
 log = logging.getLogger("episodic.bus")
+ALIVE_EVERY = 0.2  # s: how often a waiting request asks its `alive()` (Pending.result)
 
 
 class AmqpBus(Inbox, Keeper):
@@ -63,11 +66,13 @@ class AmqpBus(Inbox, Keeper):
         exchange: str = "episodic",
         connect_timeout: float = 10.0,
         reconnect_interval: float = 0.5,
+        ca_file: str | None = None,
     ) -> None:
         self.client = check_word(client or f"c{uuid.uuid4().hex[:12]}")
         self.url, self.exchange = url, exchange
         self.connect_timeout = connect_timeout
         self.reconnect_interval = reconnect_interval
+        self.ca_file = ca_file
         self._inbox: deque[Any] = deque()
         self._arrived = threading.Condition()
         self._lock = threading.RLock()
@@ -90,8 +95,11 @@ class AmqpBus(Inbox, Keeper):
         self._generation = 0
         try:
             self._link: Link | None = Link.open(url, self.client, exchange, self._put,
-                                                timeout=connect_timeout)
+                                                timeout=connect_timeout, ca_file=ca_file)
         except Exception as e:
+            why = refusal(e)
+            if why is not None:
+                raise BusRefused(why) from None
             raise BusDown(f"cannot reach the broker: {describe(e)}") from None
         self._start_keeper()
 
@@ -149,9 +157,11 @@ class AmqpBus(Inbox, Keeper):
         except BusDown as e:
             self._waiting.discard(cid)
             return settled(error=e)
-        return Pending(lambda timeout: self._result(cid, topic, generation, timeout))
+        return Pending(lambda timeout, alive=None: self._result(cid, topic, generation, timeout,
+                                                                alive))
 
-    def _result(self, cid: str, topic: str, generation: int, timeout: float) -> Message:
+    def _result(self, cid: str, topic: str, generation: int, timeout: float,
+                alive: Callable[[], str | None] | None = None) -> Message:
         deadline = time.monotonic() + timeout
         try:
             while True:
@@ -168,6 +178,11 @@ class AmqpBus(Inbox, Keeper):
                 left = deadline - time.monotonic()
                 if left <= 0:
                     raise NoReply(f"no reply on {topic} within {timeout:g} s")
+                if alive is not None:
+                    gone = alive()
+                    if gone is not None:
+                        raise NoReply(gone)
+                    left = min(left, ALIVE_EVERY)
                 self._wait_for_more(left)
         finally:
             self._waiting.discard(cid)

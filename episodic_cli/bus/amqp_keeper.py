@@ -39,6 +39,7 @@ class Keeper:
     exchange: str
     connect_timeout: float
     reconnect_interval: float
+    ca_file: str | None
     _closed: bool
     _lock: threading.RLock
     _link: Link | None
@@ -131,7 +132,8 @@ class Keeper:
             generation = self._generation + 1
         try:  # outside the lock: connecting to a broker far away may take a while
             link = Link.open(self.url, self.client, self.exchange, self._put,
-                             timeout=self.connect_timeout, generation=generation, bound=bound)
+                             timeout=self.connect_timeout, generation=generation, bound=bound,
+                             ca_file=self.ca_file)
         except Exception as e:
             log.debug("%s: reconnect failed: %s", self.client, describe(e))
             self._next_try = time.monotonic() + self.reconnect_interval

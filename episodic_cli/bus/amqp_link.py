@@ -24,6 +24,7 @@ the bus then drops the Link and builds a new one (`Link.open`) when the broker i
 from __future__ import annotations
 
 import logging
+import ssl
 import warnings
 from collections import Counter
 from collections.abc import Callable, Mapping
@@ -103,9 +104,15 @@ class Link:
         timeout: float,
         generation: int = 0,
         bound: Mapping[bool, Counter[str]] | None = None,
+        ca_file: str | None = None,
     ) -> Link:
-        """Connect, declare, and bind the patterns in `bound` again (after a reconnect)."""
+        """Connect, declare, and bind the patterns in `bound` again (after a reconnect).
+        An `amqps://` URL is TLS; `ca_file` names the CA bundle its certificate is checked
+        against (else the system's)."""
         params = pika.URLParameters(url)
+        if url.startswith("amqps://"):
+            context = ssl.create_default_context(cafile=ca_file)
+            params.ssl_options = pika.SSLOptions(context, params.host)
         params.connection_attempts = 1
         params.socket_timeout = params.stack_timeout = timeout
         params.blocked_connection_timeout = max(timeout, 30.0)  # a broker out of memory
@@ -240,6 +247,21 @@ def _quietly_close(conn: Any) -> None:
             conn.close()
     except Exception as e:  # closing a broken connection is tidiness, not news
         log.debug("closing a connection: %s", describe(e))
+
+
+def refusal(e: BaseException) -> str | None:
+    """Why the broker would not have this client, in words, or None (another failure)."""
+    ex = pika.exceptions
+    if isinstance(e, ex.ProbableAuthenticationError | ex.AuthenticationError):
+        return "the broker refused the login: wrong user or password"
+    if isinstance(e, pika.exceptions.ProbableAccessDeniedError):
+        return "the broker refused access: this user may not use that vhost"
+    if isinstance(e, pika.exceptions.ChannelClosedByBroker):
+        if e.reply_code == 405:
+            return "the name is taken: another client of that name is connected"
+        if e.reply_code == 403:
+            return f"the broker refused access: {e.reply_text}"
+    return None
 
 
 def describe(e: BaseException) -> str:

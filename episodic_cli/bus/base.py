@@ -36,6 +36,12 @@ class BusDown(BusError):
     `Bus.up` and the status handlers say when it is back."""
 
 
+class BusRefused(BusDown):
+    """The broker is there but will not have this client: a wrong user or password, no access
+    to the vhost, or the client's name is taken (another `cell serve` of the same cell). Not
+    worth retrying as it is."""
+
+
 class NoReply(BusError):
     """A request got no reply: nobody subscribes to its topic, or the timeout passed."""
 
@@ -91,21 +97,24 @@ StatusHandler = Callable[[BusStatus], None]
 class Pending:
     """A request on its way (`Bus.begin`): `result(timeout)` waits for its reply, raising what
     `Bus.request` would. Replies are kept in the order they come, so several can be in flight
-    and their results taken in any order."""
+    and their results taken in any order. `alive()`, if given, is asked while it waits (a few
+    times a second on a real broker): a reason it returns ends the wait as NoReply — the
+    other side is gone, however long `timeout` is."""
 
     __slots__ = ("_wait",)
 
-    def __init__(self, wait: Callable[[float], Message]) -> None:
+    def __init__(self, wait: Callable[..., Message]) -> None:
         self._wait = wait
 
-    def result(self, timeout: float = DEFAULT_TIMEOUT) -> Message:
-        return self._wait(timeout)
+    def result(self, timeout: float = DEFAULT_TIMEOUT,
+               alive: Callable[[], str | None] | None = None) -> Message:
+        return self._wait(timeout) if alive is None else self._wait(timeout, alive)
 
 
 def settled(reply: Message | None = None, error: BaseException | None = None) -> Pending:
     """A Pending that is already answered (or failed)."""
 
-    def wait(timeout: float) -> Message:
+    def wait(timeout: float, alive: object = None) -> Message:
         if error is not None:
             raise error
         assert reply is not None

@@ -1,7 +1,13 @@
 """`episodic cell …`: serve a cell, or one element's driver, on a RabbitMQ broker.
 
-    episodic cell serve CELL --broker URL [--seed S] [--external ENTRY]...
+    episodic cell serve CELL --broker URL [--seed S] [--external ENTRY]... [--replace]
     episodic cell driver CELL ELEMENT --broker URL
+
+Both take `--ca-file PEM` for an `amqps://` broker whose certificate the system's CAs do not
+vouch for. A cell is served once per broker: `serve` connects under the cell's own client name,
+whose queues the broker lets one connection have, so a second `serve` of the same cell is
+refused at once (exit 2) — or, with `--replace`, asks the first one to stop (it does, unless a
+client holds the cell's lease: a run is not ended from under it) and takes over.
 
 `register(app)` adds the `cell` group to the episodic app (`python -m episodic_cli.bus` runs
 the group on its own). Both commands print one line ending in "ready" on stdout once they
@@ -33,6 +39,12 @@ BrokerOpt = Annotated[
     typer.Option("--broker", help="The broker, amqp://user:pass@host:port/.", show_default=False),
 ]
 CellArg = Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)]
+CaFileOpt = Annotated[
+    Path | None,
+    typer.Option("--ca-file", help="CA certificates (PEM) to check an amqps:// broker against "
+                 "(default: the system's).", show_default=False),
+]
+REPLACE_WAIT_S = 15.0  # for the cell served now to stop once asked
 
 
 def register(app: typer.Typer) -> None:
@@ -67,22 +79,33 @@ def serve(
         typer.Option("--external", help="An entry whose driver runs elsewhere "
                      "(`episodic cell driver`); repeat for more.", show_default=False),
     ] = None,
+    replace: Annotated[
+        bool,
+        typer.Option("--replace", help="Take over from the `cell serve` of this cell running "
+                     "now (it is asked to stop; it refuses while a client holds the lease)."),
+    ] = False,
+    ca_file: CaFileOpt = None,
 ) -> None:
     """Run the cell's world and its element drivers, and serve them on the broker."""
     from episodic_cli.bus.cell_server import CellServer
+    from episodic_cli.bus.heartbeat import heartbeat_of
 
     c, kinds = _cell_and_kinds(cell)
-    with _connected(broker) as bus:
+    if replace:
+        _ask_to_stop(broker, c.name, ca_file)
+    with _connected(broker, server_client(c.name), ca_file, c.name, replace) as bus:
         try:
             server = CellServer(bus, c, kinds, seed=seed, external=external or ())
         except ValueError as exc:
             _fail(str(exc))
         outside = f", drivers elsewhere: {', '.join(sorted(server.external))}" \
             if server.external else ""
+        beat = heartbeat_of(server)
         typer.echo(f"serving cell {c.name} (seed {seed}{outside}): ready", err=False)
         try:
             server.serve()
         finally:
+            beat.stop()
             server.close()
 
 
@@ -91,13 +114,14 @@ def driver(
     cell: CellArg,
     element: Annotated[str, typer.Argument(help="The entry to drive (served with --external).")],
     broker: BrokerOpt,
+    ca_file: CaFileOpt = None,
 ) -> None:
     """Run one element's driver (Façade + Decorator) in this process, for a served cell."""
     from episodic_cli.bus.facade import Retry
     from episodic_cli.bus.remote_driver import serve_driver
 
     c, kinds = _cell_and_kinds(cell)
-    with _connected(broker) as bus:
+    with _connected(broker, ca_file=ca_file) as bus:
         try:
             serve_driver(bus, c, kinds, element)
         except (ValueError, Retry) as exc:
@@ -120,16 +144,60 @@ def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
         fail_with(str(exc))
 
 
+def server_client(cell: str) -> str:
+    """The bus client name `cell serve` of `cell` connects as: one per broker (module doc)."""
+    return f"cell-{cell}"
+
+
+def _ask_to_stop(url: str, cell: str, ca_file: Path | None) -> None:
+    """--replace: ask the `cell serve` of `cell` running now to stop (nobody serving: fine)."""
+    import uuid
+
+    from episodic_cli.bus import BusError, NoReply, connect
+    from episodic_cli.bus.cell_messages import Shutdown
+    from episodic_cli.bus.topics import ctl_topic
+
+    try:
+        with connect(url, ca_file=_str(ca_file)) as bus:
+            reply = bus.request(ctl_topic(cell, "shutdown"),
+                                Shutdown(f"replace-{uuid.uuid4().hex[:12]}", "replaced"), 10.0)
+    except NoReply:
+        return
+    except (BusError, ValueError) as exc:
+        _fail(f"cannot use broker {_safe(url)}: {exc}")
+    if not getattr(reply, "ok", False):
+        _fail(f"cell {cell} is served, and its server will not stop: "
+              f"{getattr(reply, 'refusal', reply.TYPE)}")
+
+
 @contextlib.contextmanager
-def _connected(url: str) -> Iterator[Any]:
-    from episodic_cli.bus import BusError, connect
+def _connected(url: str, client: str | None = None, ca_file: Path | None = None,
+               cell: str | None = None, replacing: bool = False) -> Iterator[Any]:
+    import time
+
+    from episodic_cli.bus import BusError, BusRefused, connect
 
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    try:
-        bus = connect(url)
-    except (BusError, ValueError) as exc:
-        _fail(f"cannot use broker {url!r}: {exc}")
+    # pika logs a refused login with its traceback; the bus says it in one line (BusRefused)
+    logging.getLogger("pika").setLevel(logging.CRITICAL)
+    end = time.monotonic() + (REPLACE_WAIT_S if replacing else 0.0)
+    while True:
+        try:
+            bus = connect(url, client, _str(ca_file))
+            break
+        except BusRefused as exc:
+            taken = cell is not None and "name is taken" in str(exc)
+            if taken and time.monotonic() < end:
+                time.sleep(0.2)  # the server asked to stop is closing its connection
+                continue
+            if taken:
+                _fail(f"cell {cell} is already served on broker {_safe(url)} (another "
+                      "`episodic cell serve` of it runs): stop that one first, or pass "
+                      "--replace to take over")
+            _fail(f"cannot use broker {_safe(url)}: {exc}")
+        except (BusError, ValueError) as exc:
+            _fail(f"cannot use broker {_safe(url)}: {exc}")
     # SIGTERM (a supervisor, a test) ends the process as Ctrl-C does: cleanly, bus closed
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -139,6 +207,17 @@ def _connected(url: str) -> Iterator[Any]:
     finally:
         signal.signal(signal.SIGTERM, previous)
         bus.close()
+
+
+def _str(path: Path | None) -> str | None:
+    return None if path is None else str(path)
+
+
+def _safe(url: str) -> str:
+    """The URL as messages show it: without its password."""
+    import re
+
+    return repr(re.sub(r"//([^:/@]*):[^@/]*@", r"//\1:***@", url))
 
 
 def _interrupt(signum: int, frame: Any) -> None:

@@ -264,4 +264,5 @@ def _field_names(cls: type[Message]) -> tuple[str, ...]:
 # The cell protocol's types register themselves; imported last, as it builds on this module.
 from episodic_cli.bus import ahead_messages as _ahead_messages  # noqa: E402,F401
 from episodic_cli.bus import cell_messages as _cell_messages  # noqa: E402,F401
+from episodic_cli.bus import heartbeat as _heartbeat  # noqa: E402,F401
 from episodic_cli.bus import lease as _lease  # noqa: E402,F401

@@ -172,6 +172,22 @@ class RabbitNode:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def ctl(self, *args: str, timeout: float = 30.0) -> str:
+        """Run `rabbitmqctl ARGS` on this node (add_user, add_vhost, set_permissions…, as
+        docs/broker.md has them); its output, or NodeError with the tail of its errors."""
+        done = self._ctl(*args, timeout=timeout)
+        if done.returncode != 0:
+            raise NodeError(f"rabbitmqctl {' '.join(args[:2])} failed: "
+                            f"{(done.stderr or done.stdout).decode(errors='replace')[-500:]}")
+        return done.stdout.decode(errors="replace")
+
+    def url_for(self, user: str, password: str, vhost: str = "/") -> str:
+        """The AMQP URL of this node for `user` on `vhost` (URL-quoted)."""
+        from urllib.parse import quote
+
+        where = f"127.0.0.1:{self.port}/{quote(vhost, safe='')}"
+        return f"amqp://{quote(user)}:{quote(password)}@{where}"
+
     # ---- internals
     def _ctl(self, *args: str, timeout: float) -> subprocess.CompletedProcess[bytes]:
         try:

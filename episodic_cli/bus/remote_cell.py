@@ -33,6 +33,7 @@ from episodic_cli.bus.cell_messages import (
     LeadRequest,
     StepUntil,
 )
+from episodic_cli.bus.heartbeat import BOUND_S, Watch
 from episodic_cli.bus.lease import LeaseReply, LeaseRequest, lease_id, new_token
 from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message
 from episodic_cli.bus.mirror import CellError, Mirror, Motion
@@ -65,6 +66,9 @@ class RequestLine:
         # lease once it is taken (lease.py)
         self.token = new_token()
         self.fault: str | None = None
+        self.gone = False  # the fault is the served cell's silence, not the broker's loss
+        self.fault_at = 0.0
+        self.watch: Watch | None = None  # the cell's heartbeat, once RemoteCell listens
         self.pending: list[Request] = []  # to send again, in order, once the bus is back
         self.requests: Counter[str] = Counter()  # round trips by op
         self._ids = itertools.count(1)
@@ -77,11 +81,14 @@ class RequestLine:
         if self.fault is not None:
             raise CellDown(self.fault)
         request = (topic, msg, op, cmd)
+        started, watch = time.monotonic(), self.watch
+        alive = None if watch is None else (lambda: watch.silent(started))
         try:
             handle = self.bus.begin(topic, msg)
-            reply = handle.result(self.timeout)
+            reply = handle.result(self.timeout, alive)
         except (BusDown, NoReply) as e:
             self.fault, self.pending = str(e), [request]
+            self.gone, self.fault_at = isinstance(e, NoReply), time.monotonic()
             log.warning("%s: %s %s failed: %s", self.cell, op, getattr(msg, "id", "?"), e)
             raise CellDown(str(e)) from None
         except BadMessage as e:
@@ -95,6 +102,8 @@ class RequestLine:
         Waits at most `deadline_s`, on the bus's own status events; raises CellDown when it is
         still down (still pending). The caller takes the replies in (`complete`)."""
         assert self.pending, "nothing is pending"
+        if self.gone:
+            self._still_there()
         end = time.monotonic() + deadline_s
         done: list[tuple[str, Message, Command | None]] = []
         while self.pending:
@@ -112,8 +121,22 @@ class RequestLine:
             if time.monotonic() > end:
                 raise CellDown(f"still no answer after {deadline_s:g} s: {why}")
             self.bus.dispatch(0.5)
-        self.fault = None
+        self.fault, self.gone = None, False
         return done
+
+    def _still_there(self) -> None:
+        """After a request the cell never answered: go on only if the same `cell serve` still
+        beats (it was slow, or the broker blinked); a killed or restarted one lost the world
+        this run was in, so the run cannot resume there (CellDown, at once)."""
+        watch = self.watch
+        if watch is None or not watch.heard:
+            return  # a cell that does not beat: wait for it as for the broker
+        if not watch.wait_for_beat(self.bus, self.fault_at, BOUND_S):
+            raise CellDown(f"{self.fault}; the served cell is gone, and its world with it: "
+                           "restart `episodic cell serve` and run again")
+        if watch.restarted():
+            raise CellDown(f"{self.fault}; `episodic cell serve` was restarted, with a new "
+                           "world: this run cannot resume in it, run again")
 
 
 class RemoteCell(Mirror):
@@ -142,6 +165,7 @@ class RemoteCell(Mirror):
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
         self.replaying: Any = None  # an AheadReplay while a run-ahead is replayed
+        self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
         self.leased = False
         if not watch:
             self.take_lease(holder)

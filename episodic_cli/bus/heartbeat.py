@@ -1,0 +1,150 @@
+"""The served cell's heartbeat: how a client tells a busy cell from a dead one in seconds.
+
+A client waiting for an answer cannot tell a long run-ahead stretch from a `cell serve` that was
+killed: both are silence on its reply queue, and a request timeout long enough for the first
+(30 s) is far too long for the second. So `episodic cell serve` beats: a thread of its own posts
+`cell_alive` on `cell.<cell>.alive` every BEAT_S seconds, whatever the world is doing. A client
+(remote_cell.py) listens, and a request it waits on fails as soon as no beat came for SILENCE_S
+seconds: a protective stop within SILENCE_S + BEAT_S of the kill (the bound the README and
+docs/broker.md state), however long the request's own timeout.
+
+Each `cell serve` process has an instance id of its own, so a client also sees that the cell
+it drives was restarted (a new world), not merely slow.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+import uuid
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from episodic_cli.bus.messages import BadMessage, Message, parse, register
+from episodic_cli.bus.topics import check_topic, check_word
+from episodic_cli.bus.wire import check_int, check_name
+
+if TYPE_CHECKING:  # base.py imports messages.py, which loads this module
+    from episodic_cli.bus.base import Bus, Delivery
+
+log = logging.getLogger("episodic.bus")
+BEAT_S = 0.5  # between two beats
+SILENCE_S = 3.0  # no beat for this long: the served cell is gone
+BOUND_S = SILENCE_S + BEAT_S  # a client waiting on a killed cell stops within this
+
+
+def alive_topic(cell: str) -> str:
+    """Where a served cell's heartbeat goes."""
+    return check_topic(f"cell.{check_word(cell)}.alive")
+
+
+@register
+@dataclass(frozen=True)
+class Alive(Message):
+    """A served cell is there: `server` is the `cell serve` process's instance id, `seq` the
+    beat's number."""
+
+    TYPE: ClassVar[str] = "cell_alive"
+    cell: str
+    server: str
+    seq: int
+
+    def __post_init__(self) -> None:
+        check_name(self, "cell")
+        check_name(self, "server")
+        check_int(self, "seq", 0)
+
+
+class Beater:
+    """The served side: a daemon thread that posts a beat every `every` s until `stop()`."""
+
+    def __init__(self, bus: Bus, cell: str, every: float = BEAT_S) -> None:
+        self.bus = bus
+        self.cell = check_word(cell)
+        self.every = every
+        self.server = f"s{uuid.uuid4().hex[:12]}"
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name=f"episodic-beat-{cell}",
+                                        daemon=True)
+
+    def start(self) -> Beater:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5)
+
+    def _loop(self) -> None:
+        from episodic_cli.bus.base import BusError
+
+        topic, seq = alive_topic(self.cell), 0
+        while not self._stop.is_set():
+            try:
+                self.bus.publish(topic, Alive(self.cell, self.server, seq))
+            except BusError as e:  # the broker is away: the clients see that for themselves
+                log.debug("%s: heartbeat not sent: %s", self.cell, e)
+            seq += 1
+            self._stop.wait(self.every)
+
+
+class Watch:
+    """The client's side: the last beat of the served cell, and which `cell serve` sent it."""
+
+    def __init__(self, bus: Bus, cell: str, silence: float = SILENCE_S) -> None:
+        self.cell = cell
+        self.silence = silence
+        self.server: str | None = None  # the instance that beats now (None: none heard yet)
+        self.first: str | None = None  # the instance this client first drove
+        self.last = 0.0
+        self._sub = bus.subscribe(alive_topic(cell), self._on_beat)
+
+    def _on_beat(self, delivery: Delivery) -> None:
+        try:
+            msg = parse(delivery.body)
+        except BadMessage:
+            return
+        if isinstance(msg, Alive) and msg.cell == self.cell:
+            self.last = time.monotonic()
+            self.server = msg.server
+            self.first = self.first or msg.server
+
+    @property
+    def heard(self) -> bool:
+        """Whether this cell beats at all (a cell in this process, or an older one, does not)."""
+        return self.server is not None
+
+    def silent(self, since: float) -> str | None:
+        """Why the cell counts as gone — no beat for `silence` s, counted from `since` at the
+        earliest — or None while it beats (or never did)."""
+        if not self.heard:
+            return None
+        quiet = time.monotonic() - max(self.last, since)
+        if quiet <= self.silence:
+            return None
+        return (f"the served cell {self.cell!r} stopped answering: no heartbeat for "
+                f"{quiet:.1f} s (was `episodic cell serve` stopped?)")
+
+    def restarted(self) -> bool:
+        """Whether another `cell serve` beats now than the one this client first drove."""
+        return self.first is not None and self.server != self.first
+
+    def wait_for_beat(self, bus: Bus, since: float, limit: float) -> bool:
+        """Dispatch until a beat newer than `since` came (True) or `limit` s passed."""
+        end = time.monotonic() + limit
+        while self.last <= since:
+            left = end - time.monotonic()
+            if left <= 0:
+                return False
+            bus.dispatch(min(left, 0.2))
+        return True
+
+    def close(self) -> None:
+        self._sub.cancel()
+
+
+def heartbeat_of(server: Any) -> Beater:
+    """The beater of a CellServer (its bus and name), started."""
+    return Beater(server.bus, server.name).start()
