@@ -100,13 +100,14 @@ def serve(
             _fail(str(exc))
         outside = f", drivers elsewhere: {', '.join(sorted(server.external))}" \
             if server.external else ""
-        beat = heartbeat_of(server)
-        typer.echo(f"serving cell {c.name} (seed {seed}{outside}): ready", err=False)
-        try:
-            server.serve()
-        finally:
-            beat.stop()
-            server.close()
+        with _connected(broker, ca_file=ca_file) as beat_bus:
+            beat = heartbeat_of(beat_bus, server)
+            typer.echo(f"serving cell {c.name} (seed {seed}{outside}): ready", err=False)
+            try:
+                server.serve()
+            finally:
+                beat.stop()
+                server.close()
 
 
 @cell_app.command("driver")

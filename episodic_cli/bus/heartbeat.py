@@ -3,7 +3,9 @@
 A client waiting for an answer cannot tell a long run-ahead stretch from a `cell serve` that was
 killed: both are silence on its reply queue, and a request timeout long enough for the first
 (30 s) is far too long for the second. So `episodic cell serve` beats: a thread of its own posts
-`cell_alive` on `cell.<cell>.alive` every BEAT_S seconds, whatever the world is doing. A client
+`cell_alive` on `cell.<cell>.alive` every BEAT_S seconds, whatever the world is doing, on a
+connection of its own (sharing the cell's, it would wait for the lock of a link its owner polls
+all the time, and Python's locks are not fair: beats came seconds apart). A client
 (remote_cell.py) listens, and a request it waits on fails as soon as no beat came for SILENCE_S
 seconds: a protective stop within SILENCE_S + BEAT_S of the kill (the bound the README and
 docs/broker.md state), however long the request's own timeout.
@@ -98,6 +100,7 @@ class Watch:
         self.silence = silence
         self.server: str | None = None  # the instance that beats now (None: none heard yet)
         self.first: str | None = None  # the instance this client first drove
+        self.expected = False  # the cell said it beats (LeaseReply.heartbeat)
         self.last = 0.0
         self._sub = bus.subscribe(alive_topic(cell), self._on_beat)
 
@@ -119,13 +122,18 @@ class Watch:
     def silent(self, since: float) -> str | None:
         """Why the cell counts as gone — no beat for `silence` s, counted from `since` at the
         earliest — or None while it beats (or never did)."""
-        if not self.heard:
+        if not (self.heard or self.expected):
             return None
         quiet = time.monotonic() - max(self.last, since)
         if quiet <= self.silence:
             return None
         return (f"the served cell {self.cell!r} stopped answering: no heartbeat for "
                 f"{quiet:.1f} s (was `episodic cell serve` stopped?)")
+
+    @property
+    def beats(self) -> bool:
+        """Whether this cell beats (heard, or said so)."""
+        return self.heard or self.expected
 
     def restarted(self) -> bool:
         """Whether another `cell serve` beats now than the one this client first drove."""
@@ -145,6 +153,9 @@ class Watch:
         self._sub.cancel()
 
 
-def heartbeat_of(server: Any) -> Beater:
-    """The beater of a CellServer (its bus and name), started."""
-    return Beater(server.bus, server.name).start()
+def heartbeat_of(bus: Bus, server: Any) -> Beater:
+    """The beater of a CellServer, on `bus` (a connection of its own), started; the lease's
+    holders are told it beats, so they count its silence from their first request on."""
+    beater = Beater(bus, server.name).start()
+    server.lease.heartbeat = beater.every
+    return beater

@@ -78,7 +78,8 @@ class LeaseRequest(Message):
 @dataclass(frozen=True)
 class LeaseReply(Message):
     """The answer to a `lease` request: `ok`, or the `refusal`; `holder` holds it now (null:
-    nobody), and it expires `ttl` s after the holder's last request."""
+    nobody), and it expires `ttl` s after the holder's last request; `heartbeat`: the cell
+    beats every so many s (heartbeat.py), so its silence means it is gone (null: it does not)."""
 
     TYPE: ClassVar[str] = "lease_reply"
     id: str
@@ -86,6 +87,7 @@ class LeaseReply(Message):
     refusal: str | None = None
     holder: str | None = None
     ttl: float = LEASE_TTL
+    heartbeat: float | None = None
 
     def __post_init__(self) -> None:
         check_name(self, "id")
@@ -96,6 +98,9 @@ class LeaseReply(Message):
             raise fail(self, "refusal", "given exactly when ok is false")
         if not is_number(self.ttl) or not 0 < self.ttl <= 3600:
             raise fail(self, "ttl", "seconds in (0, 3600]")
+        beat = self.heartbeat
+        if beat is not None and (not is_number(beat) or not 0 < beat <= 60):
+            raise fail(self, "heartbeat", "seconds in (0, 60], or null")
 
 
 class CellLease:
@@ -108,6 +113,7 @@ class CellLease:
         self.clock = clock
         self.token: str | None = None
         self.holder: str | None = None
+        self.heartbeat: float | None = None  # told to the holder (set by who starts the beat)
         self._used = 0.0
 
     @property
@@ -149,4 +155,4 @@ class CellLease:
 
     def _reply(self, msg: LeaseRequest, refusal: str | None) -> LeaseReply:
         return LeaseReply(msg.id, refusal is None, refusal, self.holder if self.live else None,
-                          self.ttl)
+                          self.ttl, self.heartbeat)

@@ -129,7 +129,7 @@ class RequestLine:
         beats (it was slow, or the broker blinked); a killed or restarted one lost the world
         this run was in, so the run cannot resume there (CellDown, at once)."""
         watch = self.watch
-        if watch is None or not watch.heard:
+        if watch is None or not watch.beats:
             return  # a cell that does not beat: wait for it as for the broker
         if not watch.wait_for_beat(self.bus, self.fault_at, BOUND_S):
             raise CellDown(f"{self.fault}; the served cell is gone, and its world with it: "
@@ -190,6 +190,7 @@ class RemoteCell(Mirror):
         if not reply.ok:
             raise CellError(str(reply.refusal))
         self.leased = True
+        self.alive.expected = reply.heartbeat is not None
 
     def release_lease(self) -> None:
         """Give the lease back, if held; a bus that is down leaves it to expire."""
