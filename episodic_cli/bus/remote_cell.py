@@ -68,6 +68,7 @@ class RequestLine:
         self.fault: str | None = None
         self.gone = False  # the fault is the served cell's silence, not the broker's loss
         self.fault_at = 0.0
+        self.silenced = False  # the fault is a silence the watchdog already sat through
         self.watch: Watch | None = None  # the cell's heartbeat, once RemoteCell listens
         self.pending: list[Request] = []  # to send again, in order, once the bus is back
         self.requests: Counter[str] = Counter()  # round trips by op
@@ -89,6 +90,7 @@ class RequestLine:
         except (BusDown, NoReply) as e:
             self.fault, self.pending = str(e), [request]
             self.gone, self.fault_at = isinstance(e, NoReply), time.monotonic()
+            self.silenced = alive is not None and alive() is not None
             log.warning("%s: %s %s failed: %s", self.cell, op, getattr(msg, "id", "?"), e)
             raise CellDown(str(e)) from None
         except BadMessage as e:
@@ -131,7 +133,9 @@ class RequestLine:
         watch = self.watch
         if watch is None or not watch.beats:
             return  # a cell that does not beat: wait for it as for the broker
-        if not watch.wait_for_beat(self.bus, self.fault_at, BOUND_S):
+        # silence of BOUND_S since the last beat is the verdict; the watchdog waited most of it
+        limit = 0.2 if self.silenced else BOUND_S
+        if not watch.wait_for_beat(self.bus, self.fault_at, limit):
             raise CellDown(f"{self.fault}; the served cell is gone, and its world with it: "
                            "restart `episodic cell serve` and run again")
         if watch.restarted():
@@ -197,6 +201,8 @@ class RemoteCell(Mirror):
         if not self.leased:
             return
         self.leased = False
+        if self.line.gone:  # nobody to give it to; a new `cell serve` starts with none
+            return
         try:
             self.bus.request(ctl_topic(self.line.cell, "lease"),
                              LeaseRequest(self.line.new_id(), "release"), 5.0)
