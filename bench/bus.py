@@ -17,7 +17,8 @@ stretch at a time, run_ahead), runs interleaved so all see the same machine load
 the in-process bus (the protocol's own cost), the round trips a run takes, and the run over
 the broker in lock-step (one round trip per executor decision, as teaching and the TUI step).
 
-Usage: python bench/bus.py [--requests N] [--runs N]
+Usage: python bench/bus.py [--quick] [--requests N] [--runs N]  (--quick: 300 round trips, 3
+runs of each kind — a minute or two instead of several)
 Prints its figures last, one per line, as `name: value`.
 """
 
@@ -229,6 +230,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--requests", type=int, default=2000, help="round trips of each bus")
     parser.add_argument("--runs", type=int, default=5, help="headless runs of each kind")
+    parser.add_argument("--quick", action="store_true", help="300 round trips, 3 runs each")
     parser.add_argument("--serve", metavar="URL", help=argparse.SUPPRESS)
     parser.add_argument("--serve-bare", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -238,6 +240,8 @@ def main() -> None:
         warnings.simplefilter("ignore", DeprecationWarning)
         (serve if args.serve else bare_serve)(args.serve or args.serve_bare)
         return
+    if args.quick:
+        args.requests, args.runs = 300, 3
     n = max(200, args.requests)
 
     local = InProcessBus("bench")

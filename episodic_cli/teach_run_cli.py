@@ -20,6 +20,11 @@ BrokerOpt = Annotated[
         "amqp://user:pass@host:port/; needs --headless.",
     ),
 ]
+CaFileOpt = Annotated[
+    Path | None,
+    typer.Option("--ca-file", help="CA certificates (PEM) to check an amqps:// --broker "
+                 "against (default: the system's).", show_default=False),
+]
 LibraryOpt = Annotated[
     Path | None,
     typer.Option(
@@ -109,6 +114,7 @@ def teach(
                            "demonstration.")
     ] = False,
     broker: BrokerOpt = None,
+    ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, check it
@@ -137,7 +143,8 @@ def teach(
 
                 with remote_errors():
                     new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
-                                                add=add, force=force)
+                                                add=add, force=force,
+                                                ca_file=_str_path(ca_file))
         except TutorError as exc:
             fail_with(f"the tutor script failed: {exc}", code=1)
         except NotSaved as exc:
@@ -230,6 +237,7 @@ def run(
         bool, typer.Option("--json", help="The run report as JSON on stdout.")
     ] = False,
     broker: BrokerOpt = None,
+    ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
@@ -281,7 +289,8 @@ def run(
             from episodic_cli.bus.remote_apps import run_headless_remote
 
             with remote_errors():
-                report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
+                report, _ = run_headless_remote(lib, app, c, kinds, broker,
+                                                ca_file=_str_path(ca_file), **options)
     if as_json:
         typer.echo(json.dumps(report))
     else:
@@ -289,6 +298,10 @@ def run(
         for line in summary_lines(report):
             typer.echo(line, err=True)
     raise typer.Exit(0 if report["status"] == "completed" else 1)
+
+
+def _str_path(path: Path | None) -> str | None:
+    return None if path is None else str(path)
 
 
 def _missing(app: Any, cell: Any) -> list[str]:

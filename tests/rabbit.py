@@ -10,6 +10,7 @@ broker is a failure, so CI cannot pass by skipping them.
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -29,6 +30,24 @@ def rabbit_node(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RabbitNode
             pytest.fail(message)
         pytest.skip(message)
     node = RabbitNode(tmp_path_factory.mktemp("rabbit"))
+    node.start()
+    try:
+        yield node
+    finally:
+        node.close()
+
+
+@pytest.fixture(scope="session")
+def rabbit_tls_node(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RabbitNode]:
+    """A second node with a TLS listener too (`.tls_url`, `.ca_file`: a throwaway CA and a
+    server certificate for 127.0.0.1, made with openssl), started on first use."""
+    if not installed() or shutil.which("openssl") is None:
+        message = "rabbitmq-server or openssl is not installed"
+        if os.environ.get(REQUIRE_ENV) == "1":
+            pytest.fail(message)
+        pytest.skip(message)
+    node = RabbitNode(tmp_path_factory.mktemp("rabbit_tls"), tls=True,
+                      name=f"episodictls{os.getpid()}@localhost")
     node.start()
     try:
         yield node

@@ -12,7 +12,7 @@ import uuid
 
 import pytest
 from bus_support import REPO, WAIT, cell_of, own_cell, same_run, served
-from rabbit import rabbit_node, rabbit_url  # noqa: F401  (fixtures)
+from rabbit import rabbit_node, rabbit_tls_node, rabbit_url  # noqa: F401  (fixtures)
 from run_support import run
 from teach_support import kinds
 
@@ -147,3 +147,19 @@ def test_a_restarted_cell_serve_serves_a_new_run(library, tmp_path, rabbit_url):
     with served(rabbit_url, path):
         report = run_remote(library, path, rabbit_url)
     assert same_run(report, run(library, path)[0]) == {}
+
+
+def test_a_cell_is_served_and_run_over_tls_with_a_ca_file(library, tmp_path, rabbit_tls_node):  # noqa: F811
+    """`cell serve --broker amqps://… --ca-file ca.pem` serves; a run over amqps checked
+    against the same CA reports as in process."""
+    path = own_cell(tmp_path)
+    url, ca = rabbit_tls_node.tls_url, str(rabbit_tls_node.ca_file)
+    with served(url, path, "--ca-file", ca):
+        report = run_remote(library, path, url, ca_file=ca)
+    assert same_run(report, run(library, path)[0]) == {}
+
+
+def test_tls_without_the_ca_file_is_refused_for_its_certificate(tmp_path, rabbit_tls_node):  # noqa: F811
+    """The throwaway CA is not the system's: without --ca-file, exit 2 naming the check."""
+    done = serve_cli(rabbit_tls_node.tls_url, own_cell(tmp_path))
+    assert done.returncode == 2 and "CERTIFICATE_VERIFY_FAILED" in done.stderr

@@ -51,8 +51,11 @@ def free_port() -> int:
 class RabbitNode:
     """One broker node. `start()`, `stop()` and `restart()` keep its ports, data and name."""
 
-    def __init__(self, root: Path, name: str | None = None, low_latency: bool = False) -> None:
+    def __init__(self, root: Path, name: str | None = None, low_latency: bool = False,
+                 tls: bool = False) -> None:
         self.root = Path(root)
+        # tls: an amqps listener too, with a CA and a server certificate of its own (openssl)
+        self.tls_port = free_port() if tls else None
         self.erl_args = "-kernel inet_dist_use_interface {127,0,0,1}" + (
             f" {LOW_LATENCY}" if low_latency else "")
         self.name = name or f"episodic{os.getpid()}@localhost"
@@ -65,6 +68,19 @@ class RabbitNode:
     @property
     def url(self) -> str:
         return f"amqp://guest:guest@127.0.0.1:{self.port}/"
+
+    @property
+    def tls_url(self) -> str:
+        """`amqps://` of the TLS listener (a node started with tls=True); check it against
+        `ca_file`."""
+        if self.tls_port is None:
+            raise NodeError("this node has no TLS listener (RabbitNode(tls=True))")
+        return f"amqps://guest:guest@127.0.0.1:{self.tls_port}/"
+
+    @property
+    def ca_file(self) -> Path:
+        """The CA certificate (PEM) the TLS listener's certificate is signed by."""
+        return self.root / "tls" / "ca.pem"
 
     @property
     def running(self) -> bool:
@@ -97,6 +113,8 @@ class RabbitNode:
             return
         self.root.mkdir(parents=True, exist_ok=True)
         (self.root / "enabled_plugins").write_text("[].\n")
+        if self.tls_port is not None:
+            self._write_tls()
         env = self.env()
         if self._epmd is None or self._epmd.poll() is not None:
             self._epmd = subprocess.Popen(
@@ -189,6 +207,35 @@ class RabbitNode:
         return f"amqp://{quote(user)}:{quote(password)}@{where}"
 
     # ---- internals
+    def _write_tls(self) -> None:
+        """A throwaway CA, a server certificate for 127.0.0.1 signed by it, and the listener's
+        config (rabbitmq.conf), once."""
+        tls = self.root / "tls"
+        if not (tls / "server.pem").exists():
+            tls.mkdir(parents=True, exist_ok=True)
+            (tls / "ext.cnf").write_text(
+                "subjectAltName=DNS:localhost,IP:127.0.0.1\nbasicConstraints=CA:FALSE\n"
+                "keyUsage=digitalSignature,keyEncipherment\nextendedKeyUsage=serverAuth\n")
+            for cmd in (
+                ["req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca.key",
+                 "-out", "ca.pem", "-days", "7", "-subj", "/CN=episodic throwaway CA"],
+                ["req", "-newkey", "rsa:2048", "-nodes", "-keyout", "server.key", "-out",
+                 "server.csr", "-subj", "/CN=localhost"],
+                ["x509", "-req", "-in", "server.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+                 "-CAcreateserial", "-out", "server.pem", "-days", "7", "-extfile", "ext.cnf"],
+            ):
+                done = subprocess.run(["openssl", *cmd], cwd=tls, capture_output=True,
+                                      check=False, timeout=60)
+                if done.returncode != 0:
+                    raise NodeError(f"openssl {cmd[0]} failed: {done.stderr.decode()[-500:]}")
+        (self.root / "rabbitmq.conf").write_text(
+            f"listeners.ssl.default = 127.0.0.1:{self.tls_port}\n"
+            f"ssl_options.cacertfile = {tls / 'ca.pem'}\n"
+            f"ssl_options.certfile = {tls / 'server.pem'}\n"
+            f"ssl_options.keyfile = {tls / 'server.key'}\n"
+            "ssl_options.verify = verify_none\n"
+            "ssl_options.fail_if_no_peer_cert = false\n")
+
     def _ctl(self, *args: str, timeout: float) -> subprocess.CompletedProcess[bytes]:
         try:
             return subprocess.run(

@@ -31,13 +31,13 @@ Broker = str | Bus  # a broker URL (connected and closed here) or a bus to use
 
 
 @contextmanager
-def _bus(broker: Broker) -> Any:
+def _bus(broker: Broker, ca_file: str | None = None) -> Any:
     if not isinstance(broker, str):
         yield broker
         return
     from episodic_cli.bus import connect
 
-    bus = connect(broker)
+    bus = connect(broker, ca_file=ca_file)
     try:
         yield bus
     finally:
@@ -60,9 +60,10 @@ def teach_headless_remote(
     seed: int = 0,
     add: bool = False,
     force: bool = False,
+    ca_file: str | None = None,
 ) -> App:
     """`teach_headless` on the served cell: record the script, learn it, check it, save it."""
-    with _bus(broker) as bus:
+    with _bus(broker, ca_file) as bus:
         session = session_on(bus, cell, kinds, seed)
         try:
             return apps.teach_on(session, library, name, cell, script, add, force)
@@ -83,10 +84,11 @@ def run_headless_remote(
     progress: Callable[[Any], None] | None = None,
     recover_timeout: float = 120.0,
     session_hook: Callable[[RemoteSession], None] | None = None,
+    ca_file: str | None = None,
 ) -> tuple[dict[str, Any], App]:
     """`run_headless` on the served cell; the same report. `session_hook(session)` sees the
     session before the run starts (tests and benches read its bus stops and round trips)."""
-    with _bus(broker) as bus:
+    with _bus(broker, ca_file) as bus:
         session = session_on(bus, cell, kinds, seed)
         if session_hook is not None:
             session_hook(session)
