@@ -59,7 +59,8 @@ SAMPLES: list[Message] = [
     Alive("machine_tending", "s0123456789ab", 41),
     LeaseRequest("k0123456789abcdef0123456789abcdef:1", "take", "ana@cell-pc pid 4242"),
     LeaseReply("k0123456789abcdef0123456789abcdef:1", False,
-               "cell 'machine_tending' is leased to bo@pc2", "bo@pc2", 10.0),
+               "cell 'machine_tending' is leased to bo@pc2", "bo@pc2", 10.0, 0.5,
+               "s0123456789ab"),
     CellUpdate(
         "step-2", True, None, 812,
         [

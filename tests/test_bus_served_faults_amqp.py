@@ -3,6 +3,7 @@ client, the broker's own logins, one `cell serve` per cell, and a `cell serve` t
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -111,12 +112,11 @@ def test_replace_takes_over_from_an_idle_cell_serve(tmp_path, rabbit_url):  # no
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP], ids=["killed", "stopped"])
-@pytest.mark.parametrize("on_exception", ["stop", "continue"])
 def test_a_cell_serve_gone_mid_run_stops_the_run_within_the_bound(  # noqa: F811
-    library, tmp_path, rabbit_url, how, on_exception  # noqa: F811
+    library, tmp_path, rabbit_url, how  # noqa: F811
 ):
-    """Killed (or frozen) at the first progress report: the run ends in its protective stop,
-    naming the silent cell, within the heartbeat's bound — with stop and with continue."""
+    """Killed (or frozen) at the first progress report: with --on-exception stop the run ends
+    in its protective stop, naming the silent cell, within the heartbeat's bound."""
     path = own_cell(tmp_path)
     gone: list[float] = []
     with served(rabbit_url, path) as proc:
@@ -127,15 +127,42 @@ def test_a_cell_serve_gone_mid_run_stops_the_run_within_the_bound(  # noqa: F811
                 gone.append(time.monotonic())
 
         try:
-            report = run_remote(library, path, rabbit_url, progress=kill,
-                                on_exception=on_exception)
+            report = run_remote(library, path, rabbit_url, progress=kill)
             ended = time.monotonic()
         finally:
             if how == signal.SIGSTOP:
                 proc.kill()
     assert report["status"] == "exception" and report["parts_done"] < 6
     assert ended - gone[0] < BOUND_S + SLACK_S, ended - gone[0]
-    assert "cell serve" in report["exception"]["reason"] or "gone" in str(report)
+    assert "stopped answering" in report["exception"]["reason"]
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP], ids=["killed", "stopped"])
+def test_with_continue_a_restarted_cell_serve_resumes_the_run(  # noqa: F811
+    library, tmp_path, rabbit_url, how  # noqa: F811
+):
+    """With --on-exception continue: the protective stop comes within the bound; a new
+    `cell serve` started then is brought to the run's world, and the run reports exactly as
+    the run in process."""
+    path = own_cell(tmp_path)
+    gone: list[float] = []
+    stopped: list[float] = []
+    with contextlib.ExitStack() as later, served(rabbit_url, path) as proc:
+
+        def kill_then_restart(ex) -> None:
+            if not gone:
+                os.kill(proc.pid, how)
+                gone.append(time.monotonic())
+            elif ex.status == "exception" and not stopped:
+                stopped.append(time.monotonic())
+                proc.kill()  # a frozen one still holds the cell's name
+                proc.wait(timeout=WAIT)
+                later.enter_context(served(rabbit_url, path))
+
+        report = run_remote(library, path, rabbit_url, progress=kill_then_restart,
+                            on_exception="continue")
+    assert stopped and stopped[0] - gone[0] < BOUND_S + SLACK_S, stopped[0] - gone[0]
+    assert same_run(report, run(library, path)[0]) == {}
 
 
 def test_a_restarted_cell_serve_serves_a_new_run(library, tmp_path, rabbit_url):  # noqa: F811

@@ -149,6 +149,16 @@ class Watch:
             bus.dispatch(min(left, 0.2))
         return True
 
+    def wait_for_restart(self, bus: Bus, since: float, until: float) -> bool:
+        """Dispatch until another `cell serve` than the first beat after `since` (True), or
+        until the monotonic time `until` (False)."""
+        while not (self.restarted() and self.last > since):
+            left = until - time.monotonic()
+            if left <= 0:
+                return False
+            bus.dispatch(min(left, 0.2))
+        return True
+
     def close(self) -> None:
         self._sub.cancel()
 
@@ -157,5 +167,5 @@ def heartbeat_of(bus: Bus, server: Any) -> Beater:
     """The beater of a CellServer, on `bus` (a connection of its own), started; the lease's
     holders are told it beats, so they count its silence from their first request on."""
     beater = Beater(bus, server.name).start()
-    server.lease.heartbeat = beater.every
+    server.lease.heartbeat, server.lease.server = beater.every, beater.server
     return beater

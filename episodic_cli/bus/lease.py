@@ -79,7 +79,8 @@ class LeaseRequest(Message):
 class LeaseReply(Message):
     """The answer to a `lease` request: `ok`, or the `refusal`; `holder` holds it now (null:
     nobody), and it expires `ttl` s after the holder's last request; `heartbeat`: the cell
-    beats every so many s (heartbeat.py), so its silence means it is gone (null: it does not)."""
+    beats every so many s (heartbeat.py), so its silence means it is gone (null: it does not),
+    and `server` is the instance id its beats carry."""
 
     TYPE: ClassVar[str] = "lease_reply"
     id: str
@@ -88,12 +89,14 @@ class LeaseReply(Message):
     holder: str | None = None
     ttl: float = LEASE_TTL
     heartbeat: float | None = None
+    server: str | None = None
 
     def __post_init__(self) -> None:
         check_name(self, "id")
         check_bool(self, "ok")
         check_text(self, "refusal", optional=True)
         check_text(self, "holder", optional=True, limit=200)
+        check_name(self, "server", optional=True)
         if self.ok != (self.refusal is None):
             raise fail(self, "refusal", "given exactly when ok is false")
         if not is_number(self.ttl) or not 0 < self.ttl <= 3600:
@@ -113,7 +116,9 @@ class CellLease:
         self.clock = clock
         self.token: str | None = None
         self.holder: str | None = None
-        self.heartbeat: float | None = None  # told to the holder (set by who starts the beat)
+        # told to the holder, set by who starts the beat: its interval and instance id
+        self.heartbeat: float | None = None
+        self.server: str | None = None
         self._used = 0.0
 
     @property
@@ -155,4 +160,4 @@ class CellLease:
 
     def _reply(self, msg: LeaseRequest, refusal: str | None) -> LeaseReply:
         return LeaseReply(msg.id, refusal is None, refusal, self.holder if self.live else None,
-                          self.ttl, self.heartbeat)
+                          self.ttl, self.heartbeat, self.server)

@@ -37,6 +37,7 @@ from episodic_cli.bus.heartbeat import BOUND_S, Watch
 from episodic_cli.bus.lease import LeaseReply, LeaseRequest, lease_id, new_token
 from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message
 from episodic_cli.bus.mirror import CellError, Mirror, Motion
+from episodic_cli.bus.rebuild import Journal, Unreplayable
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
@@ -70,6 +71,7 @@ class RequestLine:
         self.fault_at = 0.0
         self.silenced = False  # the fault is a silence the watchdog already sat through
         self.watch: Watch | None = None  # the cell's heartbeat, once RemoteCell listens
+        self.journal: Journal | None = None  # what to replay to a restarted cell (rebuild.py)
         self.pending: list[Request] = []  # to send again, in order, once the bus is back
         self.requests: Counter[str] = Counter()  # round trips by op
         self._ids = itertools.count(1)
@@ -96,6 +98,8 @@ class RequestLine:
         except BadMessage as e:
             raise CellError(f"cell {self.cell!r} sent a bad reply: {e.reason}") from None
         self.requests[op] += 1
+        if self.journal is not None:
+            self.journal.keep(topic, msg, reply)
         return reply
 
     def retry(self, deadline_s: float) -> list[tuple[str, Message, Command | None]]:
@@ -104,15 +108,18 @@ class RequestLine:
         Waits at most `deadline_s`, on the bus's own status events; raises CellDown when it is
         still down (still pending). The caller takes the replies in (`complete`)."""
         assert self.pending, "nothing is pending"
-        if self.gone:
-            self._still_there()
         end = time.monotonic() + deadline_s
+        if self.gone:
+            self._back(end)
         done: list[tuple[str, Message, Command | None]] = []
         while self.pending:
             topic, msg, op, cmd = self.pending[0]
             if self.bus.up:
                 try:
-                    done.append((op, self.bus.request(topic, msg, self.timeout), cmd))
+                    reply = self.bus.request(topic, msg, self.timeout)
+                    done.append((op, reply, cmd))
+                    if self.journal is not None:
+                        self.journal.keep(topic, msg, reply)
                     self.requests[op] += 1
                     self.pending.pop(0)
                     continue
@@ -126,21 +133,38 @@ class RequestLine:
         self.fault, self.gone = None, False
         return done
 
-    def _still_there(self) -> None:
-        """After a request the cell never answered: go on only if the same `cell serve` still
-        beats (it was slow, or the broker blinked); a killed or restarted one lost the world
-        this run was in, so the run cannot resume there (CellDown, at once)."""
+    def _back(self, end: float) -> None:
+        """After a request the cell never answered: go on if the same `cell serve` still
+        beats (it was slow, or the broker blinked); else wait, until the monotonic time `end`,
+        for a new one and bring its world to where this run left (rebuild.py). CellDown when
+        there is none, or its world cannot be brought back."""
         watch = self.watch
         if watch is None or not watch.beats:
             return  # a cell that does not beat: wait for it as for the broker
         # silence of BOUND_S since the last beat is the verdict; the watchdog waited most of it
         limit = 0.2 if self.silenced else BOUND_S
-        if not watch.wait_for_beat(self.bus, self.fault_at, limit):
+        if watch.wait_for_beat(self.bus, self.fault_at, limit):
+            # what else came meanwhile, too: a beat the broker held back from the old server
+            # may come first, and then the new server's
+            self.bus.dispatch(0.0)
+            if not watch.restarted():
+                return
+        if self.journal is None:
             raise CellDown(f"{self.fault}; the served cell is gone, and its world with it: "
                            "restart `episodic cell serve` and run again")
-        if watch.restarted():
-            raise CellDown(f"{self.fault}; `episodic cell serve` was restarted, with a new "
-                           "world: this run cannot resume in it, run again")
+        log.warning("%s: the served cell is gone; waiting for a new `cell serve` of it",
+                    self.cell)
+        if not watch.wait_for_restart(self.bus, self.fault_at, end):
+            raise CellDown(f"{self.fault}; the served cell is gone, and no `episodic cell "
+                           "serve` of it came back in time")
+        try:
+            n = self.journal.replay(self.bus, self.timeout)
+        except (Unreplayable, BusDown, NoReply, CellError) as e:
+            raise CellDown(f"{self.fault}; a new `episodic cell serve` answers, but its world "
+                           f"cannot be brought back to this run's: {e}") from None
+        watch.first = watch.server  # the cell this run drives from now on
+        log.warning("%s: a new `cell serve` of it is back where the run left (%d requests "
+                    "replayed)", self.cell, n)
 
 
 class RemoteCell(Mirror):
@@ -173,14 +197,31 @@ class RemoteCell(Mirror):
         self.leased = False
         if not watch:
             self.take_lease(holder)
-        info = bus.request(ctl_topic(name, "hello"), CellHello(self.line.new_id(), reset, seed),
-                           timeout)
+        info = self._hello(reset, seed)
+        super().__init__(name, info, kinds)
+        if reset and not watch and not info.external:
+            # a world rebuilt from its seed can be rebuilt again, by a new `cell serve` too
+            self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
+        self.sync()
+
+    def _hello(self, reset: bool, seed: int | None) -> CellInfo:
+        cell = self.line.cell
+        info = self.bus.request(ctl_topic(cell, "hello"),
+                                CellHello(self.line.new_id(), reset, seed), self.line.timeout)
         if isinstance(info, CellUpdate) and not info.ok:
             raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
         if not isinstance(info, CellInfo):
             raise CellError(f"cell {cell!r} answered hello with a {info.TYPE}")
-        super().__init__(name, info, kinds)
-        self.sync()
+        return info
+
+    def _start_again(self, holder: str | None, seed: int | None, first: CellInfo) -> None:
+        """On a new `cell serve`: the lease again, and its world reset as this one's was."""
+        self.take_lease(holder)
+        info = self._hello(True, seed)
+        if (info.seed, info.tick, dict(info.elements)) != (first.seed, first.tick,
+                                                           dict(first.elements)):
+            raise CellError("the new `cell serve` starts another world (seed, clock or "
+                            "elements differ)")
 
     # ---- the lease (lease.py): the right to command the cell
     def take_lease(self, holder: str | None = None) -> None:
@@ -195,6 +236,7 @@ class RemoteCell(Mirror):
             raise CellError(str(reply.refusal))
         self.leased = True
         self.alive.expected = reply.heartbeat is not None
+        self.alive.first = reply.server or self.alive.first  # the `cell serve` it drives
 
     def release_lease(self) -> None:
         """Give the lease back, if held; a bus that is down leaves it to expire."""

@@ -215,9 +215,9 @@ class RemoteSession(Session):
             text = (f"{BUS_DOWN} ({reason}): protective stop, the served cell waits "
                     f"(it does not move without this run); continue resumes once it is back")
             if self.port.line.gone:
-                text = (f"protective stop: {reason}; the motion is held, and a served cell "
-                        "that is gone does not move; continue resumes only if the same "
-                        "`episodic cell serve` answers again")
+                text = (f"protective stop: {reason}; the motion is held (a served cell that "
+                        "is gone does not move); continue waits for `episodic cell serve` to "
+                        "answer again — a new one is brought to this run's world first")
             protective_stop(ex, ExceptionInfo(ex.current, None, None, text, kind="bus"))
         else:
             self.held = Held(None, ex.done, ex.entered_tick, snapshot)
