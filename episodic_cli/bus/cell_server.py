@@ -13,6 +13,10 @@ The server owns the world. On the bus it offers:
   and their raw state changes on `cell.<cell>.device_state.<el>`: their drivers run in processes
   of their own (remote_driver.py) and reach the world's half of the element through those.
 
+Only the client holding the cell's lease (lease.py) may change the world: its commands,
+lead-through, resets, steps and run-aheads carry the lease in their ids; anyone else's are
+refused with the holder's name and logged (`_gate`, `_refused`). Watching needs no lease.
+
 The world only moves when a client asks, so runs stay on the sim clock and repeat exactly. A
 driving client is answered with `cell_update`s built for it (the changes it has not seen and
 the view); a client that never said hello gets plain `command_reply`s.
