@@ -7,7 +7,9 @@ Both take `--ca-file PEM` for an `amqps://` broker whose certificate the system'
 vouch for. A cell is served once per broker: `serve` connects under the cell's own client name,
 whose queues the broker lets one connection have, so a second `serve` of the same cell is
 refused at once (exit 2) — or, with `--replace`, asks the first one to stop (it does, unless a
-client holds the cell's lease: a run is not ended from under it) and takes over.
+client holds the cell's lease: a run is not ended from under it) and takes over. `serve` also
+beats (heartbeat.py) on a connection of its own, so its clients know within seconds that it
+is gone.
 
 `register(app)` adds the `cell` group to the episodic app (`python -m episodic_cli.bus` runs
 the group on its own). Both commands print one line ending in "ready" on stdout once they
@@ -18,12 +20,11 @@ answer on the broker, then serve until interrupted (Ctrl-C, SIGTERM) or, for `se
 from __future__ import annotations
 
 import contextlib
-import logging
+import os
 import signal
-import sys
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NoReturn
 
 import typer
 
@@ -35,8 +36,16 @@ cell_app = typer.Typer(
 )
 
 BrokerOpt = Annotated[
-    str,
-    typer.Option("--broker", help="The broker, amqp://user:pass@host:port/.", show_default=False),
+    str | None,
+    typer.Option("--broker", show_default=False,
+                 help="The broker, amqp://user:pass@host:port/ (amqps:// for TLS). On the "
+                 "command line it shows in `ps`: prefer $EPISODIC_BROKER_URL or "
+                 "--broker-url-file."),
+]
+BrokerFileOpt = Annotated[
+    Path | None,
+    typer.Option("--broker-url-file", show_default=False,
+                 help="A file holding the broker URL, readable by its owner only (chmod 600)."),
 ]
 CellArg = Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)]
 CaFileOpt = Annotated[
@@ -53,8 +62,11 @@ def register(app: typer.Typer) -> None:
 
 
 @contextlib.contextmanager
-def remote_errors() -> Iterator[None]:
-    """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2)."""
+def remote_errors(url: str | None = None) -> Iterator[None]:
+    """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2).
+
+    The message never holds the password of `url`."""
+    from episodic_cli.broker_url import scrub
     from episodic_cli.bus.ahead_replay import Diverged
     from episodic_cli.bus.base import BusError
     from episodic_cli.bus.remote_cell import CellDown, CellError
@@ -63,16 +75,19 @@ def remote_errors() -> Iterator[None]:
     try:
         yield
     except Diverged as exc:  # both ends answer: they do not agree on what the executor does
-        fail_with(f"{exc} (do both ends run the same episodic and plugins?)")
+        fail_with(scrub(f"{exc} (do both ends run the same episodic and plugins?)", url))
     except (BusError, CellDown, CellError) as exc:
-        fail_with(f"the served cell cannot be driven: {exc} (is `episodic cell serve` running "
-                  f"on that broker?)")
+        fail_with(scrub(f"the served cell cannot be driven: {exc} (is `episodic cell serve` "
+                        f"running on that broker?)", url))
+    except ValueError as exc:  # connect's "not a broker URL"
+        fail_with(scrub(str(exc), url))
 
 
 @cell_app.command("serve")
 def serve(
     cell: CellArg,
-    broker: BrokerOpt,
+    broker: BrokerOpt = None,
+    broker_url_file: BrokerFileOpt = None,
     seed: SeedOpt = 0,
     external: Annotated[
         list[str] | None,
@@ -90,17 +105,18 @@ def serve(
     from episodic_cli.bus.cell_server import CellServer
     from episodic_cli.bus.heartbeat import heartbeat_of
 
+    url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
     if replace:
-        _ask_to_stop(broker, c.name, ca_file)
-    with _connected(broker, server_client(c.name), ca_file, c.name, replace) as bus:
+        _ask_to_stop(url, c.name, ca_file)
+    with _connected(url, server_client(c.name), ca_file, c.name, replace) as bus:
         try:
             server = CellServer(bus, c, kinds, seed=seed, external=external or ())
         except ValueError as exc:
             _fail(str(exc))
         outside = f", drivers elsewhere: {', '.join(sorted(server.external))}" \
             if server.external else ""
-        with _connected(broker, ca_file=ca_file) as beat_bus:
+        with _connected(url, ca_file=ca_file) as beat_bus:
             beat = heartbeat_of(beat_bus, server)
             typer.echo(f"serving cell {c.name} (seed {seed}{outside}): ready", err=False)
             try:
@@ -114,15 +130,17 @@ def serve(
 def driver(
     cell: CellArg,
     element: Annotated[str, typer.Argument(help="The entry to drive (served with --external).")],
-    broker: BrokerOpt,
+    broker: BrokerOpt = None,
+    broker_url_file: BrokerFileOpt = None,
     ca_file: CaFileOpt = None,
 ) -> None:
     """Run one element's driver (Façade + Decorator) in this process, for a served cell."""
     from episodic_cli.bus.facade import Retry
     from episodic_cli.bus.remote_driver import serve_driver
 
+    url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
-    with _connected(broker, ca_file=ca_file) as bus:
+    with _connected(url, ca_file=ca_file) as bus:
         try:
             serve_driver(bus, c, kinds, element)
         except (ValueError, Retry) as exc:
@@ -133,6 +151,19 @@ def driver(
 
 
 # ---- helpers
+def broker_needed(option: str | None, url_file: Path | None) -> str:
+    """The broker URL a command that serves needs: from the option, its variable or the file."""
+    from episodic_cli.broker_url import ENV, BrokerUrlError, choose
+
+    try:
+        url = choose(option, url_file, os.environ.get(ENV))
+    except BrokerUrlError as exc:
+        _fail(str(exc))
+    if url is None:
+        _fail(f"which broker? give --broker URL, --broker-url-file FILE or set ${ENV}")
+    return url
+
+
 def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
     from episodic_cli.clihelp import fail_with, plugin_host
     from episodic_cli.store.cell_file import load_cell
@@ -154,6 +185,7 @@ def _ask_to_stop(url: str, cell: str, ca_file: Path | None) -> None:
     """--replace: ask the `cell serve` of `cell` running now to stop (nobody serving: fine)."""
     import uuid
 
+    from episodic_cli.broker_url import redact, scrub
     from episodic_cli.bus import BusError, NoReply, connect
     from episodic_cli.bus.cell_messages import Shutdown
     from episodic_cli.bus.topics import ctl_topic
@@ -165,7 +197,7 @@ def _ask_to_stop(url: str, cell: str, ca_file: Path | None) -> None:
     except NoReply:
         return
     except (BusError, ValueError) as exc:
-        _fail(f"cannot use broker {_safe(url)}: {exc}")
+        _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
     if not getattr(reply, "ok", False):
         _fail(f"cell {cell} is served, and its server will not stop: "
               f"{getattr(reply, 'refusal', reply.TYPE)}")
@@ -176,12 +208,10 @@ def _connected(url: str, client: str | None = None, ca_file: Path | None = None,
                cell: str | None = None, replacing: bool = False) -> Iterator[Any]:
     import time
 
+    from episodic_cli.broker_url import log_to_stderr_redacted, redact, scrub
     from episodic_cli.bus import BusError, BusRefused, connect
 
-    logging.basicConfig(level=logging.WARNING, stream=sys.stderr,
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    # pika logs a refused login with its traceback; the bus says it in one line (BusRefused)
-    logging.getLogger("pika").setLevel(logging.CRITICAL)
+    log_to_stderr_redacted(url)
     end = time.monotonic() + (REPLACE_WAIT_S if replacing else 0.0)
     while True:
         try:
@@ -193,12 +223,12 @@ def _connected(url: str, client: str | None = None, ca_file: Path | None = None,
                 time.sleep(0.2)  # the server asked to stop is closing its connection
                 continue
             if taken:
-                _fail(f"cell {cell} is already served on broker {_safe(url)} (another "
+                _fail(f"cell {cell} is already served on broker {redact(url)} (another "
                       "`episodic cell serve` of it runs): stop that one first, or pass "
                       "--replace to take over")
-            _fail(f"cannot use broker {_safe(url)}: {exc}")
+            _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
         except (BusError, ValueError) as exc:
-            _fail(f"cannot use broker {_safe(url)}: {exc}")
+            _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
     # SIGTERM (a supervisor, a test) ends the process as Ctrl-C does: cleanly, bus closed
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -214,18 +244,11 @@ def _str(path: Path | None) -> str | None:
     return None if path is None else str(path)
 
 
-def _safe(url: str) -> str:
-    """The URL as messages show it: without its password."""
-    import re
-
-    return repr(re.sub(r"//([^:/@]*):[^@/]*@", r"//\1:***@", url))
-
-
 def _interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     from episodic_cli.clihelp import fail_with
 
     fail_with(message)
