@@ -12,15 +12,17 @@ checked here against the element's state machine (its driver's check, on the sam
 carried by the next step request (one round trip for both); should the world refuse it, that
 step does not move, and the refusal waits in `late` for the session to give the executor, at
 the tick it was given.
+
+A RemoteCell takes the cell's lease before it says hello (lease.py; `watch=True` only looks),
+listens to the cell's heartbeat (heartbeat.py), and, when it reset the world, journals its
+requests so that a restarted `cell serve` can be brought back to the same world (rebuild.py).
+Give the lease back with `release_lease()`.
 """
 
 from __future__ import annotations
 
 import contextlib
-import itertools
 import logging
-import time
-from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -33,140 +35,20 @@ from episodic_cli.bus.cell_messages import (
     LeadRequest,
     StepUntil,
 )
-from episodic_cli.bus.heartbeat import BOUND_S, Watch
-from episodic_cli.bus.lease import LeaseReply, LeaseRequest, lease_id, new_token
-from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message
+from episodic_cli.bus.heartbeat import Watch
+from episodic_cli.bus.lease import LeaseReply, LeaseRequest
+from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
 from episodic_cli.bus.mirror import CellError, Mirror, Motion
-from episodic_cli.bus.rebuild import Journal, Unreplayable
+from episodic_cli.bus.rebuild import Journal
+from episodic_cli.bus.request_line import CellDown, RequestLine
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 
-__all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell"]
+__all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell", "RequestLine"]
 
 log = logging.getLogger("episodic.bus")
 BUS_DOWN = "the message bus is down"  # in every refusal a fault causes, for people and tests
-Request = tuple[str, Message, str, "Command | None"]  # topic, message, op, the command if any
-
-
-class CellDown(Exception):
-    """The bus failed during a request; the line holds it as pending (see the module doc)."""
-
-
-class RequestLine:
-    """Requests to one served cell, one at a time. Each has an id and the cell answers one it
-    already ran with its first reply, so sending it again is safe: when the bus fails during
-    one, it becomes `pending`, the line faults (nothing new is sent) and `retry()` sends it
-    again once the bus is back. Round trips are counted by kind."""
-
-    def __init__(self, bus: Bus, cell: str, timeout: float) -> None:
-        self.bus = bus
-        self.cell = cell
-        self.timeout = timeout
-        # the lease's secret: every id starts with it, so whatever this line sends carries the
-        # lease once it is taken (lease.py)
-        self.token = new_token()
-        self.fault: str | None = None
-        self.gone = False  # the fault is the served cell's silence, not the broker's loss
-        self.fault_at = 0.0
-        self.silenced = False  # the fault is a silence the watchdog already sat through
-        self.watch: Watch | None = None  # the cell's heartbeat, once RemoteCell listens
-        self.journal: Journal | None = None  # what to replay to a restarted cell (rebuild.py)
-        self.pending: list[Request] = []  # to send again, in order, once the bus is back
-        self.requests: Counter[str] = Counter()  # round trips by op
-        self._ids = itertools.count(1)
-
-    def new_id(self) -> str:
-        return lease_id(self.token, next(self._ids))
-
-    def ask(self, topic: str, msg: Message, op: str, cmd: Command | None = None) -> Message:
-        """Send a request and wait for its answer (CellDown when the bus fails)."""
-        if self.fault is not None:
-            raise CellDown(self.fault)
-        request = (topic, msg, op, cmd)
-        started, watch = time.monotonic(), self.watch
-        alive = None if watch is None else (lambda: watch.silent(started))
-        try:
-            handle = self.bus.begin(topic, msg)
-            reply = handle.result(self.timeout, alive)
-        except (BusDown, NoReply) as e:
-            self.fault, self.pending = str(e), [request]
-            self.gone, self.fault_at = isinstance(e, NoReply), time.monotonic()
-            self.silenced = alive is not None and alive() is not None
-            log.warning("%s: %s %s failed: %s", self.cell, op, getattr(msg, "id", "?"), e)
-            raise CellDown(str(e)) from None
-        except BadMessage as e:
-            raise CellError(f"cell {self.cell!r} sent a bad reply: {e.reason}") from None
-        self.requests[op] += 1
-        if self.journal is not None:
-            self.journal.keep(topic, msg, reply)
-        return reply
-
-    def retry(self, deadline_s: float) -> list[tuple[str, Message, Command | None]]:
-        """Send the pending requests again once the bus is back; [(op, reply, command)].
-
-        Waits at most `deadline_s`, on the bus's own status events; raises CellDown when it is
-        still down (still pending). The caller takes the replies in (`complete`)."""
-        assert self.pending, "nothing is pending"
-        end = time.monotonic() + deadline_s
-        if self.gone:
-            self._back(end)
-        done: list[tuple[str, Message, Command | None]] = []
-        while self.pending:
-            topic, msg, op, cmd = self.pending[0]
-            if self.bus.up:
-                try:
-                    reply = self.bus.request(topic, msg, self.timeout)
-                    done.append((op, reply, cmd))
-                    if self.journal is not None:
-                        self.journal.keep(topic, msg, reply)
-                    self.requests[op] += 1
-                    self.pending.pop(0)
-                    continue
-                except (BusDown, NoReply) as e:  # the server's queue may not be back yet
-                    why = str(e)
-            else:
-                why = "the broker is not back yet"
-            if time.monotonic() > end:
-                raise CellDown(f"still no answer after {deadline_s:g} s: {why}")
-            self.bus.dispatch(0.5)
-        self.fault, self.gone = None, False
-        return done
-
-    def _back(self, end: float) -> None:
-        """After a request the cell never answered: go on if the same `cell serve` still
-        beats (it was slow, or the broker blinked); else wait, until the monotonic time `end`,
-        for a new one and bring its world to where this run left (rebuild.py). CellDown when
-        there is none, or its world cannot be brought back."""
-        watch = self.watch
-        if watch is None or not watch.beats:
-            return  # a cell that does not beat: wait for it as for the broker
-        # silence of BOUND_S since the last beat is the verdict; the watchdog waited most of it
-        limit = 0.2 if self.silenced else BOUND_S
-        if watch.wait_for_beat(self.bus, self.fault_at, limit):
-            # what else came meanwhile, too: a beat the broker held back from the old server
-            # may come first, and then the new server's
-            self.bus.dispatch(0.0)
-            if not watch.restarted():
-                return
-        if self.journal is None:
-            raise CellDown(f"{self.fault}; the served cell is gone, and its world with it: "
-                           "restart `episodic cell serve` and run again")
-        log.warning("%s: the served cell is gone; waiting for a new `cell serve` of it",
-                    self.cell)
-        if not watch.wait_for_restart(self.bus, self.fault_at, end):
-            raise CellDown(f"{self.fault}; the served cell is gone, and no `episodic cell "
-                           "serve` of it came back in time")
-        try:
-            n = self.journal.replay(self.bus, self.timeout)
-        except (Unreplayable, BusDown, NoReply, CellError) as e:
-            raise CellDown(f"{self.fault}; a new `episodic cell serve` answers, but its world "
-                           f"cannot be brought back to this run's: {e}") from None
-        watch.first = watch.server  # the cell this run drives from now on
-        log.warning("%s: a new `cell serve` of it is back where the run left (%d requests "
-                    "replayed)", self.cell, n)
-
-
 class RemoteCell(Mirror):
     """The port to cell `cell` on `bus`; `reset` rebuilds the served world first."""
 
