@@ -9,10 +9,10 @@ is a protective stop: motion held, state kept, nothing resumes without the opera
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from episodic_cli.model.asm import CMD, GM, RM, SS, Action, Asm, AsmState
+from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
 
 OWN_MOTION = {"moving", "standstill", "closing", "opening"}
@@ -35,27 +35,51 @@ INIT, RUNNING, EXCEPTION, COMPLETED, STOPPED = (
 
 @dataclass(frozen=True)
 class ExceptionInfo:
-    """Why the run stopped: which element did what, in which ASM state, what was expected."""
+    """Why the run stopped: which element did what, in which ASM state, what was expected.
+
+    For a timeout, `element` and `state` are what the run waited on and the state it stayed
+    in; `waited_for` names every element and the states it waited for, `waited_s` how long.
+    `learned_from` is the demonstration time ranges the ASM state was learned from."""
 
     asm_state: str
     element: str | None
     state: str | None
     reason: str
     expected: tuple[str, ...] = ()
-    kind: str = "event"  # event | command | timeout
+    kind: str = "event"  # event | command | timeout | bus
+    waited_for: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    waited_s: float | None = None
+    learned_from: tuple[tuple[str, float, float], ...] = ()
+    label: str = ""
 
     def to_json(self) -> dict[str, Any]:
         return {
             "asm_state": self.asm_state,
+            "label": self.label,
+            "kind": self.kind,
             "element": self.element,
             "state": self.state,
             "reason": self.reason,
+            "expected": list(self.expected),
+            "waited_for": [{"element": e, "states": list(s)} for e, s in self.waited_for],
+            "waited_s": self.waited_s,
+            "learned_from": [{"episode": ep, "t": [a, b]} for ep, a, b in self.learned_from],
         }
+
+
+def described(info: ExceptionInfo, st: AsmState | None) -> ExceptionInfo:
+    """The exception with what the ASM state itself tells: its label and where it was learned."""
+    if st is None:
+        return info
+    return replace(info, label=info.label or st.label, learned_from=info.learned_from or tuple(
+        (p.episode, p.t_start, p.t_end) for p in st.provenance))
 
 
 @dataclass
 class RunStats:
     picks: list[float] = field(default_factory=list)  # sim times a cycle began
+    # parts the operator took away between batches, by container and result
+    carried: dict[str, dict[str, int]] = field(default_factory=dict)
     end_time: float | None = None
 
 
@@ -70,6 +94,7 @@ class Executor:
         speed: float | None = None,
         roles: Mapping[str, str] | None = None,
         parts_goal: int | None = None,
+        batches: int | None = 1,
     ) -> None:
         self.asm = asm
         self.port = port
@@ -79,8 +104,12 @@ class Executor:
         self.speed = speed
         self.roles = dict(roles or {n: e.machine.role for n, e in port.elements.items()})
         self.trigger_elements = {lit.element for lit in asm.trigger.literals}
+        # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
+        self._batch_ends = _batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.parts_goal = parts_goal
+        self.batches = batches  # None: batch after batch until stopped
+        self.batches_done = 0
         self.status = INIT
         self.current: str | None = None
         self.done = False
@@ -93,6 +122,8 @@ class Executor:
         self._dirty = True
         self._deadline = 0
         self._last_target: tuple[float, float] | None = None
+        self._picking = False  # a cycle's first move was entered, its grip not yet
+        self._next_batch_at: str | None = None
         self._listeners: list[Any] = []
         port.subscribe(self.on_event)
 
@@ -189,7 +220,7 @@ class Executor:
         if self.status == INIT:
             if self.asm.first and self.asm.trigger.holds(self.states()):
                 self.status = RUNNING
-                self._enter(self.asm.first)
+                self._enter(self._next_batch_at or self.asm.first)
             return
         if self.status != RUNNING or self.current is None:
             return
@@ -230,6 +261,12 @@ class Executor:
                 self._enter(t.dst)
                 return
         if not self.succ[st.id]:
+            left = self.parts_left()
+            if left:
+                self._stop(ExceptionInfo(st.id, left[0][0], left[0][1],
+                                         f"the ASM ends at '{st.label}' ({st.id}) but the batch "
+                                         f"is not done: {_left_text(left)}", kind="batch"))
+                return
             self._finish()
             return
         self._check_timeout(st)
@@ -241,16 +278,34 @@ class Executor:
         limit = self._limit(st)
         waited = (self.port.tick - self.entered_tick) * self.port.dt
         if waited > limit:
+            waits = self.waited_for(st)
+            now = self.states()
+            el = waits[0][0] if waits else None
+            what = "; ".join(f"{e} to be {' or '.join(s)} (it is {now.get(e)})" for e, s in waits)
             self._stop(
                 ExceptionInfo(
                     st.id,
-                    None,
-                    None,
-                    f"in '{st.label}' ({st.id}) nothing expected happened within {limit:.0f} s",
+                    el,
+                    now.get(el) if el else None,
+                    f"in '{st.label}' ({st.id}) nothing expected happened within {limit:.0f} s"
+                    + (f": waited for {what}" if what else ""),
                     self.expected(st),
                     kind="timeout",
+                    waited_for=waits,
+                    waited_s=round(waited, 2),
                 )
             )
+
+    def waited_for(self, st: AsmState) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """The elements the successors' conditions wait on, each with the states awaited."""
+        want: dict[str, set[str]] = {}
+        for t in self.succ[st.id]:
+            for lit in t.condition.literals:
+                if not lit.negated:
+                    want.setdefault(lit.element, set()).add(lit.state)
+        if not want and st.type == CMD:
+            want[st.actions[0].element or ""] = {f"(the event of {st.actions[0].do})"}
+        return tuple((e, tuple(sorted(v))) for e, v in sorted(want.items()))
 
     def expected(self, st: AsmState) -> tuple[str, ...]:
         return tuple(t.condition.text() for t in self.succ[st.id])
@@ -263,9 +318,13 @@ class Executor:
                 return
             target = st.actions[0].target or {}
             if isinstance(self.port.resolve(target["element"], target.get("slot")), str):
-                self._finish()  # the source ran out: the batch is done, back to Init
+                self._batch_end(sid)  # the source ran out: the batch is done, back to Init
                 return
-            self.stats.picks.append(self.port.tick * self.port.dt)
+            if not self._picking:  # the same pick taken up again after a fix is one cycle
+                self.stats.picks.append(self.port.tick * self.port.dt)
+            self._picking = True
+        elif st.type == GM:
+            self._picking = False
         self.current, self.done, self._cmd_done = sid, False, False
         self._deadline = self.port.tick + round(self._limit(st) / self.port.dt)
         self._detoured, self._last_target = False, None
@@ -277,17 +336,14 @@ class Executor:
         self._notify()
 
     def _is_cycle_start(self, st: AsmState) -> bool:
-        a = st.actions[0]
-        return (
-            st.type == RM
-            and a.target is not None
-            and a.target.get("element") in self.trigger_elements
-        )
+        return st.id in self._batch_ends
 
     def _do(self, st: AsmState, a: Action) -> bool:
-        if st.type == SS:
+        # by what the action does, not by the state's type: an optimised app issues an element
+        # command in the same state as a motion or a grip, so that the two overlap
+        if a.do == "wait":
             return True
-        if st.type == RM:
+        if a.do == "move_to":
             target = a.target or {}
             where = self._resolve(st, target)
             if where is None:
@@ -300,9 +356,16 @@ class Executor:
             if self.speed:
                 args["speed"] = self.speed
             return self._command(st, Command(a.element or "", "move_to", args, "executor"))
-        if st.type == GM:
-            return self._command(st, Command(a.element or "", a.do, {}, "executor"))
-        return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), "executor"))
+        # A hand action learned in a fix (swap the full tray) is asked of the operator; in the
+        # simulation the simulated operator does it when asked.
+        by = "operator" if self._by_hand(a) else "executor"
+        return self._command(st, Command(a.element or "", a.do, dict(a.args or {}), by))
+
+    def _by_hand(self, a: Action) -> bool:
+        el = self.port.elements.get(a.element or "")
+        machine = getattr(el, "machine", None)
+        spec = machine.command(a.do) if machine is not None else None
+        return bool(spec is not None and getattr(spec, "operator", False))
 
     def _detour(self, st: AsmState) -> bool:
         """A straight path blocked on the way: try once more through the arm's home pose,
@@ -334,7 +397,7 @@ class Executor:
         if isinstance(where, str):
             el = target.get("element")
             if el in self.trigger_elements and target.get("slot") == "next_part":
-                self._finish()  # the source ran out: the batch is done, back to Init
+                self._batch_end(st.id)  # the source ran out: the batch is done, back to Init
                 return None
             self._stop(
                 ExceptionInfo(
@@ -418,7 +481,8 @@ class Executor:
                 not lit.negated and (lit.element, lit.state) == key for lit in t.condition.literals
             ):
                 return
-        if ev.element in self.trigger_elements and (
+        by_hand = ev.cause == "operator"
+        if not by_hand and ev.element in self.trigger_elements and (
             any(e == ev.element for e, _ in st.allowed) or key in self._seen_anywhere
         ):
             # the source changes on its own clock (running empty ends the batch; a conveyor
@@ -430,6 +494,9 @@ class Executor:
             if seen
             else (f"{ev.element} was not expected to change here")
         )
+        if by_hand:
+            expect = (f"it was changed by hand ({ev.command or 'an operator action'}), which "
+                      f"this app was not taught here; {expect}")
         self._stop(
             ExceptionInfo(
                 st.id,
@@ -443,11 +510,54 @@ class Executor:
     # ---- stops and answers
     def _stop(self, info: ExceptionInfo) -> None:
         self.status = EXCEPTION
-        self.exception = info
+        self.exception = described(info, self.by_id.get(info.asm_state))
         for name, role in self.roles.items():
             if role == "robot_arm":
                 self.port.command(Command(name, "stop", {}, "executor"))
         self._notify()
+
+    def parts_left(self) -> list[tuple[str, str, str]]:
+        """Parts not where a finished batch leaves them: (element, its state, what): still
+        in the source, in a machine, or in a gripper."""
+        left: list[tuple[str, str, str]] = []
+        contents = self.port.container_contents()
+        for name, el in sorted(self.port.elements.items()):
+            role = self.roles.get(name)
+            n = sum(contents.get(name, {}).values())
+            if role == "machine" and n:
+                left.append((name, el.state, f"{n} part(s) in {name}"))
+            elif role == "gripper" and el.state == "holding":
+                left.append((name, el.state, f"a part in {name}"))
+            elif name in self.trigger_elements and n:
+                left.append((name, el.state, f"{n} part(s) still in {name}"))
+        return left
+
+    def _batch_end(self, sid: str) -> None:
+        """The source ran out: with every part out of the way the batch is done, and the run
+        goes back to Init to wait for the trigger (a refilled source) until its batches are
+        done; a part left anywhere is an exception."""
+        st = self.state
+        left = [p for p in self.parts_left() if p[0] not in self.trigger_elements]
+        if left:
+            sid = st.id if st is not None else (self.current or "init")
+            self._stop(ExceptionInfo(sid, left[0][0], left[0][1],
+                                     f"the source ran out but the batch is not done: "
+                                     f"{_left_text(left)}", kind="batch"))
+            return
+        self.batches_done += 1
+        if self.batches is not None and self.batches_done >= self.batches:
+            self._finish()
+            return
+        # The next batch starts where this one found the source empty: that step knows the
+        # cell as a batch leaves it (the arm over the last tray it placed into).
+        self.status, self.current, self._next_batch_at = INIT, None, sid
+        self._notify()
+
+    @property
+    def waiting_for_trigger(self) -> bool:
+        """Back in Init after a batch, the trigger (a full source) not there yet."""
+        return (self.status == INIT and self.batches_done > 0
+                and not self.asm.trigger.holds(self.states()))
 
     def _finish(self) -> None:
         self.status = COMPLETED
@@ -486,6 +596,7 @@ class Executor:
 
     def replace_asm(self, asm: Asm) -> None:
         self.asm = asm
+        self._batch_ends = _batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.by_id = {s.id: s for s in asm.states}
         self.succ = {s.id: asm.successors(s.id) for s in asm.states}
@@ -493,6 +604,9 @@ class Executor:
     def parts_done(self) -> int:
         contents = self.port.container_contents()
         return sum(
+            n for counts in self.stats.carried.values() for res, n in counts.items()
+            if res != "untested"
+        ) + sum(
             n
             for el, counts in contents.items()
             if el not in self.trigger_elements and self.roles.get(el) == "container"
@@ -503,6 +617,14 @@ class Executor:
     def _notify(self) -> None:
         for fn in self._listeners:
             fn(self)
+
+
+def _batch_ends(asm: Asm) -> frozenset[str]:
+    return frozenset(t.src for t in asm.frame() if t.on == "source_empty" and t.dst == INIT)
+
+
+def _left_text(left: list[tuple[str, str, str]]) -> str:
+    return ", ".join(what for _e, _s, what in left)
 
 
 def _dist_to_segment(p: tuple[float, float], a: tuple[float, float],
