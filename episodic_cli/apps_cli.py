@@ -246,3 +246,55 @@ def apps_verify(
         fail_with(f"{name} has no demonstration to replay", code=1)
     if not all(v.ok for v in verdicts):
         raise typer.Exit(1)
+
+
+@apps_app.command("history")
+def apps_history(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    library: LibraryOption = None,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON document on stdout.")] = False,
+) -> None:
+    """An app's revisions, oldest first: who changed it, what, when; * marks the current one."""
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    lib = open_library(library)
+    try:
+        revs = lib.history(name)
+    except (LibraryError, FileError, FileErrors) as err:
+        fail_with(str(err))
+    if as_json:
+        typer.echo(json.dumps({"app": name, "path": str(lib.app_dir(name)),
+                               "revisions": [r.to_json() for r in revs]}, indent=2,
+                              ensure_ascii=False))
+        return
+    for r in revs:
+        mark = "*" if r.current else " "
+        typer.echo(f"{mark} r{r.rev:<3} {r.when:<20}  {r.who:<12}  {r.what}")
+
+
+@apps_app.command("revert")
+def apps_revert(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    rev: Annotated[str, typer.Argument(metavar="REV", help="The revision to make current: 3 "
+                                       "or r3 (`episodic apps history APP` lists them).",
+                                       show_default=False)],
+    library: LibraryOption = None,
+) -> None:
+    """Make an earlier (or a saved, not yet current) revision the app again; it is saved as a
+    new revision, so the one it replaces stays in the history."""
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.revisions import parse_rev
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    try:
+        number = parse_rev(rev)
+    except ValueError as err:
+        fail_with(str(err))
+    lib = open_library(library)
+    try:
+        lib.check_writable(name)
+        saved = lib.revert(name, number)
+    except (LibraryError, FileError, FileErrors, ValueError) as err:
+        fail_with(str(err))
+    typer.echo(saved.line())

@@ -20,10 +20,18 @@ def _shape(app: Any) -> str:
     return f"{states} states, {branches} branch point(s)"
 
 
+def _saved(lib: Library, name: str) -> str:
+    """Where the app was saved, as which revision and why: "saved r3 to PATH (what)"."""
+    rev = next((r for r in reversed(lib.history(name)) if r.current), None)
+    if rev is None:
+        return f"saved to {lib.app_path(name)}"
+    return f"saved r{rev.rev} to {lib.app_path(name)} ({rev.what})"
+
+
 def report_saved(lib: Library, app: Any, replaces: str | None) -> None:
     from episodic_cli.store.asm_render import render
 
-    typer.echo(f"learned {app.name}: {_shape(app)}, saved to {lib.app_path(app.name)}")
+    typer.echo(f"learned {app.name}: {_shape(app)}, {_saved(lib, app.name)}")
     typer.echo(f"checked: it reproduces its {len(app.episodes)} episode(s)")
     if replaces:
         typer.echo(f"(this {replaces}; --add adds a demonstration instead)")
@@ -32,7 +40,7 @@ def report_saved(lib: Library, app: Any, replaces: str | None) -> None:
 
 def report_learned(lib: Library, checked: Checked, saved: Path | None) -> None:
     app = checked.app
-    where = f"saved to {saved}" if saved is not None else "unchanged"
+    where = _saved(lib, app.name) if saved is not None else "unchanged"
     typer.echo(f"learned {app.name}: {_shape(app)} from {len(app.episodes)} episode(s), {where}")
     if checked.ok:
         typer.echo(f"checked: it reproduces its {len(app.episodes)} episode(s)")

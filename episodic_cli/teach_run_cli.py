@@ -288,6 +288,8 @@ def run(
         typer.echo("", err=True)
         for line in summary_lines(report):
             typer.echo(line, err=True)
+    for saved in report.get("saved", []):
+        typer.echo(saved["line"], err=True)  # stdout is the report's: said on stderr
     raise typer.Exit(0 if report["status"] == "completed" else 1)
 
 

@@ -19,7 +19,7 @@ from episodic_cli.run.executor import EXCEPTION
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
-from episodic_cli.store.library import Library
+from episodic_cli.store.library import Library, SavedRevision
 
 
 def _now() -> str:
@@ -108,7 +108,7 @@ def relearn(library: Library, name: str, episodes: list[str] | None = None) -> A
     new = replace(app, asm=asm, episodes=tuple(eps))
     if new != app:
         new = replace(new, updated=_now())
-        library.save(new)
+        library.save(new, what=f"relearn: from {len(eps)} episode(s)")
     return new
 
 
@@ -148,6 +148,7 @@ def drive_run(
     wall0 = time.perf_counter()
     end_tick = port.tick + round(max_sim_time / port.dt)
     fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
+    saved: list[SavedRevision] = []
     while True:
         remaining = (end_tick - port.tick) * port.dt
         status = session.run_until_settled(min(remaining, 10.0))
@@ -165,10 +166,12 @@ def drive_run(
                 ev = ex.allow_and_continue()
                 if ev is not None:
                     app = app.with_allowed(where, ev[0], ev[1])
-                    library.save(app)
+                    saved.append(library.save_revision(
+                        app, what=f"continue: {ev[0]} {ev[1]} allowed in {where}"))
                 continue
             if fix_script is not None:
-                app = _learn_fix(library, app, session, fix_script)
+                app, rev = _learn_fix(library, app, session, fix_script)
+                saved.append(rev)
                 continue
             break
         if status not in ("init", "running") or port.tick >= end_tick:
@@ -177,17 +180,27 @@ def drive_run(
         ex.status = "stopped"
     report = run_report(app.name, cell.name, ex, port.tick * port.dt,
                         time.perf_counter() - wall0)
+    report["saved"] = [saved_json(s) for s in saved]
     return report, app
 
 
-def _learn_fix(library: Library, app: App, session: Session, script: TutorScript) -> App:
+def saved_json(saved: SavedRevision) -> dict[str, Any]:
+    """A save during a run, for the report: app, revision, file, what."""
+    return {"app": saved.app, "revision": saved.revision.rev, "path": str(saved.path),
+            "what": saved.revision.what, "line": saved.line()}
+
+
+def _learn_fix(library: Library, app: App, session: Session,
+               script: TutorScript) -> tuple[App, SavedRevision]:
     eid = new_episode_id()
     path = library.episode_path(app.name, eid)
     episodes = [library.app_dir(app.name) / e for e in app.episodes]
+    where = session.executor.exception.asm_state if session.executor and \
+        session.executor.exception else "?"
     asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
     new = app_after_fix(library, app, session.infos, asm, path)
-    library.save(new)
-    return new
+    rel = path.relative_to(library.app_dir(app.name)).as_posix()
+    return new, library.save_revision(new, what=f"fix: at {where}, learned from {rel}")
 
 
 def app_after_fix(

@@ -177,7 +177,9 @@ class Session:
         """The tutor has the cell from here, recorded as a fix of the run's exception."""
         ex = self.executor
         assert ex is not None and ex.status == EXCEPTION and ex.exception is not None
-        self.start_recording(fix_path, fix=self.fix_header(ex.exception))
+        # the episode's id is its file's name: a fix is found by either
+        self.start_recording(fix_path, fix=self.fix_header(ex.exception),
+                             episode_id=fix_path.stem)
         self._fixing, self.executor = ex, None  # the executor waits while the fix is shown
 
     @property

@@ -85,11 +85,13 @@ def learn_checked(
     return Checked(app, tuple(verdicts))
 
 
-def save_checked(library: Library, checked: Checked, force: bool = False) -> Path:
-    """Save a checked app; NotSaved when it did not pass and `force` is not given."""
+def save_checked(library: Library, checked: Checked, force: bool = False,
+                 what: str | None = None) -> Path:
+    """Save a checked app as a new revision (`what` says why); NotSaved when it did not pass
+    and `force` is not given."""
     if not checked.ok and not force:
         raise NotSaved(checked, checked.app.episodes)
-    return library.save(checked.app)
+    return library.save(checked.app, what=what)
 
 
 def existing(library: Library, name: str) -> App | None:
@@ -129,7 +131,8 @@ def teach_on(
     episodes = [*old.episodes, rel] if old is not None else [rel]
     checked = learn_checked(library, name, cell, session.kinds, session.infos, episodes,
                             previous=old)
-    return checked, save_checked(library, checked, force)
+    what = f"teach: learned from {len(episodes)} episode(s)"
+    return checked, save_checked(library, checked, force, what=what)
 
 
 def relearn_checked(
@@ -164,4 +167,5 @@ def relearn_checked(
             return Checked(old, checked.verdicts), None
         app = replace(app, updated=_now())
         checked = Checked(app, checked.verdicts)
-    return checked, save_checked(library, checked, force)
+    what = f"learn: from {len(eps)} episode(s)"
+    return checked, save_checked(library, checked, force, what=what)

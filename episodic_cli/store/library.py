@@ -8,6 +8,7 @@ is validated before it is written: the library never holds a file it could not r
 from __future__ import annotations
 
 import builtins
+import contextlib
 import os
 import secrets
 from collections.abc import Mapping
@@ -22,7 +23,8 @@ from episodic_cli.store.app_file import (
     load_app,
     load_app_text,
 )
-from episodic_cli.store.atomic import atomic_write_bytes, atomic_write_text, sweep_temp_files
+from episodic_cli.store.atomic import atomic_write_bytes, sweep_temp_files
+from episodic_cli.store.revisions import History, Revision, RevisionError
 from episodic_cli.store.yamlio import FileError, FileErrors
 
 ENV = "EPISODIC_LIBRARY"
@@ -79,6 +81,21 @@ class AppSummary:
     @property
     def ok(self) -> bool:
         return self.app is not None
+
+
+@dataclass(frozen=True)
+class SavedRevision:
+    """What a save did: the app, its new revision, and the file it is in."""
+
+    app: str
+    revision: Revision
+    path: Path
+
+    def line(self) -> str:
+        """The one line the CLI and the run screen print after a save."""
+        current = "" if self.revision.current else " (not current)"
+        return (f"saved {self.app} r{self.revision.rev}{current} to {self.path}: "
+                f"{self.revision.what}")
 
 
 class Library:
@@ -151,6 +168,9 @@ class Library:
         path = self.app_path(name)
         if not self.exists():
             raise LibraryError(self.missing())
+        if (path.parent / "revisions").is_dir():
+            with contextlib.suppress(OSError):  # a read-only library still loads
+                History(path.parent).repair()  # a save killed after its commit point
         if not path.is_file():
             known = ", ".join(self.names()) or "none"
             raise LibraryError(f"no app {name!r} in {self.root} (apps: {known})")
@@ -221,8 +241,18 @@ class Library:
                 f"cannot write to the apps library {root}: {err.strerror or err}"
             ) from None
 
-    def save(self, app: App) -> Path:
-        """Write an app's file atomically (creating `<app>/episodes/`); returns its path."""
+    def save(self, app: App, *, who: str | None = None, what: str | None = None,
+             make_current: bool = True) -> Path:
+        """Save an app as a new revision (`save_revision`); returns the file it is in:
+        `<app>/app.yaml` when it is made current, else its revision file."""
+        return self.save_revision(app, who=who, what=what, make_current=make_current).path
+
+    def save_revision(self, app: App, *, who: str | None = None, what: str | None = None,
+                      make_current: bool = True) -> SavedRevision:
+        """Write an app as its next revision, atomically (creating `<app>/episodes/`).
+
+        `who` made the change (default: the user), `what` it was (default "save");
+        `make_current=False` keeps it beside the current one until it is chosen (`revert`)."""
         self.sweep()
         path = self.app_path(app.name)
         text = app_to_yaml(app)
@@ -237,12 +267,47 @@ class Library:
             raise ValueError(f"refusing to save app {app.name!r}: its file does not read back")
         try:
             (path.parent / EPISODES).mkdir(parents=True, exist_ok=True)
-            atomic_write_text(path, text)
+            rev = History(path.parent).add(text.encode("utf-8"), who, what, make_current,
+                                           before_when=_updated(path))
         except OSError as err:
             raise LibraryError(
                 f"cannot save app {app.name!r} to {path}: {err.strerror or err}"
             ) from None
-        return path
+        except RevisionError as err:
+            raise LibraryError(f"cannot save app {app.name!r}: {err}") from None
+        where = path if make_current else path.parent / rev.file
+        return SavedRevision(app.name, rev, where)
+
+    # ------------------------------------------------------------------------- history
+
+    def history(self, name: str) -> builtins.list[Revision]:
+        """An app's revisions, oldest first (one, for an app saved before they were kept)."""
+        app = self.load(name)
+        try:
+            return History(self.app_dir(name)).revisions(fallback_when=app.updated)
+        except RevisionError as err:
+            raise LibraryError(str(err)) from None
+
+    def load_revision(self, name: str, rev: int) -> App:
+        """One revision of an app, current or not."""
+        self.load(name)  # the app exists (and a killed save is rolled forward)
+        hist = History(self.app_dir(name))
+        try:
+            entry = hist.get(rev)
+            path = self.app_dir(name) / entry.file
+            app = load_app_text(path.read_text(encoding="utf-8"), str(path))
+        except RevisionError as err:
+            raise LibraryError(str(err)) from None
+        except OSError as err:
+            raise LibraryError(f"cannot read revision {rev} of {name!r}: "
+                               f"{err.strerror or err}") from None
+        return app
+
+    def revert(self, name: str, rev: int, *, who: str | None = None) -> SavedRevision:
+        """Make revision `rev` the app again, as a new revision (nothing is lost: the one it
+        replaces stays in the history)."""
+        app = self.load_revision(name, rev)
+        return self.save_revision(app, who=who, what=f"revert to r{rev}")
 
     def add_episode(self, name: str, src: str | os.PathLike[str]) -> str:
         """Copy an episode file into the app (atomically); returns `episodes/<file name>`."""
@@ -268,6 +333,14 @@ class Library:
         if not self.exists():
             return 0
         return sweep_temp_files(self.root, older_than)
+
+
+def _updated(path: Path) -> str:
+    """When the app file at `path` says it was last updated ("" if it cannot tell)."""
+    try:
+        return load_app(path).updated
+    except (OSError, FileError, FileErrors):
+        return ""
 
 
 def _copy_atomic(source: Path, dest: Path) -> None:

@@ -161,8 +161,8 @@ class RunScreen(CellScreen):
             if added is not None:
                 self.learned = self.learned.with_allowed(where, added[0], added[1])
                 note = f"continued: {added[0]} {added[1]} allowed in {where}"
-                if not self._save():
-                    note += f"; NOT SAVED: {self._save_error}"
+                saved = self._save(f"continue: {added[0]} {added[1]} allowed in {where}")
+                note += f"; {saved}" if saved else f"; NOT SAVED: {self._save_error}"
             self.say(note)
             self.clock.start()
         elif answer == "abort":
@@ -201,9 +201,10 @@ class RunScreen(CellScreen):
             return
         self.learned = self._with_fix(asm, path)
         self.tree.show(asm)
-        saved = self._save()
-        self.say(f"fix learned ({len(asm.states)} states), run resumed"
-                 + ("" if saved else f"; NOT SAVED: {self._save_error}"))
+        rel = self.learned.episodes[-1]
+        saved = self._save(f"fix: learned from {rel}")
+        self.say(f"fix learned ({len(asm.states)} states), run resumed; "
+                 + (saved or f"NOT SAVED: {self._save_error}"))
         self.clock.start()
         self.refresh_bindings()
         self.sync()
@@ -217,14 +218,14 @@ class RunScreen(CellScreen):
             with contextlib.suppress(Exception):  # the app is closing either way
                 self.session.end_fix()
 
-    def _save(self) -> bool:
-        """Save the app; a refusal (the library validates) is shown, it must not end the run."""
+    def _save(self, what: str) -> str:
+        """Save the app as a new revision; the line saying what was saved and where ("" when
+        refused: the library validates, and a refusal must not end the run)."""
         try:
-            self.library.save(self.learned)
+            return str(self.library.save_revision(self.learned, what=what).line())
         except (OSError, ValueError, LibraryError) as exc:
             self._save_error = str(exc).splitlines()[-1]
-            return False
-        return True
+            return ""
 
     def _with_fix(self, asm: Any, path: Any) -> LearnedApp:
         """The app after a fix: the same one a headless run builds."""

@@ -201,13 +201,15 @@ class TeachScreen(CellScreen):
     def _save(self) -> bool:
         assert self.learned is not None
         try:
-            path = self.library.save(self.learned)
+            n = len(self.learned.episodes)
+            saved = self.library.save_revision(self.learned,
+                                               what=f"teach: learned from {n} episode(s)")
         except (OSError, ValueError, LibraryError) as exc:  # the library validates first
             self.say(f"not saved: {str(exc).splitlines()[-1]}")
             return False
         self.saved = True
         note = f" ({self.replaces})" if self.replaces and not self.add else ""
-        self.say(f"saved {path}{note}")
+        self.say(f"{saved.line()}{note}")
         return True
 
     # ---- quitting
