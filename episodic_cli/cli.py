@@ -15,6 +15,7 @@ from episodic_cli.bus import cli as bus_cli
 from episodic_cli.clihelp import fail_with, plugin_host
 from episodic_cli.episodes_cli import episodes_app
 from episodic_cli.plugins_cli import plugins_app
+from episodic_cli.runs_cli import runs_app
 
 app = typer.Typer(
     name="episodic",
@@ -31,6 +32,7 @@ app.add_typer(plugins_app, name="plugins")
 app.add_typer(cells_app, name="cells")
 app.add_typer(apps_app, name="apps")
 app.add_typer(episodes_app, name="episodes")
+app.add_typer(runs_app, name="runs")
 export_cli.register(apps_app)
 teach_run_cli.register(app)
 bus_cli.register(app)

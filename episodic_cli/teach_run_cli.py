@@ -229,10 +229,20 @@ def run(
     as_json: Annotated[
         bool, typer.Option("--json", help="The run report as JSON on stdout.")
     ] = False,
+    resume: Annotated[
+        str | None,
+        typer.Option("--resume", metavar="[ID]", is_flag=False, flag_value="",
+                     help="Go on with a run that was killed (needs --headless): run ID, or "
+                     "the app's latest run that has not ended; with the run's own options."),
+    ] = None,
     broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
-    """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
+    """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input.
+    Every headless run keeps a journal (`episodic runs list`)."""
+    if resume is not None:
+        _resume(app_name, resume or None, headless, broker, library, as_json)
+        return
     # continue and learn:SCRIPT save the app as it runs
     lib = _library(library, saves=app_name if on_exception != "stop" else None)
     app = _load_app(lib, app_name)
@@ -253,7 +263,6 @@ def run(
 
         raise typer.Exit(run_run_tui(Session(c, kinds, seed=seed), app, lib, parts=parts))
     from episodic_cli.run.apps import run_headless
-    from episodic_cli.run.report import summary_lines
 
     def progress(ex: Any) -> None:
         if not as_json:
@@ -275,7 +284,7 @@ def run(
 
     with stdout_to_stderr():  # plugin code runs in the sim: stdout is for the report alone
         if broker is None:
-            report, _ = run_headless(lib, app, c, kinds, **options)
+            report, _ = run_headless(lib, app, c, kinds, journal=True, **options)
         else:
             from episodic_cli.bus.cli import remote_errors
             from episodic_cli.bus.remote_apps import run_headless_remote
@@ -284,13 +293,53 @@ def run(
                 report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
     if as_json:
         typer.echo(json.dumps(report))
+    _report(report, as_json)
+
+
+def _progress(as_json: bool) -> Any:
+    def progress(ex: Any) -> None:
+        if not as_json:
+            typer.echo(f"\r{ex.port.tick * ex.port.dt:8.1f} s sim  parts {ex.parts_done():3d}  "
+                       f"{ex.status}", err=True, nl=False)
+
+    return progress
+
+
+def _report(report: dict[str, Any], as_json: bool) -> None:
+    """Print a run's report, the revisions it saved and its journal; exit as the run ended."""
+    from episodic_cli.run.report import summary_lines
+
+    if as_json:
+        typer.echo(json.dumps(report))
     else:
         typer.echo("", err=True)
         for line in summary_lines(report):
             typer.echo(line, err=True)
     for saved in report.get("saved", []):
         typer.echo(saved["line"], err=True)  # stdout is the report's: said on stderr
+    if report.get("run"):
+        typer.echo(f"run {report['run']['id']}: journal {report['run']['journal']}", err=True)
     raise typer.Exit(0 if report["status"] == "completed" else 1)
+
+
+def _resume(app_name: str, run_id: str | None, headless: bool, broker: str | None,
+            library: Path | None, as_json: bool) -> None:
+    from episodic_cli.plugin_guard import stdout_to_stderr
+    from episodic_cli.run.journal import JournalError
+    from episodic_cli.run.runs import find_run, resume_headless, summary
+
+    if not headless or broker is not None:
+        fail_with("--resume needs --headless, on the sim (not --broker)")
+    lib = _library(library, saves=app_name)
+    try:
+        path = find_run(lib, run_id, app_name)
+        if summary(path).app != app_name:
+            fail_with(f"run {path.stem} is a run of {summary(path).app!r}, not {app_name!r}")
+        with stdout_to_stderr():
+            report, _ = resume_headless(lib, path, plugin_host().kinds, _progress(as_json))
+    except JournalError as err:
+        fail_with(str(err))
+    _report(report, as_json)
 
 
 def _missing(app: Any, cell: Any) -> list[str]:

@@ -16,6 +16,7 @@ from episodic_cli.learn.tutor_script import TutorScript, load_script
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run.executor import EXCEPTION
+from episodic_cli.run.journal import Journal, JournalError
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
@@ -122,10 +123,25 @@ def run_headless(
     seed: int = 0,
     on_exception: str = "stop",
     progress: Any = None,
+    journal: Journal | bool | None = None,
 ) -> tuple[dict[str, Any], App]:
-    """Run an app in the sim until done; answer exceptions as asked. Returns the report."""
+    """Run an app in the sim until done; answer exceptions as asked. Returns the report.
+
+    `journal=True` journals the run under the library (run.journal); a Journal given is one
+    being resumed (run.runs.resume_plan)."""
     session = Session(cell, kinds, seed=seed)
-    return drive_run(library, app, cell, session, parts, max_sim_time, on_exception, progress)
+    if journal is True:
+        from episodic_cli.run.runs import start_journal
+
+        journal = start_journal(library, app, cell.path, seed, {
+            "parts": parts, "max_sim_time": max_sim_time, "on_exception": on_exception})
+    j = journal if isinstance(journal, Journal) else None
+    try:
+        return drive_run(library, app, cell, session, parts, max_sim_time, on_exception,
+                         progress, journal=j)
+    finally:
+        if j is not None:
+            j.close()
 
 
 def drive_run(
@@ -138,17 +154,32 @@ def drive_run(
     on_exception: str = "stop",
     progress: Any = None,
     on_held: Callable[[Session, str], bool] | None = None,
+    journal: Journal | None = None,
 ) -> tuple[dict[str, Any], App]:
     """The headless run loop, on any session (the sim here, a served cell over a bus):
     step until settled, answer each exception as asked, report. `on_held(session, status)`
-    is asked first after each stretch and says whether to go on (a bus that went down)."""
+    is asked first after each stretch and says whether to go on (a bus that went down).
+    A `journal` records every decision (or, resuming, replays them)."""
     extra = {k: set(v) for k, v in app.allowed_extra.items()}
     ex = session.start_run(app.asm, extra, parts=parts)
     port = session.world
+    if journal is not None:
+        journal.attach(port, ex)
     wall0 = time.perf_counter()
     end_tick = port.tick + round(max_sim_time / port.dt)
     fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
-    saved: list[SavedRevision] = []
+    saved: list[dict[str, Any]] = []
+
+    def save(new: App, what: str) -> None:
+        # a save the journal holds was made before the kill: not made twice
+        if journal is not None and journal.replaying:
+            saved.append(journal.saved_again())
+            return
+        rev = saved_json(library.save_revision(new, what=what))
+        saved.append(rev)
+        if journal is not None:
+            journal.saved(rev)
+
     while True:
         remaining = (end_tick - port.tick) * port.dt
         status = session.run_until_settled(min(remaining, 10.0))
@@ -163,15 +194,23 @@ def drive_run(
                 if ex.exception.kind != "event":
                     break  # allowing an event cannot make an impossible command possible
                 where = ex.exception.asm_state
+                if journal is not None:
+                    journal.answer("continue", port.tick)
                 ev = ex.allow_and_continue()
                 if ev is not None:
                     app = app.with_allowed(where, ev[0], ev[1])
-                    saved.append(library.save_revision(
-                        app, what=f"continue: {ev[0]} {ev[1]} allowed in {where}"))
+                    save(app, f"continue: {ev[0]} {ev[1]} allowed in {where}")
                 continue
             if fix_script is not None:
+                if journal is not None:
+                    journal.answer("learn", port.tick)
+                    if journal.replaying:
+                        raise JournalError(f"run {journal.id} learned a fix before it was "
+                                           "killed: resuming past a fix is not supported yet")
                 app, rev = _learn_fix(library, app, session, fix_script)
-                saved.append(rev)
+                saved.append(saved_json(rev))
+                if journal is not None:
+                    journal.saved(saved[-1])
                 continue
             break
         if status not in ("init", "running") or port.tick >= end_tick:
@@ -180,7 +219,10 @@ def drive_run(
         ex.status = "stopped"
     report = run_report(app.name, cell.name, ex, port.tick * port.dt,
                         time.perf_counter() - wall0)
-    report["saved"] = [saved_json(s) for s in saved]
+    report["saved"] = saved
+    if journal is not None:
+        report["run"] = {"id": journal.id, "journal": str(journal.path)}
+        journal.end(report)
     return report, app
 
 
