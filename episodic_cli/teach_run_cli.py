@@ -229,20 +229,27 @@ def run(
     as_json: Annotated[
         bool, typer.Option("--json", help="The run report as JSON on stdout.")
     ] = False,
-    resume: Annotated[
+    run_id: Annotated[
         str | None,
-        typer.Option("--resume", metavar="[ID]", is_flag=False, flag_value="",
-                     help="Go on with a run that was killed (needs --headless): run ID, or "
-                     "the app's latest run that has not ended; with the run's own options."),
+        typer.Argument(metavar="[ID]", help="With --resume: the run to go on with "
+                       "(`episodic runs list`).", show_default=False),
     ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="Go on with a run that was killed (needs --headless): "
+                     "run ID, or the app's latest run that has not ended; with the run's own "
+                     "options."),
+    ] = False,
     broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input.
     Every headless run keeps a journal (`episodic runs list`)."""
-    if resume is not None:
-        _resume(app_name, resume or None, headless, broker, library, as_json)
+    if resume:
+        _resume(app_name, run_id, headless, broker, library, as_json)
         return
+    if run_id is not None:
+        fail_with(f"unexpected argument {run_id!r}: a run ID goes with --resume")
     # continue and learn:SCRIPT save the app as it runs
     lib = _library(library, saves=app_name if on_exception != "stop" else None)
     app = _load_app(lib, app_name)

@@ -1,0 +1,265 @@
+"""The run journal: what it holds, `runs list`/`runs show`, and resuming a run after a kill."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import random
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from run_support import run
+from teach_support import cell_variant, kinds
+
+from episodic_cli.run.journal import JournalError, read_lines
+from episodic_cli.run.runs import list_runs, resume_headless
+from episodic_cli.store.library import Library
+
+REPORT_KEYS = ("status", "parts_done", "cycles", "containers", "exception", "sim_time_s",
+               "mean_cycle_s")
+
+
+def totals(report: dict) -> dict:
+    """What two runs that did the same work agree on (not wall time, not the run id)."""
+    return {k: report[k] for k in REPORT_KEYS}
+
+
+def commands(path: Path) -> list[tuple]:
+    """The commands a journal says were sent: id, tick, element, name, args."""
+    entries, _ = read_lines(path)
+    return [(e["n"], e["tick"], e["element"], e["name"], json.dumps(e["args"]))
+            for e in entries if e["t"] == "cmd"]
+
+
+def journaled(library: Library, **kw) -> tuple[dict, Path]:
+    report, _ = run(library, journal=True, **kw)
+    return report, Path(report["run"]["journal"])
+
+
+def cut_after(path: Path, keep: int, torn: str = "") -> None:
+    """Leave a journal as a kill leaves it: its first `keep` lines, and a torn one."""
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:keep]) + torn)
+
+
+@pytest.fixture
+def whole(library: Library) -> tuple[dict, Path]:
+    """An unbroken journaled run of the shipped app: its report and journal."""
+    return journaled(library)
+
+
+def test_a_run_journals_every_command_and_state_in_order(whole) -> None:
+    """The journal starts with the run's options and holds each command before its answer."""
+    report, path = whole
+    entries, _ = read_lines(path)
+    assert entries[0]["t"] == "start" and entries[0]["app"] == "machine_tending"
+    assert entries[-1]["t"] == "end" and entries[-1]["report"]["parts_done"] == 6
+    kinds_seen = [e["t"] for e in entries]
+    first_cmd = kinds_seen.index("cmd")
+    assert kinds_seen[first_cmd + 1] == "done"  # the command's line comes before it is sent
+    states = [e for e in entries if e["t"] == "state"]
+    assert states[-1]["status"] == "completed" and "good" in states[0]["elements"]
+    assert [n for n, *_ in commands(path)] == list(range(1, len(commands(path)) + 1))
+
+
+def test_a_resumed_run_replays_without_sending_a_command_twice(library, whole) -> None:
+    """Cut right after a command's line (sent, not yet answered) and resumed: every command
+    appears once, the same as in the unbroken run, and the totals are the same."""
+    report, path = whole
+    before = commands(path)
+    entries, _ = read_lines(path)
+    at = next(i for i, e in enumerate(entries) if e["t"] == "cmd" and e["n"] == 20)
+    cut_after(path, at + 1)
+    again, _ = resume_headless(library, path, kinds())
+    assert commands(path) == before
+    assert totals(again) == totals(report)
+    assert [e["t"] for e in read_lines(path)[0]].count("resume") == 1
+
+
+def test_a_torn_last_line_is_dropped_before_resuming(library, whole) -> None:
+    """A line half written when the kill came is cut off; the journal reads whole again."""
+    report, path = whole
+    before = commands(path)
+    cut_after(path, 40, torn='{"t":"cmd","n":')
+    again, _ = resume_headless(library, path, kinds())
+    assert totals(again) == totals(report)
+    assert commands(path) == before
+    assert path.read_bytes().endswith(b"\n")
+
+
+def test_a_journal_that_does_not_match_the_run_is_refused(library, whole) -> None:
+    """A journaled command the run would not give again stops the replay, saying where."""
+    _, path = whole
+    lines = path.read_text().splitlines(keepends=True)
+    at = next(i for i, line in enumerate(lines) if '"n":5,' in line and '"t":"cmd"' in line)
+    entry = json.loads(lines[at])
+    entry["name"] = "close_door"
+    path.write_text("".join(lines[:at]) + json.dumps(entry) + "\n" + "".join(lines[at + 1:60]))
+    with pytest.raises(JournalError, match=r"cannot be resumed: its journal has command "
+                       r"yumi.left_gripper.close_door at tick \d+ where the run now does"):
+        resume_headless(library, path, kinds())
+
+
+def test_a_run_whose_cell_file_changed_is_not_resumed(library, tmp_path) -> None:
+    """The cell the run began on is part of its state: a changed file is refused."""
+    cell = cell_variant(tmp_path, **{"machine_tending": "machine_tending"})
+    _, path = journaled(library, cell=cell)
+    cut_after(path, 50)
+    cell.write_text(cell.read_text() + "\n# edited\n")
+    with pytest.raises(JournalError, match="its cell file .* has changed"):
+        resume_headless(library, path, kinds())
+
+
+def test_an_ended_run_cannot_be_resumed(invoke, library, whole) -> None:
+    """`run --resume ID` of a run that ended is a clear error, exit 2."""
+    _, path = whole
+    result = invoke("run", "machine_tending", "--headless", "--resume", path.stem,
+                    "--library", str(library.root))
+    assert result.exit_code == 2
+    assert f"run {path.stem} has ended (completed)" in result.stderr
+
+
+def test_resume_without_an_id_takes_the_apps_latest_open_run(invoke, library, whole) -> None:
+    """`run APP --headless --resume` goes on with the run that was cut, and completes it."""
+    report, path = whole
+    cut_after(path, 120)
+    result = invoke("run", "machine_tending", "--headless", "--resume", "--json",
+                    "--library", str(library.root))
+    assert result.exit_code == 0, result.stderr
+    assert totals(json.loads(result.stdout)) == totals(report)
+    assert [r.status for r in list_runs(library)] == ["completed"]
+
+
+def test_runs_list_and_show_read_the_journals(invoke, library, whole) -> None:
+    """`runs list` names the run and how it ended; `runs show` lists its commands."""
+    _, path = whole
+    listed = invoke("runs", "list", "--library", str(library.root))
+    assert listed.exit_code == 0
+    assert path.stem in listed.stdout and "completed  6 parts" in listed.stdout
+    shown = invoke("runs", "show", path.stem, "--library", str(library.root))
+    assert shown.exit_code == 0
+    assert "cmd #1 [s1] executor: yumi.left_arm.move_to" in shown.stdout
+    assert "end    completed, 6 parts" in shown.stdout
+
+
+def test_runs_show_of_a_cut_run_says_how_to_resume_it(invoke, library, whole) -> None:
+    """A journal without its end line is shown with the command that resumes it."""
+    _, path = whole
+    cut_after(path, 30)
+    shown = invoke("runs", "show", path.stem, "--library", str(library.root))
+    assert f"--resume {path.stem}` goes on from here" in shown.stdout
+
+
+def test_a_continue_saved_before_the_kill_is_not_saved_again(library, tmp_path) -> None:
+    """Resumed after a continue's save, the run replays the answer without a new revision."""
+    cell = cell_variant(tmp_path, **{
+        r"good:     \{kind: tray, at: \[580, 380\], rows: 2, cols: 3":
+            "good:     {kind: tray, at: [580, 380], rows: 1, cols: 2",
+        r"outcomes: \[positive, negative\]":
+            "outcomes: [positive, positive, negative, negative, negative, negative]"})
+    report, path = journaled(library, cell=cell, on_exception="continue")
+    assert [s["what"].split(":")[0] for s in report["saved"]] == ["continue"]
+    revisions = len(library.history("machine_tending"))
+    entries, _ = read_lines(path)
+    cut_after(path, next(i for i, e in enumerate(entries) if e["t"] == "saved") + 1)
+    again, _ = resume_headless(library, path, kinds())
+    assert totals(again) == totals(report) and again["saved"] == report["saved"]
+    assert len(library.history("machine_tending")) == revisions
+
+
+# ----------------------------------------------------------------------------- kill -9
+
+
+def copy_library(library: Library, tmp_path: Path) -> Path:
+    """A copy of the library, for the unbroken run (its journal apart from the killed one's)."""
+    return Path(shutil.copytree(library.root, tmp_path / "unbroken"))
+
+
+def _run_child(root: str) -> None:
+    library = Library(root)
+    run(library, journal=True)
+
+
+def _resume_child(root: str, path: str) -> None:
+    resume_headless(Library(root), Path(path), kinds())
+
+
+def _lines(path: Path) -> int:
+    try:
+        return path.read_bytes().count(b"\n")
+    except FileNotFoundError:
+        return 0
+
+
+def kill_and_resume(library: Library, kills: int, seed: int, total: int) -> tuple[Path, int]:
+    """Start a journaled run in a child process and SIGKILL it `kills` times, each time once
+    its journal has grown past a seeded random number of lines (of the `total` an unbroken
+    run writes), resuming it in a new child after each kill; then let the last one finish.
+    Every third kill comes instead a random moment into the resumed child's start, while it
+    replays the journal. Returns the journal and the kills made."""
+    ctx = multiprocessing.get_context("fork")
+    rng = random.Random(seed)
+    targets = sorted(rng.sample(range(2, total), kills))
+    targets = [-1 if k % 3 == 2 else t for k, t in enumerate(targets)]
+    child = ctx.Process(target=_run_child, args=(str(library.root),))
+    child.start()
+    folder = library.root / ".runs"
+    path: Path | None = None
+    made = 0
+    for target in targets:
+        if target < 0 and made:
+            child.join(timeout=rng.uniform(0.0, 0.2))  # a random moment of its replay
+            target = 0
+        deadline = time.monotonic() + 60
+        while child.is_alive() and time.monotonic() < deadline:
+            if path is None:
+                found = sorted(folder.glob("*.jsonl")) if folder.is_dir() else []
+                path = found[0] if found else None
+            if path is not None and _lines(path) >= target:
+                break
+            time.sleep(0.0005)  # waiting on another process, not on the sim
+        if not child.is_alive():
+            break  # it finished before this moment came
+        child.kill()
+        child.join()
+        made += 1
+        assert path is not None
+        child = ctx.Process(target=_resume_child, args=(str(library.root), str(path)))
+        child.start()
+    child.join(timeout=120)
+    assert child.exitcode == 0 and path is not None
+    return path, made
+
+
+def check_same_as_unbroken(report: dict, whole: Path, path: Path) -> None:
+    entries, _ = read_lines(path)
+    assert entries[-1]["t"] == "end"
+    again = entries[-1]["report"]
+    assert totals(again) == totals(report)
+    c = again["containers"]
+    # every part sorted right, none lost or doubled: all six out of the infeed, by result
+    assert c["good"]["negative"] == 0 and c["bad"]["positive"] == 0
+    assert sum(sum(v.values()) for v in c.values()) == 6
+    assert commands(path) == commands(whole)  # each command sent once, as unbroken
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL and fork are POSIX")
+def test_a_run_killed_three_times_ends_as_an_unbroken_one(library, tmp_path) -> None:
+    """kill -9 at 3 random moments, each resumed: same parts, same commands, same totals."""
+    report, whole = journaled(Library(copy_library(library, tmp_path)))
+    path, made = kill_and_resume(library, 3, seed=14, total=_lines(whole))
+    assert made >= 2
+    check_same_as_unbroken(report, whole, path)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL and fork are POSIX")
+def test_a_run_killed_thirty_times_ends_as_an_unbroken_one(library, tmp_path) -> None:
+    """kill -9 at 30 random moments (seeded), each resumed: the run ends as if unbroken."""
+    report, whole = journaled(Library(copy_library(library, tmp_path)))
+    path, made = kill_and_resume(library, 30, seed=30, total=_lines(whole))
+    assert made >= 25
+    check_same_as_unbroken(report, whole, path)
