@@ -271,15 +271,7 @@ def run(
         raise typer.Exit(run_run_tui(Session(c, kinds, seed=seed), app, lib, parts=parts))
     from episodic_cli.run.apps import run_headless
 
-    def progress(ex: Any) -> None:
-        if not as_json:
-            typer.echo(
-                f"\r{ex.port.tick * ex.port.dt:8.1f} s sim  parts {ex.parts_done():3d}  "
-                f"{ex.status}",
-                err=True,
-                nl=False,
-            )
-
+    progress = _progress(as_json)
     options: dict[str, Any] = dict(
         parts=parts,
         max_sim_time=max_sim_time,
@@ -298,8 +290,6 @@ def run(
 
             with remote_errors():
                 report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
-    if as_json:
-        typer.echo(json.dumps(report))
     _report(report, as_json)
 
 

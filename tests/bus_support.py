@@ -39,9 +39,16 @@ def cell_of(path: Path) -> Any:
 
 
 def same_run(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
-    """What differs between two run reports other than their wall time ({} when the same)."""
-    keys = (set(a) | set(b)) - {"wall_time_s"}
-    return {k: (a.get(k), b.get(k)) for k in sorted(keys) if a.get(k) != b.get(k)}
+    """What differs between two run reports other than their wall time ({} when the same).
+    Saves are compared by app, revision and kind: two libraries have their own paths, and a
+    fix's episode its own name."""
+    keys = (set(a) | set(b)) - {"wall_time_s", "saved"}
+    out = {k: (a.get(k), b.get(k)) for k in sorted(keys) if a.get(k) != b.get(k)}
+    saves = [[(s["app"], s["revision"], s["what"].split(":")[0]) for s in r.get("saved", [])]
+             for r in (a, b)]
+    if saves[0] != saves[1]:
+        out["saved"] = tuple(saves)
+    return out
 
 
 @contextmanager

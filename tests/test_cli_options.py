@@ -222,7 +222,7 @@ def test_a_save_failing_mid_command_is_a_message(
     path = library.app_path("machine_tending")
     path.write_text(path.read_text().replace("first: s1", "first: s2"))  # learn must save
 
-    def full_disk(self: Library, app: object) -> None:
+    def full_disk(self: Library, app: object, **how: object) -> None:
         raise LibraryError(f"cannot save app 'machine_tending' to {path}: No space left on device")
 
     monkeypatch.setattr(Library, "save", full_disk)

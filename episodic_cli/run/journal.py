@@ -15,9 +15,10 @@ Every line is written (one `write`, so a kill -9 of episodic loses none) before 
 it, and every decision line is fsync'd. With `sync="each"` the run waits for the disk at each
 one (a power cut loses nothing either). By default (`"group"`, a group commit as databases do
 it) a decision is fsync'd at once unless the last fsync was less than GROUP_S ago; then it is
-fsync'd with the next one, or by a committer thread within GROUP_S: a run at the cell's own
-pace syncs every decision before going on, a sim run flat out waits on the disk a few times a
-second instead of at every step (a power cut may lose its last GROUP_S). Resuming re-executes
+fsync'd with the first decision after that, or when the journal closes: a run at the cell's
+own pace syncs every decision before going on, a sim run flat out waits on the disk a few
+times a second instead of at every step (a power cut may lose its last GROUP_S). No thread
+does it: on a busy machine a second thread makes the run wait for the GIL. Resuming re-executes
 the run from its start on a fresh sim with the same seed, and every line it would write is checked
 against the journal instead (`Journal.replaying`): a journaled command is given to the sim
 again -- that restores the cell, it is not a second send -- and nothing is saved twice. When
@@ -30,7 +31,6 @@ from __future__ import annotations
 
 import json
 import os
-import threading
 import time
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
@@ -42,7 +42,7 @@ from episodic_cli.model.element import Command
 FOLDER = ".runs"
 FORMAT = 1
 SYNCS = ("each", "group", "none")
-GROUP_S = 0.05
+GROUP_S = 0.1
 SYNCED = frozenset({"start", "cmd", "state", "answer", "saved", "resume", "end"})
 # What a re-executed run must reproduce of each line (the rest, like times, may differ).
 CHECKED = {
@@ -242,36 +242,22 @@ def _short(line: Mapping[str, Any]) -> str:
 
 class _Committer:
     """Group commit (see the module docstring): fsync at once when the last fsync is GROUP_S
-    old, else leave it to the next line or to this thread, which looks every GROUP_S."""
+    old, else with the next decision after that, or at the end."""
 
     def __init__(self, fd: int) -> None:
         self._fd = fd
         self._pending = False
         self._synced_at = 0.0
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="journal-sync", daemon=True)
-        self._thread.start()
 
     def written(self) -> None:
         now = time.monotonic()
         if now - self._synced_at >= GROUP_S:
-            self._sync(now)
+            os.fsync(self._fd)
+            self._synced_at, self._pending = now, False
         else:
             self._pending = True
 
-    def _sync(self, now: float) -> None:
-        with self._lock:  # one fsync at a time; a line written meanwhile stays pending
-            self._pending = False
-            os.fsync(self._fd)
-            self._synced_at = now
-
-    def _run(self) -> None:
-        while not self._stop.wait(GROUP_S):
-            if self._pending:
-                self._sync(time.monotonic())
-
     def finish(self) -> None:
-        self._stop.set()
-        self._thread.join()
-        self._sync(time.monotonic())
+        if self._pending:
+            os.fsync(self._fd)
+            self._pending = False
