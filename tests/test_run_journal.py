@@ -263,3 +263,21 @@ def test_a_run_killed_thirty_times_ends_as_an_unbroken_one(library, tmp_path) ->
     path, made = kill_and_resume(library, 30, seed=30, total=_lines(whole))
     assert made >= 25
     check_same_as_unbroken(report, whole, path)
+
+
+def test_a_run_in_the_screen_is_journaled_too(tmp_path) -> None:
+    """The run screen journals its run like a headless one; it ends as the screen left it."""
+    from tui_support import SimTime, learned_app, run_pilot, run_tui
+
+    app, lib = learned_app(tmp_path)
+
+    async def body(pilot) -> None:
+        await pilot.press("space")
+        SimTime(pilot.app.screen).wall(15.0)
+
+    run_pilot(run_tui(app, lib, parts=1), body)
+    [listed] = list_runs(lib)
+    assert (listed.app, listed.status, listed.parts_done) == ("machine_tending", "completed", 1)
+    assert commands(listed.path)[0][2:4] == ("yumi.left_arm", "move_to")
+    with pytest.raises(JournalError, match="was run in the run screen"):
+        resume_headless(lib, listed.path, kinds())

@@ -132,6 +132,10 @@ def find_run(library: Library, run_id: str | None, app: str | None = None) -> Pa
 
 def resume_plan(path: Path) -> tuple[Journal, dict[str, Any], App]:
     """Open run `path` to resume: the journal (replaying), its start line, the app it ran."""
+    entries, _ = read_lines(path)
+    if entries and entries[0].get("on_exception") == "screen":
+        raise JournalError(f"run {path.stem} was run in the run screen: `episodic runs show "
+                           f"{path.stem}` shows it; --resume goes on with headless runs")
     journal, entries = Journal.reopen(path)
     head = entries[0]
     cell = Path(head["cell_file"])

@@ -8,6 +8,7 @@ to the library the way `episodic run --headless --on-exception …` saves it.
 from __future__ import annotations
 
 import contextlib
+import time
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +58,8 @@ class RunScreen(CellScreen):
         self._save_error = ""
         self._shown_status = INIT
         self._run_speed: float | None = 1.0  # the run's clock speed while a fix is shown
+        self.journal: Any = None  # the run's journal (run.journal), as a headless run has
+        self._wall0 = time.perf_counter()
 
     def compose_extra(self) -> ComposeResult:
         yield ExceptionPanel(id="exception")
@@ -70,6 +73,7 @@ class RunScreen(CellScreen):
         ex = self.session.start_run(self.learned.asm, extra, parts=self.parts)
         ex.on_state_change(self._on_exec)
         self.executor = ex
+        self.journal = self._journal(ex)
         self.tree.show(ex.asm)
         self.say("space starts the run, n steps one state, +/- speed")
 
@@ -154,6 +158,8 @@ class RunScreen(CellScreen):
         ex = self.executor
         if ex is None or ex.status != EXCEPTION or ex.exception is None:
             return
+        if self.journal is not None:
+            self.journal.answer(answer, self.session.world.tick)
         if answer == "continue":
             where = ex.exception.asm_state
             added = ex.allow_and_continue()
@@ -217,15 +223,46 @@ class RunScreen(CellScreen):
         if fix is not None and self.session.fixing:
             with contextlib.suppress(Exception):  # the app is closing either way
                 self.session.end_fix()
+        journal, self.journal = self.journal, None
+        if journal is not None and self.executor is not None:
+            from episodic_cli.run.report import run_report
+
+            world = self.session.world
+            with contextlib.suppress(OSError):  # the app is closing either way
+                journal.end(run_report(self.learned.name, self.session.cell.name,
+                                       self.executor, world.tick * world.dt,
+                                       time.perf_counter() - self._wall0))
+            journal.close()
+
+    def _journal(self, ex: Executor) -> Any:
+        """Journal this run like a headless one; a journal that cannot be written is said,
+        it does not keep the run from going."""
+        from episodic_cli.run.journal import JournalError
+        from episodic_cli.run.runs import start_journal
+
+        try:
+            journal = start_journal(self.library, self.learned, self.session.cell.path,
+                                    self.session.seed, {"parts": self.parts,
+                                                        "on_exception": "screen"})
+        except (OSError, JournalError) as exc:
+            self.say(f"this run is not journaled: {exc}")
+            return None
+        journal.attach(self.session.world, ex)
+        return journal
 
     def _save(self, what: str) -> str:
         """Save the app as a new revision; the line saying what was saved and where ("" when
         refused: the library validates, and a refusal must not end the run)."""
+        from episodic_cli.run.apps import saved_json
+
         try:
-            return str(self.library.save_revision(self.learned, what=what).line())
+            saved = self.library.save_revision(self.learned, what=what)
         except (OSError, ValueError, LibraryError) as exc:
             self._save_error = str(exc).splitlines()[-1]
             return ""
+        if self.journal is not None:
+            self.journal.saved(saved_json(saved))
+        return saved.line()
 
     def _with_fix(self, asm: Any, path: Any) -> LearnedApp:
         """The app after a fix: the same one a headless run builds."""
