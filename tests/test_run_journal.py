@@ -281,3 +281,19 @@ def test_a_run_in_the_screen_is_journaled_too(tmp_path) -> None:
     assert commands(listed.path)[0][2:4] == ("yumi.left_arm", "move_to")
     with pytest.raises(JournalError, match="was run in the run screen"):
         resume_headless(lib, listed.path, kinds())
+
+
+def test_a_run_still_going_is_not_resumed_beside_itself(library, whole) -> None:
+    """While a process holds a run's journal, resuming it is refused and it lists as running."""
+    from episodic_cli.run.journal import Journal
+
+    _, path = whole
+    cut_after(path, 80)
+    live, _ = Journal.reopen(path)  # as the run's own process holds it
+    try:
+        assert [r.status for r in list_runs(library)] == ["running"]
+        with pytest.raises(JournalError, match="is running now"):
+            resume_headless(library, path, kinds())
+    finally:
+        live.close()
+    assert [r.status for r in list_runs(library)] == ["not ended"]

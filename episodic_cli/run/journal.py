@@ -98,6 +98,10 @@ class Journal:
         self.id = path.stem
         self.sync = sync
         self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        if not _lock(self._fd):
+            os.close(self._fd)
+            raise JournalError(f"run {self.id} is running now (another episodic process "
+                               "holds its journal)")
         self._committer = _Committer(self._fd) if sync == "group" else None
         self._past = [e for e in past or [] if e.get("t") in REPLAYED]
         self._at = 0
@@ -132,11 +136,13 @@ class Journal:
         if entries[-1].get("t") == "end":
             raise JournalError(f"run {path.stem} has ended ({entries[-1].get('status')}): "
                                "there is nothing to resume")
+        journal = cls(path, entries, sync=sync)  # the lock first: a live run is left alone
+        entries, good = read_lines(path)
+        journal._past = [e for e in entries if e.get("t") in REPLAYED]
         if good != path.stat().st_size:
-            with open(path, "r+b") as handle:
-                handle.truncate(good)
-                os.fsync(handle.fileno())
-        return cls(path, entries, sync=sync), entries
+            os.ftruncate(journal._fd, good)
+            os.fsync(journal._fd)
+        return journal, entries
 
     # ---- writing, or checking while replaying
     @property
@@ -225,6 +231,29 @@ class Journal:
     def end(self, report: Mapping[str, Any]) -> None:
         self._write({"t": "end", "status": report.get("status"), "when": _now(),
                      "report": dict(report)})
+
+
+def _lock(fd: int) -> bool:
+    """Hold the journal for this process: the lock goes with the process, kill -9 too, so a
+    run still going is never resumed beside itself. False: another process holds it."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: no advisory locks; resuming a live run is up to the user
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    return True
+
+
+def is_running(path: Path) -> bool:
+    """Whether a process holds the journal at `path` now (its run is going on)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        return not _lock(fd)
+    finally:
+        os.close(fd)  # closing drops the lock taken just to look
 
 
 def _now() -> str:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from episodic_cli.run.journal import Journal, JournalError, read_lines, runs_dir
+from episodic_cli.run.journal import Journal, JournalError, is_running, read_lines, runs_dir
 from episodic_cli.store.app_file import App, app_to_yaml, load_app_text
 from episodic_cli.store.library import Library
 
@@ -30,14 +30,14 @@ class RunSummary:
     app: str
     revision: int | None
     started: str
-    status: str  # the report's status, or "not ended" (running now, or killed: resume it)
+    status: str  # the report's status, "running" now, or "not ended" (killed: resume it)
     parts_done: int | None
     resumes: int
     lines: int
 
     @property
     def ended(self) -> bool:
-        return self.status != "not ended"
+        return self.status not in ("not ended", "running")
 
     def to_json(self) -> dict[str, Any]:
         return {"id": self.id, "path": str(self.path), "app": self.app,
@@ -90,9 +90,12 @@ def summary(path: Path) -> RunSummary:
     head, last = entries[0], entries[-1]
     report = last.get("report", {}) if last.get("t") == "end" else {}
     parts = report.get("parts_done")
+    if last.get("t") == "end":
+        status = str(last.get("status"))
+    else:
+        status = "running" if is_running(path) else "not ended"
     return RunSummary(path.stem, path, str(head.get("app")), head.get("revision"),
-                      str(head.get("started", "")),
-                      str(last.get("status")) if last.get("t") == "end" else "not ended",
+                      str(head.get("started", "")), status,
                       parts, sum(1 for e in entries if e.get("t") == "resume"), len(entries))
 
 
@@ -123,7 +126,7 @@ def find_run(library: Library, run_id: str | None, app: str | None = None) -> Pa
             known = ", ".join(r.id for r in list_runs(library)[-5:]) or "none"
             raise JournalError(f"no run {run_id!r} in {folder} (latest: {known})")
         return path
-    open_runs = [r for r in list_runs(library, app) if not r.ended]
+    open_runs = [r for r in list_runs(library, app) if r.status == "not ended"]
     if not open_runs:
         raise JournalError(f"no run of {app!r} to resume in {folder}: every run has ended "
                            "(`episodic runs list`)")
