@@ -297,3 +297,42 @@ def test_a_run_still_going_is_not_resumed_beside_itself(library, whole) -> None:
     finally:
         live.close()
     assert [r.status for r in list_runs(library)] == ["not ended"]
+
+
+def _fix_run(library: Library, tmp_path: Path) -> tuple[dict, Path, Path]:
+    """A journaled run that stops on a full good tray and learns the bin as the way out."""
+    from teach_support import script_variant
+    from test_run_e2e import FIX, _small_good
+
+    cell, fix = _small_good(tmp_path), script_variant(tmp_path, FIX, "fix.yaml")
+    report, path = journaled(library, cell=cell, on_exception=f"learn:{fix}")
+    assert report["status"] == "completed" and report["saved"][0]["what"].startswith("fix")
+    return report, path, cell
+
+
+def test_a_run_resumed_past_its_learned_fix_does_not_learn_it_twice(library, tmp_path):
+    """Cut after the fix was saved, the resumed run shows the fix to the sim again and goes
+    on with the revision saved then: no second revision, no second fix episode."""
+    report, path, _ = _fix_run(library, tmp_path)
+    revisions = len(library.history("machine_tending"))
+    episodes = sorted((library.app_dir("machine_tending") / "episodes").iterdir())
+    entries, _ = read_lines(path)
+    cut_after(path, next(i for i, e in enumerate(entries) if e["t"] == "saved") + 3)
+    again, _ = resume_headless(library, path, kinds())
+    assert totals(again) == totals(report) and again["saved"] == report["saved"]
+    assert len(library.history("machine_tending")) == revisions
+    assert sorted((library.app_dir("machine_tending") / "episodes").iterdir()) == episodes
+
+
+def test_a_run_killed_in_its_fix_learns_the_fix_when_resumed(library, tmp_path):
+    """Cut while the tutor's fix was being shown, the resumed run finishes showing it, learns
+    and saves it, and ends as the unbroken run did."""
+    report, path, _ = _fix_run(library, tmp_path)
+    before = commands(path)
+    entries, _ = read_lines(path)
+    answer = next(i for i, e in enumerate(entries) if e["t"] == "answer")
+    cut_after(path, answer + 6)
+    again, _ = resume_headless(library, path, kinds())
+    assert totals(again) == totals(report)
+    assert [s["what"].split(":")[0] for s in again["saved"]] == ["fix"]
+    assert commands(path) == before  # the tutor's commands too, each once

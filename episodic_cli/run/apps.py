@@ -16,7 +16,7 @@ from episodic_cli.learn.tutor_script import TutorScript, load_script
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run.executor import EXCEPTION
-from episodic_cli.run.journal import Journal, JournalError
+from episodic_cli.run.journal import Journal
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
@@ -205,10 +205,11 @@ def drive_run(
                 if journal is not None:
                     journal.answer("learn", port.tick)
                     if journal.replaying:
-                        raise JournalError(f"run {journal.id} learned a fix before it was "
-                                           "killed: resuming past a fix is not supported yet")
-                app, rev = _learn_fix(library, app, session, fix_script)
-                saved.append(saved_json(rev))
+                        app, done = _replay_fix(library, app, session, fix_script, journal)
+                        saved.append(done)
+                        continue
+                app, rev, episode = _learn_fix(library, app, session, fix_script)
+                saved.append({**saved_json(rev), "episode": episode})
                 if journal is not None:
                     journal.saved(saved[-1])
                 continue
@@ -232,17 +233,41 @@ def saved_json(saved: SavedRevision) -> dict[str, Any]:
             "what": saved.revision.what, "line": saved.line()}
 
 
-def _learn_fix(library: Library, app: App, session: Session,
-               script: TutorScript) -> tuple[App, SavedRevision]:
-    eid = new_episode_id()
-    path = library.episode_path(app.name, eid)
-    episodes = [library.app_dir(app.name) / e for e in app.episodes]
+def _learn_fix(library: Library, app: App, session: Session, script: TutorScript,
+               path: Path | None = None) -> tuple[App, SavedRevision, str]:
+    """The operator's learn: show the fix, learn it, save it; (app, revision, episode). The
+    fix is recorded to `path` (default: a new episode of the app) and copied in from there."""
     where = session.executor.exception.asm_state if session.executor and \
         session.executor.exception else "?"
+    path = path or library.episode_path(app.name, new_episode_id())
+    episodes = [library.app_dir(app.name) / e for e in app.episodes]
     asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
-    new = app_after_fix(library, app, session.infos, asm, path)
-    rel = path.relative_to(library.app_dir(app.name)).as_posix()
-    return new, library.save_revision(new, what=f"fix: at {where}, learned from {rel}")
+    rel = library.add_episode(app.name, path)
+    new = app_after_fix(library, app, session.infos, asm, library.app_dir(app.name) / rel)
+    return new, library.save_revision(new, what=f"fix: at {where}, learned from {rel}"), rel
+
+
+def _replay_fix(library: Library, app: App, session: Session, script: TutorScript,
+                journal: Journal) -> tuple[App, dict[str, Any]]:
+    """Resuming past a learned fix: the fix is shown to the sim again (its commands are the
+    journal's), recorded aside under its first id and learned again -- the same ASM, the
+    learner being deterministic -- and the revision saved then is the app from here. The kill
+    may have come before that save: then it is made now, the fix copied into the app."""
+    import tempfile
+
+    ahead = journal.next_saved()
+    eid = Path(ahead["episode"]).stem if ahead and ahead.get("episode") else new_episode_id()
+    with tempfile.TemporaryDirectory() as tmp:
+        aside = Path(tmp) / f"{eid}.jsonl"
+        if ahead is None:  # the journal ends in the fix: it goes on live, as _learn_fix
+            new, rev, episode = _learn_fix(library, app, session, script, aside)
+            done = {**saved_json(rev), "episode": episode}
+            journal.saved(done)
+            return new, done
+        episodes = [library.app_dir(app.name) / e for e in app.episodes]
+        session.learn_fix(episodes, lambda: session.play(script), aside)
+    done = journal.saved_again()
+    return library.load_revision(app.name, int(done["revision"])), done
 
 
 def app_after_fix(

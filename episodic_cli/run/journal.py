@@ -219,6 +219,10 @@ class Journal:
         """A revision saved during the run (run.apps.saved_json)."""
         self.record({"t": "saved", **saved})
 
+    def next_saved(self) -> dict[str, Any] | None:
+        """Replaying: the next save the journal holds, without taking it (None: none)."""
+        return next((e for e in self._past[self._at:] if e.get("t") == "saved"), None)
+
     def saved_again(self) -> dict[str, Any]:
         """Replaying: the save the journal holds next, taken as done (it is not made again)."""
         want = self._past[self._at]
