@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -77,3 +77,52 @@ def runs_show(
     typer.echo(f"run {run_id} ({path})")
     for line in show_lines(path):
         typer.echo(line)
+
+
+# ----------------------------------------------------------------------------- `run`'s ends
+
+
+def progress_line(as_json: bool) -> Any:
+    def progress(ex: Any) -> None:
+        if not as_json:
+            typer.echo(f"\r{ex.port.tick * ex.port.dt:8.1f} s sim  parts {ex.parts_done():3d}  "
+                       f"{ex.status}", err=True, nl=False)
+
+    return progress
+
+
+def print_report(report: dict[str, Any], as_json: bool) -> None:
+    """Print a run's report, the revisions it saved and its journal; exit as the run ended."""
+    from episodic_cli.run.report import summary_lines
+
+    if as_json:
+        typer.echo(json.dumps(report))
+    else:
+        typer.echo("", err=True)
+        for line in summary_lines(report):
+            typer.echo(line, err=True)
+    for saved in report.get("saved", []):
+        typer.echo(saved["line"], err=True)  # stdout is the report's: said on stderr
+    if report.get("run"):
+        typer.echo(f"run {report['run']['id']}: journal {report['run']['journal']}", err=True)
+    raise typer.Exit(0 if report["status"] == "completed" else 1)
+
+
+def resume_run(lib: Any, app_name: str, run_id: str | None, as_json: bool) -> None:
+    """`episodic run APP --headless --resume [ID]`: go on with the run, report as a run."""
+    from episodic_cli.clihelp import plugin_host
+    from episodic_cli.plugin_guard import stdout_to_stderr
+    from episodic_cli.run.journal import JournalError
+    from episodic_cli.run.runs import find_run, resume_headless, summary
+    from episodic_cli.store.library import LibraryError
+    from episodic_cli.store.yamlio import FileError, FileErrors
+
+    try:
+        path = find_run(lib, run_id, app_name)
+        if summary(path).app != app_name:
+            fail_with(f"run {path.stem} is a run of {summary(path).app!r}, not {app_name!r}")
+        with stdout_to_stderr():
+            report, _ = resume_headless(lib, path, plugin_host().kinds, progress_line(as_json))
+    except (JournalError, LibraryError, FileError, FileErrors) as err:
+        fail_with(str(err))
+    print_report(report, as_json)

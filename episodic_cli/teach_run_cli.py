@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Annotated, Any
@@ -246,7 +245,11 @@ def run(
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input.
     Every headless run keeps a journal (`episodic runs list`)."""
     if resume:
-        _resume(app_name, run_id, headless, broker, library, as_json)
+        from episodic_cli.runs_cli import resume_run
+
+        if not headless or broker is not None:
+            fail_with("--resume needs --headless, on the sim (not --broker)")
+        resume_run(_library(library, saves=app_name), app_name, run_id, as_json)
         return
     if run_id is not None:
         fail_with(f"unexpected argument {run_id!r}: a run ID goes with --resume")
@@ -270,8 +273,9 @@ def run(
 
         raise typer.Exit(run_run_tui(Session(c, kinds, seed=seed), app, lib, parts=parts))
     from episodic_cli.run.apps import run_headless
+    from episodic_cli.runs_cli import print_report, progress_line
 
-    progress = _progress(as_json)
+    progress = progress_line(as_json)
     options: dict[str, Any] = dict(
         parts=parts,
         max_sim_time=max_sim_time,
@@ -290,53 +294,7 @@ def run(
 
             with remote_errors():
                 report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
-    _report(report, as_json)
-
-
-def _progress(as_json: bool) -> Any:
-    def progress(ex: Any) -> None:
-        if not as_json:
-            typer.echo(f"\r{ex.port.tick * ex.port.dt:8.1f} s sim  parts {ex.parts_done():3d}  "
-                       f"{ex.status}", err=True, nl=False)
-
-    return progress
-
-
-def _report(report: dict[str, Any], as_json: bool) -> None:
-    """Print a run's report, the revisions it saved and its journal; exit as the run ended."""
-    from episodic_cli.run.report import summary_lines
-
-    if as_json:
-        typer.echo(json.dumps(report))
-    else:
-        typer.echo("", err=True)
-        for line in summary_lines(report):
-            typer.echo(line, err=True)
-    for saved in report.get("saved", []):
-        typer.echo(saved["line"], err=True)  # stdout is the report's: said on stderr
-    if report.get("run"):
-        typer.echo(f"run {report['run']['id']}: journal {report['run']['journal']}", err=True)
-    raise typer.Exit(0 if report["status"] == "completed" else 1)
-
-
-def _resume(app_name: str, run_id: str | None, headless: bool, broker: str | None,
-            library: Path | None, as_json: bool) -> None:
-    from episodic_cli.plugin_guard import stdout_to_stderr
-    from episodic_cli.run.journal import JournalError
-    from episodic_cli.run.runs import find_run, resume_headless, summary
-
-    if not headless or broker is not None:
-        fail_with("--resume needs --headless, on the sim (not --broker)")
-    lib = _library(library, saves=app_name)
-    try:
-        path = find_run(lib, run_id, app_name)
-        if summary(path).app != app_name:
-            fail_with(f"run {path.stem} is a run of {summary(path).app!r}, not {app_name!r}")
-        with stdout_to_stderr():
-            report, _ = resume_headless(lib, path, plugin_host().kinds, _progress(as_json))
-    except JournalError as err:
-        fail_with(str(err))
-    _report(report, as_json)
+    print_report(report, as_json)
 
 
 def _missing(app: Any, cell: Any) -> list[str]:
