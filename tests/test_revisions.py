@@ -117,3 +117,12 @@ def test_revert_cli_refuses_a_bad_revision_with_exit_2(invoke, lib: Library) -> 
     result = invoke("apps", "revert", "machine_tending", "latest", "--library", str(lib.root))
     assert result.exit_code == 2
     assert "a revision is a number like 3 or r3, got 'latest'" in result.stderr
+
+
+def test_a_new_apps_first_revision_is_current_whatever_it_asks(tmp_path: Path) -> None:
+    """There is no app to keep current before the first save: make_current=False still
+    makes the app (an app.yaml that loads)."""
+    lib = Library(tmp_path / "lib")
+    lib.save(machine_tending(), make_current=False)
+    assert lib.load("machine_tending") == machine_tending()
+    assert [r.current for r in lib.history("machine_tending")] == [True]

@@ -275,7 +275,7 @@ class Library:
             ) from None
         except RevisionError as err:
             raise LibraryError(f"cannot save app {app.name!r}: {err}") from None
-        where = path if make_current else path.parent / rev.file
+        where = path if rev.current else path.parent / rev.file
         return SavedRevision(app.name, rev, where)
 
     # ------------------------------------------------------------------------- history

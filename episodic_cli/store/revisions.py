@@ -132,6 +132,7 @@ class History:
                 index["revisions"].append(first)
                 index["current"] = 1
         rev = max((int(e["rev"]) for e in index["revisions"]), default=0) + 1
+        make_current = make_current or not index["current"]  # an app's first is its current
         entry = self._entry(rev, who or default_who(), what or "save")
         self._write_revision(rev, data)
         index["revisions"].append(entry)
