@@ -273,6 +273,19 @@ def apps_history(
         typer.echo(f"{mark} r{r.rev:<3} {r.when:<20}  {r.who:<12}  {r.what}")
 
 
+@apps_app.command("use")
+def apps_use(
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    rev: Annotated[str, typer.Argument(metavar="REV", help="The revision to run from now on: "
+                                       "3 or r3 (`episodic apps history APP`).",
+                                       show_default=False)],
+    library: LibraryOption = None,
+) -> None:
+    """Choose a revision saved beside the current one (say, a proposed optimisation) as the
+    app; like revert, it is saved as a new revision."""
+    _make_current(name, rev, library, "use r{}")
+
+
 @apps_app.command("revert")
 def apps_revert(
     name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
@@ -283,6 +296,10 @@ def apps_revert(
 ) -> None:
     """Make an earlier (or a saved, not yet current) revision the app again; it is saved as a
     new revision, so the one it replaces stays in the history."""
+    _make_current(name, rev, library, "revert to r{}")
+
+
+def _make_current(name: str, rev: str, library: Path | None, what: str) -> None:
     from episodic_cli.store.library import LibraryError
     from episodic_cli.store.revisions import parse_rev
     from episodic_cli.store.yamlio import FileError, FileErrors
@@ -294,7 +311,7 @@ def apps_revert(
     lib = open_library(library)
     try:
         lib.check_writable(name)
-        saved = lib.revert(name, number)
+        saved = lib.revert(name, number, what=what.format(number))
     except (LibraryError, FileError, FileErrors, ValueError) as err:
         fail_with(str(err))
     typer.echo(saved.line())

@@ -126,3 +126,13 @@ def test_a_new_apps_first_revision_is_current_whatever_it_asks(tmp_path: Path) -
     lib.save(machine_tending(), make_current=False)
     assert lib.load("machine_tending") == machine_tending()
     assert [r.current for r in lib.history("machine_tending")] == [True]
+
+
+def test_use_chooses_a_revision_saved_beside_the_current(invoke, lib: Library) -> None:
+    """`apps use APP 2` makes a not-current revision the app, saved as r3 "use r2"."""
+    lib.save(replace(machine_tending(), updated="opt"), what="optimise", make_current=False)
+    result = invoke("apps", "use", "machine_tending", "2", "--library", str(lib.root))
+    assert result.exit_code == 0, result.output
+    assert result.stdout.strip().endswith("r3 to "
+                                          f"{lib.app_path('machine_tending')}: use r2")
+    assert lib.load("machine_tending").updated == "opt"

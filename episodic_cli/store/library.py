@@ -303,11 +303,12 @@ class Library:
                                f"{err.strerror or err}") from None
         return app
 
-    def revert(self, name: str, rev: int, *, who: str | None = None) -> SavedRevision:
+    def revert(self, name: str, rev: int, *, who: str | None = None,
+               what: str | None = None) -> SavedRevision:
         """Make revision `rev` the app again, as a new revision (nothing is lost: the one it
         replaces stays in the history)."""
         app = self.load_revision(name, rev)
-        return self.save_revision(app, who=who, what=f"revert to r{rev}")
+        return self.save_revision(app, who=who, what=what or f"revert to r{rev}")
 
     def add_episode(self, name: str, src: str | os.PathLike[str]) -> str:
         """Copy an episode file into the app (atomically); returns `episodes/<file name>`."""
