@@ -163,7 +163,8 @@ class Journal:
             return
         if self.resumed:
             self.resumed = False
-            self._write({"t": "resume", "tick": line.get("tick"), "when": _now()})
+            tick = self._executor.port.tick if self._executor is not None else line.get("tick")
+            self._write({"t": "resume", "tick": tick, "when": _now()})
         self._write(line, sync)
 
     def _write(self, line: dict[str, Any], sync: bool | None = None) -> None:
