@@ -76,7 +76,8 @@ def test_a_resumed_run_replays_without_sending_a_command_twice(library, whole) -
     again, _ = resume_headless(library, path, kinds())
     assert commands(path) == before
     assert totals(again) == totals(report)
-    assert [e["t"] for e in read_lines(path)[0]].count("resume") == 1
+    resumes = [e for e in read_lines(path)[0] if e["t"] == "resume"]
+    assert [e["tick"] for e in resumes] == [entries[at]["tick"]]  # live from that command on
 
 
 def test_a_torn_last_line_is_dropped_before_resuming(library, whole) -> None:
