@@ -337,3 +337,12 @@ def test_a_run_killed_in_its_fix_learns_the_fix_when_resumed(library, tmp_path):
     assert totals(again) == totals(report)
     assert [s["what"].split(":")[0] for s in again["saved"]] == ["fix"]
     assert commands(path) == before  # the tutor's commands too, each once
+
+
+def test_a_fix_episodes_id_is_its_file_name(library, tmp_path) -> None:
+    """The fix recorded by learn:FIX has the id its file is named by (`<id>.jsonl`)."""
+    from episodic_cli.learn.episode import read_episode
+
+    report, _, _ = _fix_run(library, tmp_path)
+    episode = report["saved"][0]["episode"]
+    assert read_episode(library.app_dir("machine_tending") / episode).id == Path(episode).stem
