@@ -340,9 +340,16 @@ def test_a_run_killed_in_its_fix_learns_the_fix_when_resumed(library, tmp_path):
 
 
 def test_a_fix_episodes_id_is_its_file_name(library, tmp_path) -> None:
-    """The fix recorded by learn:FIX has the id its file is named by (`<id>.jsonl`)."""
-    from episodic_cli.learn.episode import read_episode
+    """A fix recorded to `<name>.jsonl` has the id `<name>`, not an id of its own."""
+    from test_run_e2e import _small_good
 
-    report, _, _ = _fix_run(library, tmp_path)
-    episode = report["saved"][0]["episode"]
-    assert read_episode(library.app_dir("machine_tending") / episode).id == Path(episode).stem
+    from episodic_cli.learn.episode import read_episode
+    from episodic_cli.run.session import Session
+    from episodic_cli.store.cell_file import load_cell
+
+    k = kinds()
+    session = Session(load_cell(str(_small_good(tmp_path)), k), k)
+    session.start_run(library.load("machine_tending").asm)
+    assert session.run_until_settled(600.0) == "exception"
+    session.begin_fix(tmp_path / "fix-0001.jsonl")
+    assert read_episode(session.end_fix()).id == "fix-0001"
