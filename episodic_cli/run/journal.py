@@ -4,27 +4,28 @@
 and holds, in the order they happen:
 
     cmd     a command about to be sent (n: its id in the run, the ASM state it serves, the
-            element, name, args, who gives it) -- written and fsync'd *before* it is sent
+            element, name, args, who gives it) -- written *before* it is sent
     done    what the cell said to it (refused or not)
     state   the executor entered a state, stopped or finished (status, ASM state, exception,
             the state of every element)
     answer  the operator's answer to an exception, and `saved` the revision it saved
     resume  a resumed run took over here;  end  the run's report
 
-Every line is written (one `write`, so a kill -9 of episodic loses none) before the run acts on
-it, and every decision line is fsync'd. With `sync="each"` the run waits for the disk at each
-one (a power cut loses nothing either). By default (`"group"`, a group commit as databases do
-it) a decision is fsync'd at once unless the last fsync was less than GROUP_S ago; then it is
-fsync'd with the first decision after that, or when the journal closes: a run at the cell's
-own pace syncs every decision before going on, a sim run flat out waits on the disk a few
-times a second instead of at every step (a power cut may lose its last GROUP_S). No thread
-does it: on a busy machine a second thread makes the run wait for the GIL. Resuming re-executes
-the run from its start on a fresh sim with the same seed, and every line it would write is checked
-against the journal instead (`Journal.replaying`): a journaled command is given to the sim
-again -- that restores the cell, it is not a second send -- and nothing is saved twice. When
-the journal runs out the run is live again and appends. A line cut short by the kill is
-dropped first. (A real cell keeps its state through a crash of its controller; the sim dies
-with the process, so its state is rebuilt from the journal.)
+Every line is written (one `write`, so a kill -9 of episodic loses none) before the run acts
+on it, and every decision line is fsync'd. With `sync="each"` the run waits for the disk at
+each one (a power cut loses nothing either). By default (`"group"`, a group commit as
+databases do it) a decision is fsync'd at once unless the last fsync was less than GROUP_S
+ago; then it is fsync'd with the first decision after that, or when the journal closes: a run
+at the cell's own pace syncs every decision before going on, a sim run flat out waits on the
+disk a few times a second instead of at every step (a power cut may lose its last GROUP_S).
+No thread does it: on a busy machine a second thread makes the run wait for the GIL.
+
+Resuming re-executes the run from its start on a fresh sim with the same seed, and every line
+it would write is checked against the journal instead (`Journal.replaying`): a journaled
+command is given to the sim again -- that restores the cell, it is not a second send -- and
+nothing is saved twice. When the journal runs out the run is live again and appends. A line
+cut short by the kill is dropped first. (A real cell keeps its state through a crash of its
+controller; the sim dies with the process, so its state is rebuilt from the journal.)
 """
 
 from __future__ import annotations
