@@ -353,3 +353,34 @@ def test_a_fix_episodes_id_is_its_file_name(library, tmp_path) -> None:
     assert session.run_until_settled(600.0) == "exception"
     session.begin_fix(tmp_path / "fix-0001.jsonl")
     assert read_episode(session.end_fix()).id == "fix-0001"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL is POSIX")
+def test_the_cli_run_killed_and_resumed_reports_as_an_unbroken_one(run_cli, library) -> None:
+    """`episodic run --headless` SIGKILLed mid-run, then `--resume`: the same JSON totals."""
+    import signal
+    import subprocess
+
+    from conftest import cli_env, episodic_script
+
+    lib = ["--library", str(library.root)]
+    unbroken = run_cli("run", "machine_tending", "--headless", "--json", *lib)
+    for journal in (library.root / ".runs").glob("*.jsonl"):
+        journal.unlink()  # only the killed run's journal from here on
+    child = subprocess.Popen([str(episodic_script()), "run", "machine_tending", "--headless",
+                              "--json", *lib], env=cli_env(), stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    folder = library.root / ".runs"
+    try:
+        while child.poll() is None:
+            found = sorted(folder.glob("*.jsonl")) if folder.is_dir() else []
+            if found and _lines(found[0]) >= 30:  # of ~260: far from its end
+                break
+            time.sleep(0.001)  # waiting on another process, not on the sim
+        child.send_signal(signal.SIGKILL)
+    finally:
+        child.wait()
+    assert child.returncode == -signal.SIGKILL, "the run ended before it was killed"
+    resumed = run_cli("run", "machine_tending", "--headless", "--resume", "--json", *lib)
+    assert resumed.returncode == 0, resumed.stderr
+    assert totals(json.loads(resumed.stdout)) == totals(json.loads(unbroken.stdout))
