@@ -134,7 +134,8 @@ def run_headless(
         from episodic_cli.run.runs import start_journal
 
         journal = start_journal(library, app, cell.path, seed, {
-            "parts": parts, "max_sim_time": max_sim_time, "on_exception": on_exception})
+            "parts": parts, "max_sim_time": max_sim_time, "on_exception": on_exception},
+            dt=session.world.dt)
     j = journal if isinstance(journal, Journal) else None
     try:
         return drive_run(library, app, cell, session, parts, max_sim_time, on_exception,

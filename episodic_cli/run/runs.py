@@ -64,7 +64,8 @@ def current_revision(library: Library, app_file: str, name: str) -> int | None:
 
 
 def start_journal(library: Library, app: App, cell_path: str | os.PathLike[str], seed: int,
-                  options: Mapping[str, Any], sync: str = "group") -> Journal:
+                  options: Mapping[str, Any], sync: str = "group",
+                  dt: float = 0.01) -> Journal:
     """A new journal for a run of `app`, its start line written (and fsync'd)."""
     text = app_to_yaml(app)
     header = {
@@ -74,6 +75,7 @@ def start_journal(library: Library, app: App, cell_path: str | os.PathLike[str],
         "cell_file": os.path.abspath(cell_path),
         "cell_sha256": digest(cell_path),
         "seed": seed,
+        "dt": dt,  # seconds per tick: the lines count time in ticks
         "started": _now(),
         **{k: options.get(k) for k in OPTIONS},
     }
@@ -180,7 +182,7 @@ def resume_headless(library: Library, path: Path, kinds: Mapping[str, Any],
 def show_lines(path: Path) -> list[str]:
     """A journal for people: one line per decision, sim time first."""
     entries, _ = read_lines(path)
-    dt = 0.01
+    dt = float(entries[0].get("dt", 0.01)) if entries else 0.01
     out = []
     for e in entries:
         kind = e.get("t")

@@ -243,7 +243,8 @@ class RunScreen(CellScreen):
         try:
             journal = start_journal(self.library, self.learned, self.session.cell.path,
                                     self.session.seed, {"parts": self.parts,
-                                                        "on_exception": "screen"})
+                                                        "on_exception": "screen"},
+                                    dt=self.session.world.dt)
         except (OSError, JournalError) as exc:
             self.say(f"this run is not journaled: {exc}")
             return None
