@@ -97,6 +97,8 @@ def print_report(report: dict[str, Any], as_json: bool) -> None:
 
     if as_json:
         typer.echo(json.dumps(report))
+        if report.get("error"):
+            typer.echo(f"episodic run: {report['error']}", err=True)
     else:
         typer.echo("", err=True)
         for line in summary_lines(report):

@@ -199,6 +199,9 @@ def learn_cmd(
     force: Annotated[
         bool, typer.Option("--force", help="Save even if it does not reproduce its episodes.")
     ] = False,
+    optimize: Annotated[
+        bool, typer.Option("--optimize", help="Also save APP_optimized (`apps optimize`).")
+    ] = False,
     library: LibraryOpt = None,
 ) -> None:
     """Learn an app (again) from its episodes or from recordings, check it, save it (same
@@ -229,6 +232,12 @@ def learn_cmd(
         report_not_saved(lib, app_name, exc, c)
         raise typer.Exit(1) from None
     report_learned(lib, checked, saved)
+    if optimize:
+        from episodic_cli.optimize_cli import SUFFIX, optimize_saved
+
+        code = optimize_saved(lib, lib.load(app_name), c, f"{app_name}{SUFFIX}")
+        if code:
+            raise typer.Exit(code)
 
 
 def run(
@@ -247,6 +256,12 @@ def run(
         typer.Option("--max-sim-time", help=f"Sim seconds at most (up to {MAX_SIM_TIME_S:.0f}).",
                      callback=seconds_in("--max-sim-time", 0.0, MAX_SIM_TIME_S)),
     ] = 3600.0,
+    batches: Annotated[
+        int,
+        typer.Option("--batches", help="Run this many batches (1 to 1000): after each, the "
+                     "run goes back to Init and the operator refills the infeed.",
+                     callback=whole_in("--batches", 1, 1000)),
+    ] = 1,
     seed: SeedOpt = 0,
     on_exception: Annotated[
         str, typer.Option("--on-exception", help="stop | continue | learn:TUTOR_SCRIPT")
@@ -309,6 +324,10 @@ def run(
         on_exception=on_exception,
         progress=progress,
     )
+    if batches != 1:
+        if broker is not None:
+            fail_with("--batches runs the cell in this process: it cannot go with --broker")
+        options["batches"] = batches
     from episodic_cli.plugin_guard import stdout_to_stderr
 
     with stdout_to_stderr():  # plugin code runs in the sim: stdout is for the report alone

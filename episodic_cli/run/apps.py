@@ -11,7 +11,6 @@ from typing import Any
 
 from episodic_cli.learn.episode import read_episode
 from episodic_cli.learn.learner import learn
-from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor_script import TutorScript, load_script
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
@@ -20,7 +19,9 @@ from episodic_cli.run.journal import Journal
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
-from episodic_cli.store.library import Library, SavedRevision
+from episodic_cli.store.library import Library
+
+REFILL_S = 5.0  # sim seconds the headless operator takes to bring a full infeed
 
 
 def _now() -> str:
@@ -123,6 +124,7 @@ def run_headless(
     seed: int = 0,
     on_exception: str = "stop",
     progress: Any = None,
+    batches: int | None = 1,
     journal: Journal | bool | None = None,
 ) -> tuple[dict[str, Any], App]:
     """Run an app in the sim until done; answer exceptions as asked. Returns the report.
@@ -134,12 +136,12 @@ def run_headless(
         from episodic_cli.run.runs import start_journal
 
         journal = start_journal(library, app, cell.path, seed, {
-            "parts": parts, "max_sim_time": max_sim_time, "on_exception": on_exception},
-            dt=session.world.dt)
+            "parts": parts, "max_sim_time": max_sim_time, "on_exception": on_exception,
+            "batches": batches}, dt=session.world.dt)
     j = journal if isinstance(journal, Journal) else None
     try:
         return drive_run(library, app, cell, session, parts, max_sim_time, on_exception,
-                         progress, journal=j)
+                         progress, batches=batches, journal=j)
     finally:
         if j is not None:
             j.close()
@@ -155,32 +157,25 @@ def drive_run(
     on_exception: str = "stop",
     progress: Any = None,
     on_held: Callable[[Session, str], bool] | None = None,
+    batches: int | None = 1,
     journal: Journal | None = None,
 ) -> tuple[dict[str, Any], App]:
     """The headless run loop, on any session (the sim here, a served cell over a bus):
     step until settled, answer each exception as asked, report. `on_held(session, status)`
     is asked first after each stretch and says whether to go on (a bus that went down).
     A `journal` records every decision (or, resuming, replays them)."""
+    from episodic_cli.run.operator import Operator
+
     extra = {k: set(v) for k, v in app.allowed_extra.items()}
-    ex = session.start_run(app.asm, extra, parts=parts)
+    ex = session.start_run(app.asm, extra, parts=parts, batches=batches)
+    operator = Operator(session, library, app, journal=journal)
     port = session.world
     if journal is not None:
         journal.attach(port, ex)
     wall0 = time.perf_counter()
     end_tick = port.tick + round(max_sim_time / port.dt)
     fix_script = load_script(on_exception[6:]) if on_exception.startswith("learn:") else None
-    saved: list[dict[str, Any]] = []
-
-    def save(new: App, what: str) -> None:
-        # a save the journal holds was made before the kill: not made twice
-        if journal is not None and journal.replaying:
-            saved.append(journal.saved_again())
-            return
-        rev = saved_json(library.save_revision(new, what=what))
-        saved.append(rev)
-        if journal is not None:
-            journal.saved(rev)
-
+    error: str | None = None
     while True:
         remaining = (end_tick - port.tick) * port.dt
         status = session.run_until_settled(min(remaining, 10.0))
@@ -191,84 +186,42 @@ def drive_run(
                 continue
             break
         if status == EXCEPTION and ex.exception is not None:
+            answer = None
             if on_exception == "continue":
                 if ex.exception.kind != "event":
                     break  # allowing an event cannot make an impossible command possible
-                where = ex.exception.asm_state
-                if journal is not None:
-                    journal.answer("continue", port.tick)
-                ev = ex.allow_and_continue()
-                if ev is not None:
-                    app = app.with_allowed(where, ev[0], ev[1])
-                    save(app, f"continue: {ev[0]} {ev[1]} allowed in {where}")
+                answer = operator.continue_run()
+            elif fix_script is not None:
+                answer = operator.learn_script(fix_script)
+            if answer is None:
+                break
+            if answer.error is not None:
+                error = answer.error
+                break
+            continue
+        if port.tick < end_tick and ex.waiting_for_trigger:
+            # A shift: after a batch the operator refills the source and the run goes on.
+            # A person takes a while to bring the next tray; the cell settles meanwhile (the
+            # last part comes to rest in its tray while the run waits in Init).
+            session.step(min(round(REFILL_S / port.dt), max(end_tick - port.tick, 1)))
+            refusal = session.refill()
+            if refusal is None:
                 continue
-            if fix_script is not None:
-                if journal is not None:
-                    journal.answer("learn", port.tick)
-                    if journal.replaying:
-                        app, done = _replay_fix(library, app, session, fix_script, journal)
-                        saved.append(done)
-                        continue
-                app, rev, episode = _learn_fix(library, app, session, fix_script)
-                saved.append({**saved_json(rev), "episode": episode})
-                if journal is not None:
-                    journal.saved(saved[-1])
-                continue
+            error = f"cannot start the next batch: {refusal}"
             break
         if status not in ("init", "running") or port.tick >= end_tick:
             break
     if ex.status in ("init", "running"):
         ex.status = "stopped"
-    report = run_report(app.name, cell.name, ex, port.tick * port.dt,
+    report = run_report(operator.app.name, cell.name, ex, port.tick * port.dt,
                         time.perf_counter() - wall0)
-    report["saved"] = saved
+    if error is not None:
+        report["error"] = error
+    report["saved"] = list(operator.saved)
     if journal is not None:
         report["run"] = {"id": journal.id, "journal": str(journal.path)}
         journal.end(report)
-    return report, app
-
-
-def saved_json(saved: SavedRevision) -> dict[str, Any]:
-    """A save during a run, for the report: app, revision, file, what."""
-    return {"app": saved.app, "revision": saved.revision.rev, "path": str(saved.path),
-            "what": saved.revision.what, "line": saved.line()}
-
-
-def _learn_fix(library: Library, app: App, session: Session, script: TutorScript,
-               path: Path | None = None) -> tuple[App, SavedRevision, str]:
-    """The operator's learn: show the fix, learn it, save it; (app, revision, episode). The
-    fix is recorded to `path` (default: a new episode of the app) and copied in from there."""
-    where = session.executor.exception.asm_state if session.executor and \
-        session.executor.exception else "?"
-    path = path or library.episode_path(app.name, new_episode_id())
-    episodes = [library.app_dir(app.name) / e for e in app.episodes]
-    asm, _ = session.learn_fix(episodes, lambda: session.play(script), path)
-    rel = library.add_episode(app.name, path)
-    new = app_after_fix(library, app, session.infos, asm, library.app_dir(app.name) / rel)
-    return new, library.save_revision(new, what=f"fix: at {where}, learned from {rel}"), rel
-
-
-def _replay_fix(library: Library, app: App, session: Session, script: TutorScript,
-                journal: Journal) -> tuple[App, dict[str, Any]]:
-    """Resuming past a learned fix: the fix is shown to the sim again (its commands are the
-    journal's), recorded aside under its first id and learned again -- the same ASM, the
-    learner being deterministic -- and the revision saved then is the app from here. The kill
-    may have come before that save: then it is made now, the fix copied into the app."""
-    import tempfile
-
-    ahead = journal.next_saved()
-    eid = Path(ahead["episode"]).stem if ahead and ahead.get("episode") else new_episode_id()
-    with tempfile.TemporaryDirectory() as tmp:
-        aside = Path(tmp) / f"{eid}.jsonl"
-        if ahead is None:  # the journal ends in the fix: it goes on live, as _learn_fix
-            new, rev, episode = _learn_fix(library, app, session, script, aside)
-            done = {**saved_json(rev), "episode": episode}
-            journal.saved(done)
-            return new, done
-        episodes = [library.app_dir(app.name) / e for e in app.episodes]
-        session.learn_fix(episodes, lambda: session.play(script), aside)
-    done = journal.saved_again()
-    return library.load_revision(app.name, int(done["revision"])), done
+    return report, operator.app
 
 
 def app_after_fix(

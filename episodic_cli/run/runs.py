@@ -18,7 +18,7 @@ from episodic_cli.run.journal import Journal, JournalError, is_running, read_lin
 from episodic_cli.store.app_file import App, app_to_yaml, load_app_text
 from episodic_cli.store.library import Library
 
-OPTIONS = ("parts", "max_sim_time", "on_exception")
+OPTIONS = ("parts", "max_sim_time", "on_exception", "batches")
 
 
 @dataclass(frozen=True)
@@ -176,7 +176,8 @@ def resume_headless(library: Library, path: Path, kinds: Mapping[str, Any],
         raise
     return run_headless(library, app, cell, kinds, parts=head["parts"],
                         max_sim_time=head["max_sim_time"], seed=head["seed"],
-                        on_exception=head["on_exception"], progress=progress, journal=journal)
+                        on_exception=head["on_exception"], progress=progress,
+                        batches=head.get("batches", 1), journal=journal)
 
 
 def show_lines(path: Path) -> list[str]:
