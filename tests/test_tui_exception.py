@@ -190,7 +190,8 @@ def test_a_fix_by_hand_on_the_screen_resumes_the_run(
         await pilot.pause()
         assert ex.status == "running", ex.exception
         assert any(s.actions[0].do == "unload" for s in ex.asm.states)
-        assert "saved to" in screen.status_bar.text or "saved to" in screen._message
+        said = screen.status_bar.text + screen._message  # app, revision, path and what
+        assert f"saved {app.name} r" in said and f"{lib.app_path(app.name)}: fix: at " in said
         assert lib.load(app.name).asm == ex.asm
 
     run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body)
