@@ -384,3 +384,16 @@ def test_the_cli_run_killed_and_resumed_reports_as_an_unbroken_one(run_cli, libr
     resumed = run_cli("run", "machine_tending", "--headless", "--resume", "--json", *lib)
     assert resumed.returncode == 0, resumed.stderr
     assert totals(json.loads(resumed.stdout)) == totals(json.loads(unbroken.stdout))
+
+
+def test_a_shift_resumed_in_its_second_batch_ends_as_unbroken(library) -> None:
+    """--batches 2 cut after the refill between the batches: the resumed run refills once
+    and sorts the same twelve parts."""
+    report, path = journaled(library, batches=2)
+    before = commands(path)
+    entries, _ = read_lines(path)
+    refill = max(i for i, e in enumerate(entries) if e["t"] == "cmd" and e["by"] == "operator")
+    cut_after(path, refill + 10)
+    again, _ = resume_headless(library, path, kinds())
+    assert totals(again) == totals(report) and again["parts_done"] == 12
+    assert commands(path) == before
