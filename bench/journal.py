@@ -7,8 +7,10 @@ Prints, last:
   (for information: it measures the disk more than episodic).
 
 Fair because both sides are one `run_headless` call on the same app, cell and seed, in the same
-process, alternated pair by pair so that a busy machine slows both alike; the run with the
-journal includes making it (its start line with the app file) and closing it. The run is the
+process, run right after each other, so that a busy machine slows both alike; the figure is the
+median over the rounds of each round's ratio (a burst of load from elsewhere spoils a round,
+not the figure). The run with the journal includes making it (its start line with the app
+file) and closing it (its last fsync). The run is the
 sim flat out (hundreds of times the cell's pace), the worst case for a journal: at the cell's
 own pace its cost disappears in the waiting. `--quick` runs 3 pairs instead of 15.
 """
@@ -69,11 +71,15 @@ def main() -> None:
                 times[name].append(timed(fn))
         runs = len(list((root / ".runs").glob("*.jsonl")))
     med = {name: statistics.median(t) for name, t in times.items()}
-    print(f"{pairs} runs each: without journal {med['bare'] * 1000:.0f} ms, with "
+
+    def ratio(name: str) -> float:
+        return statistics.median(a / b for a, b in zip(times[name], times["bare"], strict=True))
+
+    print(f"{pairs} rounds: median without journal {med['bare'] * 1000:.0f} ms, with "
           f"{med['group'] * 1000:.0f} ms (group commit), {med['each'] * 1000:.0f} ms (fsync "
           f"each); {runs} journals written")
-    print(f"journal_overhead: {med['group'] / med['bare']:.3f}")
-    print(f"journal_overhead_each: {med['each'] / med['bare']:.3f}")
+    print(f"journal_overhead: {ratio('group'):.3f}")
+    print(f"journal_overhead_each: {ratio('each'):.3f}")
 
 
 if __name__ == "__main__":

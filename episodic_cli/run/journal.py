@@ -43,7 +43,7 @@ from episodic_cli.model.element import Command
 FOLDER = ".runs"
 FORMAT = 1
 SYNCS = ("each", "group", "none")
-GROUP_S = 0.1
+GROUP_S = 0.2
 SYNCED = frozenset({"start", "cmd", "state", "answer", "saved", "resume", "end"})
 # What a re-executed run must reproduce of each line (the rest, like times, may differ).
 CHECKED = {

@@ -67,7 +67,7 @@ def start_journal(library: Library, app: App, cell_path: str | os.PathLike[str],
                   options: Mapping[str, Any], sync: str = "group",
                   dt: float = 0.01) -> Journal:
     """A new journal for a run of `app`, its start line written (and fsync'd)."""
-    text = app_to_yaml(app)
+    text = library.file_text(app) or app_to_yaml(app)
     header = {
         "app": app.name,
         "revision": current_revision(library, text, app.name),

@@ -103,6 +103,7 @@ class Library:
 
     def __init__(self, root: str | os.PathLike[str]) -> None:
         self.root = Path(root)
+        self._texts: dict[str, tuple[App, str]] = {}  # the file each loaded app was read from
 
     def __repr__(self) -> str:
         return f"Library({str(self.root)!r})"
@@ -175,6 +176,8 @@ class Library:
             known = ", ".join(self.names()) or "none"
             raise LibraryError(f"no app {name!r} in {self.root} (apps: {known})")
         app = load_app(path)
+        with contextlib.suppress(OSError, UnicodeError):
+            self._texts[name] = (app, path.read_text(encoding="utf-8"))
         if app.name != name:
             raise LibraryError(
                 f"{path}: the app in folder {name!r} is named {app.name!r}; "
@@ -199,6 +202,12 @@ class Library:
             f"no apps library at {self.root}: it {what} (choose one with --library DIR or "
             f"${ENV})"
         )
+
+    def file_text(self, app: App) -> str | None:
+        """The text of the file `app` was loaded from by this library (None: another app
+        object): what `app_to_yaml(app)` gives, without the cost of writing it again."""
+        entry = self._texts.get(app.name)
+        return entry[1] if entry is not None and entry[0] is app else None
 
     # ------------------------------------------------------------------------- writing
 
