@@ -27,6 +27,11 @@ BrokerFileOpt = Annotated[
                  help="A file holding the broker URL, readable by its owner only (chmod 600); "
                  "needs --headless."),
 ]
+CaFileOpt = Annotated[
+    Path | None,
+    typer.Option("--ca-file", help="CA certificates (PEM) to check an amqps:// --broker "
+                 "against (default: the system's).", show_default=False),
+]
 LibraryOpt = Annotated[
     Path | None,
     typer.Option(
@@ -134,6 +139,7 @@ def teach(
     ] = False,
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
+    ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, check it
@@ -164,7 +170,8 @@ def teach(
 
                 with remote_errors(broker):
                     new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
-                                                add=add, force=force)
+                                                add=add, force=force,
+                                                ca_file=_str_path(ca_file))
         except TutorError as exc:
             fail_with(f"the tutor script failed: {exc}", code=1)
         except NotSaved as exc:
@@ -282,6 +289,7 @@ def run(
     ] = False,
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
+    ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input.
@@ -338,8 +346,13 @@ def run(
             from episodic_cli.bus.remote_apps import run_headless_remote
 
             with remote_errors(broker):
-                report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
+                report, _ = run_headless_remote(lib, app, c, kinds, broker,
+                                                ca_file=_str_path(ca_file), **options)
     print_report(report, as_json)
+
+
+def _str_path(path: Path | None) -> str | None:
+    return None if path is None else str(path)
 
 
 def _missing(app: Any, cell: Any) -> list[str]:
