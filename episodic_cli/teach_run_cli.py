@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Annotated, Any
@@ -277,13 +276,34 @@ def run(
     as_json: Annotated[
         bool, typer.Option("--json", help="The run report as JSON on stdout.")
     ] = False,
+    run_id: Annotated[
+        str | None,
+        typer.Argument(metavar="[ID]", help="With --resume: the run to go on with "
+                       "(`episodic runs list`).", show_default=False),
+    ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="Go on with a run that was killed (needs --headless): "
+                     "run ID, or the app's latest run that has not ended; with the run's own "
+                     "options."),
+    ] = False,
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
     ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
-    """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
+    """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input.
+    Every headless run keeps a journal (`episodic runs list`)."""
     broker = _broker(broker, broker_url_file, headless)
+    if resume:
+        from episodic_cli.runs_cli import resume_run
+
+        if not headless or broker is not None:
+            fail_with("--resume needs --headless, on the sim (not --broker)")
+        resume_run(_library(library, saves=app_name), app_name, run_id, as_json)
+        return
+    if run_id is not None:
+        fail_with(f"unexpected argument {run_id!r}: a run ID goes with --resume")
     # continue and learn:SCRIPT save the app as it runs
     lib = _library(library, saves=app_name if on_exception != "stop" else None)
     app = _load_app(lib, app_name)
@@ -302,17 +322,9 @@ def run(
 
         raise typer.Exit(run_run_tui(Session(c, kinds, seed=seed), app, lib, parts=parts))
     from episodic_cli.run.apps import run_headless
-    from episodic_cli.run.report import summary_lines
+    from episodic_cli.runs_cli import print_report, progress_line
 
-    def progress(ex: Any) -> None:
-        if not as_json:
-            typer.echo(
-                f"\r{ex.port.tick * ex.port.dt:8.1f} s sim  parts {ex.parts_done():3d}  "
-                f"{ex.status}",
-                err=True,
-                nl=False,
-            )
-
+    progress = progress_line(as_json)
     options: dict[str, Any] = dict(
         parts=parts,
         max_sim_time=max_sim_time,
@@ -328,7 +340,7 @@ def run(
 
     with stdout_to_stderr():  # plugin code runs in the sim: stdout is for the report alone
         if broker is None:
-            report, _ = run_headless(lib, app, c, kinds, **options)
+            report, _ = run_headless(lib, app, c, kinds, journal=True, **options)
         else:
             from episodic_cli.bus.cli import remote_errors
             from episodic_cli.bus.remote_apps import run_headless_remote
@@ -336,15 +348,7 @@ def run(
             with remote_errors(broker):
                 report, _ = run_headless_remote(lib, app, c, kinds, broker,
                                                 ca_file=_str_path(ca_file), **options)
-    if as_json:
-        typer.echo(json.dumps(report))
-        if report.get("error"):
-            typer.echo(f"episodic run: {report['error']}", err=True)
-    else:
-        typer.echo("", err=True)
-        for line in summary_lines(report):
-            typer.echo(line, err=True)
-    raise typer.Exit(0 if report["status"] == "completed" else 1)
+    print_report(report, as_json)
 
 
 def _str_path(path: Path | None) -> str | None:

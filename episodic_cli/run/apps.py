@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run.executor import EXCEPTION
+from episodic_cli.run.journal import Journal
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_file import App, ElementNeed
@@ -118,7 +119,7 @@ def relearn(library: Library, name: str, episodes: list[str] | None = None) -> A
     new = replace(app, asm=asm, episodes=tuple(eps))
     if new != app:
         new = replace(new, updated=_now())
-        library.save(new)
+        library.save(new, what=f"relearn: from {len(eps)} episode(s)")
     return new
 
 
@@ -133,11 +134,26 @@ def run_headless(
     on_exception: str = "stop",
     progress: Any = None,
     batches: int | None = 1,
+    journal: Journal | bool | None = None,
 ) -> tuple[dict[str, Any], App]:
-    """Run an app in the sim until done; answer exceptions as asked. Returns the report."""
+    """Run an app in the sim until done; answer exceptions as asked. Returns the report.
+
+    `journal=True` journals the run under the library (run.journal); a Journal given is one
+    being resumed (run.runs.resume_plan)."""
     session = Session(cell, kinds, seed=seed)
-    return drive_run(library, app, cell, session, parts, max_sim_time, on_exception, progress,
-                     batches=batches)
+    if journal is True:
+        from episodic_cli.run.runs import start_journal
+
+        journal = start_journal(library, app, cell.path, seed, {
+            "parts": parts, "max_sim_time": max_sim_time, "on_exception": on_exception,
+            "batches": batches}, dt=session.world.dt)
+    j = journal if isinstance(journal, Journal) else None
+    try:
+        return drive_run(library, app, cell, session, parts, max_sim_time, on_exception,
+                         progress, batches=batches, journal=j)
+    finally:
+        if j is not None:
+            j.close()
 
 
 def drive_run(
@@ -151,16 +167,20 @@ def drive_run(
     progress: Any = None,
     on_held: Callable[[Session, str], bool] | None = None,
     batches: int | None = 1,
+    journal: Journal | None = None,
 ) -> tuple[dict[str, Any], App]:
     """The headless run loop, on any session (the sim here, a served cell over a bus):
     step until settled, answer each exception as asked, report. `on_held(session, status)`
-    is asked first after each stretch and says whether to go on (a bus that went down)."""
+    is asked first after each stretch and says whether to go on (a bus that went down).
+    A `journal` records every decision (or, resuming, replays them)."""
     from episodic_cli.run.operator import Operator
 
     extra = {k: set(v) for k, v in app.allowed_extra.items()}
     ex = session.start_run(app.asm, extra, parts=parts, batches=batches)
-    operator = Operator(session, library, app)
+    operator = Operator(session, library, app, journal=journal)
     port = session.world
+    if journal is not None:
+        journal.attach(port, ex)
     wall0 = time.perf_counter()
     end_tick = port.tick + round(max_sim_time / port.dt)
     fix_script = None
@@ -210,6 +230,10 @@ def drive_run(
                         time.perf_counter() - wall0)
     if error is not None:
         report["error"] = error
+    report["saved"] = list(operator.saved)
+    if journal is not None:
+        report["run"] = {"id": journal.id, "journal": str(journal.path)}
+        journal.end(report)
     return report, operator.app
 
 

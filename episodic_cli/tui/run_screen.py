@@ -8,6 +8,7 @@ they change in the app, what they save and where the run resumes are the same.
 from __future__ import annotations
 
 import contextlib
+import time
 from typing import Any
 
 from textual.app import ComposeResult
@@ -56,6 +57,8 @@ class RunScreen(CellScreen):
         self._save_error = ""
         self._shown_status = INIT
         self._run_speed: float | None = 1.0  # the run's clock speed while a fix is shown
+        self.journal: Any = None  # the run's journal (run.journal), as a headless run has
+        self._wall0 = time.perf_counter()
 
     def compose_extra(self) -> ComposeResult:
         yield ExceptionPanel(id="exception")
@@ -71,7 +74,8 @@ class RunScreen(CellScreen):
         ex = self.session.start_run(self.learned.asm, extra, parts=self.parts, batches=None)
         ex.on_state_change(self._on_exec)
         self.executor = ex
-        self.operator = Operator(self.session, self.library, self.learned)
+        self.journal = self._journal(ex)
+        self.operator = Operator(self.session, self.library, self.learned, journal=self.journal)
         self.tree.show(ex.asm)
         self.say("space starts the run, n steps one state, +/- speed")
 
@@ -212,3 +216,30 @@ class RunScreen(CellScreen):
         if self.operator is not None:
             with contextlib.suppress(Exception):  # the app is closing either way
                 self.operator.give_up_learn()
+        journal, self.journal = self.journal, None
+        if journal is not None and self.executor is not None:
+            from episodic_cli.run.report import run_report
+
+            world = self.session.world
+            with contextlib.suppress(OSError):  # the app is closing either way
+                journal.end(run_report(self.learned.name, self.session.cell.name,
+                                       self.executor, world.tick * world.dt,
+                                       time.perf_counter() - self._wall0))
+            journal.close()
+
+    def _journal(self, ex: Executor) -> Any:
+        """Journal this run like a headless one; a journal that cannot be written is said,
+        it does not keep the run from going."""
+        from episodic_cli.run.journal import JournalError
+        from episodic_cli.run.runs import start_journal
+
+        try:
+            journal = start_journal(self.library, self.learned, self.session.cell.path,
+                                    self.session.seed, {"parts": self.parts,
+                                                        "on_exception": "screen"},
+                                    dt=self.session.world.dt)
+        except (OSError, JournalError) as exc:
+            self.say(f"this run is not journaled: {exc}")
+            return None
+        journal.attach(self.session.world, ex)
+        return journal
