@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import random
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
@@ -179,12 +181,41 @@ def copy_library(library: Library, tmp_path: Path) -> Path:
     return Path(shutil.copytree(library.root, tmp_path / "unbroken"))
 
 
-def _run_child(root: str) -> None:
-    library = Library(root)
-    run(library, journal=True)
+NEVER = 10**9  # a journal line count no run reaches
 
 
-def _resume_child(root: str, path: str) -> None:
+def _die_at(lines: int, replayed: int) -> None:
+    """In a child: SIGKILL this process once its journal holds `lines` lines, or once the
+    resume has matched `replayed` lines of it (a kill while it replays; -1: never).
+
+    The kill comes from the process itself at an exact point of its run, so a run that is
+    faster than a watcher's polling still dies where the seed says, never after its end."""
+    from episodic_cli.run import journal
+
+    write, record = journal.Journal._write, journal.Journal.record
+
+    def _write(self: journal.Journal, line: dict, sync: bool | None = None) -> None:
+        write(self, line, sync)
+        if line["t"] != "end" and _lines(self.path) >= lines:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    def _record(self: journal.Journal, line: dict, sync: bool | None = None) -> None:
+        # the replay matches only some kinds of line: a target past them is its last one
+        if replayed >= 0 and self.replaying and self._at >= min(replayed, len(self._past) - 1):
+            os.kill(os.getpid(), signal.SIGKILL)
+        record(self, line, sync)
+
+    journal.Journal._write = _write  # type: ignore[method-assign]
+    journal.Journal.record = _record  # type: ignore[method-assign]
+
+
+def _run_child(root: str, lines: int) -> None:
+    _die_at(lines, -1)
+    run(Library(root), journal=True)
+
+
+def _resume_child(root: str, path: str, lines: int, replayed: int) -> None:
+    _die_at(lines, replayed)
     resume_headless(Library(root), Path(path), kinds())
 
 
@@ -196,42 +227,40 @@ def _lines(path: Path) -> int:
 
 
 def kill_and_resume(library: Library, kills: int, seed: int, total: int) -> tuple[Path, int]:
-    """Start a journaled run in a child process and SIGKILL it `kills` times, each time once
-    its journal has grown past a seeded random number of lines (of the `total` an unbroken
-    run writes), resuming it in a new child after each kill; then let the last one finish.
-    Every third kill comes instead a random moment into the resumed child's start, while it
-    replays the journal. Returns the journal and the kills made."""
+    """Start a journaled run in a child process that is SIGKILLed `kills` times, each time
+    once its journal has grown past a seeded random number of lines (of the `total` an
+    unbroken run writes), resuming it in a new child after each kill; then let the last one
+    finish. Every third kill comes instead at a random line of the resumed child's replay of
+    the journal. Returns the journal and the kills made."""
     ctx = multiprocessing.get_context("fork")
     rng = random.Random(seed)
-    targets = sorted(rng.sample(range(2, total), kills))
-    targets = [-1 if k % 3 == 2 else t for k, t in enumerate(targets)]
-    child = ctx.Process(target=_run_child, args=(str(library.root),))
-    child.start()
+    targets = sorted(rng.sample(range(2, total - 1), kills))
     folder = library.root / ".runs"
     path: Path | None = None
-    made = 0
-    for target in targets:
-        if target < 0 and made:
-            child.join(timeout=rng.uniform(0.0, 0.2))  # a random moment of its replay
-            target = 0
-        deadline = time.monotonic() + 60
-        while child.is_alive() and time.monotonic() < deadline:
-            if path is None:
-                found = sorted(folder.glob("*.jsonl")) if folder.is_dir() else []
-                path = found[0] if found else None
-            if path is not None and _lines(path) >= target:
-                break
-            time.sleep(0.0005)  # waiting on another process, not on the sim
-        if not child.is_alive():
-            break  # it finished before this moment came
-        child.kill()
-        child.join()
-        made += 1
-        assert path is not None
-        child = ctx.Process(target=_resume_child, args=(str(library.root), str(path)))
+    made, done = 0, 0  # kills, and the journal's lines when the last kill came
+    child = ctx.Process(target=_run_child, args=(str(library.root), targets[0]))
+    for k in range(kills + 1):
+        if k:
+            lines, replayed = NEVER, -1  # the last one runs to its end
+            if k < kills:
+                lines = max(targets[k] + k, done + 1)  # each resume adds a line
+                if k % 3 == 2:
+                    lines, replayed = NEVER, rng.randrange(max(1, done))
+            assert path is not None
+            child = ctx.Process(target=_resume_child,
+                                args=(str(library.root), str(path), lines, replayed))
         child.start()
-    child.join(timeout=120)
-    assert child.exitcode == 0 and path is not None
+        child.join(timeout=120)
+        if path is None:
+            found = sorted(folder.glob("*.jsonl")) if folder.is_dir() else []
+            path = found[0] if found else None
+        if child.exitcode == -signal.SIGKILL:
+            made += 1
+            done = _lines(path) if path is not None else 0
+            continue
+        assert child.exitcode == 0, f"child {k} ended with {child.exitcode}"
+        break
+    assert path is not None
     return path, made
 
 
@@ -252,7 +281,7 @@ def test_a_run_killed_three_times_ends_as_an_unbroken_one(library, tmp_path) -> 
     """kill -9 at 3 random moments, each resumed: same parts, same commands, same totals."""
     report, whole = journaled(Library(copy_library(library, tmp_path)))
     path, made = kill_and_resume(library, 3, seed=14, total=_lines(whole))
-    assert made >= 2
+    assert made == 3
     check_same_as_unbroken(report, whole, path)
 
 
@@ -262,7 +291,7 @@ def test_a_run_killed_thirty_times_ends_as_an_unbroken_one(library, tmp_path) ->
     """kill -9 at 30 random moments (seeded), each resumed: the run ends as if unbroken."""
     report, whole = journaled(Library(copy_library(library, tmp_path)))
     path, made = kill_and_resume(library, 30, seed=30, total=_lines(whole))
-    assert made >= 25
+    assert made == 30
     check_same_as_unbroken(report, whole, path)
 
 
