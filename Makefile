@@ -4,21 +4,32 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test test-fast lint bench clean
 
+# Quiet: the first `make test` sets up .venv and says so in one line, not pip's hundreds.
 $(STAMP): pyproject.toml plugins/*/pyproject.toml
-	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip "setuptools>=70.1"
-	$(BIN)/python -m pip install -q -e ".[test,amqp]" -e plugins/episodic-tending -e plugins/episodic-yumi -e plugins/episodic-conveyor
-	touch $(STAMP)
+	@echo "setting up $(VENV) (the first time: a minute or two)"
+	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	@$(BIN)/python -m pip install -q --disable-pip-version-check --upgrade pip "setuptools>=77"
+	@$(BIN)/python -m pip install -q --disable-pip-version-check -e ".[test,amqp]" -e plugins/episodic-tending -e plugins/episodic-yumi -e plugins/episodic-conveyor
+	@touch $(STAMP)
 
 # Teach the shipped cell by keyboard (the TUI); save with `s` into ./apps_library/my_tending.
 run: $(STAMP)
 	$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
 
+# Everything (CI runs this: .ci/run). ~8 minutes on 2 cores; prints the tests' output and
+# the time it took.
 test: $(STAMP)
-	$(BIN)/ruff check .
-	$(BIN)/python -m pytest
+	@start=$$(date +%s); \
+	$(BIN)/ruff check -q . && $(BIN)/python -m pytest; rc=$$?; \
+	echo "make test: $$(( $$(date +%s) - start )) s"; exit $$rc
+
+# The quick subset while working: no end-to-end runs, plugin installs or broker (-m).
+test-fast: $(STAMP)
+	@start=$$(date +%s); \
+	$(BIN)/ruff check -q . && $(BIN)/python -m pytest -m "not slow and not amqp"; rc=$$?; \
+	echo "make test-fast: $$(( $$(date +%s) - start )) s"; exit $$rc
 
 bench: $(STAMP)
 	for b in bench/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host, write_output
+from episodic_cli.completion import app_names
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import Cell
@@ -182,7 +183,8 @@ def cell_elements(cell: Cell) -> dict[str, str]:
 
 @apps_app.command("show")
 def apps_show(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
+                                      autocompletion=app_names)],
     fmt: Annotated[
         Format,
         typer.Option("--format", "-f", help="tree (for people), mermaid, dot, json, or a "
@@ -218,7 +220,8 @@ def apps_show(
 
 @apps_app.command("verify")
 def apps_verify(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
+                                      autocompletion=app_names)],
     cell: Annotated[
         Path | None, typer.Option("--cell", help="Replay on another cell (default: the app's).")
     ] = None,

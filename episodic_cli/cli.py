@@ -12,15 +12,18 @@ import typer
 from episodic_cli import __version__, export_cli, teach_run_cli
 from episodic_cli.apps_cli import apps_app
 from episodic_cli.bus import cli as bus_cli
-from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.clihelp import conventional_help, fail_with, plugin_host
+from episodic_cli.completion import cell_files
 from episodic_cli.episodes_cli import episodes_app
 from episodic_cli.plugins_cli import plugins_app
 
+conventional_help()
 app = typer.Typer(
     name="episodic",
     help="Teach a robot work cell a whole task from one demonstration, then run it.",
     no_args_is_help=True,
-    add_completion=False,
+    # --install-completion / --show-completion: bash, zsh, fish (episodic_cli/completion.py).
+    add_completion=True,
     epilog="Plugins can add commands of their own: see `episodic plugins list`.",
     pretty_exceptions_enable=False,
     # Plain click help: rich's help formatter alone costs ~250 ms of startup on every --help.
@@ -54,7 +57,8 @@ def root(
 @cells_app.command("validate")
 def cells_validate(
     files: Annotated[
-        list[Path], typer.Argument(help="Cell files (YAML).", show_default=False, metavar="FILE")
+        list[Path], typer.Argument(help="Cell files (YAML).", show_default=False, metavar="FILE",
+                                   autocompletion=cell_files)
     ],
 ) -> None:
     """Check cell files; report every problem as file:line:col."""
@@ -79,7 +83,8 @@ def cells_validate(
 @cells_app.command("show")
 def cells_show(
     file: Annotated[
-        Path, typer.Argument(help="A cell file (YAML).", show_default=False, metavar="FILE")
+        Path, typer.Argument(help="A cell file (YAML).", show_default=False, metavar="FILE",
+                             autocompletion=cell_files)
     ],
 ) -> None:
     """Show a cell: its elements, their kinds, states (active marked *) and commands."""

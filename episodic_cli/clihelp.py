@@ -91,3 +91,74 @@ def write_output(output: Path | None, data: bytes) -> None:
     except OSError as err:
         fail_with(f"cannot write {output}: {err.strerror}")
     typer.echo(f"wrote {output}", err=True)
+
+
+_CLICK_TYPES = {"path": "PATH", "int": "INTEGER", "float": "FLOAT", "str": "TEXT",
+                "bool": "BOOLEAN"}
+
+
+def conventional_help() -> None:
+    """Usage lines and help as Typer users know them (Typer on click): `run [OPTIONS] APP`,
+    `--cell PATH`, `FILE...`, rather than this Typer's `{APP}`, `<path>`, `FILE <list[Path]>`.
+
+    Typer offers no setting for it, so its three display methods are replaced (once, for
+    every command, plugins' too); parsing is untouched.
+    """
+    from typer.core import TyperArgument, TyperOption
+
+    if getattr(TyperArgument, "_episodic_help", False):
+        return
+
+    def arg_name(self: TyperArgument) -> str:
+        return self.metavar if self.metavar is not None else (self.name or "").upper()
+
+    def usage_name(self: TyperArgument) -> str:
+        name = arg_name(self) + ("..." if self.nargs != 1 else "")
+        return name if self.required else f"[{name}]"
+
+    def help_name(self: TyperArgument) -> str:
+        return arg_name(self) + ("..." if self.nargs != 1 else "")
+
+    def option_type(self: TyperOption, ctx: object) -> str | None:
+        if self.metavar is not None:
+            return str(self.metavar)
+        shown = TyperOption.display_type(self, ctx)  # type: ignore[arg-type]
+        if shown is None:
+            return None
+        inner = str(shown).strip("<>")
+        label = f"[{inner}]" if "|" in inner else _CLICK_TYPES.get(inner, inner.upper())
+        return label + ("..." if self.nargs != 1 else "")
+
+    TyperArgument.display_name_raw = property(arg_name)  # type: ignore[assignment]
+    TyperArgument._usage_display_name = usage_name  # type: ignore[method-assign]
+    TyperArgument._rich_display_name = help_name  # type: ignore[method-assign]
+    TyperArgument.display_type_rich = lambda self, ctx: None  # type: ignore[method-assign]
+    TyperOption.display_type_rich = option_type  # type: ignore[method-assign]
+    TyperArgument._episodic_help = True  # type: ignore[attr-defined]
+    _plain_errors()
+
+
+_PARSING = {"int_parsing": "a whole number", "float_parsing": "a number",
+            "bool_parsing": "true or false"}
+
+
+def _plain_errors() -> None:
+    """Bad values worded as click words them ("'abc' is not a whole number"), without the
+    "Value error, " of the pydantic messages this Typer passes on."""
+    from typer import _coercion, _param_types
+
+    original = _coercion.get_error_msg
+
+    def message(exc: object) -> str:
+        errors = exc.errors() if hasattr(exc, "errors") else []  # type: ignore[attr-defined]
+        first = errors[0] if errors else {}
+        wanted = _PARSING.get(str(first.get("type", "")))
+        if wanted is not None:
+            return f"{first.get('input')!r} is not {wanted}"
+        text = original(exc)
+        for prefix in ("Value error, ", "Assertion failed, "):
+            text = text.removeprefix(prefix)
+        return text
+
+    _coercion.get_error_msg = message  # type: ignore[assignment]
+    _param_types.get_error_msg = message  # type: ignore[assignment]

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from episodic_cli.clihelp import fail_with, write_output
+from episodic_cli.completion import app_names
 
 if TYPE_CHECKING:
     from episodic_cli.learn.trajectory import Trajectory
@@ -30,10 +31,11 @@ class TableFormat(StrEnum):
 
 @episodes_app.command("show")
 def episodes_show(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
+                                      autocompletion=app_names)],
     episode: Annotated[
         str | None,
-        typer.Argument(metavar="[EPISODE]", show_default=False,
+        typer.Argument(metavar="EPISODE", show_default=False,
                        help="An episode id or file (default: the app's first episode)."),
     ] = None,
     fmt: Annotated[

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host, write_output
+from episodic_cli.completion import app_names
 
 
 class ExportFormat(StrEnum):
@@ -20,7 +21,8 @@ def register(apps_app: typer.Typer) -> None:
 
 
 def apps_export(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False)],
+    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
+                                      autocompletion=app_names)],
     fmt: Annotated[
         ExportFormat, typer.Option("--format", "-f", help="scxml: a W3C SCXML statechart.")
     ] = ExportFormat.scxml,

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host, plugin_report
+from episodic_cli.completion import plugin_names
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -171,6 +172,7 @@ def plugins_uninstall(
             help="The plugin's name or its distribution's, as `plugins list` shows them.",
             show_default=False,
             metavar="NAME",
+            autocompletion=plugin_names,
         ),
     ],
     yes: Annotated[bool, typer.Option("--yes", "-y", help="Do not ask for confirmation.")] = False,

@@ -11,11 +11,12 @@ import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host
 from episodic_cli.cliopts import MAX_PARTS, MAX_SIM_TIME_S, SeedOpt, app_name, seconds_in, whole_in
+from episodic_cli.completion import app_names, cell_files, script_files
 
 BrokerOpt = Annotated[
     str | None,
     typer.Option(
-        "--broker",
+        "--broker", metavar="URL",
         help="Drive a cell served on this RabbitMQ broker (`episodic cell serve`), "
         "amqp://user:pass@host:port/; needs --headless.",
     ),
@@ -23,7 +24,8 @@ BrokerOpt = Annotated[
 LibraryOpt = Annotated[
     Path | None,
     typer.Option(
-        "--library", help="Apps library folder (default: $EPISODIC_LIBRARY or ./apps_library)."
+        "--library", metavar="DIR",
+        help="Apps library folder (default: $EPISODIC_LIBRARY or ./apps_library)."
     ),
 ]
 
@@ -87,14 +89,17 @@ def register(app: typer.Typer) -> None:
 
 
 def teach(
-    cell: Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)],
+    cell: Annotated[Path, typer.Argument(metavar="CELL", help="The cell file (YAML).",
+                                         show_default=False, autocompletion=cell_files)],
     app_name: Annotated[
         str | None,
-        typer.Option("--app", help="Name of the app to learn (default: the cell's name).",
-                     callback=app_name),
+        typer.Option("--app", metavar="APP", callback=app_name, autocompletion=app_names,
+                     help="Name of the app to learn (default: the cell's name)."),
     ] = None,
     script: Annotated[
-        Path | None, typer.Option("--script", help="A tutor script instead of the keyboard.")
+        Path | None,
+        typer.Option("--script", metavar="FILE", autocompletion=script_files,
+                     help="A tutor script instead of the keyboard."),
     ] = None,
     headless: Annotated[
         bool, typer.Option("--headless", help="No screen: needs --script.")
@@ -158,7 +163,9 @@ def teach(
 
 
 def learn_cmd(
-    app_name: Annotated[str, typer.Argument(metavar="APP", help="The app to learn.")],
+    app_name: Annotated[
+        str, typer.Argument(metavar="APP", help="The app to learn.", autocompletion=app_names)
+    ],
     episodes: Annotated[
         list[str] | None,
         typer.Argument(help="Episode files: the app's (episodes/ID.jsonl) or anywhere; a "
@@ -169,7 +176,9 @@ def learn_cmd(
         bool, typer.Option("--add", help="Learn from the app's episodes and these.")
     ] = False,
     cell: Annotated[
-        Path | None, typer.Option("--cell", help="The cell file, for an app not saved yet.")
+        Path | None,
+        typer.Option("--cell", metavar="CELL", autocompletion=cell_files,
+                     help="The cell file, for an app not saved yet."),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="Save even if it does not reproduce its episodes.")
@@ -207,9 +216,13 @@ def learn_cmd(
 
 
 def run(
-    app_name: Annotated[str, typer.Argument(metavar="APP", help="The app to run.")],
+    app_name: Annotated[
+        str, typer.Argument(metavar="APP", help="The app to run.", autocompletion=app_names)
+    ],
     cell: Annotated[
-        Path | None, typer.Option("--cell", help="Another cell with the elements.")
+        Path | None,
+        typer.Option("--cell", metavar="CELL", autocompletion=cell_files,
+                     help="Another cell with the elements."),
     ] = None,
     headless: Annotated[bool, typer.Option("--headless", help="No screen.")] = False,
     parts: Annotated[
@@ -224,7 +237,10 @@ def run(
     ] = 3600.0,
     seed: SeedOpt = 0,
     on_exception: Annotated[
-        str, typer.Option("--on-exception", help="stop | continue | learn:TUTOR_SCRIPT")
+        str,
+        typer.Option("--on-exception", metavar="stop|continue|learn:FILE",
+                     help="What an unresolved exception does: stop, continue (allow it), or "
+                     "learn:TUTOR_SCRIPT (the script shows the fix)."),
     ] = "stop",
     as_json: Annotated[
         bool, typer.Option("--json", help="The run report as JSON on stdout.")

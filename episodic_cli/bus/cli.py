@@ -22,6 +22,7 @@ from typing import Annotated, Any
 import typer
 
 from episodic_cli.cliopts import SeedOpt
+from episodic_cli.completion import cell_files
 
 cell_app = typer.Typer(
     help="Serve a cell, or one element's driver, on a message broker (RabbitMQ).",
@@ -32,7 +33,8 @@ BrokerOpt = Annotated[
     str,
     typer.Option("--broker", help="The broker, amqp://user:pass@host:port/.", show_default=False),
 ]
-CellArg = Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)]
+CellArg = Annotated[Path, typer.Argument(metavar="CELL", help="The cell file (YAML).",
+                                         show_default=False, autocompletion=cell_files)]
 
 
 def register(app: typer.Typer) -> None:

@@ -29,10 +29,13 @@ def run_report(
 
 
 def summary_lines(report: dict[str, Any]) -> list[str]:
+    # No whole cycle yet (a run stopped before its second pick): say so, never "None s".
+    mean = report["mean_cycle_s"]
+    cycle = f"mean cycle {mean} s" if mean is not None else "no full cycle yet"
     lines = [
         f"{report['app']} on {report['cell']}: {report['status']}, "
         f"{report['parts_done']} parts in {report['sim_time_s']} s sim "
-        f"({report['wall_time_s']} s wall), mean cycle {report['mean_cycle_s']} s",
+        f"({report['wall_time_s']} s wall), {cycle}",
     ]
     for name, counts in report["containers"].items():
         lines.append("  " + name + ": " + ", ".join(f"{k} {v}" for k, v in counts.items()))

@@ -21,6 +21,9 @@ _BODY_FIELDS = (pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.ANGLE
                 | pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY)
 _PART_COLOURS = {"positive": "#3cb371", "negative": "#e05050"}
 _UNTESTED = "#d8c060"
+# A part's result in its glyph too, so that it reads without colour (NO_COLOR, 16 colours).
+_PART_MARKS = {"positive": "✓", "negative": "✗"}
+PART_MARK = "●"  # an untested part
 
 
 def draw_snapshot(world: World) -> Snapshot:
@@ -30,7 +33,9 @@ def draw_snapshot(world: World) -> Snapshot:
     for bridge in world.bridges:
         bridge.draw(canvas)
     for info in world.part_registry.info():
-        canvas.circle((info.x, info.y), 14.0, _PART_COLOURS.get(info.result or "", _UNTESTED))
+        result = info.result or ""
+        canvas.circle((info.x, info.y), 14.0, _PART_COLOURS.get(result, _UNTESTED),
+                      mark=_PART_MARKS.get(result, PART_MARK))
     views = tuple(
         ElementView(name, e.machine.name, e.state, e.active, e.machine.state(e.state).name)
         for name, e in world.elements.items()

@@ -55,6 +55,11 @@ class LeadThrough:
             raise ValueError(f"{self.robot} has no {side!r} arm (arms: {', '.join(self._arms)})")
         self.selected = side
 
+    def side_of(self, arm: str) -> str:
+        """The side ("left") of an arm given by side or element name ("yumi.left_arm")."""
+        chosen = self.arm(arm)
+        return next(side for side, a in self._arms.items() if a is chosen)
+
     def set_speed_level(self, level: int) -> None:
         if level not in LEVELS:
             raise ValueError(f"speed level is 1, 2 or 3, got {level!r}")

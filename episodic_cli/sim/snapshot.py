@@ -22,6 +22,9 @@ class Circle:
     colour: str
     fill: bool = True
     layer: int = PART
+    # A glyph the text view puts on the circle's cell: a part or a slot is a pixel or two at
+    # most sizes, and without colour ("NO_COLOR", 16 colours) only its glyph tells them apart.
+    mark: str = ""
 
 
 @dataclass(frozen=True)
@@ -88,8 +91,8 @@ class Canvas:
         self._shapes: list[Shape] = []
 
     def circle(self, centre: Point, radius: float, colour: str, fill: bool = True,
-               layer: int = PART) -> None:
-        self._shapes.append(Circle(_pt(centre), float(radius), colour, fill, layer))
+               layer: int = PART, mark: str = "") -> None:
+        self._shapes.append(Circle(_pt(centre), float(radius), colour, fill, layer, mark))
 
     def segment(self, a: Point, b: Point, radius: float, colour: str, layer: int = MACHINE) -> None:
         self._shapes.append(Segment(_pt(a), _pt(b), float(radius), colour, layer))

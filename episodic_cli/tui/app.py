@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any, ClassVar
 
-from textual.app import App
+from textual.app import App, SystemCommand
 from textual.binding import Binding, BindingType
 from textual.screen import Screen
 
@@ -29,6 +29,16 @@ class EpisodicApp(App[int]):
 
     def on_mount(self) -> None:
         self.push_screen(self._make_screen())
+
+    def get_system_commands(self, screen: Screen[Any]) -> Iterable[SystemCommand]:
+        """Textual's, with "Keys" opening the help screen (one line per key, Esc closes it)
+        instead of the side panel (which lists priority keys twice and ignores Esc)."""
+        for command in super().get_system_commands(screen):
+            if command.title != "Keys":
+                yield command
+        show = getattr(screen, "action_help", None)
+        if callable(show):
+            yield SystemCommand("Keys", "The keys of this screen and what they do now", show)
 
     async def action_quit(self) -> None:
         """Quit; with work unsaved on the screen, ask first (save / discard / cancel)."""

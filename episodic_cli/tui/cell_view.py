@@ -10,9 +10,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from rich.color import Color
+from rich.color import Color, ColorSystem
 from rich.segment import Segment
 from rich.style import Style
+from textual import events
+from textual.message import Message
 from textual.strip import Strip
 from textual.widget import Widget
 
@@ -28,10 +30,30 @@ def _rgb(c: int) -> Color:
     return Color.from_rgb((c >> 16) & 0xFF, (c >> 8) & 0xFF, c & 0xFF)
 
 
-class SegmentCache:
-    """Segments by (top, bottom) colour pair and run length: a frame reuses nearly all of them."""
+def _luma(c: int) -> float:
+    return (0.299 * ((c >> 16) & 0xFF) + 0.587 * ((c >> 8) & 0xFF) + 0.114 * (c & 0xFF)) / 255
 
-    def __init__(self) -> None:
+
+def readable(fg: int, bg: int, colours: ColorSystem | None = None) -> int:
+    """`fg`, or white or black when text in `fg` would not stand out from `bg`: too close in
+    brightness (greys under NO_COLOR), or the same colour once the terminal's palette (16 or
+    256 colours) has rounded both."""
+    same = False
+    if colours is not None and colours != ColorSystem.TRUECOLOR:
+        same = _rgb(fg).downgrade(colours) == _rgb(bg).downgrade(colours)
+    if not same and abs(_luma(fg) - _luma(bg)) >= 0.3:
+        return fg
+    return 0x000000 if _luma(bg) > 0.5 else 0xFFFFFF
+
+
+class SegmentCache:
+    """Segments by (top, bottom) colour pair and run length: a frame reuses nearly all of them.
+
+    `colours` is the terminal's colour system: text colours are chosen to stay readable in it.
+    """
+
+    def __init__(self, colours: ColorSystem | None = None) -> None:
+        self.colours = colours
         self._styles: dict[tuple[int, int], Style] = {}
         self._segments: dict[tuple[int, int, int], Segment] = {}
         self._text_styles: dict[tuple[int, int], Style] = {}
@@ -54,14 +76,22 @@ class SegmentCache:
         key = (fg, bg)
         s = self._text_styles.get(key)
         if s is None:
+            fg = readable(fg, bg, self.colours)
             s = self._text_styles[key] = Style(color=_rgb(fg), bgcolor=_rgb(bg), bold=True)
         return s
 
 
 def frame_strips(frame: Frame, cache: SegmentCache) -> list[Strip]:
-    """One strip per terminal line: runs of equal pixel pairs, labels written over them."""
+    """One strip per terminal line: runs of equal pixel pairs, labels written over them
+    (except on the cells the robot covers)."""
     by_line: dict[int, list[tuple[int, str, int]]] = {}
+    hidden = frame.hidden
     for line, col, text, fg in frame.labels:
+        if hidden:
+            for i, ch in enumerate(text):
+                if (line, col + i) not in hidden:
+                    by_line.setdefault(line, []).append((col + i, ch, fg))
+            continue
         by_line.setdefault(line, []).append((col, text, fg))
     strips = []
     width = frame.width
@@ -129,6 +159,14 @@ class CellView(Widget):
     CellView { width: 1fr; height: 1fr; min-height: 6; }
     """
 
+    class Clicked(Message):
+        """A click on the drawing, at a point of the cell (mm)."""
+
+        def __init__(self, point: tuple[float, float], mm_per_cell: float) -> None:
+            super().__init__()
+            self.point = point
+            self.mm_per_cell = mm_per_cell  # how far one terminal cell is: the click's slack
+
     def __init__(
         self,
         source: Callable[[], Snapshot],
@@ -149,8 +187,12 @@ class CellView(Widget):
         self._background = Background()
         self._strips: list[Strip] = []
         self._key: object = None  # what the current strips were drawn from
+        self._frame: Frame | None = None
 
     def on_mount(self) -> None:
+        # Text on the drawing stays readable in the terminal's palette (16 colours: TERM=xterm).
+        self._cache = SegmentCache(self.app.console.color_system and
+                                   self.app.console._color_system)
         if self.fps:
             self.set_interval(1 / self.fps, self.redraw)
 
@@ -159,11 +201,14 @@ class CellView(Widget):
 
     def overlay(self, snap: Snapshot) -> Overlay:
         tool = None
+        others = []
         for arm, x, y, yaw in snap.tools:
             if arm == self.selected_arm:
                 tool = (x, y, yaw)
+            else:
+                others.append((x, y))
         active = frozenset(e.name for e in snap.elements if e.active)
-        return Overlay(tool, active, self.grasp)
+        return Overlay(tool, active, self.grasp, tuple(others))
 
     def view(self, snap: Snapshot, overlay: Overlay) -> View | None:
         """Zoomed: a window ZOOM times smaller than the cell, centred on the tool (kept on
@@ -189,12 +234,14 @@ class CellView(Widget):
             return
         self._key = key
         frame = rasterise(snap, width, lines * 2, overlay, self._background, view)
-        self._add_caption(frame, snap)
+        self._show_caption()
         self._strips = frame_strips(frame, self._cache)
+        self._frame = frame
         self.frames += 1
         self.refresh()
 
-    def _add_caption(self, frame: Frame, snap: Snapshot) -> None:
+    def _show_caption(self) -> None:
+        """The selected arm, jog speed and zoom, in the border: never over the drawing."""
         parts = []
         if self.selected_arm:
             parts.append(f"◆ {self.selected_arm}")
@@ -202,10 +249,22 @@ class CellView(Widget):
             parts.append("jog " + "▮" * self.speed_level + "▯" * (3 - self.speed_level))
         if self.zoomed:
             parts.append(f"zoom ×{ZOOM:g}")
-        if parts:
-            frame.labels.append((0, 1, "  ".join(parts), 0x5FD7FF))
+        self.border_subtitle = "  ".join(parts) if parts else None
+
+    def tool_points(self) -> dict[str, tuple[float, float]]:
+        """Where each arm's tool point is (mm), as the last frame drew it."""
+        return {arm: (x, y) for arm, x, y, _ in self.source().tools}
+
+    def on_click(self, event: events.Click) -> None:
+        frame = self._frame
+        if frame is None:
+            return
+        at = event.get_content_offset(self)
+        if at is None:
+            return
+        self.post_message(self.Clicked(frame.to_mm(at.x, at.y), 1.0 / frame.mapping[0]))
 
     def render_line(self, y: int) -> Strip:
         if 0 <= y < len(self._strips):
             return self._strips[y]
-        return Strip.blank(self.size.width)
+        return Strip.blank(self.size.width, self.rich_style)

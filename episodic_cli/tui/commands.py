@@ -11,8 +11,9 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import partial
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
+from rich.text import Text
 from textual.command import DiscoveryHit, Hit, Hits, Provider
 
 from episodic_cli.model.element import Element
@@ -75,10 +76,38 @@ class ElementCommands(Provider):
         host = self._host()
         if host is None:
             return
-        matcher = self.matcher(query)
+        words = query.split()
+        if len(words) <= 1:
+            matcher = self.matcher(query)
+            for entry in host.palette_entries():
+                score = matcher.match(entry.text)
+                if score > 0:
+                    yield Hit(score, matcher.highlight(entry.text),
+                              partial(host.run_palette_entry, entry), text=entry.text,
+                              help=entry.description or None)
+            return
+        matchers = [self.matcher(w) for w in words]
         for entry in host.palette_entries():
-            score = matcher.match(entry.text)
+            score = words_score(matchers, entry.text)
             if score > 0:
-                yield Hit(score, matcher.highlight(entry.text),
+                yield Hit(score, highlight_words(words, entry.text),
                           partial(host.run_palette_entry, entry), text=entry.text,
                           help=entry.description or None)
+
+
+def words_score(matchers: list[Any], text: str) -> float:
+    """Every word must match (in any order: "door open" finds "tester open_door"); the score
+    is their mean, so entries matching all words well come first."""
+    scores = [m.match(text) for m in matchers]
+    return sum(scores) / len(scores) if all(s > 0 for s in scores) else 0.0
+
+
+def highlight_words(words: list[str], text: str) -> Text:
+    """The entry with each word's first literal occurrence in bold."""
+    out = Text(text)
+    low = text.lower()
+    for w in words:
+        at = low.find(w.lower())
+        if at >= 0:
+            out.stylize("bold reverse", at, at + len(w))
+    return out

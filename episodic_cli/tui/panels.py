@@ -10,6 +10,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from rich.text import Text
+from textual import events
+from textual.message import Message
 from textual.widgets import Log, Static
 
 from episodic_cli.model.element import ChangeEvent, Command
@@ -17,31 +19,71 @@ from episodic_cli.sim.snapshot import ElementView
 
 
 class ElementPanel(Static):
-    """Each element's state; active states marked ● and highlighted."""
+    """Each element's state; active states marked ● and highlighted. One element (clicked in
+    the cell or here) can be opened: its states, the current one marked, and its commands."""
 
     DEFAULT_CSS = """
-    ElementPanel { height: auto; padding: 0 1; }
+    ElementPanel { height: auto; padding: 0 1; text-wrap: nowrap; text-overflow: ellipsis; }
     """
+
+    class Picked(Message):
+        """A click on an element's line."""
+
+        def __init__(self, name: str) -> None:
+            super().__init__()
+            self.name = name
 
     def __init__(self, *, id: str | None = None, classes: str | None = None) -> None:
         super().__init__("", id=id, classes=classes)
         self._shown: tuple[ElementView, ...] | None = None
+        self._rows: list[str] = []  # the element named on each line, "" for detail lines
+        self.opened: str | None = None
+        self._detail: tuple[str, ...] = ()
 
-    def show(self, views: Sequence[ElementView]) -> None:
+    def show(self, views: Sequence[ElementView], force: bool = False) -> None:
         views = tuple(views)
-        if views == self._shown:
+        if views == self._shown and not force:
             return  # most frames change nothing here: skip the relayout
         self._shown = views
-        text = Text()
-        width = max((len(v.name) for v in views), default=0)
-        for v in views:
-            if v.machine == "part":
-                continue  # parts show in the cell view, coloured by result
+        shown = [v for v in views if v.machine != "part"]  # parts show in the cell view
+        room = max(self.content_size.width, 0)
+        full = max((len(v.name) for v in shown), default=0)
+        longest = max((len(v.state_name) for v in shown), default=0)
+        # A narrow panel names elements by their last part ("left_gripper"), not on two lines.
+        short = room and 2 + full + 2 + longest > room
+        names = {v.name: v.name.rsplit(".", 1)[-1] if short else v.name for v in shown}
+        width = max((len(n) for n in names.values()), default=0)
+        text = Text(no_wrap=True, overflow="ellipsis")
+        rows: list[str] = []
+        for v in shown:
             mark, style = ("● ", "bold yellow") if v.active else ("  ", "")
-            text.append(mark + v.name.ljust(width) + "  ", style=style)
+            opened = v.name == self.opened
+            text.append(("▾ " if opened else mark) + names[v.name].ljust(width) + "  ",
+                        style=style or ("bold" if opened else ""))
             text.append(v.state_name + "\n", style=style or "dim")
+            rows.append(v.name)
+            if opened:
+                for line in self._detail:
+                    text.append("    " + line + "\n", style="italic")
+                    rows.append("")
         text.rstrip()  # in place
+        self._rows = rows
         self.update(text)
+
+    def open(self, name: str | None, detail: Sequence[str] = ()) -> None:
+        """Open one element's detail lines under its line (None: close it)."""
+        self.opened, self._detail = name, tuple(detail)
+        if self._shown is not None:
+            self.show(self._shown, force=True)
+
+    def on_resize(self) -> None:
+        if self._shown is not None:
+            self.show(self._shown, force=True)
+
+    def on_click(self, event: events.Click) -> None:
+        at = event.get_content_offset(self)
+        if at is not None and 0 <= at.y < len(self._rows) and self._rows[at.y]:
+            self.post_message(self.Picked(self._rows[at.y]))
 
     @property
     def lines(self) -> list[str]:
@@ -51,6 +93,11 @@ class ElementPanel(Static):
             for v in self._shown or ()
             if v.machine != "part"
         ]
+
+    @property
+    def detail(self) -> tuple[str, ...]:
+        """The opened element's detail lines (what tests look at)."""
+        return self._detail
 
 
 def event_line(time_s: float, ev: ChangeEvent) -> str:

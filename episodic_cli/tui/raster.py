@@ -13,7 +13,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from episodic_cli.sim.snapshot import (
+    FLOOR,
     OUTLINE,
+    ROBOT,
     Circle,
     Label,
     Point,
@@ -22,6 +24,7 @@ from episodic_cli.sim.snapshot import (
     Shape,
     Snapshot,
 )
+from episodic_cli.tui.labels import bare_cells, covered, place_labels
 
 BACKDROP = 0x121216  # outside the table
 # Never vanish: a disc this wide holds a pixel centre wherever it lies (half the diagonal).
@@ -42,11 +45,12 @@ def colour(value: str) -> int:
 @dataclass(frozen=True)
 class Overlay:
     """What the view adds on top of the world: the selected tool point, highlighted labels,
-    the part a close would take."""
+    the part a close would take, the other arms' tool points."""
 
     selected_tool: tuple[float, float, float] | None = None  # x, y, yaw of the selected arm
     active: frozenset[str] = frozenset()  # element names whose labels are highlighted
     grasp: tuple[float, float] | None = None  # the part under the open gripper, if it takes it
+    others: tuple[Point, ...] = ()  # the tool points of the arms not selected
 
 View = tuple[float, float, float, float]  # x0, y0, x1, y1 of the cell shown, mm
 
@@ -59,6 +63,14 @@ class Frame:
     height: int  # pixel rows (twice the terminal lines)
     pixels: list[list[int]]
     labels: list[tuple[int, int, str, int]]  # line, column, text, colour
+    hidden: frozenset[tuple[int, int]] = frozenset()  # (line, column): the robot over a label
+    mapping: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)  # scale, ox, oy, top
+
+    def to_mm(self, col: float, line: float) -> Point:
+        """The cell point (mm) at the centre of a terminal cell: where a click landed."""
+        scale, ox, oy, top = self.mapping
+        px, py = col + 0.5, 2 * line + 1.0
+        return (px - ox) / scale, top - (py - oy) / scale
 
 
 class Rasteriser:
@@ -175,6 +187,10 @@ def _band(
 HIGHLIGHT = 0xFFD75F
 SELECTED = 0x5FD7FF
 GRASP = 0x5FFF87  # the part a close would take
+ACTIVE_MARK = "▶"  # before an active element's label: the highlight is a glyph, not colour only
+SELECTED_MARK, OTHER_ARM_MARK = "◆", "◇"  # the tool points: the selected arm, the others
+
+Texts = list[tuple[int, int, str, int]]
 
 
 class Background:
@@ -184,36 +200,64 @@ class Background:
     def __init__(self) -> None:
         self.key: object = None
         self.pixels: list[list[int]] = []
-        self.labels: list[tuple[int, int, str, int]] = []
+        self.ground: list[list[int]] = []
+        self.labels: Texts = []
+        self.marks: Texts = []
 
     def draw(self, r: Rasteriser, shapes: tuple[Shape, ...], active: frozenset[str],
-             labels: list[tuple[int, int, str, int]]) -> None:
+             labels: Texts, marks: Texts) -> list[list[int]]:
+        """Draw (or copy) the static layers into r; returns the floor-only pixels."""
         key = (r.width, r.height, r.scale, r.ox, r.oy, shapes, active)
         if key != self.key:
-            for shape in shapes:
-                _draw(r, shape, labels, active)
-            self.key, self.pixels, self.labels = key, [row[:] for row in r.pixels], labels[:]
-            return
+            ground = _draw_static(r, shapes, labels, marks, active)
+            self.key, self.pixels, self.ground = key, [row[:] for row in r.pixels], ground
+            self.labels, self.marks = labels[:], marks[:]
+            return ground
         r.pixels = [row[:] for row in self.pixels]
         labels.extend(self.labels)
+        marks.extend(self.marks)
+        return self.ground
+
+
+def _draw_static(r: Rasteriser, shapes: tuple[Shape, ...], labels: Texts, marks: Texts,
+                 active: frozenset[str]) -> list[list[int]]:
+    """The floor, then (after keeping a copy of the bare floor) the outlines."""
+    n = 0
+    while n < len(shapes) and shapes[n].layer <= FLOOR:
+        _draw(r, shapes[n], labels, marks, active)
+        n += 1
+    ground = [row[:] for row in r.pixels]
+    for shape in shapes[n:]:
+        _draw(r, shape, labels, marks, active)
+    return ground
 
 
 def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None = None,
               background: Background | None = None, view: View | None = None) -> Frame:
     """Draw every shape of the snapshot, back to front, then the overlay; `view` is the part
-    of the cell to show (all of it by default)."""
+    of the cell to show (all of it by default). Labels go where only the floor is drawn."""
     r = Rasteriser(width, height, snap.size, view)
-    labels: list[tuple[int, int, str, int]] = []
+    labels: Texts = []
+    marks: Texts = []
     overlay = overlay or Overlay()
     shapes = snap.shapes
+    n = 0
+    while n < len(shapes) and shapes[n].layer <= OUTLINE:
+        n += 1  # shapes come sorted by layer: the static ones first
     if background is not None:
-        n = 0
-        while n < len(shapes) and shapes[n].layer <= OUTLINE:
-            n += 1  # shapes come sorted by layer: the static ones first
-        background.draw(r, shapes[:n], overlay.active, labels)
-        shapes = shapes[n:]
-    for shape in shapes:
-        _draw(r, shape, labels, overlay.active)
+        ground = background.draw(r, shapes[:n], overlay.active, labels, marks)
+    else:
+        ground = _draw_static(r, shapes[:n], labels, marks, overlay.active)
+    shapes = shapes[n:]
+    k = 0
+    while k < len(shapes) and shapes[k].layer < ROBOT:
+        _draw(r, shapes[k], labels, marks, overlay.active)
+        k += 1
+    scene = [row[:] for row in r.pixels]  # all but the robot: what labels must not cover
+    for shape in shapes[k:]:
+        _draw(r, shape, labels, marks, overlay.active)
+    for x, y in overlay.others:
+        _mark(r, (x, y), OTHER_ARM_MARK, SELECTED, marks)
     if overlay.selected_tool is not None:
         x, y, yaw = overlay.selected_tool
         ring = max(22.0, 2.5 / r.scale)  # a ring the eye finds at any zoom
@@ -221,15 +265,35 @@ def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None =
         tip = (x + ring * 1.6 * math.cos(math.radians(yaw)),
                y + ring * 1.6 * math.sin(math.radians(yaw)))
         r.capsule((x, y), tip, 0.5 / r.scale, SELECTED)
+        _mark(r, (x, y), SELECTED_MARK, SELECTED, marks)
     if overlay.grasp is not None:
         r.circle(overlay.grasp, max(12.0, 1.5 / r.scale), GRASP, fill=False)
-    return Frame(width, height, r.pixels, labels)
+    lines = height // 2
+    placed = place_labels(labels, marks, bare_cells(ground, scene, lines, width), width)
+    hidden = covered(scene, r.pixels, placed, width)
+    return Frame(width, height, r.pixels, placed + _last_per_cell(marks), frozenset(hidden),
+                 (r.scale, r.ox, r.oy, r.top))
 
 
-def _draw(r: Rasteriser, shape: Shape, labels: list[tuple[int, int, str, int]],
+def _last_per_cell(marks: Texts) -> Texts:
+    """One glyph per cell, the front-most (a part over its slot shows as the part)."""
+    by_cell = {(line, col): (line, col, text, fg) for line, col, text, fg in marks}
+    return list(by_cell.values())
+
+
+def _mark(r: Rasteriser, at: Point, glyph: str, fg: int, marks: Texts) -> None:
+    px, py = r.to_px(at)
+    line, col = int(py) // 2, int(px)
+    if 0 <= line < r.height // 2 and 0 <= col < r.width:
+        marks.append((line, col, glyph, fg))
+
+
+def _draw(r: Rasteriser, shape: Shape, labels: Texts, marks: Texts,
           active: Iterable[str]) -> None:
     if isinstance(shape, Circle):
         r.circle(shape.centre, shape.radius, colour(shape.colour), shape.fill)
+        if shape.mark:
+            _mark(r, shape.centre, shape.mark[0], colour(shape.colour), marks)
     elif isinstance(shape, Segment):
         r.capsule(shape.a, shape.b, shape.radius, colour(shape.colour))
     elif isinstance(shape, Polygon):
@@ -240,5 +304,5 @@ def _draw(r: Rasteriser, shape: Shape, labels: list[tuple[int, int, str, int]],
         if 0 <= line < r.height // 2 and col < r.width:
             name = shape.text.split(":", 1)[0]
             hot = name in active
-            text = f"●{shape.text}" if hot else shape.text
+            text = f"{ACTIVE_MARK}{shape.text}" if hot else shape.text
             labels.append((line, max(col, 0), text, HIGHLIGHT if hot else colour(shape.colour)))

@@ -19,23 +19,38 @@ from episodic_cli.run.executor import COMPLETED, EXCEPTION, INIT, RUNNING, STOPP
 from episodic_cli.store.app_file import App as LearnedApp
 from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.exception_panel import Answer, ExceptionPanel
-from episodic_cli.tui.screen_base import LEAD_BINDINGS, TEACH_ACTIONS, CellScreen
+from episodic_cli.tui.screen_base import (
+    COMMON_BINDINGS,
+    LEAD_BINDINGS,
+    TEACH_ACTIONS,
+    CellScreen,
+)
 
 RUN_ACTIONS = {"toggle_run", "single_step", "faster", "slower"}
 
 
 class RunScreen(CellScreen):
     mode = "run"
+    # Its own keys first: a narrow footer keeps these (and help, quit) and cuts from the right.
     BINDINGS: list[BindingType] = [
-        *LEAD_BINDINGS,  # enabled only while a fix is demonstrated
-        Binding("space", "toggle_run", "start/pause", priority=True),
-        Binding("n", "single_step", "step", priority=True),
-        Binding("plus", "faster", "speed", key_display="+/-", priority=True),
+        Binding("space", "toggle_run", "start/pause", priority=True,
+                tooltip="start the run, or pause it"),
+        Binding("n", "single_step", "step", priority=True,
+                tooltip="run until the app reaches its next state"),
+        Binding("c", "answer('continue')", "continue", priority=True,
+                tooltip="allow what happened in this state and continue"),
+        Binding("l", "answer('learn')", "learn", priority=True,
+                tooltip="show what to do from here with the teaching keys (f finishes)"),
+        Binding("a", "answer('abort')", "abort", priority=True, tooltip="abort the run"),
+        Binding("f", "finish_fix", "finish fix", priority=True,
+                tooltip="end the demonstrated fix, learn it and resume the run"),
+        Binding("s", "save", "save", priority=True,
+                tooltip="save the app (again: after a save that failed)"),
+        *COMMON_BINDINGS,
+        Binding("plus", "faster", "speed", key_display="+/-", priority=True,
+                tooltip="run faster or slower"),
         Binding("minus", "slower", "speed", show=False, priority=True),
-        Binding("c", "answer('continue')", "continue", priority=True),
-        Binding("l", "answer('learn')", "learn", priority=True),
-        Binding("a", "answer('abort')", "abort", priority=True),
-        Binding("f", "finish_fix", "finish fix", priority=True),
+        *LEAD_BINDINGS,  # enabled only while a fix is demonstrated
     ]
 
     def __init__(
@@ -216,6 +231,11 @@ class RunScreen(CellScreen):
         if fix is not None and self.session.fixing:
             with contextlib.suppress(Exception):  # the app is closing either way
                 self.session.end_fix()
+
+    def action_save(self) -> None:
+        """The app saves itself as it changes; s saves it again (after a refusal, say)."""
+        self.say(f"saved {self.learned.name}" if self._save()
+                 else f"NOT SAVED: {self._save_error}")
 
     def _save(self) -> bool:
         """Save the app; a refusal (the library validates) is shown, it must not end the run."""

@@ -24,6 +24,7 @@ from episodic_cli.tui.cell_view import FPS, CellView
 from episodic_cli.tui.clock import SimClock, speed_text
 from episodic_cli.tui.commands import PaletteEntry, valid_entries
 from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
+from episodic_cli.tui.pick import clicked, element_detail
 from episodic_cli.tui.readout import ToolReadout
 
 PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks)
@@ -31,20 +32,35 @@ PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks
 TEACH_ACTIONS = {"select_arm", "jog", "grip", "speed", "stop_all", "home"}
 
 LEAD_BINDINGS: list[BindingType] = [
-    Binding("tab", "select_arm", "arm", priority=True),
-    Binding("left", "jog(-1, 0)", "jog", key_display="←↑↓→", priority=True),
+    Binding("tab", "select_arm", "arm", priority=True, tooltip="select the other arm"),
+    Binding("left", "jog(-1, 0)", "jog", key_display="←↑↓→", priority=True,
+            tooltip="jog the selected arm's tool point one step"),
     Binding("right", "jog(1, 0)", "jog", show=False, priority=True),
     Binding("up", "jog(0, 1)", "jog", show=False, priority=True),
     Binding("down", "jog(0, -1)", "jog", show=False, priority=True),
-    Binding("q", "jog(0, 0, 1)", "yaw", key_display="q/e", priority=True),
+    Binding("space", "grip", "grip", priority=True,
+            tooltip="close the selected gripper (on the part under it), or open it"),
+    Binding("q", "jog(0, 0, 1)", "yaw", key_display="q/e", priority=True,
+            tooltip="turn the tool (yaw) one step"),
     Binding("e", "jog(0, 0, -1)", "yaw", show=False, priority=True),
-    Binding("space", "grip", "grip", priority=True),
-    Binding("1", "speed(1)", "speed", key_display="1/2/3", priority=True),
+    Binding("1", "speed(1)", "speed", key_display="1/2/3", priority=True,
+            tooltip="jog speed: 1 fine (1 mm a press), 2 (5 mm), 3 coarse (25 mm)"),
     Binding("2", "speed(2)", "speed", show=False, priority=True),
     Binding("3", "speed(3)", "speed", show=False, priority=True),
-    Binding("h", "home", "home", priority=True),
-    Binding("escape", "stop_all", "stop", priority=True),
-    Binding("z", "zoom", "zoom", priority=True),
+    Binding("h", "home", "home", priority=True, tooltip="send the selected arm home"),
+    Binding("escape", "stop_all", "stop", priority=True, tooltip="stop all motion"),
+    Binding("z", "zoom", "zoom", priority=True,
+            tooltip="zoom ×4 around the tool, or back to the whole cell"),
+]
+
+# Every screen's last keys: help and quit stay in the footer however narrow (the screens list
+# their own keys first, the footer cuts from the right).
+COMMON_BINDINGS: list[BindingType] = [
+    Binding("question_mark", "help", "help", key_display="?", priority=True,
+            tooltip="this help: the keys and what they do now"),
+    Binding("f1", "help", "help", show=False, priority=True),
+    Binding("ctrl+q", "app.quit", "quit", priority=True,
+            tooltip="quit (asks first when work is unsaved)"),
 ]
 
 
@@ -52,6 +68,9 @@ class CellScreen(Screen[None]):
     """The shared layout; subclasses add their keys and what the tree shows."""
 
     mode = "teach"
+    # Classes for episodic.tcss: small terminals collapse panels (80×24 still works).
+    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (120, "-wide")]
+    VERTICAL_BREAKPOINTS = [(0, "-short"), (36, "-tall")]
 
     def __init__(self, session: Any, *, autorun: bool = True) -> None:
         super().__init__()
@@ -190,6 +209,29 @@ class CellScreen(Screen[None]):
     def mode_text(self) -> str:
         return self.mode
 
+    @property
+    def active_bindings(self) -> dict[str, Any]:
+        """Textual's, in the order the screen declares its keys (the footer shows them in this
+        order and cuts the last ones): Textual keeps a key where a base class first bound it,
+        which put tab and the arrows before save."""
+        found = super().active_bindings
+        order: dict[str, int] = {}
+        for binding in type(self).BINDINGS:
+            key = binding.key if isinstance(binding, Binding) else binding[0]
+            order.setdefault(key, len(order))
+        return dict(sorted(found.items(), key=lambda kv: order.get(kv[0], len(order))))
+
+    # ---- help
+    def action_help(self) -> None:
+        from episodic_cli.tui.help import HelpScreen, key_help
+
+        if isinstance(self.app.screen, CellScreen):
+            self.app.push_screen(HelpScreen(f"{self.mode_text()} — keys", key_help(self)))
+
+    def on_resize(self) -> None:
+        # A narrow footer drops the gaps between keys, so that save and quit still fit.
+        self.query_one(Footer).compact = self.size.width < 120
+
     # ---- lead-through keys
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         if action in TEACH_ACTIONS:
@@ -248,3 +290,41 @@ class CellScreen(Screen[None]):
 
     def on_asm_tree_state_selected(self, event: AsmTree.StateSelected) -> None:
         self.query_one("#detail", Static).update(event.text)
+
+    # ---- the mouse: an arm or an element clicked in the drawing, an element's line clicked
+    def on_cell_view_clicked(self, event: CellView.Clicked) -> None:
+        hit = clicked(self.session.world, self.cell_view.tool_points(), event.point,
+                      event.mm_per_cell)
+        if hit is None:
+            self.say("nothing there: click an arm, a tray or a machine")
+            return
+        if hit.arm is not None:
+            self._pick_arm(hit.arm)
+        self.open_element(hit.element)
+
+    def on_element_panel_picked(self, event: ElementPanel.Picked) -> None:
+        panel = self.query_one(ElementPanel)
+        if panel.opened == event.name:
+            panel.open(None)
+            return
+        if event.name in self.cell_view.tool_points():
+            self._pick_arm(event.name)
+        self.open_element(event.name)
+
+    def _pick_arm(self, arm: str) -> None:
+        if not self.teaching:
+            return  # the run's own motion: there is no arm to lead
+        lead = self.session.lead
+        try:
+            lead.select_arm(lead.side_of(arm))
+        except ValueError as exc:
+            self.say(str(exc))
+            return
+        self.say(f"{lead.arm().name} selected")
+
+    def open_element(self, name: str) -> None:
+        """Show an element's states (the current one marked) and its commands valid now."""
+        el = self.session.world.elements[name]
+        self.query_one(ElementPanel).open(name, element_detail(el))
+        if not self._message.endswith("selected"):
+            self.say(f"{name}: {el.machine.state(el.state).name}")

@@ -20,16 +20,20 @@ from episodic_cli.run.teaching import Checked, existing, learn_checked
 from episodic_cli.store.app_file import App as LearnedApp
 from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.choice import Choice
-from episodic_cli.tui.screen_base import LEAD_BINDINGS, CellScreen
+from episodic_cli.tui.screen_base import COMMON_BINDINGS, LEAD_BINDINGS, CellScreen
 from episodic_cli.tui.script_player import ScriptPlayer
 
 
 class TeachScreen(CellScreen):
+    # Its own keys first: a narrow footer keeps these (and help, quit) and cuts the jog keys.
     BINDINGS: list[BindingType] = [
+        Binding("s", "save", "save", priority=True, tooltip="save the learned app"),
+        Binding("r", "record", "record", priority=True,
+                tooltip="start a recording of a demonstration, or end it"),
+        Binding("l", "learn", "learn", priority=True,
+                tooltip="learn the app from the recordings, and check it"),
+        *COMMON_BINDINGS,
         *LEAD_BINDINGS,
-        Binding("r", "record", "record", priority=True),
-        Binding("l", "learn", "learn", priority=True),
-        Binding("s", "save", "save", priority=True),
     ]
 
     def __init__(

@@ -131,7 +131,8 @@ class TrayBridge(ZoneContainer):
         active = self.element.state in ACTIVE
         canvas.polygon(self.outline.corners(), ACTIVE_COLOUR if active else OUTLINE)
         for x, y in self.slots:
-            canvas.circle((x, y), self.pitch * 0.3, "#56606a", fill=False, layer=1)
+            # "·": an empty slot's glyph, told from a part's "●" without colour.
+            canvas.circle((x, y), self.pitch * 0.3, "#56606a", fill=False, layer=1, mark="·")
         x0, _, _, y1 = self.outline.x0, self.outline.y0, self.outline.x1, self.outline.y1
         canvas.label((x0, y1 + 8), self.name)
 
