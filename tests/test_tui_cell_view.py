@@ -94,7 +94,7 @@ def test_active_element_label_is_marked() -> None:
     snap = Snapshot(0, 0.0, (100.0, 100.0), (Label((10, 50), "infeed"),), ())
     frame = rasterise(snap, 100, 100, Overlay(active=frozenset({"infeed"})))
     (_, _, text, _), = frame.labels
-    assert text == "●infeed"
+    assert text == "▶infeed"  # a glyph other than a part's ●
 
 
 def test_unchanged_world_is_not_rasterised_again() -> None:

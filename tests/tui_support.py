@@ -238,3 +238,51 @@ async def teach_shipped_task(t: KeyTutor) -> None:
     for tray in ("good", "bad"):
         await one_cycle(t, tray, {"result_positive", "result_negative"})
     await t.jog_to_target("infeed", "next_part")
+
+
+# Terminal colour modes the screens must read in: the environment a user's terminal gives.
+COLOUR_MODES = {
+    "truecolor": {"COLORTERM": "truecolor", "TERM": "xterm-256color"},
+    "16": {"TERM": "xterm"},  # no COLORTERM: Textual's console rounds to the 16 ANSI colours
+    "nocolor": {"NO_COLOR": "1", "COLORTERM": "truecolor", "TERM": "xterm-256color"},
+}
+
+
+def colour_env(monkeypatch: Any, mode: str) -> None:
+    """Set the terminal's colour environment before an app is made (Textual reads it then)."""
+    for key in ("NO_COLOR", "COLORTERM", "TERM"):
+        monkeypatch.delenv(key, raising=False)
+    for key, value in COLOUR_MODES[mode].items():
+        monkeypatch.setenv(key, value)
+
+
+def screen_cells(app: Any) -> list[list[tuple[str, Any]]]:
+    """What the terminal is sent: per line, (character, rich style) after Textual's filters
+    (NO_COLOR's monochrome one included), colours rounded to the app's colour system."""
+    import io
+
+    from rich.console import Console
+
+    width, height = app.size
+    console = Console(width=width, height=height, file=io.StringIO(), force_terminal=True,
+                      color_system="truecolor", record=True, legacy_windows=False,
+                      safe_box=False)
+    console.print(app.screen._compositor.render_update(full=True,
+                                                      screen_stack=app._background_screens))
+    system = app.console._color_system
+    rows: list[list[tuple[str, Any]]] = [[]]
+    for seg in console._record_buffer:
+        if seg.control:
+            continue
+        for ch in seg.text:
+            if ch == "\n":
+                rows.append([])
+                continue
+            style = seg.style
+            if style is not None and system is not None:
+                fg = style.color.downgrade(system) if style.color else None
+                bg = style.bgcolor.downgrade(system) if style.bgcolor else None
+                style = style.__class__(color=fg, bgcolor=bg, bold=style.bold,
+                                        reverse=style.reverse)
+            rows[-1].append((ch, style))
+    return [r for r in rows if r][:height]

@@ -251,6 +251,11 @@ class CellView(Widget):
             parts.append(f"zoom ×{ZOOM:g}")
         self.border_subtitle = "  ".join(parts) if parts else None
 
+    @property
+    def frame(self) -> Frame | None:
+        """The last frame drawn (tests look at its labels and glyphs)."""
+        return self._frame
+
     def tool_points(self) -> dict[str, tuple[float, float]]:
         """Where each arm's tool point is (mm), as the last frame drew it."""
         return {arm: (x, y) for arm, x, y, _ in self.source().tools}
