@@ -6,17 +6,20 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test test-fast lint bench clean
 
-# Quiet: the first `make test` sets up .venv and says so in one line, not pip's hundreds.
+# Quiet: the first `make test` sets up .venv and says so in one line; pip's output (notes
+# from the build backend included) goes to .venv/install.log, shown only when pip fails.
 $(STAMP): pyproject.toml plugins/*/pyproject.toml
-	@echo "setting up $(VENV) (the first time: a minute or two)"
+	@echo "setting up $(VENV) (the first time: a minute or two; log in $(VENV)/install.log)"
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	@$(BIN)/python -m pip install -q --disable-pip-version-check --upgrade pip "setuptools>=77"
-	@$(BIN)/python -m pip install -q --disable-pip-version-check -e ".[test,amqp]" -e plugins/episodic-tending -e plugins/episodic-yumi -e plugins/episodic-conveyor
+	@{ $(BIN)/python -m pip install --disable-pip-version-check --upgrade pip "setuptools>=77" \
+	   && $(BIN)/python -m pip install --disable-pip-version-check -e ".[test,amqp]" \
+	      -e plugins/episodic-tending -e plugins/episodic-yumi -e plugins/episodic-conveyor; \
+	 } > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
 	@touch $(STAMP)
 
 # Teach the shipped cell by keyboard (the TUI); save with `s` into ./apps_library/my_tending.
 run: $(STAMP)
-	$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
+	@$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
 
 # Everything (CI runs this: .ci/run). ~8 minutes on 2 cores; prints the tests' output and
 # the time it took.

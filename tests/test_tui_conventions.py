@@ -21,7 +21,7 @@ from tui_support import (
     teach_tui,
 )
 
-from episodic_cli.sim.snapshot import FLOOR, ROBOT, Label, Snapshot
+from episodic_cli.sim.snapshot import FLOOR, Snapshot
 from episodic_cli.tui.cell_view import CellView
 from episodic_cli.tui.raster import rasterise
 
@@ -63,9 +63,9 @@ def test_footer_keeps_save_and_quit_at_80x24(tmp_path: Path, monkeypatch: Any, s
     run_pilot(make(screen, tmp_path), body, size=SMALL)
 
 
-def _plain_pixels(snap: Snapshot, width: int, height: int, top_layer: int) -> list[list[int]]:
-    """The pixels of the snapshot's shapes below `top_layer`, labels left out."""
-    shapes = tuple(s for s in snap.shapes if s.layer < top_layer and not isinstance(s, Label))
+def _floor_pixels(snap: Snapshot, width: int, height: int) -> list[list[int]]:
+    """The pixels of the snapshot's floor alone."""
+    shapes = tuple(s for s in snap.shapes if s.layer <= FLOOR)
     return rasterise(Snapshot(0, 0.0, snap.size, shapes, ()), width, height).pixels
 
 
@@ -73,7 +73,8 @@ def _plain_pixels(snap: Snapshot, width: int, height: int, top_layer: int) -> li
 @pytest.mark.parametrize("screen", ["teach", "run"])
 def test_no_label_covers_the_drawing_at_80x24(tmp_path: Path, monkeypatch: Any, screen: str,
                                               mode: str) -> None:
-    """Every letter of every label in the cell view sits on bare floor, never on a shape."""
+    """Every letter of every label in the cell view sits on bare floor, never on a shape
+    (the robot's included)."""
     colour_env(monkeypatch, mode)
 
     async def body(pilot: Any) -> None:
@@ -82,14 +83,14 @@ def test_no_label_covers_the_drawing_at_80x24(tmp_path: Path, monkeypatch: Any, 
         frame = view.frame
         assert frame is not None
         snap = pilot.app.screen.session.world.snapshot()
-        ground = _plain_pixels(snap, frame.width, frame.height, FLOOR + 1)
-        scene = _plain_pixels(snap, frame.width, frame.height, ROBOT)
+        ground = _floor_pixels(snap, frame.width, frame.height)
         labels = [lab for lab in frame.labels if len(lab[2]) > 1]
         assert len(labels) >= 3  # the trays and the tester are named, not all dropped
         for line, col, text, _ in labels:
             for x in range(col, col + len(text)):
                 for row in (2 * line, 2 * line + 1):
-                    assert ground[row][x] == scene[row][x], f"{text!r} covers a shape at {x}"
+                    drawn = frame.pixels[row][x]
+                    assert ground[row][x] == drawn, f"{text!r} covers a shape at {x}"
 
     run_pilot(make(screen, tmp_path), body, size=SMALL)
 
@@ -149,3 +150,27 @@ def test_sixteen_colours_are_what_the_app_renders_in(tmp_path: Path, monkeypatch
         assert pilot.app.console.color_system == "standard"
 
     run_pilot(make("teach", tmp_path), body, size=SMALL)
+
+
+def test_exception_panel_fits_at_80x24(tmp_path: Path, monkeypatch: Any) -> None:
+    """A protective stop at 80×24 (16 colours): the panel's answers and the footer's continue,
+    abort and quit are all on screen."""
+    from test_tui_exception import run_until_stopped, small_good_cell
+
+    from episodic_cli.tui.exception_panel import ExceptionPanel
+
+    colour_env(monkeypatch, "16")
+    app, lib = learned_app(tmp_path)
+
+    async def body(pilot: Any) -> None:
+        await pilot.press("space")
+        assert run_until_stopped(pilot.app.screen) == "exception"
+        await pilot.pause()
+        panel = pilot.app.screen.query_one(ExceptionPanel)
+        height = pilot.app.size.height
+        for button in panel.query("Button"):
+            r = button.region
+            assert r.height > 0 and r.y + r.height <= height - 2  # above status and footer
+        assert {"continue", "abort", "quit"} <= set(footer_keys(pilot))
+
+    run_pilot(run_tui(app, lib, cell=small_good_cell(tmp_path)), body, size=SMALL)

@@ -82,16 +82,9 @@ class SegmentCache:
 
 
 def frame_strips(frame: Frame, cache: SegmentCache) -> list[Strip]:
-    """One strip per terminal line: runs of equal pixel pairs, labels written over them
-    (except on the cells the robot covers)."""
+    """One strip per terminal line: runs of equal pixel pairs, labels written over them."""
     by_line: dict[int, list[tuple[int, str, int]]] = {}
-    hidden = frame.hidden
     for line, col, text, fg in frame.labels:
-        if hidden:
-            for i, ch in enumerate(text):
-                if (line, col + i) not in hidden:
-                    by_line.setdefault(line, []).append((col + i, ch, fg))
-            continue
         by_line.setdefault(line, []).append((col, text, fg))
     strips = []
     width = frame.width

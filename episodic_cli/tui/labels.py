@@ -4,8 +4,8 @@ A label written over a tray or a machine hides the very thing it names, and in a
 terminal every label lands on something. So each label is moved to the nearest run of terminal
 cells where nothing but the floor is drawn (a few lines up or down, a few columns aside); when
 there is none, it is shortened to the element's name, and left out when even that does not fit
-(the element panel names every element). The robot moves, so it is not avoided (labels would
-jump as an arm passes): where it is drawn over a label, the label's letters give way to it.
+(the element panel names every element). The robot is avoided too: while an arm stands over a
+label's place the label moves aside, and it comes back when the arm has gone.
 
 Glyphs ("marks": a part, an empty slot, a tool) are single cells put where their shape is,
 over whatever is drawn there: they are what tells a part from a slot without colour.
@@ -27,7 +27,8 @@ _OFFSETS = sorted(
 
 
 def bare_cells(ground: Pixels, scene: Pixels, lines: int, width: int) -> list[list[bool]]:
-    """Per terminal cell: True when both its pixels show only the floor (nothing on it)."""
+    """Per terminal cell: True when both its pixels in `scene` are the floor's in `ground`
+    (nothing is drawn on it)."""
     out = []
     for line in range(lines):
         g0, g1 = ground[2 * line], ground[2 * line + 1]
@@ -78,16 +79,3 @@ def _find(free: list[list[bool]], line: int, col: int, n: int,
         if all(row[at_col:at_col + n]) and len(row[at_col:at_col + n]) == n:
             return at_line, at_col
     return None
-
-
-def covered(before: Pixels, after: Pixels, text: Sequence[Text], width: int) -> set[
-        tuple[int, int]]:
-    """The cells under `text` that something drawn later (the robot) painted over."""
-    out = set()
-    for line, col, chars, _ in text:
-        a0, a1 = after[2 * line], after[2 * line + 1]
-        b0, b1 = before[2 * line], before[2 * line + 1]
-        for x in range(max(col, 0), min(col + len(chars), width)):
-            if a0[x] != b0[x] or a1[x] != b1[x]:
-                out.add((line, x))
-    return out

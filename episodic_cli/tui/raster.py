@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from episodic_cli.sim.snapshot import (
     FLOOR,
     OUTLINE,
-    ROBOT,
     Circle,
     Label,
     Point,
@@ -24,7 +23,7 @@ from episodic_cli.sim.snapshot import (
     Shape,
     Snapshot,
 )
-from episodic_cli.tui.labels import bare_cells, covered, place_labels
+from episodic_cli.tui.labels import bare_cells, place_labels
 
 BACKDROP = 0x121216  # outside the table
 # Never vanish: a disc this wide holds a pixel centre wherever it lies (half the diagonal).
@@ -63,7 +62,6 @@ class Frame:
     height: int  # pixel rows (twice the terminal lines)
     pixels: list[list[int]]
     labels: list[tuple[int, int, str, int]]  # line, column, text, colour
-    hidden: frozenset[tuple[int, int]] = frozenset()  # (line, column): the robot over a label
     mapping: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)  # scale, ox, oy, top
 
     def to_mm(self, col: float, line: float) -> Point:
@@ -235,7 +233,8 @@ def _draw_static(r: Rasteriser, shapes: tuple[Shape, ...], labels: Texts, marks:
 def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None = None,
               background: Background | None = None, view: View | None = None) -> Frame:
     """Draw every shape of the snapshot, back to front, then the overlay; `view` is the part
-    of the cell to show (all of it by default). Labels go where only the floor is drawn."""
+    of the cell to show (all of it by default). Labels go where only the floor is drawn
+    (the robot included: a label moves aside while an arm is over its place)."""
     r = Rasteriser(width, height, snap.size, view)
     labels: Texts = []
     marks: Texts = []
@@ -249,12 +248,7 @@ def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None =
     else:
         ground = _draw_static(r, shapes[:n], labels, marks, overlay.active)
     shapes = shapes[n:]
-    k = 0
-    while k < len(shapes) and shapes[k].layer < ROBOT:
-        _draw(r, shapes[k], labels, marks, overlay.active)
-        k += 1
-    scene = [row[:] for row in r.pixels]  # all but the robot: what labels must not cover
-    for shape in shapes[k:]:
+    for shape in shapes:
         _draw(r, shape, labels, marks, overlay.active)
     for x, y in overlay.others:
         _mark(r, (x, y), OTHER_ARM_MARK, SELECTED, marks)
@@ -269,9 +263,8 @@ def rasterise(snap: Snapshot, width: int, height: int, overlay: Overlay | None =
     if overlay.grasp is not None:
         r.circle(overlay.grasp, max(12.0, 1.5 / r.scale), GRASP, fill=False)
     lines = height // 2
-    placed = place_labels(labels, marks, bare_cells(ground, scene, lines, width), width)
-    hidden = covered(scene, r.pixels, placed, width)
-    return Frame(width, height, r.pixels, placed + _last_per_cell(marks), frozenset(hidden),
+    placed = place_labels(labels, marks, bare_cells(ground, r.pixels, lines, width), width)
+    return Frame(width, height, r.pixels, placed + _last_per_cell(marks),
                  (r.scale, r.ox, r.oy, r.top))
 
 
