@@ -25,7 +25,7 @@ from episodic_cli.sim.snapshot import FLOOR, Snapshot
 from episodic_cli.tui.cell_view import CellView
 from episodic_cli.tui.raster import rasterise
 
-MODES = ["truecolor", "16", "nocolor"]
+MODES = ["truecolor", "256", "16", "nocolor"]
 SMALL = (80, 24)
 PART, SLOT = "●", "·"
 
@@ -142,12 +142,16 @@ def test_screens_start_with_no_color(tmp_path: Path, monkeypatch: Any, screen: s
     run_pilot(make(screen, tmp_path), body, size=SMALL)
 
 
-def test_sixteen_colours_are_what_the_app_renders_in(tmp_path: Path, monkeypatch: Any) -> None:
-    """TERM=xterm without COLORTERM: the app draws in the 16 standard colours."""
-    colour_env(monkeypatch, "16")
+@pytest.mark.parametrize(("mode", "system"), [("16", "standard"), ("256", "256"),
+                                              ("truecolor", "truecolor")])
+def test_terminal_decides_the_colours_drawn_in(tmp_path: Path, monkeypatch: Any, mode: str,
+                                               system: str) -> None:
+    """TERM and COLORTERM decide the colour system the screens are drawn in (so the tests
+    above do look at 16 and 256 colours)."""
+    colour_env(monkeypatch, mode)
 
     async def body(pilot: Any) -> None:
-        assert pilot.app.console.color_system == "standard"
+        assert pilot.app.console.color_system == system
 
     run_pilot(make("teach", tmp_path), body, size=SMALL)
 

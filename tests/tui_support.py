@@ -243,6 +243,7 @@ async def teach_shipped_task(t: KeyTutor) -> None:
 # Terminal colour modes the screens must read in: the environment a user's terminal gives.
 COLOUR_MODES = {
     "truecolor": {"COLORTERM": "truecolor", "TERM": "xterm-256color"},
+    "256": {"TERM": "xterm-256color"},  # no COLORTERM: the 256-colour palette
     "16": {"TERM": "xterm"},  # no COLORTERM: Textual's console rounds to the 16 ANSI colours
     "nocolor": {"NO_COLOR": "1", "COLORTERM": "truecolor", "TERM": "xterm-256color"},
 }
