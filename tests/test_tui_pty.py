@@ -64,3 +64,57 @@ def test_teach_draws_the_teach_screen_and_quits_cleanly(tmp_path: Path) -> None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
         os.close(master)
+
+
+def _screen_in_pty(argv: list[str], env: dict[str, str], size: tuple[int, int],
+                   want: list[bytes]) -> tuple[str, int]:
+    """Run the real CLI in a terminal of `size`; returns what it drew and its exit code after
+    ctrl+q once everything in `want` is on the screen."""
+    master, slave = pty.openpty()
+    cols, lines = size
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", lines, cols, 0, 0))
+    proc = subprocess.Popen([str(episodic_script()), *argv], cwd=REPO, env=env, stdin=slave,
+                            stdout=slave, stderr=slave, start_new_session=True)
+    os.close(slave)
+    try:
+        out = _read_until(master, proc, want, 30.0)
+        os.write(master, b"\x11")  # ctrl+q
+        _read_until(master, proc, [b"never shown"], 20.0)
+        return ANSI.sub(b"", out).decode("utf-8", "replace"), proc.wait(timeout=5)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        os.close(master)
+
+
+NO_COLOR_16 = {"NO_COLOR": "1", "TERM": "xterm"}  # what issue 17 saw crash with a traceback
+
+
+@pytest.mark.slow
+def test_teach_with_no_color_at_80x24_draws_and_quits(tmp_path: Path) -> None:
+    """NO_COLOR=1 TERM=xterm at 80×24: `episodic teach` draws its screen (save and quit in the
+    footer) and ctrl+q ends it with 0, no traceback."""
+    env = cli_env(COLUMNS="80", LINES="24", **NO_COLOR_16)
+    env.pop("COLORTERM", None)
+    text, code = _screen_in_pty(
+        ["teach", "cells/machine_tending.yaml", "--app", "ptytest",
+         "--library", str(tmp_path / "library")], env, (80, 24), [b"TEACH", b"save", b"quit"])
+    assert code == 0 and "Traceback" not in text, text[-2000:]
+    assert "infeed" in text
+
+
+@pytest.mark.slow
+def test_run_with_no_color_at_80x24_draws_and_quits(tmp_path: Path) -> None:
+    """NO_COLOR=1 TERM=xterm at 80×24: `episodic run` of the shipped app draws its screen and
+    ctrl+q ends it with 0."""
+    import shutil
+
+    library = tmp_path / "library"
+    shutil.copytree(REPO / "apps_library", library)
+    env = cli_env(COLUMNS="80", LINES="24", **NO_COLOR_16)
+    env.pop("COLORTERM", None)
+    text, code = _screen_in_pty(["run", "machine_tending", "--library", str(library),
+                                 "--cell", "cells/machine_tending.yaml"], env,
+                                (80, 24), [b"RUN", b"start/pause", b"quit"])
+    assert code == 0 and "Traceback" not in text, text[-2000:]
