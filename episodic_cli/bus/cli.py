@@ -30,14 +30,14 @@ cell_app = typer.Typer(
 
 BrokerOpt = Annotated[
     str | None,
-    typer.Option("--broker", show_default=False,
+    typer.Option("--broker", metavar="URL", show_default=False,
                  help="The broker, amqp://user:pass@host:port/ (amqps:// for TLS). On the "
                  "command line it shows in `ps`: prefer $EPISODIC_BROKER_URL or "
                  "--broker-url-file."),
 ]
 BrokerFileOpt = Annotated[
     Path | None,
-    typer.Option("--broker-url-file", show_default=False,
+    typer.Option("--broker-url-file", metavar="FILE", show_default=False,
                  help="A file holding the broker URL, readable by its owner only (chmod 600)."),
 ]
 CellArg = Annotated[Path, typer.Argument(metavar="CELL", help="The cell file (YAML).",
