@@ -2,8 +2,8 @@
 
 It is made from the screen's own bindings each time it opens, so it lists what the keys do
 at that moment: on the run screen the answers to an exception only while one is shown, the
-jog keys only while a fix is demonstrated. Keys bound to one action (the four arrows) share
-one line, so nothing is listed twice; Esc, ? or F1 close it.
+jog keys only while a fix is demonstrated. Keys of one kind (the four arrows) share one
+line, so nothing is listed twice; Esc, ? or F1 close it.
 """
 
 from __future__ import annotations
@@ -28,31 +28,24 @@ class KeyHelp:
 
 
 def key_help(screen: Any) -> list[KeyHelp]:
-    """One entry per action of the screen's active bindings, its keys joined, in the order
-    the screen declares them; the app's own keys (quit, palette) after the screen's."""
+    """One entry per key description ("jog": the four arrows) of the screen's and the app's
+    active bindings, in the order the screen declares them; a focused widget's own keys (the
+    tree's cursor) are left to that widget."""
     app = screen.app
     rows: dict[str, tuple[list[str], str, bool]] = {}
-    for _, binding, enabled, tooltip in screen.active_bindings.values():
+    for namespace, binding, enabled, tooltip in screen.active_bindings.values():
+        if namespace is not screen and namespace is not app:
+            continue
         if binding.action in ("help", "app.help"):
             continue
-        what = tooltip or binding.tooltip or binding.description or binding.action
-        keys, first_what, now = rows.setdefault(binding.action, ([], what, enabled))
+        label = binding.description or binding.action
+        keys, what, now = rows.get(label, ([], "", False))
+        what = what or tooltip or binding.tooltip or label
         shown = binding.key_display or app.get_key_display(binding)
         if not any(shown in k for k in keys):  # "→" is in "←↑↓→", "2" in "1/2/3"
             keys.append(shown)
-        rows[binding.action] = (keys, first_what, now or enabled)
-    out = []
-    merged: dict[str, KeyHelp] = {}
-    for keys, what, now in rows.values():
-        text = " ".join(keys)
-        prior = merged.get(what)
-        if prior is not None:  # left/right/up/down: one action each, one line together
-            extra = " ".join(k for k in keys if k not in prior.keys)
-            merged[what] = KeyHelp(f"{prior.keys} {extra}".strip(), what, prior.now or now)
-            continue
-        merged[what] = KeyHelp(text, what, now)
-    out.extend(merged.values())
-    return out
+        rows[label] = (keys, what, now or enabled)
+    return [KeyHelp(" ".join(keys), what, now) for keys, what, now in rows.values()]
 
 
 class HelpScreen(ModalScreen[None]):
@@ -61,10 +54,10 @@ class HelpScreen(ModalScreen[None]):
     DEFAULT_CSS = """
     HelpScreen { align: center middle; }
     HelpScreen > VerticalScroll {
-        width: auto; max-width: 90%; height: auto; max-height: 90%;
+        width: 90%; max-width: 100; height: auto; max-height: 90%;
         border: round $primary; padding: 0 1; background: $surface;
     }
-    HelpScreen Static { width: auto; }
+    HelpScreen Static { width: 100%; }
     """
     BINDINGS: ClassVar[list[BindingType]] = [
         Binding("escape", "dismiss", "close", priority=True),
