@@ -6,6 +6,7 @@ them reads the world itself, so what they show is what a headless run's report w
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -62,10 +63,11 @@ class ElementPanel(Static):
                         style=style or ("bold" if opened else ""))
             text.append(v.state_name + "\n", style=style or "dim")
             rows.append(v.name)
-            if opened:
+            if opened:  # wrapped by hand: the panel itself never wraps (names stay one line)
                 for line in self._detail:
-                    text.append("    " + line + "\n", style="italic")
-                    rows.append("")
+                    for part in textwrap.wrap(line, max(room - 4, 20) if room else 200):
+                        text.append("    " + part + "\n", style="italic")
+                        rows.append("")
         text.rstrip()  # in place
         self._rows = rows
         self.update(text)

@@ -56,7 +56,7 @@ def _nearest(items: Any, point: tuple[float, float]) -> tuple[str, float] | None
 def element_detail(el: Element) -> list[str]:
     """Its states, the current one marked ▸, and the commands it accepts now."""
     m = el.machine
-    states = " ".join(f"▸{s.name}" if s.id == el.state else s.name
+    states = " · ".join(f"▸{s.name}" if s.id == el.state else s.name
                       for s in m.operational_states)
     valid = m.commands_valid_in(el.state)
     commands = ", ".join(c.name for c in valid) if valid else "none now"
