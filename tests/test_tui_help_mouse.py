@@ -119,3 +119,21 @@ def test_palette_finds_words_in_any_order(tmp_path: Path) -> None:
         assert any("tester.open_door" in line for line in screen.event_log.history)
 
     run_pilot(teach_tui(tmp_path)[0], body)
+
+
+def test_clicking_an_element_line_opens_it_and_again_closes_it(tmp_path: Path) -> None:
+    """A click on the tester's line in the element panel opens its detail; a second closes."""
+
+    async def body(pilot: Any) -> None:
+        panel = pilot.app.screen.query_one(ElementPanel)
+        row = [line.split()[0] for line in panel.lines].index("tester")
+        offset = (4, 1 + row)  # inside the border, on the tester's line
+        await pilot.click(ElementPanel, offset=offset)
+        await pilot.pause()
+        assert panel.opened == "tester" and panel.detail
+        await pilot.pause(0.05)
+        await pilot.click(ElementPanel, offset=offset)
+        await pilot.pause()
+        assert panel.opened is None
+
+    run_pilot(teach_tui(tmp_path)[0], body)
