@@ -186,16 +186,21 @@ class KeyTutor:
 
     async def palette(self, text: str) -> None:
         """ctrl+p, type, enter: the first hit runs."""
-        from textual.command import CommandList
+        from textual.command import CommandList, CommandPalette
 
+        app = self.pilot.app
         await self.press("ctrl+p")
         await self.pilot.pause()
         await self.press(*text)
-        for _ in range(300):
+        for attempt in range(300):
             await self.pilot.pause(0.01)
-            if self.pilot.app.screen.query_one(CommandList).option_count:
-                break
-        await self.press("enter")
+            screen = app.screen
+            if not isinstance(screen, CommandPalette):
+                break  # chosen and closed: its command has run
+            # Enter once the hits are listed; again if a late search replaced the list
+            # under the first press (a loaded machine), as a person presses it again.
+            if screen.query_one(CommandList).option_count and attempt % 20 == 0:
+                await self.press("enter")
         await self.pilot.pause()
 
     async def command(self, element: str, name: str) -> None:
