@@ -137,3 +137,20 @@ def test_clicking_an_element_line_opens_it_and_again_closes_it(tmp_path: Path) -
         assert panel.opened is None
 
     run_pilot(teach_tui(tmp_path)[0], body)
+
+
+def test_opened_element_follows_its_state(tmp_path: Path) -> None:
+    """The opened tester's detail marks its new state once its door has opened."""
+
+    async def body(pilot: Any) -> None:
+        screen = pilot.app.screen
+        panel = screen.query_one(ElementPanel)
+        screen.open_element("tester")
+        t = KeyTutor(pilot, screen)
+        await t.command("tester", "open_door")
+        screen.sync()
+        tester = screen.session.world.elements["tester"]
+        now = tester.machine.state(tester.state).name
+        assert f"▸{now}" in panel.detail[0] and "▸Machine empty" not in panel.detail[0]
+
+    run_pilot(teach_tui(tmp_path)[0], body)

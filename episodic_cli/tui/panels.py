@@ -74,6 +74,8 @@ class ElementPanel(Static):
 
     def open(self, name: str | None, detail: Sequence[str] = ()) -> None:
         """Open one element's detail lines under its line (None: close it)."""
+        if (name, tuple(detail)) == (self.opened, self._detail):
+            return  # every frame asks: redraw only on a change
         self.opened, self._detail = name, tuple(detail)
         if self._shown is not None:
             self.show(self._shown, force=True)

@@ -175,7 +175,10 @@ class CellScreen(Screen[None]):
         if not self._ready:
             return
         snap = self.session.world.snapshot()
-        self.query_one(ElementPanel).show(snap.elements)
+        panel = self.query_one(ElementPanel)
+        if panel.opened is not None:  # its states and commands follow the element
+            panel.open(panel.opened, element_detail(self.session.world.elements[panel.opened]))
+        panel.show(snap.elements)
         if self._lines:
             lines, self._lines = self._lines, []
             self.event_log.add(lines)
@@ -298,33 +301,33 @@ class CellScreen(Screen[None]):
         if hit is None:
             self.say("nothing there: click an arm, a tray or a machine")
             return
-        if hit.arm is not None:
-            self._pick_arm(hit.arm)
-        self.open_element(hit.element)
+        picked = hit.arm is not None and self._pick_arm(hit.arm)
+        self.open_element(hit.element, tell=not picked)
 
     def on_element_panel_picked(self, event: ElementPanel.Picked) -> None:
         panel = self.query_one(ElementPanel)
         if panel.opened == event.name:
             panel.open(None)
             return
-        if event.name in self.cell_view.tool_points():
-            self._pick_arm(event.name)
-        self.open_element(event.name)
+        picked = event.name in self.cell_view.tool_points() and self._pick_arm(event.name)
+        self.open_element(event.name, tell=not picked)
 
-    def _pick_arm(self, arm: str) -> None:
+    def _pick_arm(self, arm: str) -> bool:
+        """Select the arm to lead (teaching only); True when that was said."""
         if not self.teaching:
-            return  # the run's own motion: there is no arm to lead
+            return False  # the run's own motion: there is no arm to lead
         lead = self.session.lead
         try:
             lead.select_arm(lead.side_of(arm))
         except ValueError as exc:
             self.say(str(exc))
-            return
+            return True
         self.say(f"{lead.arm().name} selected")
+        return True
 
-    def open_element(self, name: str) -> None:
+    def open_element(self, name: str, tell: bool = True) -> None:
         """Show an element's states (the current one marked) and its commands valid now."""
         el = self.session.world.elements[name]
         self.query_one(ElementPanel).open(name, element_detail(el))
-        if not self._message.endswith("selected"):
+        if tell:
             self.say(f"{name}: {el.machine.state(el.state).name}")
