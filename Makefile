@@ -21,8 +21,8 @@ $(STAMP): pyproject.toml plugins/*/pyproject.toml
 run: $(STAMP)
 	@$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
 
-# Everything (CI runs this: .ci/run). ~8 minutes on 2 cores; prints the tests' output and
-# the time it took.
+# Everything (CI runs this: .ci/run): ~1400 tests, 17 min on 2 busy cores; prints the tests'
+# output and the time it took.
 test: $(STAMP)
 	@start=$$(date +%s); \
 	$(BIN)/ruff check -q . && $(BIN)/python -m pytest; rc=$$?; \
