@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml plugins/*/pyproject.toml
 run: $(STAMP)
 	@$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
 
-# Everything (CI runs this: .ci/run): ~1400 tests, 17 min on 2 busy cores; prints the tests'
+# Everything (CI runs this: .ci/run): ~1450 tests, ~7 min on 2 cores; prints the tests'
 # output and the time it took.
 test: $(STAMP)
 	@start=$$(date +%s); \

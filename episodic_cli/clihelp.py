@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import typer
 
@@ -104,8 +104,11 @@ def conventional_help() -> None:
     Typer offers no setting for it, so its three display methods are replaced (once, for
     every command, plugins' too); parsing is untouched.
     """
-    from typer.core import TyperArgument, TyperOption
-
+    try:  # private names of this Typer: another one keeps its own wording, never a crash
+        from typer import _coercion, _param_types
+        from typer.core import TyperArgument, TyperOption
+    except ImportError:
+        return
     if getattr(TyperArgument, "_episodic_help", False):
         return
 
@@ -135,19 +138,19 @@ def conventional_help() -> None:
     TyperArgument.display_type_rich = lambda self, ctx: None  # type: ignore[method-assign]
     TyperOption.display_type_rich = option_type  # type: ignore[method-assign]
     TyperArgument._episodic_help = True  # type: ignore[attr-defined]
-    _plain_errors()
+    _plain_errors(_coercion, _param_types)
 
 
 _PARSING = {"int_parsing": "a whole number", "float_parsing": "a number",
             "bool_parsing": "true or false"}
 
 
-def _plain_errors() -> None:
+def _plain_errors(_coercion: Any, _param_types: Any) -> None:
     """Bad values worded as click words them ("'abc' is not a whole number"), without the
     "Value error, " of the pydantic messages this Typer passes on."""
-    from typer import _coercion, _param_types
-
-    original = _coercion.get_error_msg
+    original = getattr(_coercion, "get_error_msg", None)
+    if original is None:
+        return
 
     def message(exc: object) -> str:
         errors = exc.errors() if hasattr(exc, "errors") else []  # type: ignore[attr-defined]
