@@ -1,7 +1,15 @@
 """`episodic cell …`: serve a cell, or one element's driver, on a RabbitMQ broker.
 
-    episodic cell serve CELL --broker URL [--seed S] [--external ENTRY]...
+    episodic cell serve CELL --broker URL [--seed S] [--external ENTRY]... [--replace]
     episodic cell driver CELL ELEMENT --broker URL
+
+Both take `--ca-file PEM` for an `amqps://` broker whose certificate the system's CAs do not
+vouch for. A cell is served once per broker: `serve` connects under the cell's own client name,
+whose queues the broker lets one connection have, so a second `serve` of the same cell is
+refused at once (exit 2) — or, with `--replace`, asks the first one to stop (it does, unless a
+client holds the cell's lease: a run is not ended from under it) and takes over. `serve` also
+beats (heartbeat.py) on a connection of its own, so its clients know within seconds that it
+is gone.
 
 `register(app)` adds the `cell` group to the episodic app (`python -m episodic_cli.bus` runs
 the group on its own). Both commands print one line ending in "ready" on stdout once they
@@ -42,6 +50,12 @@ BrokerFileOpt = Annotated[
 ]
 CellArg = Annotated[Path, typer.Argument(metavar="CELL", help="The cell file (YAML).",
                                          show_default=False, autocompletion=cell_files)]
+CaFileOpt = Annotated[
+    Path | None,
+    typer.Option("--ca-file", metavar="FILE", help="CA certificates (PEM) to check an amqps:// "
+                 "broker against (default: the system's).", show_default=False),
+]
+REPLACE_WAIT_S = 15.0  # for the cell served now to stop once asked
 
 
 def register(app: typer.Typer) -> None:
@@ -82,24 +96,36 @@ def serve(
         typer.Option("--external", help="An entry whose driver runs elsewhere "
                      "(`episodic cell driver`); repeat for more.", show_default=False),
     ] = None,
+    replace: Annotated[
+        bool,
+        typer.Option("--replace", help="Take over from the `cell serve` of this cell running "
+                     "now (it is asked to stop; it refuses while a client holds the lease)."),
+    ] = False,
+    ca_file: CaFileOpt = None,
 ) -> None:
     """Run the cell's world and its element drivers, and serve them on the broker."""
     from episodic_cli.bus.cell_server import CellServer
+    from episodic_cli.bus.heartbeat import heartbeat_of
 
     url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
-    with _connected(url) as bus:
+    if replace:
+        _ask_to_stop(url, c.name, ca_file)
+    with _connected(url, server_client(c.name), ca_file, c.name, replace) as bus:
         try:
             server = CellServer(bus, c, kinds, seed=seed, external=external or ())
         except ValueError as exc:
             _fail(str(exc))
         outside = f", drivers elsewhere: {', '.join(sorted(server.external))}" \
             if server.external else ""
-        typer.echo(f"serving cell {c.name} (seed {seed}{outside}): ready", err=False)
-        try:
-            server.serve()
-        finally:
-            server.close()
+        with _connected(url, ca_file=ca_file) as beat_bus:
+            beat = heartbeat_of(beat_bus, server)
+            typer.echo(f"serving cell {c.name} (seed {seed}{outside}): ready", err=False)
+            try:
+                server.serve()
+            finally:
+                beat.stop()
+                server.close()
 
 
 @cell_app.command("driver")
@@ -108,6 +134,7 @@ def driver(
     element: Annotated[str, typer.Argument(help="The entry to drive (served with --external).")],
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
+    ca_file: CaFileOpt = None,
 ) -> None:
     """Run one element's driver (Façade + Decorator) in this process, for a served cell."""
     from episodic_cli.bus.facade import Retry
@@ -115,7 +142,7 @@ def driver(
 
     url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
-    with _connected(url) as bus:
+    with _connected(url, ca_file=ca_file) as bus:
         try:
             serve_driver(bus, c, kinds, element)
         except (ValueError, Retry) as exc:
@@ -151,16 +178,59 @@ def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
         fail_with(str(exc))
 
 
-@contextlib.contextmanager
-def _connected(url: str) -> Iterator[Any]:
-    from episodic_cli.broker_url import log_to_stderr_redacted, redact, scrub
-    from episodic_cli.bus import BusError, connect
+def server_client(cell: str) -> str:
+    """The bus client name `cell serve` of `cell` connects as: one per broker (module doc)."""
+    return f"cell-{cell}"
 
-    log_to_stderr_redacted(url)
+
+def _ask_to_stop(url: str, cell: str, ca_file: Path | None) -> None:
+    """--replace: ask the `cell serve` of `cell` running now to stop (nobody serving: fine)."""
+    import uuid
+
+    from episodic_cli.broker_url import redact, scrub
+    from episodic_cli.bus import BusError, NoReply, connect
+    from episodic_cli.bus.cell_messages import Shutdown
+    from episodic_cli.bus.topics import ctl_topic
+
     try:
-        bus = connect(url)
+        with connect(url, ca_file=_str(ca_file)) as bus:
+            reply = bus.request(ctl_topic(cell, "shutdown"),
+                                Shutdown(f"replace-{uuid.uuid4().hex[:12]}", "replaced"), 10.0)
+    except NoReply:
+        return
     except (BusError, ValueError) as exc:
         _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
+    if not getattr(reply, "ok", False):
+        _fail(f"cell {cell} is served, and its server will not stop: "
+              f"{getattr(reply, 'refusal', reply.TYPE)}")
+
+
+@contextlib.contextmanager
+def _connected(url: str, client: str | None = None, ca_file: Path | None = None,
+               cell: str | None = None, replacing: bool = False) -> Iterator[Any]:
+    import time
+
+    from episodic_cli.broker_url import log_to_stderr_redacted, redact, scrub
+    from episodic_cli.bus import BusError, BusRefused, connect
+
+    log_to_stderr_redacted(url)
+    end = time.monotonic() + (REPLACE_WAIT_S if replacing else 0.0)
+    while True:
+        try:
+            bus = connect(url, client, _str(ca_file))
+            break
+        except BusRefused as exc:
+            taken = cell is not None and "name is taken" in str(exc)
+            if taken and time.monotonic() < end:
+                time.sleep(0.2)  # the server asked to stop is closing its connection
+                continue
+            if taken:
+                _fail(f"cell {cell} is already served on broker {redact(url)} (another "
+                      "`episodic cell serve` of it runs): stop that one first, or pass "
+                      "--replace to take over")
+            _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
+        except (BusError, ValueError) as exc:
+            _fail(scrub(f"cannot use broker {redact(url)}: {exc}", url))
     # SIGTERM (a supervisor, a test) ends the process as Ctrl-C does: cleanly, bus closed
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -170,6 +240,10 @@ def _connected(url: str) -> Iterator[Any]:
     finally:
         signal.signal(signal.SIGTERM, previous)
         bus.close()
+
+
+def _str(path: Path | None) -> str | None:
+    return None if path is None else str(path)
 
 
 def _interrupt(signum: int, frame: Any) -> None:
