@@ -186,16 +186,21 @@ class KeyTutor:
 
     async def palette(self, text: str) -> None:
         """ctrl+p, type, enter: the first hit runs."""
-        from textual.command import CommandList
+        from textual.command import CommandList, CommandPalette
 
+        app = self.pilot.app
         await self.press("ctrl+p")
         await self.pilot.pause()
         await self.press(*text)
-        for _ in range(300):
+        for attempt in range(300):
             await self.pilot.pause(0.01)
-            if self.pilot.app.screen.query_one(CommandList).option_count:
-                break
-        await self.press("enter")
+            screen = app.screen
+            if not isinstance(screen, CommandPalette):
+                break  # chosen and closed: its command has run
+            # Enter once the hits are listed; again if a late search replaced the list
+            # under the first press (a loaded machine), as a person presses it again.
+            if screen.query_one(CommandList).option_count and attempt % 20 == 0:
+                await self.press("enter")
         await self.pilot.pause()
 
     async def command(self, element: str, name: str) -> None:
@@ -238,3 +243,52 @@ async def teach_shipped_task(t: KeyTutor) -> None:
     for tray in ("good", "bad"):
         await one_cycle(t, tray, {"result_positive", "result_negative"})
     await t.jog_to_target("infeed", "next_part")
+
+
+# Terminal colour modes the screens must read in: the environment a user's terminal gives.
+COLOUR_MODES = {
+    "truecolor": {"COLORTERM": "truecolor", "TERM": "xterm-256color"},
+    "256": {"TERM": "xterm-256color"},  # no COLORTERM: the 256-colour palette
+    "16": {"TERM": "xterm"},  # no COLORTERM: Textual's console rounds to the 16 ANSI colours
+    "nocolor": {"NO_COLOR": "1", "COLORTERM": "truecolor", "TERM": "xterm-256color"},
+}
+
+
+def colour_env(monkeypatch: Any, mode: str) -> None:
+    """Set the terminal's colour environment before an app is made (Textual reads it then)."""
+    for key in ("NO_COLOR", "COLORTERM", "TERM"):
+        monkeypatch.delenv(key, raising=False)
+    for key, value in COLOUR_MODES[mode].items():
+        monkeypatch.setenv(key, value)
+
+
+def screen_cells(app: Any) -> list[list[tuple[str, Any]]]:
+    """What the terminal is sent: per line, (character, rich style) after Textual's filters
+    (NO_COLOR's monochrome one included), colours rounded to the app's colour system."""
+    import io
+
+    from rich.console import Console
+
+    width, height = app.size
+    console = Console(width=width, height=height, file=io.StringIO(), force_terminal=True,
+                      color_system="truecolor", record=True, legacy_windows=False,
+                      safe_box=False)
+    console.print(app.screen._compositor.render_update(full=True,
+                                                      screen_stack=app._background_screens))
+    system = app.console._color_system
+    rows: list[list[tuple[str, Any]]] = [[]]
+    for seg in console._record_buffer:
+        if seg.control:
+            continue
+        for ch in seg.text:
+            if ch == "\n":
+                rows.append([])
+                continue
+            style = seg.style
+            if style is not None and system is not None:
+                fg = style.color.downgrade(system) if style.color else None
+                bg = style.bgcolor.downgrade(system) if style.bgcolor else None
+                style = style.__class__(color=fg, bgcolor=bg, bold=style.bold,
+                                        reverse=style.reverse)
+            rows[-1].append((ch, style))
+    return [r for r in rows if r][:height]

@@ -29,6 +29,7 @@ from typing import Annotated, Any, NoReturn
 import typer
 
 from episodic_cli.cliopts import SeedOpt
+from episodic_cli.completion import cell_files
 
 cell_app = typer.Typer(
     help="Serve a cell, or one element's driver, on a message broker (RabbitMQ).",
@@ -37,21 +38,22 @@ cell_app = typer.Typer(
 
 BrokerOpt = Annotated[
     str | None,
-    typer.Option("--broker", show_default=False,
+    typer.Option("--broker", metavar="URL", show_default=False,
                  help="The broker, amqp://user:pass@host:port/ (amqps:// for TLS). On the "
                  "command line it shows in `ps`: prefer $EPISODIC_BROKER_URL or "
                  "--broker-url-file."),
 ]
 BrokerFileOpt = Annotated[
     Path | None,
-    typer.Option("--broker-url-file", show_default=False,
+    typer.Option("--broker-url-file", metavar="FILE", show_default=False,
                  help="A file holding the broker URL, readable by its owner only (chmod 600)."),
 ]
-CellArg = Annotated[Path, typer.Argument(help="The cell file (YAML).", show_default=False)]
+CellArg = Annotated[Path, typer.Argument(metavar="CELL", help="The cell file (YAML).",
+                                         show_default=False, autocompletion=cell_files)]
 CaFileOpt = Annotated[
     Path | None,
-    typer.Option("--ca-file", help="CA certificates (PEM) to check an amqps:// broker against "
-                 "(default: the system's).", show_default=False),
+    typer.Option("--ca-file", metavar="FILE", help="CA certificates (PEM) to check an amqps:// "
+                 "broker against (default: the system's).", show_default=False),
 ]
 REPLACE_WAIT_S = 15.0  # for the cell served now to stop once asked
 
