@@ -18,7 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-_LEAVES: dict[type, str] = {str: "text", int: "integer", float: "number", bool: "boolean"}
+# worded as clihelp words Typer's own conversions: "'abc' is not a whole number"
+_LEAVES: dict[type, str] = {str: "text", int: "a whole number", float: "a number",
+                            bool: "true or false"}
 _TRUE, _FALSE = {"1", "true", "t", "yes", "y", "on"}, {"0", "false", "f", "no", "n", "off"}
 
 
@@ -78,7 +80,7 @@ def install() -> bool:
                     raise ValueError(value)
                 return annotation(value)
             except (TypeError, ValueError):
-                raise BadParameter(f"{value!r} is not a valid {kind}.", ctx=ctx,
+                raise BadParameter(f"{value!r} is not {kind}", ctx=ctx,
                                    param=param) from None
         return to_leaf
 

@@ -43,7 +43,7 @@ def test_a_bad_integer_is_a_usage_error(run_cli) -> None:
     """`--seed abc` is refused with exit 2 and names the option and the value."""
     done = run_cli("run", "machine_tending", "--headless", "--seed", "abc")
     assert done.returncode == 2
-    assert "--seed" in done.stderr and "'abc' is not a valid integer" in done.stderr
+    assert "--seed" in done.stderr and "'abc' is not a whole number" in done.stderr
 
 
 def test_paths_and_lists_arrive_as_their_types() -> None:
