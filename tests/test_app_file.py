@@ -9,7 +9,7 @@ import pytest
 from app_samples import NEEDS, machine_tending
 from typer.testing import Result
 
-from episodic_cli.model.asm import Action, Asm, AsmState, Condition
+from episodic_cli.model.asm import CMD, Action, Asm, AsmState, Condition
 from episodic_cli.store.app_file import App, ElementNeed, app_to_yaml, load_app, load_app_text
 from episodic_cli.store.yamlio import FileErrors
 
@@ -180,7 +180,9 @@ def test_args_keep_their_types() -> None:
     """Command arguments come back with the same types, so the learner's step identity holds."""
     args = {"speed": 3.0, "count": 3, "on": True, "none": None, "list": [1, 2.5], "map": {"k": "v"}}
     app = small_app()
-    state = replace(app.asm.states[0], actions=(Action("start_test", "tray", args=args),))
+    # A command state: a motion state's action needs a target (store/app_check.py).
+    state = replace(app.asm.states[0], type=CMD, arm=None,
+                    actions=(Action("start_test", "tray", args=args),))
     loaded = load_app_text(app_to_yaml(replace(app, asm=replace(app.asm, states=(state,)))))
     assert loaded.asm.states[0].actions[0].key() == state.actions[0].key()
 

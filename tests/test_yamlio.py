@@ -287,12 +287,12 @@ def test_folder_instead_of_file(tmp_path: Path) -> None:
 
 
 def test_not_utf8_file(tmp_path: Path) -> None:
-    """A file that is not UTF-8 is a FileError at 1:1."""
+    """A file that is not UTF-8 is a FileError at the first byte that is not."""
     path = tmp_path / "latin1.yaml"
     path.write_bytes("name: caf\u00e9\n".encode("latin-1"))
     with pytest.raises(FileError) as info:
         load_file(path)
-    assert where(info.value) == (1, 1) and "not UTF-8" in info.value.message
+    assert where(info.value) == (1, 10) and "not UTF-8" in info.value.message
 
 
 def test_load_file_reads_with_byte_order_mark(tmp_path: Path) -> None:

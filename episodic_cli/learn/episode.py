@@ -14,6 +14,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from episodic_cli.learn.episode_check import RecordCheck, check_header
+from episodic_cli.store.bounded import ReadRefused, read_limited
+
 FORMAT = 1
 
 
@@ -108,30 +111,63 @@ class EpisodeWriter:
         self._tmp.unlink(missing_ok=True)
 
 
+MAX_EPISODE_BYTES = 256 << 20  # a recording of hours; beyond it a file is not an episode
+MAX_LINE = 1 << 20  # one record; the header of a cell of hundreds of elements fits
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number an episode may hold")
+
+
+_DECODE = json.JSONDecoder(parse_constant=_no_constant)
+
+
 def iter_lines(path: Path) -> Iterator[tuple[int, str]]:
-    with open(path, encoding="utf-8") as f:
-        yield from enumerate(f, start=1)
+    """The lines of a regular file of at most MAX_EPISODE_BYTES (never a FIFO or device)."""
+    try:
+        data = read_limited(path, MAX_EPISODE_BYTES)
+    except ReadRefused as err:
+        raise EpisodeError(str(path), 1, str(err)) from None
+    for n, raw in enumerate(data.split(b"\n"), start=1):
+        if not raw.strip():
+            continue
+        try:
+            yield n, raw.decode("utf-8")
+        except UnicodeDecodeError as err:
+            raise EpisodeError(str(path), n, f"not UTF-8 text ({err.reason})") from None
+
+
+def _decode(path: str, n: int, line: str) -> Any:
+    if len(line) > MAX_LINE:
+        raise EpisodeError(path, n, f"a line longer than {MAX_LINE} characters")
+    try:
+        return _DECODE.decode(line)
+    except json.JSONDecodeError as exc:
+        raise EpisodeError(path, n, f"not valid JSON: {exc.msg}") from None
+    except ValueError as exc:  # NaN/Infinity, or an integer of more than 4300 digits
+        raise EpisodeError(path, n, f"not valid JSON: {exc}") from None
+    except RecursionError:
+        raise EpisodeError(path, n, "not valid JSON: nested too deeply") from None
 
 
 def read_episode(path: str | Path) -> Episode:
-    """Parse an episode file; a bad line is an EpisodeError naming file and line."""
+    """Parse and check an episode file; a bad line is an EpisodeError naming file and line."""
     p = str(path)
-    loads = json.loads
     records: list[dict[str, Any]] = []
     header: dict[str, Any] | None = None
-    try:
-        for n, line in iter_lines(Path(path)):
-            try:
-                obj = loads(line)
-            except json.JSONDecodeError as exc:
-                raise EpisodeError(p, n, f"not valid JSON: {exc.msg}") from None
-            if header is None:
-                header = obj
-                _check_header(p, header)
-            else:
-                records.append(obj)
-    except OSError as exc:
-        raise EpisodeError(p, 1, f"cannot read file: {exc.strerror}") from None
+    check: RecordCheck | None = None
+    for n, line in iter_lines(Path(path)):
+        obj = _decode(p, n, line)
+        if check is None:
+            why = check_header(obj)
+            if why is not None:
+                raise EpisodeError(p, n, why)
+            header, check = obj, RecordCheck(obj)
+            continue
+        why = check.check(obj)
+        if why is not None:
+            raise EpisodeError(p, n, why)
+        records.append(obj)
     if header is None:
         raise EpisodeError(p, 1, "the file is empty")
     elements = {
@@ -143,16 +179,3 @@ def read_episode(path: str | Path) -> Episode:
         id=header["id"], cell=header["cell"], dt=float(header["dt"]), elements=elements,
         poses=header.get("poses", {}), records=records, fix=header.get("fix"), header=header,
     )
-
-
-def _check_header(path: str, head: Any) -> None:
-    if not isinstance(head, dict) or head.get("type") != "episode":
-        raise EpisodeError(path, 1, "expected an episode header with type: episode")
-    fmt = head.get("format")
-    if not isinstance(fmt, int) or fmt > FORMAT:
-        raise EpisodeError(
-            path, 1, f"this episode is format {fmt!r}; this episodic reads format {FORMAT}"
-        )
-    for key in ("id", "cell", "dt", "elements"):
-        if key not in head:
-            raise EpisodeError(path, 1, f"the header has no {key!r}")

@@ -15,6 +15,7 @@ from types import MappingProxyType
 from typing import Any
 
 from episodic_cli.model.asm import Asm
+from episodic_cli.store.app_check import check_asm
 from episodic_cli.store.app_write import FORMAT, app_to_yaml
 from episodic_cli.store.asm_read import Refs, need, pair_set, passes, read_asm
 from episodic_cli.store.yamlio import (
@@ -168,6 +169,8 @@ def _read(parsed: Parsed) -> App:
     episodes = _episodes(root.get("episodes"), problems)
     if elements is not None:
         _check_refs(refs, elements, problems)
+    if not problems:  # the whole as the executor uses it: only once every part reads well
+        check_asm(root, asm, problems)
     problems.raise_if_any()
     return App(name, cell, cell_file, elements or {}, asm, episodes, extra, created, updated)
 

@@ -18,6 +18,8 @@ from typing import Any, TypeVar
 
 import yaml
 
+from episodic_cli.store.bounded import ReadRefused, read_limited
+
 T = TypeVar("T")
 ScalarValue = str | int | float | bool | None
 
@@ -146,6 +148,13 @@ class Parsed:
 
 # ----------------------------------------------------------------------------- reading
 
+# Limits of what a file may hold: far beyond any cell, script or app a person writes, low
+# enough that a hostile file is refused at once instead of exhausting the stack or memory.
+MAX_FILE_BYTES = 8 << 20
+MAX_DEPTH = 64  # nested lists/mappings; PyYAML's composer recurses once per level
+MAX_NODES = 500_000  # values in one file
+MAX_SCALAR = 100_000  # characters in one value
+
 _PLAIN_TAG = "!episodic-plain"  # an untagged plain scalar: resolved by our core-schema rules
 _STD = "tag:yaml.org,2002:"
 
@@ -159,7 +168,10 @@ def _show_tag(tag: str) -> str:
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that leaves plain scalars to us and refuses aliases."""
+    """SafeLoader that leaves plain scalars to us, refuses aliases and keeps to the limits."""
+
+    _depth = 0
+    _nodes = 0
 
     def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
         if self.check_event(yaml.AliasEvent):
@@ -168,7 +180,17 @@ class _Loader(yaml.SafeLoader):
                 problem="aliases (*name) are not supported: write the value out in full",
                 problem_mark=event.start_mark,
             )
-        return super().compose_node(parent, index)
+        self._nodes += 1
+        if self._depth >= MAX_DEPTH or self._nodes > MAX_NODES:
+            too = (f"lists and mappings nested deeper than {MAX_DEPTH} levels"
+                   if self._depth >= MAX_DEPTH else f"more than {MAX_NODES} values in one file")
+            raise _Unsupported(problem=f"{too} are not supported",
+                               problem_mark=self.peek_event().start_mark)
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def resolve(self, kind: type, value: Any, implicit: tuple[bool, bool] | None) -> str:
         if kind is yaml.ScalarNode and implicit and implicit[0]:
@@ -190,22 +212,31 @@ def parse_file(path: str | PathLike[str]) -> Parsed:
     """Read a YAML file; duplicate keys come back as problems, anything worse raises FileError."""
     name = str(path)
     try:
+        data = read_limited(path, MAX_FILE_BYTES)
+    except ReadRefused as err:
+        raise FileError(name, 1, 1, str(err)) from None
+    try:
         # utf-8-sig: editors on Windows like to start files with a byte order mark.
-        with open(path, encoding="utf-8-sig") as handle:
-            text = handle.read()
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
-        raise FileError(name, 1, 1, f"cannot read file: not UTF-8 text ({err.reason})") from None
-    except OSError as err:
-        raise FileError(name, 1, 1, f"cannot read file: {err.strerror or err}") from None
+        before = data[: err.start]
+        line = before.count(b"\n") + 1
+        col = err.start - (before.rfind(b"\n") + 1) + 1
+        raise FileError(name, line, col, f"cannot read file: not UTF-8 text ({err.reason})"
+                        ) from None
     return parse_text(text, name)
 
 
 def parse_text(text: str, path: str = "<string>") -> Parsed:
     """Parse YAML text; duplicate keys come back as problems, anything worse raises FileError."""
+    if len(text) > MAX_FILE_BYTES:
+        raise FileError(path, 1, 1, f"the text is longer than {MAX_FILE_BYTES} characters")
     try:
         node = yaml.compose(text, Loader=_Loader)
     except yaml.YAMLError as err:
         raise _syntax_error(err, path, text) from None
+    except RecursionError:  # a last guard: MAX_DEPTH keeps the composer well within the stack
+        raise FileError(path, 1, 1, f"nested deeper than {MAX_DEPTH} levels") from None
     if node is None:
         raise FileError(path, 1, 1, "the file is empty")
     problems: list[FileError] = []
@@ -357,6 +388,8 @@ class _Builder:
 
     def scalar(self, node: yaml.ScalarNode) -> ScalarValue:
         text, tag = node.value, node.tag
+        if len(text) > MAX_SCALAR:
+            raise self.error(node, f"a value longer than {MAX_SCALAR} characters is not supported")
         if tag == _PLAIN_TAG:
             try:
                 return resolve_plain(text)
@@ -492,7 +525,10 @@ def as_number(node: Node) -> float:
     """Return a finite int or float as float, or raise 'expected a number, got …'."""
     if not _is_number(node):
         raise _expected(node, "a number")
-    value = float(node.to_python())  # type: ignore[arg-type]
+    try:
+        value = float(node.to_python())  # type: ignore[arg-type]
+    except OverflowError:  # an integer beyond float range: 1 followed by 400 zeros
+        raise _expected(node, "a number of a sensible size") from None
     if not math.isfinite(value):
         raise _expected(node, "a finite number")
     return value
@@ -568,6 +604,9 @@ def _show_choice(choice: Any) -> str:
 
 def format_number(value: float) -> str:
     """Write a number the way a person would: 3 rather than 3.0."""
+    if isinstance(value, int):  # an integer of 400 digits has no float, nor a place in a message
+        text = str(value)
+        return text if len(text) <= 20 else f"a number of {len(text.lstrip('-'))} digits"
     return str(int(value)) if float(value).is_integer() else str(value)
 
 
