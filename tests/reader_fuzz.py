@@ -19,7 +19,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 REPO = Path(__file__).resolve().parents[1]
+RUN_S = 20.0  # sim seconds of a run of each app the reader accepts
 
 SAMPLES = {
     "cell": [REPO / "cells/machine_tending.yaml", REPO / "cells/conveyor_tending.yaml"],
@@ -85,10 +88,69 @@ def mutate_tokens(rng: random.Random, text: str) -> str:
     return text
 
 
+def mutate_tree(rng: random.Random, text: str) -> str:
+    """The sample's values, parsed, with a few swapped for others (a list for a name, NaN for
+    a number, an empty list for a state's actions), written back as YAML."""
+    value = yaml.safe_load(text)
+    for _ in range(rng.randint(1, 3)):
+        value = _mutate_value(rng, value)
+    try:
+        return yaml.safe_dump(value, sort_keys=False, allow_unicode=True)
+    except (RecursionError, yaml.YAMLError):
+        return text + "\n" + "[" * 5000
+
+def _app_edit(rng: random.Random, app: dict[str, Any]) -> None:
+    """One edit a person might make to an app.yaml that keeps every value's type: what only a
+    check of the whole (app_check) can find."""
+    states = app.get("states") or [{}]
+    st = rng.choice(states)
+    ids = [s.get("id") for s in states] + ["init", "idle", "exception", "s999"]
+    op = rng.randrange(10)
+    if op == 0:
+        st["do"] = []
+    elif op == 1:
+        st["type"] = rng.choice(["RM", "GM", "SS", "CMD"])
+    elif op == 2:
+        st["arm"] = None
+    elif op == 3:
+        for action in st.get("do") or []:
+            action.pop(rng.choice(["target", "element", "via"]), None)
+    elif op == 4:
+        app["first"] = rng.choice([None, *ids])
+    elif op == 5 and app.get("transitions"):
+        rng.choice(app["transitions"])[rng.choice(["from", "to"])] = rng.choice(ids)
+    elif op == 6:
+        st["duration_s"] = rng.choice([1e300, 10**30, 0, 86_401])
+    elif op == 7:
+        app["trigger"] = [*app.get("trigger", []), rng.choice(["infeed=empty", "infeed!=full"])]
+    elif op == 8:
+        rng.shuffle(states)
+    else:
+        for action in st.get("do") or []:
+            action["do"] = rng.choice(["wait", "open", "close", "move_to", "fly", "open_door"])
+
+
+def mutate_app_tree(rng: random.Random, text: str) -> str:
+    app = yaml.safe_load(text)
+    for _ in range(rng.randint(1, 3)):
+        _app_edit(rng, app)
+    return yaml.safe_dump(app, sort_keys=False, allow_unicode=True)
+
+
+def mutate_app(rng: random.Random, data: bytes) -> bytes:
+    """An app: half the time an edit that keeps the file's shape, else any damage."""
+    if rng.random() < 0.5:
+        return mutate_app_tree(rng, data.decode()).encode()
+    return mutate_text(rng, data)
+
+
 def mutate_text(rng: random.Random, data: bytes) -> bytes:
-    """One input from a YAML sample: a quarter each of the four kinds of damage."""
-    pick = rng.randrange(8)
+    """One input from a YAML sample: values swapped in the tree, tokens replaced by nasty
+    ones, lines moved, bytes damaged, or random bytes."""
+    pick = rng.randrange(12)
     text = data.decode("utf-8")
+    if pick >= 8:
+        return mutate_tree(rng, text).encode("utf-8", "surrogatepass")
     if pick < 4:
         return mutate_tokens(rng, text).encode("utf-8", "surrogatepass")
     if pick < 6:
@@ -173,7 +235,7 @@ def mutate_jsonl(rng: random.Random, data: bytes) -> bytes:
 
 
 MUTATORS: dict[str, Callable[[random.Random, bytes], bytes]] = {
-    "cell": mutate_text, "script": mutate_text, "app": mutate_text, "episode": mutate_jsonl,
+    "cell": mutate_text, "script": mutate_text, "app": mutate_app, "episode": mutate_jsonl,
 }
 
 
@@ -194,6 +256,7 @@ class Readers:
     def __init__(self, kinds: Any, workdir: Path) -> None:
         self.kinds = kinds
         self.workdir = workdir
+        self._cell: Any = None
 
     def _file(self, name: str, data: bytes) -> Path:
         path = self.workdir / name
@@ -213,7 +276,23 @@ class Readers:
     def app(self, data: bytes) -> object:
         from episodic_cli.store.app_file import load_app
 
-        return load_app(self._file("app.yaml", data))
+        app = load_app(self._file("app.yaml", data))
+        # What the reader lets through, the executor must follow without a crash: a few sim
+        # seconds of a run in the shipped cell, when the app fits it.
+        from episodic_cli.run.session import Session
+
+        session = Session(self.shipped_cell(), self.kinds)
+        if not app.fit({n: i.kind for n, i in session.infos.items()}).ok:
+            return app
+        session.start_run(app.asm, {k: set(v) for k, v in app.allowed_extra.items()}, parts=1)
+        return session.run_until_settled(RUN_S)
+
+    def shipped_cell(self) -> Any:
+        from episodic_cli.store.cell_file import load_cell
+
+        if self._cell is None:
+            self._cell = load_cell(SAMPLES["cell"][0], self.kinds)
+        return self._cell
 
     def episode(self, data: bytes) -> object:
         from episodic_cli.learn.episode import read_episode

@@ -22,8 +22,10 @@ def _is_int(v: Any) -> bool:
 
 
 def _is_num(v: Any, limit: float = MAX_COORD) -> bool:
-    return (isinstance(v, int | float) and not isinstance(v, bool)
-            and math.isfinite(v) and abs(v) <= limit)
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    # abs() first: math.isfinite(10**400) raises OverflowError
+    return abs(v) <= limit and math.isfinite(v)
 
 
 def _is_name(v: Any) -> bool:
