@@ -57,15 +57,16 @@ def cells_validate(
         list[Path], typer.Argument(help="Cell files (YAML).", show_default=False, metavar="FILE")
     ],
 ) -> None:
-    """Check cell files; report every problem as file:line:col."""
-    from episodic_cli.store.cell_file import load_cell
+    """Check cell files (the layout, and that the plugins can set every element up); report
+    every problem as file:line:col."""
+    from episodic_cli.store.cell_file import load_checked_cell
     from episodic_cli.store.yamlio import FileError, FileErrors
 
     host = plugin_host()
     bad = False
     for f in files:
         try:
-            cell = load_cell(str(f), host.kinds)
+            cell = load_checked_cell(str(f), host.kinds)
         except (FileError, FileErrors) as exc:
             typer.echo(str(exc), err=True)
             bad = True

@@ -42,11 +42,11 @@ def _library(option: Path | None, saves: str | None = None) -> Any:
 
 
 def _cell(path: Path) -> Any:
-    from episodic_cli.store.cell_file import load_cell
+    from episodic_cli.store.cell_file import load_checked_cell
     from episodic_cli.store.yamlio import FileError, FileErrors
 
     try:
-        return load_cell(str(path), plugin_host().kinds)
+        return load_checked_cell(str(path), plugin_host().kinds)
     except (FileError, FileErrors) as exc:
         fail_with(str(exc))
 

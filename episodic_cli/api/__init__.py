@@ -10,7 +10,9 @@ An ``ElementKind`` has ``Member``s, each with a ``StateMachine`` of ``StateSpec`
 active), ``TransitionSpec``s (with their output command) and ``CommandSpec``s (with
 ``ArgSpec``s); ``COMMON_STATES`` are added to every machine. ``OptionSpec``s say what a cell
 entry of the kind may carry. At run time an ``Element`` changes state and emits
-``ChangeEvent``s; a ``Command`` says who gave it.
+``ChangeEvent``s; a ``Command`` says who gave it. A kind's ``footprint(options)`` may give a
+``Footprint`` (its box on the table, whether an arm must reach it, a robot's ``Reach``es), which
+`cells validate` checks the layout with before any sim runs.
 
 Versioning. ``API_VERSION`` below is the version of this API. A plugin module declares the
 version it was built for, as a module attribute: ``API_VERSION = 1`` or ``API_VERSION =
@@ -36,6 +38,7 @@ from episodic_cli.model.esm import (
     StateSpec,
     TransitionSpec,
 )
+from episodic_cli.model.layout import Footprint, Reach, centred_box
 
 if TYPE_CHECKING:
     from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, Tool
@@ -89,5 +92,8 @@ __all__ = [
     "StateMachine",
     "StateSpec",
     "TransitionSpec",
+    "Footprint",
+    "Reach",
+    "centred_box",
     "hookimpl",
 ]

@@ -10,6 +10,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from episodic_cli.model.layout import Footprint
+
 COMMON_STATES: tuple[str, ...] = ("start", "init", "system_config", "idle")
 _COMMON_NAMES = {"start": "Start", "init": "Init", "system_config": "System Config", "idle": "Idle"}
 
@@ -194,6 +196,10 @@ class ElementKind:
     description: str = ""
     bridge: str | None = None
     check: CrossCheck | None = field(default=None, compare=False)
+    # Where an element of this kind stands, from its options (model/layout.py); None: the
+    # layout check leaves it out.
+    footprint: Callable[[Mapping[str, Any]], Footprint] | None = field(default=None,
+                                                                        compare=False)
 
     def __post_init__(self) -> None:
         if not self.members:

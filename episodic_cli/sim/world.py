@@ -39,7 +39,12 @@ RESULTS = ("positive", "negative", "untested")
 
 
 class SimError(Exception):
-    """A cell cannot be simulated (a kind without a bridge, a bridge that fails to load)."""
+    """A cell cannot be simulated (a kind without a bridge, a bridge that fails to load, an
+    element its plugin cannot set up); `element` names the cell entry at fault, if one is."""
+
+    def __init__(self, message: str, element: str | None = None) -> None:
+        super().__init__(message)
+        self.element = element
 
 
 class World:
@@ -95,10 +100,9 @@ class World:
                 self._owner[element.name] = bridge
             self.bridges.append(bridge)
             self.schedule.add(bridge)
-        for bridge in self.bridges:
-            bridge.setup()
-        for bridge in self.bridges:
-            bridge.boot()
+        for step in ("setup", "boot"):
+            for bridge in self.bridges:
+                _entry_step(bridge, step)
         for tool in self.tools:
             for zone in self.zones.refresh(tool.index):
                 zone.owner.on_zone(zone)
@@ -358,6 +362,18 @@ class World:
         """A hash of every element state and variable, bridge state, part and body (1e-6)."""
         self.materialize()
         return state_hash(self)
+
+
+def _entry_step(bridge: Bridge, step: str) -> None:
+    """A bridge's setup or boot; whatever it fails with is a SimError naming its entry, so
+    that the cell file's check can point at the element (a plugin's bug is no traceback)."""
+    try:
+        getattr(bridge, step)()
+    except SimError as err:
+        raise SimError(str(err), bridge.entry.name) from err
+    except Exception as err:  # noqa: BLE001 - the plugin's code: any failure is the element's
+        raise SimError(f"{bridge.entry.name}: the {bridge.entry.kind!r} plugin could not "
+                       f"{step} it ({type(err).__name__}: {err})", bridge.entry.name) from err
 
 
 def _bridge_class(kind: ElementKind) -> type[Bridge]:

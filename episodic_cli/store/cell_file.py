@@ -14,6 +14,7 @@ from typing import Any
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.esm import ElementKind, OptionSpec
 from episodic_cli.model.kinds import why_missing
+from episodic_cli.store.cell_check import layout_problems, setup_problems
 from episodic_cli.store.yamlio import (
     FileError,
     FileErrors,
@@ -78,7 +79,18 @@ def load_cell(path: str | PathLike[str], kinds: Mapping[str, ElementKind]) -> Ce
     elements = _entries(root.get("elements"), kinds, problems)
     problems.raise_if_any()
     assert name is not None and size is not None
-    return Cell(name, size, elements, str(path), description)
+    cell = Cell(name, size, elements, str(path), description)
+    # The layout only of a cell whose every entry reads well: options have their types.
+    Problems(layout_problems(cell, kinds)).raise_if_any()
+    return cell
+
+
+def load_checked_cell(path: str | PathLike[str], kinds: Mapping[str, ElementKind]) -> Cell:
+    """A cell file read, its layout checked and its world built once: what `cells validate`
+    and every command that simulates it accept (the plugins' setup refusals included)."""
+    cell = load_cell(path, kinds)
+    Problems(setup_problems(cell, kinds)).raise_if_any()
+    return cell
 
 
 def _field(root: Map, key: str, convert: Callable[[Node], Any], problems: Problems) -> Any:

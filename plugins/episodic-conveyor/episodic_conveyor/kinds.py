@@ -11,9 +11,14 @@ Nothing here knows about any application; sim.py makes the belt move.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
+from typing import Any
+
 from episodic_cli.api import (
     CommandSpec,
     ElementKind,
+    Footprint,
     Member,
     OptionSpec,
     StateMachine,
@@ -63,6 +68,18 @@ MACHINE = StateMachine(
     ),
 )
 
+def _footprint(options: Mapping[str, Any]) -> Footprint:
+    """The belt: from its far end to the pick end, its width across; an arm picks at the end."""
+    x, y = float(options["at"][0]), float(options["at"][1])
+    a = math.radians(float(options["heading"]))
+    length, half = float(options["length"]), float(options["width"]) / 2
+    ux, uy = math.cos(a), math.sin(a)
+    ends = ((x, y), (x - ux * length, y - uy * length))
+    xs = [ex + s * uy * half for ex, _ in ends for s in (-1, 1)]
+    ys = [ey - s * ux * half for _, ey in ends for s in (-1, 1)]
+    return Footprint((min(xs), min(ys), max(xs), max(ys)), must_reach=True)
+
+
 KIND = ElementKind(
     name="conveyor",
     members=(Member("", MACHINE),),
@@ -86,4 +103,5 @@ KIND = ElementKind(
                    description="whether the belt is switched on at the start"),
     ),
     bridge="episodic_conveyor.sim:ConveyorBridge",
+    footprint=_footprint,
 )

@@ -12,11 +12,13 @@ from typing import Any
 from episodic_cli.api import (
     CommandSpec,
     ElementKind,
+    Footprint,
     Member,
     OptionSpec,
     StateMachine,
     StateSpec,
     TransitionSpec,
+    centred_box,
 )
 
 FILL = ("empty", "partial", "full")
@@ -190,6 +192,17 @@ PART = StateMachine(
 _AT = OptionSpec("at", "point", required=True, description="centre position in the cell, mm")
 
 
+def _sized(options: Mapping[str, Any]) -> Footprint:
+    at, size = options["at"], options["size"]
+    return Footprint(centred_box((at[0], at[1]), size[0], size[1]), must_reach=True)
+
+
+def _tray_print(options: Mapping[str, Any]) -> Footprint:
+    at, pitch = options["at"], options["pitch"]
+    box = centred_box((at[0], at[1]), options["cols"] * pitch, options["rows"] * pitch)
+    return Footprint(box, must_reach=True)
+
+
 def _tester_check(options: Mapping[str, Any]) -> list[tuple[str, str]]:
     bad = [o for o in options.get("outcomes") or () if o not in ("positive", "negative")]
     if bad:
@@ -222,6 +235,7 @@ TRAY_KIND = ElementKind(
         ),
     ),
     bridge="episodic_tending.sim:TrayBridge",
+    footprint=_tray_print,
 )
 
 BIN_KIND = ElementKind(
@@ -234,6 +248,7 @@ BIN_KIND = ElementKind(
         OptionSpec("capacity", "int", default=0, min=0),
     ),
     bridge="episodic_tending.sim:BinBridge",
+    footprint=_sized,
 )
 
 TEST_MACHINE_KIND = ElementKind(
@@ -262,6 +277,7 @@ TEST_MACHINE_KIND = ElementKind(
     ),
     bridge="episodic_tending.sim:TestMachineBridge",
     check=_tester_check,
+    footprint=_sized,
 )
 
 PART_KIND = ElementKind(

@@ -9,8 +9,10 @@ from episodic_cli.api import (
     ArgSpec,
     CommandSpec,
     ElementKind,
+    Footprint,
     Member,
     OptionSpec,
+    Reach,
     StateMachine,
     StateSpec,
     TransitionSpec,
@@ -87,6 +89,19 @@ def _check(options: Mapping[str, Any]) -> list[tuple[str, str]]:
     return problems
 
 
+def _footprint(options: Mapping[str, Any]) -> Footprint:
+    """No box (the body stands at the table's edge); each arm's ring of reach."""
+    from episodic_yumi.kinematics import ArmGeometry, ArmKinematics
+
+    at = (float(options["at"][0]), float(options["at"][1]))
+    reaches = []
+    for side in ("left", "right"):
+        geometry = ArmGeometry.yumi(side)
+        kin = ArmKinematics(geometry, at, float(options.get("heading", 90.0)))
+        reaches.append(Reach(kin.shoulder_point(), geometry.r_max, geometry.r_min, side))
+    return Footprint(reaches=tuple(reaches))
+
+
 YUMI_KIND = ElementKind(
     name="yumi",
     members=(
@@ -121,4 +136,5 @@ YUMI_KIND = ElementKind(
     ),
     bridge="episodic_yumi.sim:YumiBridge",
     check=_check,
+    footprint=_footprint,
 )
