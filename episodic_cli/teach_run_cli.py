@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -108,6 +109,12 @@ def teach(
         bool, typer.Option("--force", help="Save the app even if it does not reproduce the "
                            "demonstration.")
     ] = False,
+    max_sim_time: Annotated[
+        float | None,
+        typer.Option("--max-sim-time", help="Sim seconds a tutor script may take at most "
+                     f"(default 14400, up to {MAX_SIM_TIME_S:.0f}).", show_default=False,
+                     callback=seconds_in("--max-sim-time", 0.0, MAX_SIM_TIME_S)),
+    ] = None,
     broker: BrokerOpt = None,
     library: LibraryOpt = None,
 ) -> None:
@@ -128,6 +135,8 @@ def teach(
         from episodic_cli.run.apps import teach_headless
 
         s = _script(script)
+        if max_sim_time is not None:
+            s = replace(s, max_sim_time=max_sim_time)
         try:
             if broker is None:
                 new = teach_headless(lib, name, c, kinds, s, seed=seed, add=add, force=force)
@@ -240,6 +249,11 @@ def run(
     missing = _missing(app, c)
     if missing:
         fail_with(f"{app_name} cannot run on {c.path}: " + "; ".join(missing))
+    from episodic_cli.store.app_check import command_problems
+
+    unknown = command_problems(str(lib.app_path(app_name)), app, plugin_host().kinds)
+    if unknown:
+        fail_with("\n".join(str(e) for e in unknown))
     if not (on_exception in ("stop", "continue") or on_exception.startswith("learn:")):
         fail_with(f"--on-exception is stop, continue or learn:SCRIPT, got {on_exception!r}")
     if on_exception.startswith("learn:"):

@@ -71,9 +71,14 @@ class Tutor:
         """The script, as a generator that yields whenever it wants a tick: the caller steps
         the cell between two `next`s (`run` does so at once; the TUI at its own pace)."""
         rng = random.Random(script.seed)
+        end = self.world.tick + round(script.max_sim_time / self.world.dt)
         for st in script.steps:
             try:
-                yield from self.do(st, script, rng)
+                for _ in self.do(st, script, rng):
+                    if self.world.tick >= end:
+                        raise TutorError(f"the script ran past its {script.max_sim_time:g} s "
+                                         "of sim time (--max-sim-time)")
+                    yield
             except TutorError as exc:
                 raise TutorError(f"{script.path}:{st.line}: {exc}") from None
 

@@ -33,6 +33,10 @@ from episodic_cli.store.yamlio import (
 
 FORMAT = 1
 ARMS = ("left", "right")
+# A wait longer than an hour is a typo or damage; a whole script runs at most MAX_SCRIPT_S of
+# sim time (teach's --max-sim-time), so that no script can keep teaching busy for ever.
+MAX_WAIT_S = 3600.0
+MAX_SCRIPT_S = 14_400.0
 
 
 @dataclass(frozen=True)
@@ -93,6 +97,7 @@ class TutorScript:
     jog_speed: float = 100.0
     jitter: float = 0.0
     seed: int = 0
+    max_sim_time: float = MAX_SCRIPT_S  # sim seconds; the tutor stops the script past it
 
 
 def load_script(path: str | PathLike[str]) -> TutorScript:
@@ -184,8 +189,8 @@ def _wait(b: Map, line: int) -> Wait:
     if b.get("seconds") is not None:
         _keys(b, {"seconds"}, set(), "wait")
         secs = as_number(b.get("seconds"))
-        if secs < 0:
-            raise error_at(b.get("seconds"), f"seconds must be ≥ 0, got {secs:g}")
+        if not 0 <= secs <= MAX_WAIT_S:
+            raise error_at(b.get("seconds"), f"seconds must be 0 to {MAX_WAIT_S:g}, got {secs:g}")
         return Wait(seconds=secs, line=line)
     _keys(b, {"element", "state"}, {"timeout"}, "wait")
     st = b.get("state")
@@ -195,6 +200,9 @@ def _wait(b: Map, line: int) -> Wait:
         else tuple(as_str(s) for s in expect_seq(st, "state"))
     )
     timeout = as_number(b.get("timeout")) if b.get("timeout") is not None else 60.0
+    if not 0 <= timeout <= MAX_WAIT_S:
+        raise error_at(b.get("timeout"), f"timeout must be 0 to {MAX_WAIT_S:g} s, "
+                                         f"got {timeout:g}")
     return Wait(element=as_str(b.get("element")), states=states, timeout=timeout, line=line)
 
 

@@ -173,10 +173,14 @@ def drive_run(
             break
         if status not in ("init", "running") or port.tick >= end_tick:
             break
+    timed_out = ex.status in ("init", "running") and port.tick >= end_tick
     if ex.status in ("init", "running"):
         ex.status = "stopped"
     report = run_report(app.name, cell.name, ex, port.tick * port.dt,
                         time.perf_counter() - wall0)
+    if timed_out:  # an app that would loop for ever ends here, and says so
+        report["stopped_because"] = (f"the run reached its limit of {max_sim_time:g} s of sim "
+                                     "time (--max-sim-time)")
     return report, app
 
 

@@ -36,6 +36,8 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
     ]
     for name, counts in report["containers"].items():
         lines.append("  " + name + ": " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    if report.get("stopped_because"):
+        lines.append(f"  stopped: {report['stopped_because']}")
     if report["exception"]:
         e = report["exception"]
         lines.append(f"  exception in {e['asm_state']}: {e['reason']}")

@@ -10,6 +10,7 @@ with an IndexError or KeyError; with it the problem is named at its line in app.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, Asm, AsmState
 from episodic_cli.model.esm import ElementKind
@@ -114,3 +115,17 @@ def unknown_commands(root: Map, asm: Asm, needs: Mapping[str, tuple[str, str]],
                                     f"{action.element} has no command {action.do!r} "
                                     f"(its commands: {known})"))
     return out
+
+
+def command_problems(path: str, app: Any, kinds: Mapping[str, ElementKind]) -> list[FileError]:
+    """unknown_commands of a loaded app, located in its file (read again for the positions)."""
+    from episodic_cli.store.yamlio import parse_file
+
+    try:
+        root: Node = parse_file(path).root
+    except FileError:
+        root = Map((), 1, 1, path=str(path))
+    if not isinstance(root, Map):
+        root = Map((), 1, 1, path=str(path))
+    needs = {n: (e.kind, e.machine) for n, e in app.elements.items()}
+    return unknown_commands(root, app.asm, needs, kinds)
