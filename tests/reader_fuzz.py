@@ -26,7 +26,8 @@ RUN_S = 20.0  # sim seconds of a run of each app the reader accepts
 
 SAMPLES = {
     "cell": [REPO / "cells/machine_tending.yaml", REPO / "cells/conveyor_tending.yaml"],
-    "script": [REPO / "cells/machine_tending.teach.yaml", REPO / "cells/conveyor_tending.teach.yaml"],
+    "script": [REPO / "cells/machine_tending.teach.yaml",
+               REPO / "cells/conveyor_tending.teach.yaml"],
     "app": [REPO / "apps_library/machine_tending/app.yaml"],
     "episode": sorted((REPO / "apps_library/machine_tending/episodes").glob("*.jsonl")),
 }
@@ -189,7 +190,8 @@ def nasty_json(rng: random.Random) -> Any:
         return ["a", "b"]
     if pick == 11:
         return {"kind": "x"}
-    return rng.choice(["tester", "yumi.left_arm", "infeed", "standstill", "moving", "machine_empty"])
+    return rng.choice(["tester", "yumi.left_arm", "infeed", "standstill", "moving",
+                       "machine_empty"])
 
 
 def _mutate_value(rng: random.Random, value: Any, depth: int = 0) -> Any:

@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
 import reader_fuzz
 from reader_fuzz import Readers, inputs, project_errors
 

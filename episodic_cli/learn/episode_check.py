@@ -182,10 +182,9 @@ class RecordCheck:
         why = self._known(rec.get("arm"), "arm")
         if why:
             return why
-        for key in ("x", "y", "yaw"):
-            if key in rec or key != "yaw":
-                if not _is_num(rec.get(key)):
-                    return f"expected a finite number for {key!r}, got {rec.get(key)!r:.40}"
+        for key in ("x", "y", "yaw"):  # yaw may be left out
+            if (key in rec or key != "yaw") and not _is_num(rec.get(key)):
+                return f"expected a finite number for {key!r}, got {rec.get(key)!r:.40}"
         return None
 
     def _var(self, rec: dict[str, Any]) -> str | None:

@@ -19,6 +19,12 @@ from episodic_cli.store.yamlio import FileError, Map, Node, Problems, Seq, error
 MAX_DURATION_S = 86_400.0  # a day: one state of a cycle never takes longer
 
 
+def _at(node: Map, key: str) -> Node:
+    """The value at `key`, else the mapping (an empty list is falsy: no `or` here)."""
+    value = node.get(key)
+    return node if value is None else value
+
+
 def _state_nodes(root: Map) -> dict[str, Map]:
     out: dict[str, Map] = {}
     states = root.get("states")
@@ -35,7 +41,7 @@ def check_asm(root: Map, asm: Asm, problems: Problems) -> None:
     for st in asm.states:
         node = nodes.get(st.id, root)
         for message, key in _state_problems(st):
-            problems.add(error_at(node.get(key) or node, message))
+            problems.add(error_at(_at(node, key), message))
     _check_transitions(root, asm, problems)
     _check_start(root, asm, problems)
 
@@ -64,7 +70,7 @@ def _check_transitions(root: Map, asm: Asm, problems: Problems) -> None:
     seq = root.get("transitions")
     items = list(seq) if isinstance(seq, Seq) else []
     for tr, node in zip(asm.transitions, items, strict=False):
-        where: Node = node.get("to") or node if isinstance(node, Map) else node
+        where: Node = _at(node, "to") if isinstance(node, Map) else node
         if tr.dst not in ids:
             problems.add(error_at(where, f"a transition goes to {tr.dst!r}, which is not a "
                                          "learned state: the executor cannot enter it"))
@@ -72,7 +78,7 @@ def _check_transitions(root: Map, asm: Asm, problems: Problems) -> None:
 
 def _check_start(root: Map, asm: Asm, problems: Problems) -> None:
     if asm.states and asm.first is None:
-        problems.add(error_at(root.get("first") or root,
+        problems.add(error_at(_at(root, "first"),
                               "the app has states but no first state: its loop cannot start"))
     positive: dict[str, str] = {}
     for lit in sorted(asm.trigger.literals):
@@ -80,13 +86,13 @@ def _check_start(root: Map, asm: Asm, problems: Problems) -> None:
             continue
         if positive.setdefault(lit.element, lit.state) != lit.state:
             problems.add(error_at(
-                root.get("trigger") or root,
+                _at(root, "trigger"),
                 f"the trigger wants {lit.element} in both {positive[lit.element]!r} and "
                 f"{lit.state!r}: it can never hold, so the loop cannot start"))
     for lit in asm.trigger.literals:
         if lit.negated and positive.get(lit.element) == lit.state:
             problems.add(error_at(
-                root.get("trigger") or root,
+                _at(root, "trigger"),
                 f"the trigger wants {lit.element} both in and not in {lit.state!r}: it can "
                 "never hold, so the loop cannot start"))
 
@@ -111,7 +117,7 @@ def unknown_commands(root: Map, asm: Asm, needs: Mapping[str, tuple[str, str]],
             if machines[0].command(action.do) is None:
                 known = ", ".join(sorted(c.name for c in machines[0].commands)) or "none"
                 node = nodes.get(st.id, root)
-                out.append(error_at(node.get("do") or node,
+                out.append(error_at(_at(node, "do"),
                                     f"{action.element} has no command {action.do!r} "
                                     f"(its commands: {known})"))
     return out
