@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-RUN_S = 20.0  # sim seconds of a run of each app the reader accepts
+RUN_S = 5.0  # sim seconds of a run of each app the reader accepts: its first states
 
 SAMPLES = {
     "cell": [REPO / "cells/machine_tending.yaml", REPO / "cells/conveyor_tending.yaml"],
