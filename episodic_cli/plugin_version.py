@@ -12,7 +12,18 @@ import types
 
 from episodic_cli.api import API_VERSION
 
-_VERSION_TEXT = re.compile(r"(\d+)(?:\.(\d+))?")
+# At most 9 digits each: int() refuses more than 4300, and no API reaches a billion.
+_VERSION_TEXT = re.compile(r"(\d{1,9})(?:\.(\d{1,9}))?")
+_MAX_SHOWN = 60
+
+
+def _text(value: object, show: object = repr) -> str:
+    """A plugin's value in a message: whatever its __repr__ does, short and never raising."""
+    try:
+        text = str(show(value))  # type: ignore[operator]
+    except Exception:  # noqa: BLE001 - a plugin's object: its repr may be anything
+        text = f"<{type(value).__name__} that cannot be shown>"
+    return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
 
 
 def parse_api_version(value: object) -> tuple[int, int] | None:
@@ -20,8 +31,8 @@ def parse_api_version(value: object) -> tuple[int, int] | None:
     if isinstance(value, bool):  # bool is an int subclass; True is no version
         return None
     if isinstance(value, int):
-        return (value, 0) if value >= 0 else None
-    if isinstance(value, str):
+        return (value, 0) if 0 <= value < 10**9 else None
+    if isinstance(value, str) and len(value) <= _MAX_SHOWN:
         m = _VERSION_TEXT.fullmatch(value.strip())
         if m:
             return (int(m.group(1)), int(m.group(2) or 0))
@@ -40,11 +51,12 @@ def check_api_version(name: str, dist: str, declared: object) -> tuple[str | Non
     got = parse_api_version(declared)
     if got is None:
         return (
-            f"plugin {name!r} declares API_VERSION {declared!r}: "
+            f"plugin {name!r} declares API_VERSION {_text(declared)}: "
             "expected an int or a 'major.minor' string",
             None,
         )
     package = dist if dist != "?" else name
+    declared = _text(declared, str)
     if got[0] > host[0]:
         return (
             f"plugin {name!r} was built for plugin API {declared}, this episodic provides API "
@@ -77,4 +89,4 @@ def declared_api_version(obj: object) -> object:
 
 def shown(declared: object) -> str | None:
     """A declared API_VERSION as `plugins list` shows it; None when none was declared."""
-    return None if declared is None else str(declared)
+    return None if declared is None else _text(declared, str)

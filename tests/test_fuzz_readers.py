@@ -130,3 +130,32 @@ def test_a_huge_file_is_refused_by_its_size(readers: Readers, reader: str, tmp_p
 def test_the_mutator_is_seeded() -> None:
     """The same seed gives the same inputs, so a failure can be reproduced."""
     assert reader_fuzz.inputs("cell", 5, 20) == reader_fuzz.inputs("cell", 5, 20)
+
+
+class _Hostile:
+    """A plugin's API_VERSION whose repr and str raise."""
+
+    def __repr__(self) -> str:
+        raise RuntimeError("no repr")
+
+    __str__ = __repr__
+
+
+def test_plugin_api_versions_are_read_totally() -> None:
+    """A plugin's declared API_VERSION, whatever it is, gives a refusal, a warning or neither:
+    never an exception (huge numbers, NaN, long strings, objects that cannot be shown)."""
+    import random
+
+    from episodic_cli.plugin_version import check_api_version, shown
+
+    rng = random.Random(3)
+    values: list[object] = [10**5000, "9" * 5000, "1." + "9" * 5000, -1, 2**63, float("nan"),
+                            float("inf"), b"1", "1.2.3", " 1 ", "", None, True, _Hostile(),
+                            [1], {"major": 1}, "x" * 100_000, "\x00", 1.5]
+    values += [rng.choice(["", "1", "1.", ".1", "01.02", "1.0a", "１"]) + str(rng.randrange(99))
+               for _ in range(300)]
+    for value in values:
+        refusal, warning = check_api_version("p", "dist", value)
+        assert refusal is None or isinstance(refusal, str)
+        assert warning is None or isinstance(warning, str)
+        assert shown(value) is None or len(shown(value) or "") <= 60
