@@ -217,8 +217,56 @@ def _mutate_value(rng: random.Random, value: Any, depth: int = 0) -> Any:
     return nasty_json(rng)
 
 
+def _episode_edit(rng: random.Random, head: dict[str, Any], records: list[Any]) -> None:
+    """One edit that keeps every record well-formed (what the reader lets through): what only
+    the learner meets: records dropped, repeated or cut off, states and commands changed."""
+    if not records:
+        return
+    i = rng.randrange(len(records))
+    rec = records[i]
+    op = rng.randrange(9)
+    if op == 0:
+        del records[i]
+    elif op == 1:
+        records.insert(i, dict(rec))
+    elif op == 2:
+        del records[i:]
+    elif op == 3:
+        for ev in ("boot", "begin", "end"):
+            if rng.random() < 0.5:
+                records[:] = [r for r in records if r.get("ev") != ev]
+    elif op == 4 and rec.get("ev") == "state":
+        states = head["elements"].get(rec["el"], {}).get("states") or [rec["to"]]
+        rec[rng.choice(["from", "to"])] = rng.choice(states)
+    elif op == 5 and rec.get("ev") == "cmd":
+        rec["name"] = rng.choice(["open", "close", "start_test", "open_door", "unload", "x"])
+        rec["by"] = rng.choice(["tutor", "operator", "executor"])
+    elif op == 6 and rec.get("ev") == "state":
+        rec["active"] = not rec["active"]
+        rec["el"] = rng.choice(list(head["elements"]))
+        rec["to"] = rng.choice(head["elements"][rec["el"]].get("states") or ["x"])
+        rec["from"] = rng.choice(head["elements"][rec["el"]].get("states") or ["x"])
+    elif op == 7:
+        rec["t"] = records[max(0, i - 1)].get("t", 0)
+    else:
+        j = rng.randrange(len(records))
+        records[i], records[j] = records[j], records[i]
+    records.sort(key=lambda r: r.get("t", 0))  # ticks never go back: the reader checks that
+
+
+def mutate_episode_tree(rng: random.Random, data: bytes) -> bytes:
+    lines = [json.loads(x) for x in data.decode().split("\n") if x.strip()]
+    head, records = lines[0], lines[1:]
+    for _ in range(rng.randint(1, 6)):
+        _episode_edit(rng, head, records)
+    return "\n".join(json.dumps(x) for x in [head, *records]).encode() + b"\n"
+
+
 def mutate_jsonl(rng: random.Random, data: bytes) -> bytes:
-    """One input from a JSONL sample: damaged values in a few records, lines moved, bytes."""
+    """One input from a JSONL sample: half the time well-formed edits the learner meets, else
+    damaged values in a few records, lines moved, bytes."""
+    if rng.random() < 0.5:
+        return mutate_episode_tree(rng, data)
     pick = rng.randrange(6)
     if pick == 5:
         return mutate_bytes(rng, data)
@@ -266,14 +314,22 @@ class Readers:
         return path
 
     def cell(self, data: bytes) -> object:
-        from episodic_cli.store.cell_file import load_cell
+        from episodic_cli.store.cell_file import load_checked_cell
 
-        return load_cell(self._file("cell.yaml", data), self.kinds)
+        # Checked as `cells validate` does: the layout, and the world built once.
+        return load_checked_cell(self._file("cell.yaml", data), self.kinds)
 
     def script(self, data: bytes) -> object:
-        from episodic_cli.learn.tutor_script import load_script
+        from dataclasses import replace
 
-        return load_script(self._file("script.yaml", data))
+        from episodic_cli.learn.tutor_script import load_script
+        from episodic_cli.run.session import Session
+
+        script = load_script(self._file("script.yaml", data))
+        # What the reader lets through, the tutor must play without a crash: a few sim
+        # seconds of it in the shipped cell (a step the cell refuses is a TutorError).
+        Session(self.shipped_cell(), self.kinds).play(replace(script, max_sim_time=RUN_S))
+        return script
 
     def app(self, data: bytes) -> object:
         from episodic_cli.store.app_file import load_app
@@ -308,8 +364,10 @@ class Readers:
 
 
 def project_errors() -> tuple[type[BaseException], ...]:
+    """What a reader may raise: a bad file's errors, and a script step the cell refuses."""
     from episodic_cli.bus.wire import BadMessage
     from episodic_cli.learn.episode import EpisodeError
+    from episodic_cli.learn.tutor import TutorError
     from episodic_cli.store.yamlio import FileError, FileErrors
 
-    return (FileError, FileErrors, EpisodeError, BadMessage)
+    return (FileError, FileErrors, EpisodeError, BadMessage, TutorError)
