@@ -3,6 +3,7 @@ traceback. A sample of tests/corpus by default, all of it under the `slow` marke
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -68,3 +69,16 @@ def test_every_corpus_file_exits_2_naming_file_and_line(
 ) -> None:
     """The rest of the corpus through the CLI: the same."""
     _check(run_cli, case, tmp_path)
+
+
+@pytest.mark.parametrize("name", ["pipe.jsonl", "pipe.jsonl.partial"])
+def test_learn_refuses_a_fifo_episode_at_once(run_cli: RunCli, tmp_path: Path, name: str) -> None:
+    """`learn APP FIFO`: refused as a named pipe (never waited on), exit 2, no traceback."""
+    lib = tmp_path / "lib"
+    shutil.copytree(SHIPPED_APP, lib / "machine_tending")
+    fifo = tmp_path / name
+    os.mkfifo(fifo)
+    done = run_cli("learn", "machine_tending", str(fifo), "--cell", "cells/machine_tending.yaml",
+                   "--library", str(lib))
+    assert done.returncode == 2 and "named pipe (FIFO)" in done.stderr
+    assert "Traceback" not in done.stderr

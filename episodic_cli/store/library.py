@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from episodic_cli.learn.episode import MAX_EPISODE_BYTES
 from episodic_cli.store.app_file import (
     APP_NAME,
     MAX_APP_NAME,
@@ -23,6 +24,7 @@ from episodic_cli.store.app_file import (
     load_app_text,
 )
 from episodic_cli.store.atomic import atomic_write_bytes, atomic_write_text, sweep_temp_files
+from episodic_cli.store.bounded import ReadRefused, read_limited
 from episodic_cli.store.yamlio import FileError, FileErrors
 
 ENV = "EPISODIC_LIBRARY"
@@ -272,6 +274,9 @@ class Library:
 
 def _copy_atomic(source: Path, dest: Path) -> None:
     # Episodes are a few MB at most: reading one whole keeps the copy a single atomic write.
-    with open(source, "rb") as handle:
-        data = handle.read()
+    # Read with the episode reader's limit, never blocking: a FIFO or a device is refused.
+    try:
+        data = read_limited(source, MAX_EPISODE_BYTES)
+    except ReadRefused as err:
+        raise LibraryError(f"{source}: {err}") from None
     atomic_write_bytes(dest, data)

@@ -13,7 +13,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from episodic_cli.learn.episode import MAX_EPISODE_BYTES, EpisodeError
 from episodic_cli.store.atomic import atomic_write_text
+from episodic_cli.store.bounded import ReadRefused, read_limited
 
 PARTIAL = ".jsonl.partial"
 
@@ -38,7 +40,11 @@ def recover(path: Path) -> Path:
     path = Path(path)
     if not path.name.endswith(PARTIAL):
         return path
-    lines = path.read_text(encoding="utf-8", errors="replace").splitlines(keepends=True)
+    try:
+        data = read_limited(path, MAX_EPISODE_BYTES)
+    except ReadRefused as err:
+        raise EpisodeError(str(path), 1, str(err)) from None
+    lines = data.decode("utf-8", errors="replace").splitlines(keepends=True)
     kept: list[str] = []
     last_t = 0
     for line in lines:
@@ -46,7 +52,7 @@ def recover(path: Path) -> Path:
             break  # torn by the kill: everything before it is whole
         try:
             record = json.loads(line)
-        except json.JSONDecodeError:
+        except (ValueError, RecursionError):  # torn, or damaged: read_episode says where
             break
         if isinstance(record, dict) and isinstance(record.get("t"), int):
             last_t = max(last_t, record["t"])
