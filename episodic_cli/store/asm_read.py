@@ -60,6 +60,10 @@ def asm_of(data: Any, where: str) -> Asm:
         problems.raise_if_any()
     assert root is not None
     asm = read_asm(root, problems, refs)
+    if not problems:  # as an app file is: what the executor could not follow is refused
+        from episodic_cli.store.app_check import check_asm
+
+        check_asm(root, asm, problems)
     problems.raise_if_any()
     return asm
 
