@@ -97,3 +97,16 @@ def test_run_refuses_an_unknown_command_before_the_sim(run_cli: RunCli, tmp_path
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert f"{path}:" in done.stderr and "no command 'squeeze' (its commands: close, open)" in (
         done.stderr)
+
+
+def test_an_asm_sent_over_the_bus_is_checked_too() -> None:
+    """A run_ahead's ASM (plain data from a client) with a state of no action is refused."""
+    from dataclasses import replace
+
+    from episodic_cli.store.app_write import asm_data
+    from episodic_cli.store.asm_read import asm_of
+
+    asm = load_app_text((SHIPPED / "app.yaml").read_text()).asm
+    broken = replace(asm, states=(replace(asm.states[0], actions=()), *asm.states[1:]))
+    with pytest.raises(FileErrors, match="needs an action in do"):
+        asm_of(asm_data(broken), "run_ahead asm")

@@ -11,6 +11,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from episodic_cli.model.esm import COMMON_STATES
+
 MAX_NAME = 200  # an element, state, command or id: far longer than any real one
 MAX_TICK = 10**12  # ~300 years at 100 Hz; beyond it a tick is damage, not a recording
 MAX_COORD = 1e9  # mm
@@ -130,7 +132,8 @@ class RecordCheck:
         if not _is_name(state):
             return f"expected a state name for {what!r}, got {state!r:.40}"
         states = self.elements[el].get("states") or ()
-        if states and state not in states:
+        # The header lists the operational states; the common ones (idle, …) every kind has.
+        if states and state not in states and state not in COMMON_STATES:
             return f"{state!r:.60} is not a state of {el!r:.60}"
         return None
 
