@@ -150,9 +150,9 @@ class Parsed:
 
 # Limits of what a file may hold: far beyond any cell, script or app a person writes, low
 # enough that a hostile file is refused at once instead of exhausting the stack or memory.
-MAX_FILE_BYTES = 8 << 20
+MAX_FILE_BYTES = 4 << 20
 MAX_DEPTH = 64  # nested lists/mappings; PyYAML's composer recurses once per level
-MAX_NODES = 500_000  # values in one file
+MAX_NODES = 200_000  # values in one file: pure-Python PyYAML composes ~30000 a second
 MAX_SCALAR = 100_000  # characters in one value
 
 _PLAIN_TAG = "!episodic-plain"  # an untagged plain scalar: resolved by our core-schema rules
