@@ -448,3 +448,48 @@ def test_problems_collects_from_several_checks() -> None:
     with pytest.raises(FileErrors) as info:
         problems.raise_if_any()
     assert [where(e) for e in info.value.errors] == [(1, 4), (2, 4)]
+
+
+# ----------------------------------------------------------------------------- limits
+
+
+def test_nesting_deeper_than_the_limit_is_a_file_error() -> None:
+    """400 nested lists (a RecursionError in PyYAML's composer, once): refused where the
+    limit is crossed."""
+    from episodic_cli.store.yamlio import MAX_DEPTH
+
+    with pytest.raises(FileError, match=f"nested deeper than {MAX_DEPTH} levels") as info:
+        load_text("a: " + "[" * 400 + "]" * 400)
+    assert where(info.value) == (1, 4 + MAX_DEPTH - 1)
+
+
+def test_more_values_than_the_limit_is_a_file_error() -> None:
+    """A file of more values than MAX_NODES is refused before it is all composed."""
+    from episodic_cli.store.yamlio import MAX_NODES
+
+    with pytest.raises(FileError, match=f"more than {MAX_NODES} values"):
+        load_text("[" + "1, " * (MAX_NODES + 10) + "1]")
+
+
+def test_a_value_longer_than_the_limit_is_a_file_error() -> None:
+    """One string of more than MAX_SCALAR characters: refused at it."""
+    from episodic_cli.store.yamlio import MAX_SCALAR
+
+    with pytest.raises(FileError, match="longer than") as info:
+        load_text("a: 1\nb: " + "x" * (MAX_SCALAR + 1))
+    assert where(info.value) == (2, 4)
+
+
+def test_an_integer_beyond_float_range_is_not_a_number() -> None:
+    """1 followed by 400 zeros where a number is meant (an OverflowError, once)."""
+    from episodic_cli.store.yamlio import as_number
+
+    with pytest.raises(FileError, match="a number of a sensible size"):
+        as_number(load_text("1" + "0" * 400))
+
+
+def test_a_huge_integer_is_shown_by_its_length() -> None:
+    """format_number of a 400-digit integer says how long it is (no float overflow)."""
+    from episodic_cli.store.yamlio import format_number
+
+    assert format_number(10**400) == "a number of 401 digits"
