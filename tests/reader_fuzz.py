@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-RUN_S = 5.0  # sim seconds of a run of each app the reader accepts: its first states
+RUN_S = 5.0  # sim seconds each accepted app is run, or script played: their first steps
 
 SAMPLES = {
     "cell": [REPO / "cells/machine_tending.yaml", REPO / "cells/conveyor_tending.yaml"],
@@ -356,8 +356,13 @@ class Readers:
         from episodic_cli.learn.episode import read_episode
         from episodic_cli.learn.learner import learn
 
-        # What the reader lets through, the learner must take: learning is part of reading.
-        return learn([read_episode(self._file("episode.jsonl", data))])
+        from episodic_cli.learn.trajectory import trajectory
+
+        # What the reader lets through, the learner must take (learning is part of reading),
+        # and `episodes show` must tabulate.
+        episode = read_episode(self._file("episode.jsonl", data))
+        asm = learn([episode])
+        return trajectory(episode, asm).to_csv()
 
     def read(self, reader: str, data: bytes) -> object:
         return getattr(self, reader)(data)

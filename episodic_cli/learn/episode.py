@@ -159,7 +159,7 @@ def read_episode(path: str | Path) -> Episode:
     for n, line in iter_lines(Path(path)):
         obj = _decode(p, n, line)
         if check is None:
-            why = check_header(obj)
+            why = check_header(obj, FORMAT)
             if why is not None:
                 raise EpisodeError(p, n, why)
             header, check = obj, RecordCheck(obj)

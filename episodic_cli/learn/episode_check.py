@@ -66,13 +66,13 @@ def _element(v: Any) -> str | None:
     return None
 
 
-def check_header(head: Any) -> str | None:
-    """The first line: `type: episode`, a format this episodic reads, and what it names."""
+def check_header(head: Any, version: int) -> str | None:
+    """The first line: `type: episode`, the format `version`, and what it names."""
     if not isinstance(head, dict) or head.get("type") != "episode":
         return "expected an episode header with type: episode"
     fmt = head.get("format")
-    if not _is_int(fmt) or not 1 <= fmt <= 1:
-        return f"this episode is format {fmt!r:.40}; this episodic reads format 1"
+    if not _is_int(fmt) or fmt != version:
+        return f"this episode is format {fmt!r:.40}; this episodic reads format {version}"
     for key in ("id", "cell", "dt", "elements"):
         if key not in head:
             return f"the header has no {key!r}"

@@ -74,13 +74,20 @@ class Tutor:
         end = self.world.tick + round(script.max_sim_time / self.world.dt)
         for st in script.steps:
             try:
+                self._within(end, script)
                 for _ in self.do(st, script, rng):
-                    if self.world.tick >= end:
-                        raise TutorError(f"the script ran past its {script.max_sim_time:g} s "
-                                         "of sim time (--max-sim-time)")
+                    self._within(end, script)
                     yield
             except TutorError as exc:
                 raise TutorError(f"{script.path}:{st.line}: {exc}") from None
+        self._within(end, script)
+
+    def _within(self, end: int, script: TutorScript) -> None:
+        # Checked at every tick and between steps (a remote tutor waits without yielding):
+        # the script's whole sim time is bounded, not only each wait's.
+        if self.world.tick > end:
+            raise TutorError(f"the script ran past its {script.max_sim_time:g} s of sim time "
+                             "(--max-sim-time)")
 
     def do(self, st: ScriptStep, script: TutorScript, rng: random.Random) -> Iterator[None]:
         if isinstance(st, Jog):
