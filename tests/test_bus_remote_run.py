@@ -85,9 +85,10 @@ def test_run_ahead_a_run_costs_a_round_trip_per_stretch(library):
 
 @pytest.mark.parametrize("lock_step", [False, True], ids=["run ahead", "lock-step"])
 def test_a_refused_command_stops_the_run_as_in_process(library, tmp_path, lock_step):
-    """An unreachable tray: the refusal is the same exception, at the same tick."""
+    """A tray the app's (left) arm cannot reach: the refusal is the same exception, at the
+    same tick. (Only the right arm reaches it: a tray no arm reaches is refused on loading.)"""
     path = cell_variant(tmp_path, **{r"good:     \{kind: tray, at: \[580, 380\]":
-                                     "good:     {kind: tray, at: [1150, 780]"})
+                                     "good:     {kind: tray, at: [1000, 420]"})
     bus, cell = served(path=path)
     report, _ = run_remote(library, bus, cell, lock_step)
     assert report["status"] == "exception" and "out of reach" in report["exception"]["reason"]
