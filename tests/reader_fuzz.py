@@ -355,7 +355,6 @@ class Readers:
     def episode(self, data: bytes) -> object:
         from episodic_cli.learn.episode import read_episode
         from episodic_cli.learn.learner import learn
-
         from episodic_cli.learn.trajectory import trajectory
 
         # What the reader lets through, the learner must take (learning is part of reading),
