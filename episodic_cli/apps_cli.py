@@ -156,18 +156,16 @@ def line(r: dict[str, Any]) -> str:
     return f"can run     {about}" if r["runs"] else f"cannot run  {r['why_not']}"
 
 
-def load_cell(option: Path, checked: bool = False) -> Cell:
-    """Load --cell: a path, or a name looked up as cells/<name>.yaml; `checked`: its world
-    built once too, for a command that simulates it (a plugin's refusal is exit 2)."""
+def load_cell(option: Path) -> Cell:
+    """Load --cell: a path, or a name looked up as cells/<name>.yaml."""
     from episodic_cli.store.cell_file import load_cell as load
-    from episodic_cli.store.cell_file import load_checked_cell
     from episodic_cli.store.yamlio import FileError, FileErrors
 
     path = option
     if not path.exists() and not path.suffix and len(path.parts) == 1:
         path = Path("cells") / f"{option}.yaml"
     try:
-        return (load_checked_cell if checked else load)(str(path), plugin_host().kinds)
+        return load(str(path), plugin_host().kinds)
     except (FileError, FileErrors) as err:
         fail_with(str(err))
 
@@ -235,7 +233,7 @@ def apps_verify(
     lib = open_library(library)
     try:
         app = lib.load(name)
-        c = load_cell(cell if cell is not None else lib.cell_path(app), checked=True)
+        c = load_cell(cell) if cell is not None else load_cell(lib.cell_path(app))
         paths = [lib.app_dir(name) / e for e in app.episodes]
         verdicts = verify_app(app, paths, c, plugin_host().kinds)
     except (LibraryError, FileError, FileErrors, EpisodeError) as err:

@@ -118,8 +118,14 @@ def main() -> NoReturn:
         # the user's to fix: a message, not a traceback. Imported here: not on the start path.
         from episodic_cli.store.library import LibraryError
 
-        if not isinstance(exc, LibraryError):
-            raise
-        typer.echo(f"episodic: {exc}", err=True)
-        sys.exit(2)
+        if isinstance(exc, LibraryError):
+            typer.echo(f"episodic: {exc}", err=True)
+            sys.exit(2)
+        # A plugin refusing to set up an element of the cell (a YuMi home the arm cannot
+        # take) when a command builds the world: the cell file's error, at that element.
+        sim_error = getattr(sys.modules.get("episodic_cli.sim.world"), "SimError", None)
+        if sim_error is not None and isinstance(exc, sim_error):
+            typer.echo(exc.located(), err=True)
+            sys.exit(2)
+        raise
     sys.exit(0)

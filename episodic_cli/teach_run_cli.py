@@ -68,11 +68,11 @@ def _broker(option: str | None, url_file: Path | None, headless: bool) -> str | 
 
 
 def _cell(path: Path) -> Any:
-    from episodic_cli.store.cell_file import load_checked_cell
+    from episodic_cli.store.cell_file import load_cell
     from episodic_cli.store.yamlio import FileError, FileErrors
 
     try:
-        return load_checked_cell(str(path), plugin_host().kinds)
+        return load_cell(str(path), plugin_host().kinds)
     except (FileError, FileErrors) as exc:
         fail_with(str(exc))
 

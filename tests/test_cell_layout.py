@@ -74,3 +74,26 @@ def test_cells_validate_reports_the_setup_refusal(run_cli: RunCli, tmp_path: Pat
     done = run_cli("cells", "validate", str(path))
     assert done.returncode == 2 and f"{path}:9:3: element 'yumi'" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_a_kind_without_a_sim_bridge_still_validates(tmp_path: Path, host: Any) -> None:
+    """An element of a kind only ever driven for real (no bridge) is valid in a cell file;
+    the world is built of the others."""
+    from dataclasses import replace
+
+    kinds = dict(host.kinds)
+    kinds["lamp"] = replace(kinds["bin"], name="lamp", bridge=None)
+    path = tmp_path / "cell.yaml"
+    path.write_text("format: 1\nname: lit\nsize: [400, 300]\nelements:\n"
+                    "  infeed: {kind: tray, at: [100, 150]}\n"
+                    "  lamp: {kind: lamp, at: [300, 150]}\n")
+    assert [e.name for e in load_checked_cell(path, kinds).elements] == ["infeed", "lamp"]
+
+
+def test_run_reports_the_setup_refusal_as_the_cells_error(run_cli: RunCli, tmp_path: Path) -> None:
+    """`run` on that cell: the same error, exit 2, no traceback (the world it builds says so)."""
+    path = _cell(tmp_path, "home: {left: [450, 330]", "home: {left: [450, 30]")
+    done = run_cli("run", "machine_tending", "--cell", str(path), "--headless", "--library",
+                   "apps_library")
+    assert done.returncode == 2 and f"{path}:9:3: element 'yumi' cannot be set up" in done.stderr
+    assert "Traceback" not in done.stderr

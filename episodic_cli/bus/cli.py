@@ -139,12 +139,12 @@ def broker_needed(option: str | None, url_file: Path | None) -> str:
 
 def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
     from episodic_cli.clihelp import fail_with, plugin_host
-    from episodic_cli.store.cell_file import load_checked_cell
+    from episodic_cli.store.cell_file import load_cell
     from episodic_cli.store.yamlio import FileError, FileErrors
 
     kinds = plugin_host().kinds
     try:
-        return load_checked_cell(str(path), kinds), kinds
+        return load_cell(str(path), kinds), kinds
     except (FileError, FileErrors) as exc:
         fail_with(str(exc))
 

@@ -25,7 +25,7 @@ from collections.abc import Callable, Mapping
 
 import pymunk
 
-from episodic_cli.model.cell import Cell
+from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
@@ -40,11 +40,28 @@ RESULTS = ("positive", "negative", "untested")
 
 class SimError(Exception):
     """A cell cannot be simulated (a kind without a bridge, a bridge that fails to load, an
-    element its plugin cannot set up); `element` names the cell entry at fault, if one is."""
+    element its plugin cannot set up); `element` names the cell entry at fault, if one is,
+    and `where` its place in the cell file: (path, line, column)."""
 
-    def __init__(self, message: str, element: str | None = None) -> None:
+    def __init__(self, message: str, element: str | None = None,
+                 where: tuple[str, int, int] | None = None) -> None:
         super().__init__(message)
+        self.message = message
         self.element = element
+        self.where = where
+
+    def located(self) -> str:
+        """`path:line:col: element 'x' cannot be set up: …`, as a cell file's error reads."""
+        if self.where is None or self.element is None:
+            return f"the cell cannot be simulated: {self.message}"
+        path, line, col = self.where
+        return f"{path}:{line}:{col}: element {self.element!r} cannot be set up: {self.message}"
+
+
+def _located(entry: ElementEntry, cell: Cell, err: SimError) -> SimError:
+    located = SimError(err.message, entry.name, (cell.path, entry.line or 1, entry.col or 1))
+    located.__cause__ = err
+    return located
 
 
 class World:
@@ -95,14 +112,20 @@ class World:
                 element = Element(name, m.machine, self._emit)
                 self.elements[name] = element
                 members[m.suffix] = element
-            bridge = _bridge_class(kind)(self, entry, members)
+            try:
+                bridge = _bridge_class(kind)(self, entry, members)
+            except SimError as err:  # named by its entry, for the cell file's check
+                raise _located(entry, self.cell, err) from err
             for element in members.values():
                 self._owner[element.name] = bridge
             self.bridges.append(bridge)
             self.schedule.add(bridge)
         for step in ("setup", "boot"):
             for bridge in self.bridges:
-                _entry_step(bridge, step)
+                try:
+                    _entry_step(bridge, step)
+                except SimError as err:
+                    raise _located(bridge.entry, self.cell, err) from err
         for tool in self.tools:
             for zone in self.zones.refresh(tool.index):
                 zone.owner.on_zone(zone)
@@ -369,8 +392,8 @@ def _entry_step(bridge: Bridge, step: str) -> None:
     that the cell file's check can point at the element (a plugin's bug is no traceback)."""
     try:
         getattr(bridge, step)()
-    except SimError as err:
-        raise SimError(str(err), bridge.entry.name) from err
+    except SimError:
+        raise
     except Exception as err:  # noqa: BLE001 - the plugin's code: any failure is the element's
         raise SimError(f"{bridge.entry.name}: the {bridge.entry.kind!r} plugin could not "
                        f"{step} it ({type(err).__name__}: {err})", bridge.entry.name) from err

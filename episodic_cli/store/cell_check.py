@@ -74,13 +74,22 @@ def layout_problems(cell: Cell, kinds: Mapping[str, ElementKind]) -> list[FileEr
 
 def setup_problems(cell: Cell, kinds: Mapping[str, ElementKind]) -> list[FileError]:
     """The plugins' own refusal of the cell, when the world is built, at the element's line."""
+    from dataclasses import replace
+
     from episodic_cli.sim.world import SimError, World
 
+    # A kind without a sim bridge (one only ever driven for real) is valid in a cell file: the
+    # world is built of the others, whose plugins can still refuse them.
+    simulated = tuple(e for e in cell.elements
+                      if e.kind in kinds and kinds[e.kind].bridge is not None)
+    from episodic_cli.plugin_guard import stdout_to_stderr
+
     try:
-        World(cell, kinds)
+        with stdout_to_stderr():  # what a plugin prints while set up is not the command's output
+            World(replace(cell, elements=simulated), kinds)
     except SimError as err:
-        entry = next((e for e in cell.elements if e.name == err.element), None)
-        if entry is None:
+        if err.where is None or err.element is None:
             return [FileError(cell.path, 1, 1, f"the cell cannot be simulated: {err}")]
-        return [_at(cell, entry, f"element {entry.name!r} cannot be set up: {err}")]
+        path, line, col = err.where
+        return [FileError(path, line, col, f"element {err.element!r} cannot be set up: {err}")]
     return []
