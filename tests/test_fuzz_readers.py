@@ -21,7 +21,9 @@ from reader_fuzz import Readers, inputs, project_errors
 CORPUS = Path(__file__).resolve().parent / "corpus"
 LIMIT_S = 10.0  # no single input may take longer than this
 DEFAULT = {"cell": 300, "script": 150, "app": 60, "episode": 300}
-SLOW = {"cell": 3000, "script": 2000, "app": 1500, "episode": 3000}
+# The app reader is the slowest (PyYAML composes the 255-line app in ~0.1 s, then each
+# accepted app runs): fewer of its inputs keep the slow tier to minutes (bench/fuzz.py).
+SLOW = {"cell": 3000, "script": 2000, "app": 1000, "episode": 3000}
 SUFFIX = {"cell": "yaml", "script": "yaml", "app": "yaml", "episode": "jsonl"}
 
 

@@ -463,12 +463,15 @@ def test_nesting_deeper_than_the_limit_is_a_file_error() -> None:
     assert where(info.value) == (1, 4 + MAX_DEPTH - 1)
 
 
-def test_more_values_than_the_limit_is_a_file_error() -> None:
-    """A file of more values than MAX_NODES is refused before it is all composed."""
-    from episodic_cli.store.yamlio import MAX_NODES
+def test_more_values_than_the_limit_is_a_file_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A file of more values than MAX_NODES is refused before it is all composed (the limit
+    lowered to 1000 here: composing 200000 values takes PyYAML seconds)."""
+    from episodic_cli.store import yamlio
 
-    with pytest.raises(FileError, match=f"more than {MAX_NODES} values"):
-        load_text("[" + "1, " * (MAX_NODES + 10) + "1]")
+    monkeypatch.setattr(yamlio, "MAX_NODES", 1000)
+    with pytest.raises(FileError, match="more than 1000 values") as info:
+        load_text("[" + "1, " * 5000 + "1]")
+    assert where(info.value) == (1, 2 + 3 * 999)
 
 
 def test_a_value_longer_than_the_limit_is_a_file_error() -> None:
