@@ -48,6 +48,14 @@ def test_a_motion_without_a_target_is_refused() -> None:
         lambda a: a["states"][0]["do"][0].pop("target"))
 
 
+def test_a_move_in_a_command_state_needs_a_target_too() -> None:
+    """The executor issues an action by what it does: a move_to in a CMD state, no target."""
+    def edit(a: dict[str, Any]) -> None:
+        next(s for s in a["states"] if s["type"] == "CMD")["do"][0]["do"] = "move_to"
+
+    assert "a move_to action needs a target" in _error(edit)
+
+
 def test_a_motion_without_an_arm_is_refused() -> None:
     """A move of no arm (a KeyError in the sim, once)."""
     assert "a motion (RM) state needs the arm that moves" in _error(

@@ -62,6 +62,15 @@ def _state_problems(st: AsmState) -> list[tuple[str, str]]:
             out.append(("a motion (RM) state's action needs a target", "do"))
     elif st.type in (GM, CMD) and not action.element:
         out.append((f"a {st.type} state's action needs the element it commands", "do"))
+    # The executor issues each action by what it does (an optimised app overlaps a command
+    # with a motion): every move, in whatever state, needs a target, and a pose an arm.
+    for a in st.actions[1:] if st.type == RM else st.actions:
+        if a.do != "move_to":
+            continue
+        if a.target is None:
+            out.append(("a move_to action needs a target", "do"))
+        elif "pose" in a.target and st.arm is None:
+            out.append((f"a move to the pose {a.target['pose']!r} needs the state's arm", "do"))
     return out
 
 
