@@ -29,6 +29,11 @@ BrokerFileOpt = Annotated[
                  help="A file holding the broker URL, readable by its owner only (chmod 600); "
                  "needs --headless."),
 ]
+CaFileOpt = Annotated[
+    Path | None,
+    typer.Option("--ca-file", help="CA certificates (PEM) to check an amqps:// --broker "
+                 "against (default: the system's).", show_default=False),
+]
 LibraryOpt = Annotated[
     Path | None,
     typer.Option(
@@ -142,6 +147,7 @@ def teach(
     ] = None,
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
+    ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, check it
@@ -174,7 +180,8 @@ def teach(
 
                 with remote_errors(broker):
                     new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
-                                                add=add, force=force)
+                                                add=add, force=force,
+                                                ca_file=_str_path(ca_file))
         except TutorError as exc:
             fail_with(f"the tutor script failed: {exc}", code=1)
         except NotSaved as exc:
@@ -266,6 +273,12 @@ def run(
         typer.Option("--max-sim-time", help=f"Sim seconds at most (up to {MAX_SIM_TIME_S:.0f}).",
                      callback=seconds_in("--max-sim-time", 0.0, MAX_SIM_TIME_S)),
     ] = 3600.0,
+    batches: Annotated[
+        int,
+        typer.Option("--batches", help="Run this many batches (1 to 1000): after each, the "
+                     "run goes back to Init and the operator refills the infeed.",
+                     callback=whole_in("--batches", 1, 1000)),
+    ] = 1,
     seed: SeedOpt = 0,
     on_exception: Annotated[
         str, typer.Option("--on-exception", help="stop | continue | learn:TUTOR_SCRIPT")
@@ -275,6 +288,7 @@ def run(
     ] = False,
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
+    ca_file: CaFileOpt = None,
     library: LibraryOpt = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input."""
@@ -320,6 +334,10 @@ def run(
         on_exception=on_exception,
         progress=progress,
     )
+    if batches != 1:
+        if broker is not None:
+            fail_with("--batches runs the cell in this process: it cannot go with --broker")
+        options["batches"] = batches
     from episodic_cli.plugin_guard import stdout_to_stderr
 
     with stdout_to_stderr():  # plugin code runs in the sim: stdout is for the report alone
@@ -330,14 +348,21 @@ def run(
             from episodic_cli.bus.remote_apps import run_headless_remote
 
             with remote_errors(broker):
-                report, _ = run_headless_remote(lib, app, c, kinds, broker, **options)
+                report, _ = run_headless_remote(lib, app, c, kinds, broker,
+                                                ca_file=_str_path(ca_file), **options)
     if as_json:
         typer.echo(json.dumps(report))
+        if report.get("error"):
+            typer.echo(f"episodic run: {report['error']}", err=True)
     else:
         typer.echo("", err=True)
         for line in summary_lines(report):
             typer.echo(line, err=True)
     raise typer.Exit(0 if report["status"] == "completed" else 1)
+
+
+def _str_path(path: Path | None) -> str | None:
+    return None if path is None else str(path)
 
 
 def _missing(app: Any, cell: Any) -> list[str]:

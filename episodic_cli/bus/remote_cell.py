@@ -12,16 +12,17 @@ checked here against the element's state machine (its driver's check, on the sam
 carried by the next step request (one round trip for both); should the world refuse it, that
 step does not move, and the refusal waits in `late` for the session to give the executor, at
 the tick it was given.
+
+A RemoteCell takes the cell's lease before it says hello (lease.py; `watch=True` only looks),
+listens to the cell's heartbeat (heartbeat.py), and, when it reset the world, journals its
+requests so that a restarted `cell serve` can be brought back to the same world (rebuild.py).
+Give the lease back with `release_lease()`.
 """
 
 from __future__ import annotations
 
 import contextlib
-import itertools
 import logging
-import time
-import uuid
-from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -34,86 +35,20 @@ from episodic_cli.bus.cell_messages import (
     LeadRequest,
     StepUntil,
 )
-from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message
+from episodic_cli.bus.heartbeat import Watch
+from episodic_cli.bus.lease import LeaseReply, LeaseRequest
+from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
 from episodic_cli.bus.mirror import CellError, Mirror, Motion
+from episodic_cli.bus.rebuild import Journal
+from episodic_cli.bus.request_line import CellDown, RequestLine
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 
-__all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell"]
+__all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell", "RequestLine"]
 
 log = logging.getLogger("episodic.bus")
 BUS_DOWN = "the message bus is down"  # in every refusal a fault causes, for people and tests
-Request = tuple[str, Message, str, "Command | None"]  # topic, message, op, the command if any
-
-
-class CellDown(Exception):
-    """The bus failed during a request; the line holds it as pending (see the module doc)."""
-
-
-class RequestLine:
-    """Requests to one served cell, one at a time. Each has an id and the cell answers one it
-    already ran with its first reply, so sending it again is safe: when the bus fails during
-    one, it becomes `pending`, the line faults (nothing new is sent) and `retry()` sends it
-    again once the bus is back. Round trips are counted by kind."""
-
-    def __init__(self, bus: Bus, cell: str, timeout: float) -> None:
-        self.bus = bus
-        self.cell = cell
-        self.timeout = timeout
-        self.fault: str | None = None
-        self.pending: list[Request] = []  # to send again, in order, once the bus is back
-        self.requests: Counter[str] = Counter()  # round trips by op
-        self._ids = itertools.count(1)
-        self._run = uuid.uuid4().hex[:8]
-
-    def new_id(self) -> str:
-        return f"{self.cell}-{self._run}-{next(self._ids)}"
-
-    def ask(self, topic: str, msg: Message, op: str, cmd: Command | None = None) -> Message:
-        """Send a request and wait for its answer (CellDown when the bus fails)."""
-        if self.fault is not None:
-            raise CellDown(self.fault)
-        request = (topic, msg, op, cmd)
-        try:
-            handle = self.bus.begin(topic, msg)
-            reply = handle.result(self.timeout)
-        except (BusDown, NoReply) as e:
-            self.fault, self.pending = str(e), [request]
-            log.warning("%s: %s %s failed: %s", self.cell, op, getattr(msg, "id", "?"), e)
-            raise CellDown(str(e)) from None
-        except BadMessage as e:
-            raise CellError(f"cell {self.cell!r} sent a bad reply: {e.reason}") from None
-        self.requests[op] += 1
-        return reply
-
-    def retry(self, deadline_s: float) -> list[tuple[str, Message, Command | None]]:
-        """Send the pending requests again once the bus is back; [(op, reply, command)].
-
-        Waits at most `deadline_s`, on the bus's own status events; raises CellDown when it is
-        still down (still pending). The caller takes the replies in (`complete`)."""
-        assert self.pending, "nothing is pending"
-        end = time.monotonic() + deadline_s
-        done: list[tuple[str, Message, Command | None]] = []
-        while self.pending:
-            topic, msg, op, cmd = self.pending[0]
-            if self.bus.up:
-                try:
-                    done.append((op, self.bus.request(topic, msg, self.timeout), cmd))
-                    self.requests[op] += 1
-                    self.pending.pop(0)
-                    continue
-                except (BusDown, NoReply) as e:  # the server's queue may not be back yet
-                    why = str(e)
-            else:
-                why = "the broker is not back yet"
-            if time.monotonic() > end:
-                raise CellDown(f"still no answer after {deadline_s:g} s: {why}")
-            self.bus.dispatch(0.5)
-        self.fault = None
-        return done
-
-
 class RemoteCell(Mirror):
     """The port to cell `cell` on `bus`; `reset` rebuilds the served world first."""
 
@@ -126,6 +61,8 @@ class RemoteCell(Mirror):
         reset: bool = False,
         seed: int | None = None,
         timeout: float = 30.0,
+        holder: str | None = None,
+        watch: bool = False,
     ) -> None:
         self.bus = bus
         name = check_word(cell)
@@ -138,12 +75,63 @@ class RemoteCell(Mirror):
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
         self.replaying: Any = None  # an AheadReplay while a run-ahead is replayed
-        info = bus.request(ctl_topic(name, "hello"), CellHello(self.line.new_id(), reset, seed),
-                           timeout)
+        self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
+        self.leased = False
+        if not watch:
+            self.take_lease(holder)
+        info = self._hello(reset, seed)
+        super().__init__(name, info, kinds)
+        if reset and not watch and not info.external:
+            # a world rebuilt from its seed can be rebuilt again, by a new `cell serve` too
+            self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
+        self.sync()
+
+    def _hello(self, reset: bool, seed: int | None) -> CellInfo:
+        cell = self.line.cell
+        info = self.bus.request(ctl_topic(cell, "hello"),
+                                CellHello(self.line.new_id(), reset, seed), self.line.timeout)
+        if isinstance(info, CellUpdate) and not info.ok:
+            raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
         if not isinstance(info, CellInfo):
             raise CellError(f"cell {cell!r} answered hello with a {info.TYPE}")
-        super().__init__(name, info, kinds)
-        self.sync()
+        return info
+
+    def _start_again(self, holder: str | None, seed: int | None, first: CellInfo) -> None:
+        """On a new `cell serve`: the lease again, and its world reset as this one's was."""
+        self.take_lease(holder)
+        info = self._hello(True, seed)
+        if (info.seed, info.tick, dict(info.elements)) != (first.seed, first.tick,
+                                                           dict(first.elements)):
+            raise CellError("the new `cell serve` starts another world (seed, clock or "
+                            "elements differ)")
+
+    # ---- the lease (lease.py): the right to command the cell
+    def take_lease(self, holder: str | None = None) -> None:
+        """Take the cell's lease (CellError when another client holds it)."""
+        who = holder or default_holder(getattr(self.bus, "client", None))
+        cell = self.line.cell  # the Mirror's name comes with the hello, after this
+        reply = self.bus.request(ctl_topic(cell, "lease"),
+                                 LeaseRequest(self.line.new_id(), "take", who), self.line.timeout)
+        if not isinstance(reply, LeaseReply):
+            raise CellError(f"cell {cell!r} answered a lease request with a {reply.TYPE}")
+        if not reply.ok:
+            raise CellError(str(reply.refusal))
+        self.leased = True
+        self.alive.expected = reply.heartbeat is not None
+        self.alive.first = reply.server or self.alive.first  # the `cell serve` it drives
+
+    def release_lease(self) -> None:
+        """Give the lease back, if held; a bus that is down leaves it to expire."""
+        if not self.leased:
+            return
+        self.leased = False
+        if self.line.gone:  # nobody to give it to; a new `cell serve` starts with none
+            return
+        try:
+            self.bus.request(ctl_topic(self.line.cell, "lease"),
+                             LeaseRequest(self.line.new_id(), "release"), 5.0)
+        except (BusDown, NoReply) as e:
+            log.info("%s: lease not released (%s); it expires on its own", self.cell, e)
 
     # ---- the port surface (World's, for the executor, recorder and tutor)
     def command(self, cmd: Command) -> str | None:
@@ -313,3 +301,17 @@ class RemoteCell(Mirror):
         if self._carry and self.fault is None:
             with contextlib.suppress(CellDown):  # the session sees the fault after the tick
                 self._flush()
+
+
+def default_holder(client: str | None) -> str:
+    """Who holds a lease, in the words others see: user, host, process (and bus client)."""
+    import getpass
+    import os
+    import socket
+
+    try:
+        user = getpass.getuser()
+    except Exception:  # no user name in this environment: the rest still says who
+        user = "?"
+    tail = f", client {client}" if client else ""
+    return f"{user}@{socket.gethostname()} pid {os.getpid()}{tail}"[:200]
