@@ -18,7 +18,8 @@ the in-process bus (the protocol's own cost), the round trips a run takes, and t
 the broker in lock-step (one round trip per executor decision, as teaching and the TUI step).
 
 Usage: python bench/bus.py [--quick] [--requests N] [--runs N]  (--quick: 300 round trips, 3
-runs of each kind — a minute or two instead of several)
+runs of each kind — a minute or two instead of several; without rabbitmq-server
+installed it measures the in-process round trip only, and says so)
 Prints its figures last, one per line, as `name: value`.
 """
 
@@ -247,6 +248,10 @@ def main() -> None:
     local = InProcessBus("bench")
     local.subscribe(TOPIC, Facade(Door(), "door"))
     inproc = round_trips(local, n, "local")
+    if not installed() and args.quick:
+        print("rabbitmq-server is not installed: the AMQP figures are not measured")
+        print(f"inprocess_rtt_median_ms: {statistics.median(inproc):.4f}")
+        return
     if not installed():
         raise SystemExit("rabbitmq-server is not installed: apt-get install -y rabbitmq-server")
     with tempfile.TemporaryDirectory(prefix="bench-rabbit-") as tmp, RabbitNode(Path(tmp)) as node:

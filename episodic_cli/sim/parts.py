@@ -1,6 +1,9 @@
 """Workpieces: one pymunk body per part, and the registry that knows where each part is.
 
-A part is *stored* (at rest in a container: a kinematic body that does not move), *held*
+A part is *stored* (at rest in a container: a kinematic body while it glides into its slot,
+then a static one, so that a tray full of parts costs the physics nothing per step: static
+shapes sit in pymunk's static index, never re-indexed nor integrated, yet a loose part still
+bumps into them; taking it out makes it kinematic again), *held*
 (kinematic, driven by velocity to follow a tool point) or *loose* (a dynamic body on the table,
 slowed by top-down floor friction: a pivot and a gear joint to the static body with
 ``max_bias = 0`` and a bounded force, as in pymunk's tank example). Kinematic parts move only by
@@ -61,10 +64,18 @@ class PartRegistry:
         self.settling: list[Part] = []  # kinematic parts given a velocity this tick
         self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
+        self._moving_bodies: tuple[list[pymunk.Body], list[pymunk.Body]] | None = None
+        # Nothing could move at the last look (World.step skips the physics meanwhile);
+        # anything that sets a part going clears it.
+        self.at_rest = False
+        self._bodies_seen = -1
 
     def create(self, x: float, y: float, where: str | None = None, slot: int | None = None,
                result: str | None = None, element: str | None = None) -> int:
-        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.at_rest = False
+        # Made in place: at rest in its container at once (static), or loose on the table.
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC if where is None
+                           else pymunk.Body.STATIC)
         body.position = (x, y)
         shape = pymunk.Circle(body, PART_RADIUS)
         shape.density = PART_DENSITY
@@ -86,6 +97,7 @@ class PartRegistry:
 
     def store(self, pid: int, where: str, slot: int | None, x: float, y: float) -> None:
         """Put a part at rest into a container; it glides to (x, y) within one tick."""
+        self.at_rest = False
         part = self.parts[pid]
         self._kinematic(part)
         part.mode, part.where, part.slot = "stored", where, slot
@@ -93,6 +105,7 @@ class PartRegistry:
 
     def hold(self, pid: int, gripper: str, x: float, y: float) -> None:
         """A gripper took the part: from now on it follows that tool point."""
+        self.at_rest = False
         part = self.parts[pid]
         self._kinematic(part)
         part.mode, part.where, part.slot = "held", gripper, None
@@ -100,6 +113,7 @@ class PartRegistry:
 
     def follow(self, pid: int, x: float, y: float) -> None:
         """Drive a held part so that it is at (x, y) after this tick."""
+        self.at_rest = False
         part = self.parts[pid]
         dt = self.dt
         part.body.velocity = ((x - part.x) / dt, (y - part.y) / dt)
@@ -109,6 +123,7 @@ class PartRegistry:
 
     def carry(self, pid: int, vx: float, vy: float) -> None:
         """Drive a held part with (vx, vy) from now until ``carried_to``: not stopped per tick."""
+        self.at_rest = False
         part = self.parts[pid]
         part.body.velocity = (vx, vy)
         for moving in (self.settling, self.moved):
@@ -117,6 +132,7 @@ class PartRegistry:
 
     def carried_to(self, pid: int, x: float, y: float) -> None:
         """A carried part is at (x, y) now; it stops next tick unless driven again."""
+        self.at_rest = False
         part = self.parts[pid]
         part.x, part.y = x, y
         if part not in self.moved and part not in self.settling:
@@ -124,12 +140,14 @@ class PartRegistry:
 
     def loose(self, pid: int, vx: float, vy: float) -> None:
         """The part lies free on the table, sliding with (vx, vy) until friction stops it."""
+        self.at_rest = False
         part = self.parts[pid]
         for moving in (self.settling, self.moved):
             if part in moving:
                 moving.remove(part)
         part.mode, part.where, part.slot = "loose", None, None
         body = part.body
+        self._moving_bodies = None
         body.body_type = pymunk.Body.DYNAMIC  # mass comes back from the shape's density
         body.velocity = (vx, vy)
         body.angular_velocity = 0.0
@@ -145,6 +163,7 @@ class PartRegistry:
 
     def remove(self, pid: int) -> None:
         """The part leaves the cell (a person took it away)."""
+        self.at_rest = False
         part = self.parts.pop(pid)
         for moving in (self.settling, self.moved):
             if part in moving:
@@ -154,12 +173,28 @@ class PartRegistry:
         self.space.remove(part.body, part.shape)
 
     def settle(self) -> None:
-        """Before the physics step: stop the kinematic parts that nothing drives this tick."""
+        """Before the physics step: stop the kinematic parts that nothing drives this tick;
+        a stored part that has reached its slot comes to rest as a static body."""
         for part in self.moved:
             if part not in self.settling:
-                part.body.velocity = (0.0, 0.0)
+                body = part.body
+                body.velocity = (0.0, 0.0)
+                if part.mode == "stored" and body.body_type == pymunk.Body.KINEMATIC:
+                    body.body_type = pymunk.Body.STATIC
+                    self._moving_bodies = None
         self.moved = self.settling
         self.settling = []
+
+    def can_move(self) -> bool:
+        """Whether a physics step could move anything: a kinematic body with a velocity (an
+        arm, a door, a held part) or a dynamic one awake (a loose part). With nothing of the
+        sort, a step changes no position, velocity or contact, and can be skipped."""
+        kinematic, dynamic = self._movers()
+        for body in kinematic:
+            v = body.velocity
+            if v.x or v.y or body.angular_velocity:
+                return True
+        return any(not body.is_sleeping for body in dynamic)
 
     def position(self, part: Part) -> tuple[float, float]:
         if part.mode == "loose":
@@ -186,8 +221,24 @@ class PartRegistry:
             out.append(PartInfo(part.id, part.result, part.where, x, y, part.element))
         return out
 
+    def _movers(self) -> tuple[list[pymunk.Body], list[pymunk.Body]]:
+        """The space's kinematic and dynamic bodies, remembered until a body is added or
+        removed or a part changes type (bridges keep the type of their own bodies)."""
+        n = len(self.space.bodies)
+        if self._moving_bodies is None or n != self._bodies_seen:
+            kinds: dict[int, list[pymunk.Body]] = {pymunk.Body.KINEMATIC: [],
+                                                   pymunk.Body.DYNAMIC: []}
+            for body in self.space.bodies:
+                kinds.get(body.body_type, []).append(body)
+            self._moving_bodies = (kinds[pymunk.Body.KINEMATIC], kinds[pymunk.Body.DYNAMIC])
+            self._bodies_seen = n
+        return self._moving_bodies
+
     def _kinematic(self, part: Part) -> None:
-        if part.mode == "loose":
+        self._moving_bodies = None  # the part's body changes type (or may)
+        if part.body.body_type == pymunk.Body.STATIC:  # a stored part at rest leaves its slot
+            part.body.body_type = pymunk.Body.KINEMATIC
+        elif part.mode == "loose":
             p = part.body.position
             part.x, part.y = p.x, p.y
             self.space.remove(*part.joints)

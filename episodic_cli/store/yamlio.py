@@ -198,6 +198,51 @@ class _Loader(yaml.SafeLoader):
         return super().resolve(kind, value, implicit)
 
 
+_CSafeLoader: type | None = getattr(yaml, "CSafeLoader", None)  # None: PyYAML without libyaml
+
+
+def _c_resolve(self: Any, kind: type, value: Any, implicit: tuple[bool, bool] | None) -> str:
+    if kind is yaml.ScalarNode and implicit and implicit[0]:
+        return _PLAIN_TAG
+    return yaml.resolver.Resolver.resolve(self, kind, value, implicit)
+
+
+_CLoader = type("_CLoader", (_CSafeLoader,), {"resolve": _c_resolve}) if _CSafeLoader else None
+
+
+def _shares_nodes(root: yaml.Node) -> bool:
+    """Whether a node appears twice in the tree (libyaml composed an alias, *name), or the
+    tree is beyond MAX_DEPTH or MAX_NODES: the pure parser then says where, in our words."""
+    seen: set[int] = set()
+    todo = [(root, 1)]
+    while todo:
+        node, depth = todo.pop()
+        if id(node) in seen or depth > MAX_DEPTH or len(seen) >= MAX_NODES:
+            return True
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            todo.extend((n, depth + 1) for n in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                todo.extend(((key, depth + 1), (value, depth + 1)))
+    return False
+
+
+def _compose(text: str) -> yaml.Node | None:
+    """The node tree of `text`: libyaml's C parser (about 10× faster) when it is installed and
+    the text is one it reads without trouble; otherwise, and for every error, the pure parser,
+    so that every message and its line:col are those of `_Loader`."""
+    if _CLoader is not None:
+        try:
+            node = yaml.compose(text, Loader=_CLoader)
+        except yaml.YAMLError:
+            node = None  # the pure parser finds the same problem and words it our way
+        else:
+            if node is None or not _shares_nodes(node):
+                return node
+    return yaml.compose(text, Loader=_Loader)
+
+
 def load_file(path: str | PathLike[str]) -> Node:
     """Read and parse a YAML file, raising FileError for its first problem."""
     return _first_problem(parse_file(path))
@@ -232,7 +277,7 @@ def parse_text(text: str, path: str = "<string>") -> Parsed:
     if len(text) > MAX_FILE_BYTES:
         raise FileError(path, 1, 1, f"the text is longer than {MAX_FILE_BYTES} characters")
     try:
-        node = yaml.compose(text, Loader=_Loader)
+        node = _compose(text)
     except yaml.YAMLError as err:
         raise _syntax_error(err, path, text) from None
     except RecursionError:  # a last guard: MAX_DEPTH keeps the composer well within the stack
