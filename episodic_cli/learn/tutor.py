@@ -71,11 +71,23 @@ class Tutor:
         """The script, as a generator that yields whenever it wants a tick: the caller steps
         the cell between two `next`s (`run` does so at once; the TUI at its own pace)."""
         rng = random.Random(script.seed)
+        end = self.world.tick + round(script.max_sim_time / self.world.dt)
         for st in script.steps:
             try:
-                yield from self.do(st, script, rng)
+                self._within(end, script)
+                for _ in self.do(st, script, rng):
+                    self._within(end, script)
+                    yield
             except TutorError as exc:
                 raise TutorError(f"{script.path}:{st.line}: {exc}") from None
+        self._within(end, script)
+
+    def _within(self, end: int, script: TutorScript) -> None:
+        # Checked at every tick and between steps (a remote tutor waits without yielding):
+        # the script's whole sim time is bounded, not only each wait's.
+        if self.world.tick > end:
+            raise TutorError(f"the script ran past its {script.max_sim_time:g} s of sim time "
+                             "(--max-sim-time)")
 
     def do(self, st: ScriptStep, script: TutorScript, rng: random.Random) -> Iterator[None]:
         if isinstance(st, Jog):
