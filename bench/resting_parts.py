@@ -1,7 +1,8 @@
 """Does a run cost more when trays hold more parts it never touches? 0, 60 and 150 at rest.
 
-The shipped cell, widened by a storage area beside the robot's work area: five trays of 5×6
-slots at x 1300–1700 mm that the app never reaches. The three cells are the same layout and
+The shipped cell, widened by 600 mm, with five storage trays of 5×6 slots around the robot's
+work area (within an arm's reach, as a cell's check asks of every tray) that the app never
+touches. The three cells are the same layout and
 differ only in how many storage trays are full: none (0 resting parts), two (60) or all five
 (150). The baseline is the cell with the storage trays empty, measured in the same run: the
 same elements, zones and bridges, so the only difference is the parts lying in them. The
@@ -36,14 +37,15 @@ from episodic_cli.store.cell_file import load_cell  # noqa: E402
 from episodic_cli.store.library import Library  # noqa: E402
 
 STORES = 5  # trays of 5 × 6 = 30 parts
+# in reach of the YuMi at [600, 0], clear of the shipped elements and of each other
+STORE_AT = ((1100, 140), (1100, 380), (1010, 610), (780, 640), (550, 690))
 COUNTS = (0, 60, 150)
 
 
 def cell_text(full: int) -> str:
     """The shipped cell 600 mm wider, with STORES storage trays, the first `full` of them full."""
     text = CELL.read_text().replace("size: [1200, 800]", "size: [1800, 800]")
-    for k in range(STORES):
-        x, y = 1330 + (k % 2) * 240, 130 + (k // 2) * 260
+    for k, (x, y) in enumerate(STORE_AT):
         state = "full" if k < full else "empty"
         text += (f"  store{k}:   {{kind: tray, at: [{x}, {y}], rows: 5, cols: 6, pitch: 36, "
                  f"parts: {state}}}\n")
@@ -87,7 +89,7 @@ def main() -> None:
                     walls[n].append(wall)
         steps = {n: step_us(cells[n], k, 200 if args.quick else 2000) for n in COUNTS}
     med = {n: statistics.median(w) for n, w in walls.items()}
-    print(f"{runs} runs of each, interleaved; storage trays of 30 at x 1330-1570")
+    print(f"{runs} runs of each, interleaved; {STORES} storage trays of 30 around the work area")
     for n in COUNTS:
         print(f"rest_{n}_run_ms: {med[n] * 1000:.1f}")
     for n in COUNTS:
