@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint bench clean
+.PHONY: run test test-fast fuzz lint bench clean
 
 # Quiet: the first `make test` sets up .venv and says so in one line; pip's output (notes
 # from the build backend included) goes to .venv/install.log, shown only when pip fails.
@@ -33,6 +33,10 @@ test-fast: $(STAMP)
 	@start=$$(date +%s); \
 	$(BIN)/ruff check -q . && $(BIN)/python -m pytest -m "not slow and not amqp"; rc=$$?; \
 	echo "make test-fast: $$(( $$(date +%s) - start )) s"; exit $$rc
+
+# The readers' slow fuzz tier: a few thousand mutated files per reader (~2 min).
+fuzz: $(STAMP)
+	EPISODIC_FUZZ=full $(BIN)/python -m pytest tests/test_fuzz_readers.py
 
 # Every bench in full, then one table: figure, value, target (bench/run_all.py).
 bench: $(STAMP)

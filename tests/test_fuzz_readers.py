@@ -2,7 +2,8 @@
 
 The inputs come from tests/reader_fuzz.py, a seeded mutator (no hypothesis: no new dependency,
 and a failure is reproduced from reader, seed and index). A few hundred inputs per reader run
-by default, a few thousand more under the `slow` marker. The bus messages' own fuzz test is
+by default; the slow tier, a few thousand more, runs with EPISODIC_FUZZ=full (`make fuzz`,
+~2 min), so that `make test` stays well under 10 min. The bus messages' own fuzz test is
 tests/test_bus_messages.py. tests/corpus holds inputs that once crashed a reader.
 """
 
@@ -59,6 +60,8 @@ def test_mutated_inputs_load_or_fail_with_the_projects_error(readers: Readers, r
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(os.environ.get("EPISODIC_FUZZ") != "full",
+                    reason="the slow fuzz tier: EPISODIC_FUZZ=full (make fuzz)")
 @pytest.mark.parametrize("reader", sorted(SLOW))
 def test_many_mutated_inputs_load_or_fail_with_the_projects_error(
     readers: Readers, reader: str
