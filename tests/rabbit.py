@@ -1,4 +1,4 @@
-"""A throwaway RabbitMQ node for the tests marked `amqp` (REFERENCE.md, "RabbitMQ").
+"""A throwaway RabbitMQ node for the tests marked `amqp` (episodic_cli/bus/rabbit_node.py).
 
 Import the fixtures into a test module (`from rabbit import rabbit_node, rabbit_url`). One node
 serves the whole session: it binds 127.0.0.1 only, on free ports, with its own epmd and data in

@@ -115,7 +115,7 @@ def test_the_test_machines_active_states() -> None:
 
 
 def test_the_test_machine_has_the_states_of_design() -> None:
-    """The state ids are those of DESIGN.md section 5 (they are part of the file formats)."""
+    """The state ids are part of the file formats (docs/app-file.md), so they must not change."""
     assert [s.id for s in TEST_MACHINE.operational_states] == [
         "machine_empty", "ready_to_get", "getting_object", "part_loaded", "machine_full",
         "test_running", "result_positive", "result_negative", "ready_to_give", "giving_object",

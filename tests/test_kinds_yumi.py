@@ -73,7 +73,7 @@ def test_every_command_output_is_valid_where_its_transition_starts(
 
 
 def test_the_gripper_has_the_states_of_design() -> None:
-    """open, closing, closed_empty, holding, opening (DESIGN.md section 5)."""
+    """open, closing, closed_empty, holding, opening (the app files name them: docs/app-file.md)."""
     assert [s.id for s in GRIPPER.operational_states] == [
         "open", "closing", "closed_empty", "holding", "opening",
     ]

@@ -1,4 +1,4 @@
-"""The message bus drivers talk through (DESIGN.md section 10; paper, "Software Platform").
+"""The message bus drivers talk through (README, "Spreading a cell over processes"; docs/broker.md).
 
 `connect(None)` is the default in-process bus; `connect("amqp://…")` is RabbitMQ. Both have the
 same synchronous, deterministic contract (base.py). The AMQP adapter and pika are imported

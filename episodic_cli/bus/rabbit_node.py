@@ -1,4 +1,4 @@
-"""A throwaway RabbitMQ node on loopback, for tests and benchmarks (REFERENCE.md, "RabbitMQ").
+"""A throwaway RabbitMQ node on loopback, for tests and benchmarks (Debian's rabbitmq-server).
 
 The node gets its own HOME (hence its own Erlang cookie), mnesia, log and config files in a
 folder of the caller's choosing, and free ports. It also gets an epmd of its own on a free port,

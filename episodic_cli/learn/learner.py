@@ -63,7 +63,7 @@ def _learn(episodes: Sequence[Episode]) -> Asm:
 def trim_ragged_end(steps: list[Step]) -> list[Step]:
     """A demonstration stopped halfway through a cycle ends in steps the task never took
     before; when the recording repeats itself, those last steps are dropped back to a step
-    it knows, where the end links up (DESIGN.md §6: the end links to the state it matches)."""
+    it knows, where the end links up (the end links to the state it matches: docs/learning.md)."""
     seen: dict[tuple[str, str | None, str, Condition], int] = {}
     for k, st in enumerate(steps):
         seen.setdefault((st.type, st.arm, st.action.key(), st.condition), k)

@@ -3,8 +3,9 @@
 Two steps are duplicates when type, arm and action match and the condition that led into the
 later one also led into the earlier one (paper: type, condition, commands). Merging folds the
 successors that are themselves duplicates; a merge after which some step would have two
-successors whose conditions can both hold is undone (DESIGN.md §6). For a learned fix, such a
-clash is instead resolved by the smallest guard that tells the new branch from the old one.
+successors whose conditions can both hold is undone (docs/learning.md, "Prune"). For a
+learned fix, such a clash is instead resolved by the smallest guard that tells the new branch
+from the old one.
 """
 
 from __future__ import annotations

@@ -88,7 +88,7 @@ def roles_of(episode: Episode) -> dict[str, str]:
 
 
 def gripper_arm(gripper: str) -> str:
-    """`yumi.left_gripper` → `yumi.left_arm` (the YuMi naming of DESIGN.md §5)."""
+    """`yumi.left_gripper` → `yumi.left_arm`: the YuMi plugin names a gripper after its arm."""
     return gripper.replace("_gripper", "_arm")
 
 

@@ -1,4 +1,6 @@
-"""Tutor scripts: what a tutor does, for headless teaching and tests (DESIGN.md §8).
+"""Tutor scripts: what a tutor does, for headless teaching and tests.
+
+The format, commented: cells/machine_tending.teach.yaml.
 
 The learner never reads a script: a script only drives the lead-through inputs the keyboard
 does. Validated like a cell file: every problem names the file, line and column.

@@ -1,4 +1,4 @@
-"""The run report of DESIGN.md §8: what a headless run did, as one JSON-able mapping."""
+"""The run report (docs/run-report.md): what a headless run did, as one JSON-able mapping."""
 
 from __future__ import annotations
 

@@ -356,7 +356,8 @@ class World:
         return refusal
 
     def resolve(self, element: str, slot: str | None = None) -> Point | str:
-        """The point of a semantic target, or the reason it has none (see DESIGN.md §8)."""
+        """The point of a semantic target, or the reason it has none (docs/plugins.md, the
+        bridge's `resolve`)."""
         arm = self.arms.get(element)
         if arm is not None:
             if slot == "home":

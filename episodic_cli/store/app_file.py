@@ -95,7 +95,7 @@ class App:
     elements: Mapping[str, ElementNeed]
     asm: Asm
     episodes: tuple[str, ...] = ()  # `episodes/<id>.jsonl`, in the order they were learned
-    # Events an operator allowed with "continue", by ASM state id (DESIGN.md section 7).
+    # Events an operator allowed with "continue", by ASM state id (docs/app-file.md).
     allowed_extra: Mapping[str, frozenset[tuple[str, str]]] = field(default_factory=dict)
     created: str = ""
     updated: str = ""

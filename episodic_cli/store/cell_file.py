@@ -1,4 +1,6 @@
-"""Cell files (`cells/*.yaml`, DESIGN.md section 8): read, validate every entry, build a Cell.
+"""Cell files (`cells/*.yaml`): read, validate every entry, build a Cell.
+
+The format: README, "Files", and the commented cells/machine_tending.yaml.
 
 Every problem of a file is collected and reported at once, sorted by position, so a user fixes
 a file in one pass instead of one error per run.

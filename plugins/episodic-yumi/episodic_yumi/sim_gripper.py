@@ -1,4 +1,4 @@
-"""One SmartGripper: two servo fingers, 0–25 mm each, at about 25 mm/s (REFERENCE.md).
+"""One SmartGripper: two servo fingers, 0–25 mm each, at about 25 mm/s (ABB's figures).
 
 Closing and opening take sim time (the ``closing`` / ``opening`` states). A closing gripper
 whose fingers reach a part's width while a part sits at the tool point (within
