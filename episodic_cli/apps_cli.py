@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host, write_output
+from episodic_cli.cliopts import LibraryOption
 from episodic_cli.completion import app_names
 
 if TYPE_CHECKING:
@@ -24,15 +25,6 @@ apps_app = typer.Typer(
     help="List the learned apps and show their state machines.", no_args_is_help=True
 )
 
-LibraryOption = Annotated[
-    Path | None,
-    typer.Option(
-        "--library",
-        metavar="DIR",
-        help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library).",
-        show_default=False,
-    ),
-]
 
 
 class Format(StrEnum):

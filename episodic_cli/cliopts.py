@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -59,6 +60,13 @@ def app_name(value: str | None) -> str | None:
     except LibraryError as exc:
         raise typer.BadParameter(str(exc)) from None
 
+
+# Every command that reads or writes apps takes the same --library.
+LibraryOption = Annotated[
+    Path | None,
+    typer.Option("--library", metavar="DIR", show_default=False,
+                 help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
+]
 
 SeedOpt = Annotated[
     int,

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from episodic_cli.clihelp import fail_with, write_output
+from episodic_cli.cliopts import LibraryOption
 from episodic_cli.completion import app_names
 
 if TYPE_CHECKING:
@@ -47,11 +48,7 @@ def episodes_show(
         typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
                      show_default=False),
     ] = None,
-    library: Annotated[
-        Path | None,
-        typer.Option("--library", metavar="DIR", show_default=False,
-                     help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
-    ] = None,
+    library: LibraryOption = None,
 ) -> None:
     """An episode as the paper's state-trajectory table: one row per system state (SS0, RM0,
     GM0, …) with its time, every element's state, the command given and the ASM state it

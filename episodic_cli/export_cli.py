@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host, write_output
+from episodic_cli.cliopts import LibraryOption
 from episodic_cli.completion import app_names
 
 
@@ -31,11 +32,7 @@ def apps_export(
         typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
                      show_default=False),
     ] = None,
-    library: Annotated[
-        Path | None,
-        typer.Option("--library", metavar="DIR", show_default=False,
-                     help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
-    ] = None,
+    library: LibraryOption = None,
 ) -> None:
     """Export an app's state machine, with the Init, Idle and Exception states, as SCXML."""
     from episodic_cli.apps_cli import open_library

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host
+from episodic_cli.cliopts import LibraryOption
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import Cell
@@ -35,11 +36,7 @@ def apps_optimize(
     cell: Annotated[
         Path | None, typer.Option("--cell", help="Check on another cell (default: the app's).")
     ] = None,
-    library: Annotated[
-        Path | None,
-        typer.Option("--library", metavar="DIR", show_default=False,
-                     help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
-    ] = None,
+    library: LibraryOption = None,
 ) -> None:
     """Make a faster copy of an app: overlap what its demonstrations show to be independent,
     check it in the sim, say what changed. Exit 1 when nothing can be changed safely."""

@@ -9,14 +9,10 @@ from typing import Annotated, Any
 import typer
 
 from episodic_cli.clihelp import fail_with
+from episodic_cli.cliopts import LibraryOption
 
 runs_app = typer.Typer(help="The runs' journals: list them, show one.", no_args_is_help=True)
 
-LibraryOption = Annotated[
-    Path | None,
-    typer.Option("--library", metavar="DIR", show_default=False,
-                 help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
-]
 
 
 def _library(option: Path | None):  # noqa: ANN202 - Library, imported late for a fast start

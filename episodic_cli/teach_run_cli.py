@@ -10,7 +10,15 @@ from typing import Annotated, Any
 import typer
 
 from episodic_cli.clihelp import fail_with, plugin_host
-from episodic_cli.cliopts import MAX_PARTS, MAX_SIM_TIME_S, SeedOpt, app_name, seconds_in, whole_in
+from episodic_cli.cliopts import (
+    MAX_PARTS,
+    MAX_SIM_TIME_S,
+    LibraryOption,
+    SeedOpt,
+    app_name,
+    seconds_in,
+    whole_in,
+)
 from episodic_cli.completion import app_names, cell_files, script_files
 
 BrokerOpt = Annotated[
@@ -33,13 +41,6 @@ CaFileOpt = Annotated[
     Path | None,
     typer.Option("--ca-file", help="CA certificates (PEM) to check an amqps:// --broker "
                  "against (default: the system's).", show_default=False),
-]
-LibraryOpt = Annotated[
-    Path | None,
-    typer.Option(
-        "--library", metavar="DIR",
-        help="Apps library folder (default: $EPISODIC_LIBRARY or ./apps_library)."
-    ),
 ]
 
 
@@ -152,7 +153,7 @@ def teach(
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
     ca_file: CaFileOpt = None,
-    library: LibraryOpt = None,
+    library: LibraryOption = None,
 ) -> None:
     """Teach a task: lead the robot (keyboard, or a tutor script), learn the ASM, check it
     against the demonstration, save it."""
@@ -227,7 +228,7 @@ def learn_cmd(
     optimize: Annotated[
         bool, typer.Option("--optimize", help="Also save APP_optimized (`apps optimize`).")
     ] = False,
-    library: LibraryOpt = None,
+    library: LibraryOption = None,
 ) -> None:
     """Learn an app (again) from its episodes or from recordings, check it, save it (same
     episodes → same app file)."""
@@ -315,7 +316,7 @@ def run(
     broker: BrokerOpt = None,
     broker_url_file: BrokerFileOpt = None,
     ca_file: CaFileOpt = None,
-    library: LibraryOpt = None,
+    library: LibraryOption = None,
 ) -> None:
     """Run a learned app in the cell; exit 0 completed, 1 unresolved exception, 2 bad input.
     Every headless run keeps a journal (`episodic runs list`)."""
