@@ -25,6 +25,14 @@ def dead_url() -> str:
     return f"amqp://cell:{SECRET}@127.0.0.1:{free_port()}/"
 
 
+def url_file(tmp_path, text: str, mode: int = 0o600):
+    """A broker URL file holding `text`, with that mode."""
+    f = tmp_path / "broker.url"
+    f.write_text(text)
+    f.chmod(mode)
+    return f
+
+
 def test_redact_hides_the_password_and_keeps_user_host_and_vhost():
     """redact keeps what tells brokers apart and drops the password."""
     assert redact("amqp://cell:pw@host:5672/plant") == "amqp://cell:***@host:5672/plant"
@@ -53,26 +61,20 @@ def test_log_records_are_scrubbed_and_lose_their_traceback():
 
 def test_a_url_file_readable_by_others_is_refused_with_the_fix(tmp_path):
     """Mode 644 is refused and the message says chmod 600."""
-    f = tmp_path / "broker.url"
-    f.write_text(dead_url() + "\n")
-    f.chmod(0o644)
+    f = url_file(tmp_path, dead_url() + "\n", 0o644)
     with pytest.raises(BrokerUrlError, match="chmod 600"):
         read_url_file(f)
 
 
 def test_a_private_url_file_gives_its_one_line(tmp_path):
     """A 600 file's single line (blank lines and spaces around it ignored) is the URL."""
-    f = tmp_path / "broker.url"
-    f.write_text("\n  amqp://a:b@h/  \n")
-    f.chmod(0o600)
+    f = url_file(tmp_path, "\n  amqp://a:b@h/  \n", 0o600)
     assert read_url_file(f) == "amqp://a:b@h/"
 
 
 def test_a_url_file_with_two_urls_is_refused(tmp_path):
     """Two lines are ambiguous: refused, naming the count."""
-    f = tmp_path / "broker.url"
-    f.write_text("amqp://a/\namqp://b/\n")
-    f.chmod(0o600)
+    f = url_file(tmp_path, "amqp://a/\namqp://b/\n", 0o600)
     with pytest.raises(BrokerUrlError, match="found 2"):
         read_url_file(f)
 
@@ -94,9 +96,7 @@ def test_cell_serve_takes_the_url_from_the_environment(run_cli):
 
 def test_cell_serve_takes_the_url_from_a_private_file(run_cli, tmp_path):
     """--broker-url-file FILE is read and its password not shown."""
-    f = tmp_path / "broker.url"
-    f.write_text(dead_url())
-    f.chmod(0o600)
+    f = url_file(tmp_path, dead_url(), 0o600)
     result = run_cli("cell", "serve", CELL, "--broker-url-file", str(f))
     assert result.returncode == 2 and "cannot use broker amqp://cell:***@" in result.stderr
     assert SECRET not in result.stderr
@@ -104,9 +104,7 @@ def test_cell_serve_takes_the_url_from_a_private_file(run_cli, tmp_path):
 
 def test_cell_serve_refuses_a_url_file_others_can_read(run_cli, tmp_path):
     """A group-readable URL file is exit 2 before any connection, naming the file."""
-    f = tmp_path / "broker.url"
-    f.write_text(dead_url())
-    f.chmod(0o640)
+    f = url_file(tmp_path, dead_url(), 0o640)
     result = run_cli("cell", "serve", CELL, "--broker-url-file", str(f))
     assert result.returncode == 2 and "broker.url" in result.stderr
     assert "may be read by others" in result.stderr
@@ -129,9 +127,7 @@ def test_run_refuses_a_url_that_is_no_broker_without_showing_it(run_cli):
 
 def test_run_with_both_broker_and_url_file_is_refused(run_cli, tmp_path):
     """Two sources of the broker are ambiguous: exit 2, saying which two."""
-    f = tmp_path / "broker.url"
-    f.write_text(dead_url())
-    f.chmod(0o600)
+    f = url_file(tmp_path, dead_url(), 0o600)
     result = run_cli("run", "machine_tending", "--headless", "--broker", dead_url(),
                      "--broker-url-file", str(f))
     assert result.returncode == 2 and "not both" in result.stderr
