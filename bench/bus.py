@@ -2,11 +2,11 @@
 
 Round trip: a client sends `command` requests to a driver's Façade and waits for each
 `command_reply`. In process, both ends share an InProcessBus. Over AMQP, the bench starts its
-own throwaway RabbitMQ node on loopback (episodic_cli.bus.rabbit_node, as the tests do) and the
+own throwaway RabbitMQ node on loopback (tests/broker_node.py, as the tests do) and the
 driver runs in a separate process, as a served cell's driver would. Reported: median and p99
 of the round trip for each, and for reference the same round trip in bare pika (the library the
 bus uses; the echo in another process, no Façade, no validation): the gap is the price of the
-bus. The broker is the throwaway node with its low-latency scheduler flags (rabbit_node.py),
+bus. The broker is the throwaway node with its low-latency scheduler flags (tests/broker_node.py),
 printed as `broker_erl_args`.
 
 Run: the shipped app (taught here from the shipped script) run headless on the shipped cell,
@@ -33,13 +33,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from episodic_cli.bus import Bus, CommandMsg, Facade, InProcessBus
-from episodic_cli.bus.rabbit_node import RabbitNode, installed
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # the throwaway broker node the tests start, too
+
+from broker_node import RabbitNode, installed  # noqa: E402
+
+from episodic_cli.bus import Bus, CommandMsg, Facade, InProcessBus  # noqa: E402
 
 TOPIC = "cell.bench.cmd.door"
 WARMUP = 50
 WARMUP_RUNS = 1
-ROOT = Path(__file__).resolve().parents[1]
 CELL = ROOT / "cells" / "machine_tending.yaml"
 SCRIPT = ROOT / "cells" / "machine_tending.teach.yaml"
 
@@ -69,7 +72,7 @@ def p99(values: list[float]) -> float:
 
 def serve(url: str) -> None:
     """Child mode: a driver serving the Façade until its stdin closes."""
-    from episodic_cli.bus.amqp import AmqpBus
+    from episodic_cli.bus.amqp.bus import AmqpBus
 
     bus = AmqpBus(url, "bench_driver")
     bus.subscribe(TOPIC, Facade(Door(), "door"))
@@ -149,7 +152,7 @@ def amqp_round_trips(url: str, n: int) -> tuple[list[float], list[float]]:
     """(AmqpBus round trips against a driver process, bare pika round trips)."""
     import warnings
 
-    from episodic_cli.bus.amqp import AmqpBus
+    from episodic_cli.bus.amqp.bus import AmqpBus
 
     driver = child(url, "--serve")
     try:
@@ -159,7 +162,7 @@ def amqp_round_trips(url: str, n: int) -> tuple[list[float], list[float]]:
         stop(driver)
     bare = child(url, "--serve-bare")
     try:
-        with warnings.catch_warnings():  # pika 1.5 deprecates BlockingConnection (amqp_link.py)
+        with warnings.catch_warnings():  # pika 1.5 deprecates BlockingConnection (bus/amqp/link.py)
             warnings.simplefilter("ignore", DeprecationWarning)
             return ours, bare_round_trips(url, n)
     finally:
@@ -170,10 +173,10 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
     """Median wall times (s) of the shipped app's headless run: in process, over the broker
     against a served cell, and over the in-process bus; round trips of one remote run."""
     from episodic_cli.bus import InProcessBus, connect
-    from episodic_cli.bus.cell_server import CellServer
-    from episodic_cli.bus.remote_apps import run_headless_remote
     from episodic_cli.learn.tutor_script import load_script
     from episodic_cli.plugins import load_plugins
+    from episodic_cli.remote.apps import run_headless_remote
+    from episodic_cli.remote.server import CellServer
     from episodic_cli.run.apps import run_headless, teach_headless
     from episodic_cli.store.cell_file import load_cell
     from episodic_cli.store.library import Library

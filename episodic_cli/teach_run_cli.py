@@ -181,7 +181,7 @@ def teach(
                 new = teach_headless(lib, name, c, kinds, s, seed=seed, add=add, force=force)
             else:
                 from episodic_cli.bus.cli import remote_errors
-                from episodic_cli.bus.remote_apps import teach_headless_remote
+                from episodic_cli.remote.apps import teach_headless_remote
 
                 with remote_errors(broker):
                     new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
@@ -374,7 +374,7 @@ def run(
             report, _ = run_headless(lib, app, c, kinds, journal=True, **options)
         else:
             from episodic_cli.bus.cli import remote_errors
-            from episodic_cli.bus.remote_apps import run_headless_remote
+            from episodic_cli.remote.apps import run_headless_remote
 
             with remote_errors(broker):
                 report, _ = run_headless_remote(lib, app, c, kinds, broker,

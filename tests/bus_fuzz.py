@@ -8,19 +8,6 @@ import random
 from typing import Any
 
 from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
-from episodic_cli.bus.ahead_messages import RunAhead
-from episodic_cli.bus.cell_messages import (
-    CellHello,
-    CellInfo,
-    CellUpdate,
-    LeadRequest,
-    Shutdown,
-    StepUntil,
-    event_frame,
-    sample_frame,
-)
-from episodic_cli.bus.heartbeat import Alive
-from episodic_cli.bus.lease import LeaseReply, LeaseRequest
 from episodic_cli.bus.messages import (
     TYPES,
     CommandMsg,
@@ -30,6 +17,19 @@ from episodic_cli.bus.messages import (
     StateChanged,
     StepDone,
     StepRequest,
+)
+from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.heartbeat import Alive
+from episodic_cli.remote.lease import LeaseReply, LeaseRequest
+from episodic_cli.remote.messages import (
+    CellHello,
+    CellInfo,
+    CellUpdate,
+    LeadRequest,
+    Shutdown,
+    StepUntil,
+    event_frame,
+    sample_frame,
 )
 
 SAMPLES: list[Message] = [

@@ -20,9 +20,9 @@ from teach_support import CELL, kinds
 
 from episodic_cli.bus.base import Bus, BusDown, Pending, settled
 from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.lease import LeaseRequest, lease_id, new_token
 from episodic_cli.bus.messages import Message
 from episodic_cli.bus.topics import ctl_topic
+from episodic_cli.remote.lease import LeaseRequest, lease_id, new_token
 from episodic_cli.store.cell_file import load_cell
 
 WAIT = 60.0  # upper bound on waiting for a real event (a process saying "ready", an exit)

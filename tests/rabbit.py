@@ -1,4 +1,4 @@
-"""A throwaway RabbitMQ node for the tests marked `amqp` (episodic_cli/bus/rabbit_node.py).
+"""A throwaway RabbitMQ node for the tests marked `amqp` (broker_node.py).
 
 Import the fixtures into a test module (`from rabbit import rabbit_node, rabbit_url`). One node
 serves the whole session: it binds 127.0.0.1 only, on free ports, with its own epmd and data in
@@ -14,8 +14,7 @@ import shutil
 from collections.abc import Callable, Iterator
 
 import pytest
-
-from episodic_cli.bus.rabbit_node import RabbitNode, installed
+from broker_node import RabbitNode, installed
 
 REQUIRE_ENV = "EPISODIC_REQUIRE_RABBITMQ"
 

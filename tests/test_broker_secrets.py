@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 
 import pytest
+from broker_node import free_port
 from rabbit import rabbit_node, rabbit_url  # noqa: F401 - fixtures
 
 from episodic_cli.broker_url import (
@@ -14,7 +15,6 @@ from episodic_cli.broker_url import (
     redact,
     scrub,
 )
-from episodic_cli.bus.rabbit_node import free_port
 
 SECRET = "s3cret-Pa55"
 CELL = "cells/machine_tending.yaml"

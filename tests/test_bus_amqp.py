@@ -10,6 +10,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import pytest
+from broker_node import RabbitNode, free_port
 from bus_fuzz import fuzz_inputs
 from rabbit import rabbit_node, rabbit_url  # noqa: F401  (fixtures)
 
@@ -21,9 +22,8 @@ from episodic_cli.bus import (
     connect,
     parse,
 )
-from episodic_cli.bus.amqp import AmqpBus
+from episodic_cli.bus.amqp.bus import AmqpBus
 from episodic_cli.bus.messages import CommandMsg, CommandReply, StateChanged
-from episodic_cli.bus.rabbit_node import RabbitNode, free_port
 
 pytestmark = pytest.mark.amqp
 

@@ -1,4 +1,4 @@
-"""The served cell's protocol, spoken by hand on the in-process bus (cell_server.py)."""
+"""The served cell's protocol, spoken by hand on the in-process bus (remote/server.py)."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ from bus_fuzz import fuzz_inputs
 from bus_support import leased
 from teach_support import CELL, kinds
 
-from episodic_cli.bus.cell_messages import CellHello, CellInfo, CellUpdate, Shutdown, StepUntil
-from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.messages import CommandMsg, CommandReply, StateChanged
 from episodic_cli.bus.topics import cmd_topic, ctl_topic
+from episodic_cli.remote.messages import CellHello, CellInfo, CellUpdate, Shutdown, StepUntil
+from episodic_cli.remote.server import CellServer
 from episodic_cli.store.cell_file import load_cell
 
 ARM = "yumi.left_arm"

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 import typer
+from broker_node import free_port
 from typer.testing import CliRunner
 
 from episodic_cli import clihelp
 from episodic_cli.bus import cli as bus_cli
-from episodic_cli.bus.rabbit_node import free_port
 
 
 @pytest.fixture

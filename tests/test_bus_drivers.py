@@ -6,15 +6,15 @@ from bus_support import leased, same_run
 from run_support import run
 from teach_support import CELL, kinds
 
-from episodic_cli.bus.cell_messages import CellHello, LeadRequest
-from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.driver import Decorator
 from episodic_cli.bus.facade import Facade
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.messages import CommandMsg
-from episodic_cli.bus.remote_apps import run_headless_remote
-from episodic_cli.bus.remote_driver import serve_driver
 from episodic_cli.bus.topics import cmd_topic, ctl_topic, lead_topic
+from episodic_cli.remote.apps import run_headless_remote
+from episodic_cli.remote.driver import serve_driver
+from episodic_cli.remote.messages import CellHello, LeadRequest
+from episodic_cli.remote.server import CellServer
 from episodic_cli.store.cell_file import load_cell
 
 ARM = "yumi.left_arm"

@@ -1,4 +1,4 @@
-"""The cell lease (bus/lease.py): one client commands a served cell, others may only watch."""
+"""The cell lease (remote/lease.py): one client commands a served cell, others may only watch."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ import pytest
 from bus_support import leased
 from teach_support import CELL, kinds
 
-from episodic_cli.bus.cell_messages import CellHello, LeadRequest, Shutdown, StepUntil
-from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.lease import CellLease, LeaseRequest, lease_id, new_token
 from episodic_cli.bus.messages import CommandMsg
-from episodic_cli.bus.remote_cell import CellError, RemoteCell
 from episodic_cli.bus.topics import cmd_topic, ctl_topic, lead_topic
+from episodic_cli.remote.cell import CellError, RemoteCell
+from episodic_cli.remote.lease import CellLease, LeaseRequest, lease_id, new_token
+from episodic_cli.remote.messages import CellHello, LeadRequest, Shutdown, StepUntil
+from episodic_cli.remote.server import CellServer
 from episodic_cli.store.cell_file import load_cell
 
 ARM = "yumi.left_arm"

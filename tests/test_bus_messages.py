@@ -189,10 +189,11 @@ def test_fuzzed_input_parses_or_raises_bad_message_only() -> None:
 
 
 @pytest.mark.parametrize(
-    "module", ["messages", "cell_checks", "cell_messages", "ahead_frames", "ahead_messages"])
+    "module", ["bus.messages", "remote.checks", "remote.messages", "bus.ahead_frames",
+               "remote.ahead_messages"])
 def test_each_message_module_can_be_imported_first(module: str) -> None:
     """The protocol's modules load each other in a cycle: any of them may be the first."""
-    code = f"import episodic_cli.bus.{module}; from episodic_cli.bus.messages import TYPES; " \
+    code = f"import episodic_cli.{module}; from episodic_cli.bus.messages import TYPES; " \
            "assert {'cell_update', 'run_ahead'} <= set(TYPES)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

@@ -1,17 +1,17 @@
 """A new served cell brought back to a run's world by replaying the run's requests
-(bus/rebuild.py), on the in-process bus: the server is replaced under a live RemoteCell."""
+(remote/rebuild.py), on the in-process bus: the server is replaced under a live RemoteCell."""
 
 from __future__ import annotations
 
 import pytest
 from teach_support import CELL, kinds
 
-from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.messages import CommandMsg
-from episodic_cli.bus.rebuild import Unreplayable
-from episodic_cli.bus.remote_cell import RemoteCell
 from episodic_cli.model.element import Command
+from episodic_cli.remote.cell import RemoteCell
+from episodic_cli.remote.rebuild import Unreplayable
+from episodic_cli.remote.server import CellServer
 from episodic_cli.store.cell_file import load_cell
 
 ARM = "yumi.left_arm"

@@ -10,13 +10,13 @@ from bus_support import FlakyBus, same_run
 from run_support import run
 from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
-from episodic_cli.bus.ahead_messages import RunAhead
-from episodic_cli.bus.cell_messages import StepUntil
-from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.remote_apps import run_headless_remote, teach_headless_remote
-from episodic_cli.bus.remote_cell import BUS_DOWN
 from episodic_cli.learn.tutor_script import load_script
+from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.apps import run_headless_remote, teach_headless_remote
+from episodic_cli.remote.cell import BUS_DOWN
+from episodic_cli.remote.messages import StepUntil
+from episodic_cli.remote.server import CellServer
 from episodic_cli.run.apps import teach_headless
 from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library

@@ -10,13 +10,13 @@ from teach_support import CELL, kinds
 
 from episodic_cli import __version__
 from episodic_cli.bus import stand_in
-from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.ahead_replay import Diverged
-from episodic_cli.bus.cell_messages import CellHello, CellUpdate
-from episodic_cli.bus.cell_server import CellServer
 from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.remote_apps import run_headless_remote
 from episodic_cli.bus.topics import ctl_topic
+from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.apps import run_headless_remote
+from episodic_cli.remote.messages import CellHello, CellUpdate
+from episodic_cli.remote.server import CellServer
 from episodic_cli.store.app_write import asm_data
 from episodic_cli.store.cell_file import load_cell
 

@@ -14,12 +14,12 @@ from teach_support import SCRIPT, kinds
 
 from episodic_cli.bus import connect
 from episodic_cli.bus.base import NoReply
-from episodic_cli.bus.cell_messages import Shutdown
 from episodic_cli.bus.messages import CommandMsg
-from episodic_cli.bus.remote_apps import run_headless_remote, teach_headless_remote
-from episodic_cli.bus.remote_cell import RemoteCell
 from episodic_cli.bus.topics import cmd_topic, ctl_topic
 from episodic_cli.learn.tutor_script import load_script
+from episodic_cli.remote.apps import run_headless_remote, teach_headless_remote
+from episodic_cli.remote.cell import RemoteCell
+from episodic_cli.remote.messages import Shutdown
 from episodic_cli.run.apps import teach_headless
 from episodic_cli.store.library import Library
 

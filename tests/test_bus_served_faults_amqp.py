@@ -18,13 +18,13 @@ from run_support import run
 from teach_support import kinds
 
 from episodic_cli.bus import connect
-from episodic_cli.bus.cell_messages import CellHello, LeadRequest
-from episodic_cli.bus.heartbeat import BOUND_S
-from episodic_cli.bus.lease import lease_id, new_token
 from episodic_cli.bus.messages import CommandMsg
-from episodic_cli.bus.remote_apps import run_headless_remote
-from episodic_cli.bus.remote_cell import CellError, RemoteCell
 from episodic_cli.bus.topics import cmd_topic, ctl_topic, lead_topic
+from episodic_cli.remote.apps import run_headless_remote
+from episodic_cli.remote.cell import CellError, RemoteCell
+from episodic_cli.remote.heartbeat import BOUND_S
+from episodic_cli.remote.lease import lease_id, new_token
+from episodic_cli.remote.messages import CellHello, LeadRequest
 
 pytestmark = pytest.mark.amqp
 SLACK_S = 1.5  # the client's own work between noticing the silence and ending the run

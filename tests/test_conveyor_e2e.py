@@ -191,9 +191,9 @@ def test_a_served_conveyor_cell_runs_the_app_as_in_process(
     taught: tuple[Library, App], shipped_run: tuple[dict[str, Any], World], lock_step: bool
 ) -> None:
     """The plugin's element on a served cell: the same report, run ahead or in lock-step."""
-    from episodic_cli.bus.cell_server import CellServer
     from episodic_cli.bus.inprocess import InProcessBus
-    from episodic_cli.bus.remote_apps import run_headless_remote
+    from episodic_cli.remote.apps import run_headless_remote
+    from episodic_cli.remote.server import CellServer
 
     library, app = taught
     k = kinds()

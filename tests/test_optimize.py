@@ -223,9 +223,9 @@ def test_the_optimised_app_runs_over_the_bus_as_it_runs_in_process(
     """A served cell: the states with two actions step, batch and run ahead exactly."""
     from bus_support import same_run
 
-    from episodic_cli.bus.cell_server import CellServer
     from episodic_cli.bus.inprocess import InProcessBus
-    from episodic_cli.bus.remote_apps import run_headless_remote
+    from episodic_cli.remote.apps import run_headless_remote
+    from episodic_cli.remote.server import CellServer
 
     assert invoke("apps", "optimize", "machine_tending", "--library",
                   str(library.root)).exit_code == 0

@@ -28,10 +28,6 @@ _WHERE = {
         "messages",
     ),
     **dict.fromkeys(
-        ("CellHello", "CellInfo", "CellUpdate", "LeadRequest", "Shutdown", "StepUntil"),
-        "cell_messages",
-    ),
-    **dict.fromkeys(
         ("BadTopic", "cmd_topic", "matches", "reply_topic", "state_topic"), "topics"
     ),
 }
@@ -58,9 +54,6 @@ __all__ = [
     "BusError",
     "BusRefused",
     "BusStatus",
-    "CellHello",
-    "CellInfo",
-    "CellUpdate",
     "CommandMsg",
     "CommandReply",
     "Delivery",
@@ -68,17 +61,14 @@ __all__ = [
     "FacadeStats",
     "Handler",
     "InProcessBus",
-    "LeadRequest",
     "Message",
     "NoReply",
     "OperatorAnswer",
     "Pending",
-    "Shutdown",
     "StateChanged",
     "StatusHandler",
     "StepDone",
     "StepRequest",
-    "StepUntil",
     "Subscription",
     "cmd_topic",
     "connect",
@@ -105,6 +95,6 @@ def connect(url: str | None = None, client: str | None = None,
 
         raise ValueError(f"not a broker URL: {redact(url)!r} "
                          f"(expected amqp://user:pass@host:port/ or amqps://…)")
-    from episodic_cli.bus.amqp import AmqpBus
+    from episodic_cli.bus.amqp.bus import AmqpBus
 
     return AmqpBus(url, client, ca_file=ca_file)

@@ -1,4 +1,4 @@
-"""The client's half of `run_ahead` (ahead_messages.py): the stand-in's record, replayed
+"""The client's half of `run_ahead` (remote/ahead_messages.py): the stand-in's record, replayed
 through this run's own executor, which must do exactly what the stand-in did.
 
 The frames (ahead_frames.py) go through the mirror in the world's order: a change reaches the
@@ -17,10 +17,10 @@ from collections.abc import Iterator
 from typing import Any
 
 from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View, decision_crc
-from episodic_cli.bus.cell_messages import CellUpdate
-from episodic_cli.bus.mirror import CellError
 from episodic_cli.bus.wire import plain
 from episodic_cli.model.element import Command
+from episodic_cli.remote.messages import CellUpdate
+from episodic_cli.remote.mirror import CellError
 
 Frames = Iterator[tuple[Any, Any]]
 

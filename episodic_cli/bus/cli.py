@@ -8,7 +8,7 @@ vouch for. A cell is served once per broker: `serve` connects under the cell's o
 whose queues the broker lets one connection have, so a second `serve` of the same cell is
 refused at once (exit 2) — or, with `--replace`, asks the first one to stop (it does, unless a
 client holds the cell's lease: a run is not ended from under it) and takes over. `serve` also
-beats (heartbeat.py) on a connection of its own, so its clients know within seconds that it
+beats (remote/heartbeat.py) on a connection of its own, so its clients know within seconds that it
 is gone.
 
 `register(app)` adds the `cell` group to the episodic app (`python -m episodic_cli.bus` runs
@@ -71,8 +71,8 @@ def remote_errors(url: str | None = None) -> Iterator[None]:
     from episodic_cli.broker_url import scrub
     from episodic_cli.bus.ahead_replay import Diverged
     from episodic_cli.bus.base import BusError
-    from episodic_cli.bus.remote_cell import CellDown, CellError
     from episodic_cli.clihelp import fail_with
+    from episodic_cli.remote.cell import CellDown, CellError
 
     try:
         yield
@@ -104,8 +104,8 @@ def serve(
     ca_file: CaFileOpt = None,
 ) -> None:
     """Run the cell's world and its element drivers, and serve them on the broker."""
-    from episodic_cli.bus.cell_server import CellServer
-    from episodic_cli.bus.heartbeat import heartbeat_of
+    from episodic_cli.remote.heartbeat import heartbeat_of
+    from episodic_cli.remote.server import CellServer
 
     url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
@@ -138,7 +138,7 @@ def driver(
 ) -> None:
     """Run one element's driver (Façade + Decorator) in this process, for a served cell."""
     from episodic_cli.bus.facade import Retry
-    from episodic_cli.bus.remote_driver import serve_driver
+    from episodic_cli.remote.driver import serve_driver
 
     url = broker_needed(broker, broker_url_file)
     c, kinds = _cell_and_kinds(cell)
@@ -189,8 +189,8 @@ def _ask_to_stop(url: str, cell: str, ca_file: Path | None) -> None:
 
     from episodic_cli.broker_url import redact, scrub
     from episodic_cli.bus import BusError, NoReply, connect
-    from episodic_cli.bus.cell_messages import Shutdown
     from episodic_cli.bus.topics import ctl_topic
+    from episodic_cli.remote.messages import Shutdown
 
     try:
         with connect(url, ca_file=_str(ca_file)) as bus:

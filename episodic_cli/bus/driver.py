@@ -21,11 +21,11 @@ from collections.abc import Callable, Collection
 from typing import Any, Protocol
 
 from episodic_cli.bus.base import Bus, BusError, Delivery
-from episodic_cli.bus.cell_messages import LeadRequest
 from episodic_cli.bus.facade import Facade
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged
 from episodic_cli.bus.topics import state_topic
 from episodic_cli.model.element import ChangeEvent, Command, Element
+from episodic_cli.remote.messages import LeadRequest
 
 log = logging.getLogger("episodic.bus")
 

@@ -8,7 +8,7 @@ A message can only be constructed valid, so what a sender builds is what a recei
 
 There is deliberately no per-tick message: elements publish state *changes*; lock-step driving
 of a remote world uses a `step_request`/`step_done` pair, or the cell protocol's `step_until`
-(cell_messages.py), not a message per element per tick.
+(remote/messages.py), not a message per element per tick.
 
 A type with `ONCE` set changes the world and carries an `id`: the Façade runs it at most once
 and answers a resend with the first reply.
@@ -262,7 +262,7 @@ def _field_names(cls: type[Message]) -> tuple[str, ...]:
 
 
 # The cell protocol's types register themselves; imported last, as it builds on this module.
-from episodic_cli.bus import ahead_messages as _ahead_messages  # noqa: E402,F401
-from episodic_cli.bus import cell_messages as _cell_messages  # noqa: E402,F401
-from episodic_cli.bus import heartbeat as _heartbeat  # noqa: E402,F401
-from episodic_cli.bus import lease as _lease  # noqa: E402,F401
+from episodic_cli.remote import ahead_messages as _ahead_messages  # noqa: E402,F401
+from episodic_cli.remote import heartbeat as _heartbeat  # noqa: E402,F401
+from episodic_cli.remote import lease as _lease  # noqa: E402,F401
+from episodic_cli.remote import messages as _cell_messages  # noqa: E402,F401

@@ -25,7 +25,6 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from episodic_cli.bus.base import Bus, BusDown, NoReply
-from episodic_cli.bus.cell_messages import CellHello, CellInfo, CellUpdate, StepUntil
 from episodic_cli.bus.driver import Decorator
 from episodic_cli.bus.facade import Facade, Retry
 from episodic_cli.bus.messages import BadMessage, CommandMsg, Message, StateChanged
@@ -38,6 +37,7 @@ from episodic_cli.bus.topics import (
 )
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.messages import CellHello, CellInfo, CellUpdate, StepUntil
 
 log = logging.getLogger("episodic.bus")
 

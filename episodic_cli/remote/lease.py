@@ -9,7 +9,7 @@ command carried by a step, a device command a driver in another process forwards
 the command's plus a suffix). No message gains a field, and a client that does not know the
 token cannot make an id the cell takes.
 
-What needs the lease (cell_server.py checks): element commands, lead-through (hand guidance),
+What needs the lease (server.py checks): element commands, lead-through (hand guidance),
 a hello that resets the world, a step that moves the clock or carries commands, a run-ahead,
 a plain step request, and a shutdown while someone holds the lease. What does not: a hello
 without reset, a step of no ticks (a query), the state topics. A request without the lease is

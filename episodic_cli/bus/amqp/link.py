@@ -2,7 +2,7 @@
 
 pika's BlockingConnection does its I/O inside the call that uses it, in the caller's thread:
 there is no event loop in another thread, so a request costs no thread hand-off — the owner's
-thread writes it and reads the reply itself. `AmqpBus` (amqp.py) holds a lock around every use
+thread writes it and reads the reply itself. `AmqpBus` (bus.py) holds a lock around every use
 of a Link; a Link itself is not thread-safe.
 
 On the broker: one durable topic exchange; per client an exclusive queue for all its ordinary

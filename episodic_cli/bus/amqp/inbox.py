@@ -1,6 +1,6 @@
 """The owner's side of the AMQP bus's inbox: what arrived, handled in the owner's thread.
 
-A Link (amqp_link.py) only puts plain values into the inbox, from whichever thread polled it;
+A Link (link.py) only puts plain values into the inbox, from whichever thread polled it;
 `AmqpBus` takes them out when its owner calls `dispatch` or waits in a request, and this mixin
 handles each: deliveries go to the local subscriptions (and a request's answer back out),
 replies are kept for the request waiting on them, returned requests and status changes are
@@ -16,7 +16,7 @@ from collections import OrderedDict, deque
 from collections.abc import Callable
 from typing import Any
 
-from episodic_cli.bus.amqp_link import Incoming, Link, Reply, Returned
+from episodic_cli.bus.amqp.link import Incoming, Link, Reply, Returned
 from episodic_cli.bus.base import BusDown, BusStatus, Delivery, NoReply, Registration, body_of
 from episodic_cli.bus.messages import Message
 from episodic_cli.bus.topics import matches

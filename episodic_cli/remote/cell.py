@@ -27,7 +27,13 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from episodic_cli.bus.base import Bus, BusDown, NoReply
-from episodic_cli.bus.cell_messages import (
+from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
+from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
+from episodic_cli.model.element import Command
+from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.heartbeat import Watch
+from episodic_cli.remote.lease import LeaseReply, LeaseRequest
+from episodic_cli.remote.messages import (
     MAX_TICKS,
     CellHello,
     CellInfo,
@@ -35,15 +41,9 @@ from episodic_cli.bus.cell_messages import (
     LeadRequest,
     StepUntil,
 )
-from episodic_cli.bus.heartbeat import Watch
-from episodic_cli.bus.lease import LeaseReply, LeaseRequest
-from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
-from episodic_cli.bus.mirror import CellError, Mirror, Motion
-from episodic_cli.bus.rebuild import Journal
-from episodic_cli.bus.request_line import CellDown, RequestLine
-from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
-from episodic_cli.model.element import Command
-from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.mirror import CellError, Mirror, Motion
+from episodic_cli.remote.rebuild import Journal
+from episodic_cli.remote.request_line import CellDown, RequestLine
 
 __all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell", "RequestLine"]
 

@@ -14,16 +14,16 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
-from episodic_cli.bus.cell_messages import (
+from episodic_cli.bus.messages import StateChanged
+from episodic_cli.bus.stepping import is_quiet
+from episodic_cli.model.element import ChangeEvent
+from episodic_cli.remote.messages import (
     MAX_FRAMES,
     CellUpdate,
     StepUntil,
     event_frame,
     sample_frame,
 )
-from episodic_cli.bus.messages import StateChanged
-from episodic_cli.bus.stepping import is_quiet
-from episodic_cli.model.element import ChangeEvent
 
 FRAME_BUDGET = MAX_FRAMES - 100  # a batch stops early rather than outgrow one message
 MAX_CLIENTS = 64  # hello'd clients remembered; the oldest is forgotten beyond this

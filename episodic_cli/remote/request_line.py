@@ -16,12 +16,12 @@ import time
 from collections import Counter
 
 from episodic_cli.bus.base import Bus, BusDown, NoReply
-from episodic_cli.bus.heartbeat import BOUND_S, Watch
-from episodic_cli.bus.lease import lease_id, new_token
 from episodic_cli.bus.messages import BadMessage, Message
-from episodic_cli.bus.mirror import CellError
-from episodic_cli.bus.rebuild import Journal, Unreplayable
 from episodic_cli.model.element import Command
+from episodic_cli.remote.heartbeat import BOUND_S, Watch
+from episodic_cli.remote.lease import lease_id, new_token
+from episodic_cli.remote.mirror import CellError
+from episodic_cli.remote.rebuild import Journal, Unreplayable
 
 log = logging.getLogger("episodic.bus")
 Request = tuple[str, Message, str, "Command | None"]  # topic, message, op, the command if any

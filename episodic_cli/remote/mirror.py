@@ -15,10 +15,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from episodic_cli.bus.cell_messages import CellInfo, CellUpdate
 from episodic_cli.bus.messages import StateChanged
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.messages import CellInfo, CellUpdate
 
 log = logging.getLogger("episodic.bus")
 

@@ -11,7 +11,7 @@ The server owns the world. On the bus it offers:
   stretch: stand_in.py), `step_request` (plain n ticks) and `shutdown`;
 - for the entries named `external`, no driver but a device endpoint, `cell.<cell>.device.<el>`,
   and their raw state changes on `cell.<cell>.device_state.<el>`: their drivers run in processes
-  of their own (remote_driver.py) and reach the world's half of the element through those.
+  of their own (driver.py) and reach the world's half of the element through those.
 
 Only the client holding the cell's lease (lease.py) may change the world: its commands,
 lead-through, resets, steps and run-aheads carry the lease in their ids; anyone else's are
@@ -32,20 +32,9 @@ from collections.abc import Collection, Mapping
 from typing import Any
 
 from episodic_cli import __version__
-from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.base import Bus, Delivery, Subscription
-from episodic_cli.bus.cell_messages import (
-    MAX_TICKS,
-    CellHello,
-    CellInfo,
-    CellUpdate,
-    LeadRequest,
-    Shutdown,
-    StepUntil,
-)
 from episodic_cli.bus.driver import world_driver
 from episodic_cli.bus.facade import Facade
-from episodic_cli.bus.lease import CellLease, LeaseReply, LeaseRequest
 from episodic_cli.bus.messages import (
     CommandMsg,
     CommandReply,
@@ -62,11 +51,22 @@ from episodic_cli.bus.topics import (
     device_topic,
     lead_topic,
 )
-from episodic_cli.bus.world_view import WorldView
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.lease import CellLease, LeaseReply, LeaseRequest
+from episodic_cli.remote.messages import (
+    MAX_TICKS,
+    CellHello,
+    CellInfo,
+    CellUpdate,
+    LeadRequest,
+    Shutdown,
+    StepUntil,
+)
+from episodic_cli.remote.world_view import WorldView
 from episodic_cli.store.asm_read import asm_of
 from episodic_cli.store.yamlio import FileErrors
 

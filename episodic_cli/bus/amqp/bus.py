@@ -4,9 +4,9 @@ The owner's thread does the AMQP work of its own calls: `publish` and `request` 
 broker's socket themselves, and `dispatch` and a waiting `request` read from it, putting what
 arrives into an inbox and handling it at once. So handlers run in the owner's thread at points
 it chooses, as with `InProcessBus`, and a round trip costs no thread hand-off (pika's
-BlockingConnection, amqp_link.py). The local subscriptions share one broker queue, so they too
+BlockingConnection, link.py). The local subscriptions share one broker queue, so they too
 see each message in subscription order. A keeper thread polls the link while the owner is away
-and rebuilds it when it is lost (amqp_keeper.py); any thread may call the bus, one at a time.
+and rebuilds it when it is lost (keeper.py); any thread may call the bus, one at a time.
 
 `publish` waits for the broker's confirm: a returned `publish` means the broker has it.
 Requests and replies are not confirmed — a reply is a request's confirmation — and requests
@@ -33,9 +33,9 @@ from collections import Counter, OrderedDict, deque
 from collections.abc import Callable
 from typing import Any
 
-from episodic_cli.bus.amqp_inbox import Inbox, Post, body_and_type
-from episodic_cli.bus.amqp_keeper import Keeper
-from episodic_cli.bus.amqp_link import Link, LinkError, describe, refusal
+from episodic_cli.bus.amqp.inbox import Inbox, Post, body_and_type
+from episodic_cli.bus.amqp.keeper import Keeper
+from episodic_cli.bus.amqp.link import Link, LinkError, describe, refusal
 from episodic_cli.bus.base import (
     DEFAULT_TIMEOUT,
     BusDown,

@@ -22,7 +22,20 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from episodic_cli.bus import ahead_frames  # as a module: it may be the one importing this
-from episodic_cli.bus.cell_checks import (
+from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, register
+from episodic_cli.bus.wire import (
+    BadMessage,
+    check_bool,
+    check_element,
+    check_int,
+    check_name,
+    check_text,
+    fail,
+    is_element,
+    is_name,
+    is_number,
+)
+from episodic_cli.remote.checks import (
     arm_view,
     carried_command,
     counts_view,
@@ -36,19 +49,6 @@ from episodic_cli.bus.cell_checks import (
     target,
     target_key,
     xy,
-)
-from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, register
-from episodic_cli.bus.wire import (
-    BadMessage,
-    check_bool,
-    check_element,
-    check_int,
-    check_name,
-    check_text,
-    fail,
-    is_element,
-    is_name,
-    is_number,
 )
 
 MAX_TICKS = 100_000  # one request steps at most this far: a hostile input cannot hang the world

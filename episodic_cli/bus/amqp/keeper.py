@@ -1,6 +1,6 @@
 """The life of the AMQP bus's link: every use of it, its loss, and its rebuilding.
 
-The owner's thread does all the I/O of its own requests, publishes and dispatches (amqp_link.py
+The owner's thread does all the I/O of its own requests, publishes and dispatches (link.py
 says why). That leaves the times the owner is away — busy in a handler, computing between two
 requests, or not using the bus at all — when nobody would answer the broker's heartbeats or
 notice that it went. A *keeper* thread covers those: every KEEP_TICK s, when the owner has not
@@ -23,7 +23,7 @@ from collections import Counter, deque
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from episodic_cli.bus.amqp_link import Link, LinkError, describe
+from episodic_cli.bus.amqp.link import Link, LinkError, describe
 from episodic_cli.bus.base import BusDown, BusStatus
 
 log = logging.getLogger("episodic.bus")

@@ -17,11 +17,11 @@ from contextlib import contextmanager
 from typing import Any
 
 from episodic_cli.bus.base import Bus
-from episodic_cli.bus.remote_cell import CellDown, RemoteCell
-from episodic_cli.bus.remote_session import RemoteSession
 from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.cell import CellDown, RemoteCell
+from episodic_cli.remote.session import RemoteSession
 from episodic_cli.run import apps
 from episodic_cli.run.executor import EXCEPTION
 from episodic_cli.store.app_file import App

@@ -9,7 +9,7 @@ world from the same seed and sends the journal's requests again, in order, with 
 new process has never seen them, so it runs each once. Every answer must equal the first one;
 the first that does not ends the attempt (the two processes do not run the same cell, seed,
 episodic or plugins). Then the world is where the run left it, and the request that was
-interrupted goes out as after a lost broker (remote_cell.RequestLine.retry).
+interrupted goes out as after a lost broker (request_line.RequestLine.retry).
 
 The journal holds at most MAX_KEPT requests: a run that made more cannot be resumed this way.
 """

@@ -1,6 +1,6 @@
 """`run_ahead`: run this executor on the served world for a stretch, and say what it did.
 
-Lock-step costs a round trip per executor decision (cell_messages.py). A headless run needs
+Lock-step costs a round trip per executor decision (remote/messages.py). A headless run needs
 none of them to be asked: its executor is deterministic, and so is the world. So the client
 sends the ASM and its executor's state, and the served cell runs a stand-in of it on the world,
 tick for tick as a run in process would, for at most `ticks` ticks: until the executor stops,
@@ -18,7 +18,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from episodic_cli.bus.cell_checks import keep, obj, quiet_pair, seq, target_key, xy
 from episodic_cli.bus.messages import Message, register
 from episodic_cli.bus.wire import (
     BadMessage,
@@ -30,6 +29,7 @@ from episodic_cli.bus.wire import (
     is_name,
     is_number,
 )
+from episodic_cli.remote.checks import keep, obj, quiet_pair, seq, target_key, xy
 
 MAX_AHEAD_TICKS = 100_000  # step_until's MAX_TICKS (the message modules load in a cycle)
 STATUSES = ("init", "running")  # only a running (or waiting) executor is run ahead

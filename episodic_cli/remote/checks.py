@@ -1,4 +1,4 @@
-"""Field checks for the cell protocol's messages (cell_messages.py), kept apart so that the
+"""Field checks for the cell protocol's messages (remote/messages.py), kept apart so that the
 messages read as a schema.
 
 Each check walks a field once and returns a plain copy (lists, not tuples), so that a message

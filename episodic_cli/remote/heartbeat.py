@@ -6,7 +6,7 @@ killed: both are silence on its reply queue, and a request timeout long enough f
 `cell_alive` on `cell.<cell>.alive` every BEAT_S seconds, whatever the world is doing, on a
 connection of its own (sharing the cell's, it would wait for the lock of a link its owner polls
 all the time, and Python's locks are not fair: beats came seconds apart). A client
-(remote_cell.py) listens, and a request it waits on fails as soon as no beat came for SILENCE_S
+(cell.py) listens, and a request it waits on fails as soon as no beat came for SILENCE_S
 seconds: a protective stop within SILENCE_S + BEAT_S of the kill (the bound the README and
 docs/broker.md state), however long the request's own timeout.
 

@@ -23,11 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from episodic_cli import __version__
-from episodic_cli.bus.ahead_messages import MAX_AHEAD_TICKS, RunAhead
 from episodic_cli.bus.ahead_replay import AheadReplay
-from episodic_cli.bus.cell_messages import CellUpdate
-from episodic_cli.bus.remote_cell import BUS_DOWN, CellDown, CellError, RemoteCell
-from episodic_cli.bus.remote_lead import RemoteLead, RemoteTutor
 from episodic_cli.bus.stepping import plan
 from episodic_cli.bus.topics import ctl_topic
 from episodic_cli.learn.recorder import element_infos
@@ -35,6 +31,10 @@ from episodic_cli.model.asm import CMD, GM, RM
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.remote.ahead_messages import MAX_AHEAD_TICKS, RunAhead
+from episodic_cli.remote.cell import BUS_DOWN, CellDown, CellError, RemoteCell
+from episodic_cli.remote.lead import RemoteLead, RemoteTutor
+from episodic_cli.remote.messages import CellUpdate
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_write import asm_data

@@ -1,0 +1,12 @@
+"""The remote cell: a cell served over the bus by `episodic cell serve`, and its clients.
+
+The server side (`server.py`) owns the world and answers the cell protocol (`messages.py`,
+checked by `checks.py`); the client side (`cell.py`, `session.py`, `apps.py`) drives it as the
+in-process session drives a world: a mirror of the world's elements (`mirror.py`), requests on
+one line that survives a lost broker (`request_line.py`, `rebuild.py`), the cell's heartbeat
+(`heartbeat.py`) and its lease (`lease.py`). A headless run lets the cell run the executor ahead
+(`ahead_messages.py`). The bus underneath is `episodic_cli.bus`; this package builds on it and
+the bus never imports it.
+
+Nothing is imported here: each module is loaded when it is used.
+"""
