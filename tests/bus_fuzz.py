@@ -9,7 +9,6 @@ from typing import Any
 
 from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.bus.messages import (
-    TYPES,
     CommandMsg,
     CommandReply,
     Message,
@@ -17,6 +16,7 @@ from episodic_cli.bus.messages import (
     StateChanged,
     StepDone,
     StepRequest,
+    message_types,
 )
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.heartbeat import Alive
@@ -120,7 +120,7 @@ def random_json(rng: random.Random, depth: int = 0) -> Any:
     if pick == 3:
         return rng.choice([0.5, -1e308, 1e-320, math.pi, rng.uniform(-1e6, 1e6)])
     if pick in (4, 5):
-        return rng.choice(WORDS + list(TYPES) + ["continue", "yumi.left_arm", "x" * 3000])
+        return rng.choice(WORDS + list(message_types()) + ["continue", "yumi.left_arm", "x" * 3000])
     if pick == 6:
         return [random_json(rng, depth + 1) for _ in range(rng.randrange(4))]
     return {rng.choice(WORDS): random_json(rng, depth + 1) for _ in range(rng.randrange(5))}

@@ -11,12 +11,13 @@ from bus_fuzz import SAMPLES, fuzz_inputs, valid_wire
 
 from episodic_cli.bus.messages import (
     MAX_BYTES,
-    TYPES,
     BadMessage,
     CommandMsg,
     Message,
     StateChanged,
+    message_types,
     parse,
+    register,
 )
 from episodic_cli.model.element import ChangeEvent, Command
 
@@ -29,7 +30,7 @@ def test_every_type_survives_a_round_trip(msg: Message) -> None:
 
 def test_every_type_has_a_sample() -> None:
     """The samples above cover every registered message type."""
-    assert {m.TYPE for m in SAMPLES} == set(TYPES)
+    assert {m.TYPE for m in SAMPLES} == set(message_types())
 
 
 def test_parse_takes_bytes_text_and_dicts_alike() -> None:
@@ -188,12 +189,28 @@ def test_fuzzed_input_parses_or_raises_bad_message_only() -> None:
     assert parsed > 50 and rejected > 5000
 
 
-@pytest.mark.parametrize(
-    "module", ["bus.messages", "remote.checks", "remote.messages", "bus.ahead_frames",
-               "remote.ahead_messages"])
-def test_each_message_module_can_be_imported_first(module: str) -> None:
-    """The protocol's modules load each other in a cycle: any of them may be the first."""
-    code = f"import episodic_cli.{module}; from episodic_cli.bus.messages import TYPES; " \
-           "assert {'cell_update', 'run_ahead'} <= set(TYPES)"
+def test_importing_the_bus_messages_loads_no_protocol_built_on_them() -> None:
+    """The bus sits below the remote cell: importing its messages imports nothing of remote/."""
+    code = "import sys, episodic_cli.bus.messages; " \
+           "print([m for m in sys.modules if m.startswith('episodic_cli.remote')])"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 0 and done.stdout.strip() == "[]", done.stderr
+
+
+def test_parse_knows_a_protocol_type_whose_module_nobody_imported() -> None:
+    """A `cell_alive` parses in an interpreter that imported the bus's messages alone."""
+    code = "from episodic_cli.bus.messages import parse; " \
+           "m = parse({'v': 1, 'type': 'cell_alive', 'cell': 'c', 'server': 's', 'seq': 3}); " \
+           "print(type(m).__module__, m.seq)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.split() == ["episodic_cli.remote.heartbeat", "3"], done.stderr
+
+
+def test_a_message_type_is_registered_once() -> None:
+    """Registering a second class under a type's name is refused."""
+
+    class Again(Message):
+        TYPE = StateChanged.TYPE
+
+    with pytest.raises(ValueError, match="taken"):
+        register(Again)

@@ -30,9 +30,7 @@ from typing import Any
 
 from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
 from episodic_cli.bus.wire import BadMessage, is_element
-
-# as a module: messages.py imports the cell protocol last, and cell_checks may be first
-from episodic_cli.remote import checks as checks
+from episodic_cli.remote import checks
 
 MAX_DEPTH = 4  # commands given on changes a command caused, and so on: a hostile bound
 MAX_NESTED = 2000  # frames inside one frame, all levels

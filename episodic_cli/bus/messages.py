@@ -12,6 +12,13 @@ of a remote world uses a `step_request`/`step_done` pair, or the cell protocol's
 
 A type with `ONCE` set changes the world and carries an `id`: the Façade runs it at most once
 and answers a resend with the first reply.
+
+Every type is in one registry, filled by the `register` class decorator where the type is
+defined: the six here, and the protocols built on the bus (PROTOCOLS: the remote cell's) in
+their own modules. `parse` imports those modules the first time it meets a type it does not
+know, so a receiver knows every type whichever modules it happened to import. Importing this
+module imports none of them: the bus sits below the remote cell, and that lazy import is the one
+place it names a module above it.
 """
 
 from __future__ import annotations
@@ -19,7 +26,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from functools import cache
-from typing import Any, ClassVar
+from importlib import import_module
+from types import MappingProxyType
+from typing import Any, ClassVar, TypeVar
 
 from episodic_cli.bus.wire import (
     ENCODER,
@@ -37,7 +46,7 @@ from episodic_cli.bus.wire import (
 from episodic_cli.model.element import ChangeEvent, Command
 
 __all__ = [
-    "TYPES",
+    "PROTOCOLS",
     "BadMessage",
     "CommandMsg",
     "CommandReply",
@@ -46,13 +55,51 @@ __all__ = [
     "StateChanged",
     "StepDone",
     "StepRequest",
+    "message_types",
     "parse",
+    "register",
 ]
 
 VERSION = 1
 # above any real message (a run-ahead answer is the largest); bounds a hostile input's work
 MAX_BYTES = 256 * 1024
 ANSWERS = ("continue", "learn", "abort")
+# The modules whose message types register when imported, in the order they are loaded.
+PROTOCOLS = (
+    "episodic_cli.remote.ahead_messages",
+    "episodic_cli.remote.messages",
+    "episodic_cli.remote.heartbeat",
+    "episodic_cli.remote.lease",
+)
+
+M = TypeVar("M", bound="Message")
+_TYPES: dict[str, type[Message]] = {}  # type on the wire -> class (`register`)
+_loaded = False  # PROTOCOLS imported
+
+
+def register(cls: type[M]) -> type[M]:
+    """Make `parse` know a message type (a class decorator); a type's name is taken once."""
+    if not cls.TYPE or _TYPES.get(cls.TYPE, cls) is not cls:
+        raise ValueError(f"message type {cls.TYPE!r} is empty or taken")
+    _TYPES[cls.TYPE] = cls
+    return cls
+
+
+def message_types() -> Mapping[str, type[Message]]:
+    """Every message type on the wire (the protocols' modules imported first), by name."""
+    _load_protocols()
+    return MappingProxyType(_TYPES)
+
+
+def _load_protocols() -> bool:
+    """Import PROTOCOLS once; whether this call did (so a lookup that failed is worth again)."""
+    global _loaded
+    if _loaded:
+        return False
+    for module in PROTOCOLS:
+        import_module(module)
+    _loaded = True
+    return True
 
 
 @dataclass(frozen=True)
@@ -73,6 +120,7 @@ class Message:
         return ENCODER.encode(self.to_json()).encode()
 
 
+@register
 @dataclass(frozen=True)
 class StateChanged(Message):
     """An element entered a new state (`model.element.ChangeEvent` on the wire)."""
@@ -105,6 +153,7 @@ class StateChanged(Message):
         )
 
 
+@register
 @dataclass(frozen=True)
 class CommandMsg(Message):
     """Do `name` with `args` on `element`; `id` is unique per command, so resends are spotted."""
@@ -135,6 +184,7 @@ class CommandMsg(Message):
         return Command(self.element, self.name, dict(self.args), self.by)
 
 
+@register
 @dataclass(frozen=True)
 class CommandReply(Message):
     """The element's answer to command `id`: accepted, or refused with the reason."""
@@ -152,6 +202,7 @@ class CommandReply(Message):
             raise BadMessage("command_reply: a refusal is given exactly when ok is false")
 
 
+@register
 @dataclass(frozen=True)
 class OperatorAnswer(Message):
     """The operator's answer to the exception raised in ASM state `asm_state`."""
@@ -166,6 +217,7 @@ class OperatorAnswer(Message):
         check_name(self, "asm_state")
 
 
+@register
 @dataclass(frozen=True)
 class StepRequest(Message):
     """Advance a remote world by `ticks` fixed steps (lock-step driving)."""
@@ -180,6 +232,7 @@ class StepRequest(Message):
         check_int(self, "ticks", 1)
 
 
+@register
 @dataclass(frozen=True)
 class StepDone(Message):
     """The world finished step request `id` and is now at `tick`."""
@@ -191,20 +244,6 @@ class StepDone(Message):
     def __post_init__(self) -> None:
         check_name(self, "id")
         check_int(self, "tick", 0)
-
-
-TYPES: dict[str, type[Message]] = {
-    cls.TYPE: cls
-    for cls in (StateChanged, CommandMsg, CommandReply, OperatorAnswer, StepRequest, StepDone)
-}
-
-
-def register(cls: type[Message]) -> type[Message]:
-    """Make `parse` know a message type defined in another module (a class decorator)."""
-    if not cls.TYPE or TYPES.get(cls.TYPE, cls) is not cls:
-        raise ValueError(f"message type {cls.TYPE!r} is empty or taken")
-    TYPES[cls.TYPE] = cls
-    return cls
 
 
 def parse(raw: bytes | bytearray | memoryview | str | Mapping[str, Any]) -> Message:
@@ -241,9 +280,11 @@ def _parse(raw: Any) -> Message:
     if version != VERSION:
         raise BadMessage(f"unsupported version {version} (this is version {VERSION})")
     type_ = obj.get("type")
-    cls = TYPES.get(type_) if isinstance(type_, str) else None
+    cls = _TYPES.get(type_) if isinstance(type_, str) else None
+    if cls is None and isinstance(type_, str) and _load_protocols():
+        cls = _TYPES.get(type_)
     if cls is None:
-        known = ", ".join(TYPES)
+        known = ", ".join(message_types())
         raise BadMessage(f"unknown message type {short(type_)} (known: {known})")
     names = _field_names(cls)
     body = {k: v for k, v in obj.items() if k not in ("v", "type")}
@@ -260,9 +301,3 @@ def _parse(raw: Any) -> Message:
 def _field_names(cls: type[Message]) -> tuple[str, ...]:
     return tuple(f.name for f in fields(cls))
 
-
-# The cell protocol's types register themselves; imported last, as it builds on this module.
-from episodic_cli.remote import ahead_messages as _ahead_messages  # noqa: E402,F401
-from episodic_cli.remote import heartbeat as _heartbeat  # noqa: E402,F401
-from episodic_cli.remote import lease as _lease  # noqa: E402,F401
-from episodic_cli.remote import messages as _cell_messages  # noqa: E402,F401

@@ -30,8 +30,9 @@ from episodic_cli.bus.wire import (
     is_number,
 )
 from episodic_cli.remote.checks import keep, obj, quiet_pair, seq, target_key, xy
+from episodic_cli.remote.messages import MAX_TICKS
 
-MAX_AHEAD_TICKS = 100_000  # step_until's MAX_TICKS (the message modules load in a cycle)
+MAX_AHEAD_TICKS = MAX_TICKS  # a run-ahead stretch is bounded as a step_until is
 STATUSES = ("init", "running")  # only a running (or waiting) executor is run ahead
 _FLAGS = ("done", "dirty", "cmd_done", "detoured")
 _STATE_KEYS = sorted(("status", "current", "entered_tick", "deadline", "last_target",

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
 from episodic_cli.bus.wire import BadMessage, fail, is_element, is_name, is_number
 
 MAX_ITEMS = 512  # entries in a list or map field
@@ -141,7 +142,3 @@ def carried_command(value: Any) -> CommandMsg | None:
     except BadMessage:
         return None
     return msg if isinstance(msg, CommandMsg) else None
-
-
-# Last: messages.py imports the cell protocol, which builds on the checks above.
-from episodic_cli.bus.messages import CommandMsg, StateChanged, parse  # noqa: E402

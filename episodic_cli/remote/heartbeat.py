@@ -21,14 +21,12 @@ import threading
 import time
 import uuid
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
+from episodic_cli.bus.base import Bus, BusError, Delivery
 from episodic_cli.bus.messages import BadMessage, Message, parse, register
 from episodic_cli.bus.topics import check_topic, check_word
 from episodic_cli.bus.wire import check_int, check_name
-
-if TYPE_CHECKING:  # base.py imports messages.py, which loads this module
-    from episodic_cli.bus.base import Bus, Delivery
 
 log = logging.getLogger("episodic.bus")
 BEAT_S = 0.5  # between two beats
@@ -80,8 +78,6 @@ class Beater:
             self._thread.join(timeout=5)
 
     def _loop(self) -> None:
-        from episodic_cli.bus.base import BusError
-
         topic, seq = alive_topic(self.cell), 0
         while not self._stop.is_set():
             try:

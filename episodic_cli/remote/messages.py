@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from episodic_cli.bus import ahead_frames  # as a module: it may be the one importing this
+from episodic_cli.bus import ahead_frames
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, register
 from episodic_cli.bus.wire import (
     BadMessage,
