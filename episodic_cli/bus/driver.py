@@ -18,14 +18,16 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Collection
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from episodic_cli.bus.base import Bus, BusError, Delivery
 from episodic_cli.bus.facade import Facade
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged
 from episodic_cli.bus.topics import state_topic
 from episodic_cli.model.element import ChangeEvent, Command, Element
-from episodic_cli.remote.messages import LeadRequest
+
+if TYPE_CHECKING:  # a lead request reaches the robot's driver parsed; the bus imports no remote/
+    from episodic_cli.remote.messages import LeadRequest
 
 log = logging.getLogger("episodic.bus")
 
