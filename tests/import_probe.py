@@ -1,7 +1,8 @@
 """Import every module of a package first, one after another, and report what went wrong.
 
 Run as a script (`python tests/import_probe.py episodic_cli`); prints one JSON object:
-`{"modules": n, "failed": {module: error}, "cycles": [[importer, imported], …]}`.
+`{"modules": n, "failed": {module: error}, "cycles": [[importer, imported], …],
+"loads": {module: [the package's modules importing it first loaded]}}`.
 
 Before each module the package's modules are dropped from `sys.modules`, so each is imported
 first, as in a fresh interpreter, while third-party libraries stay loaded (one interpreter for
@@ -50,6 +51,7 @@ def probe(root: str) -> dict[str, Any]:
         return module
 
     failed: dict[str, str] = {}
+    loads: dict[str, list[str]] = {}
     builtins.__import__ = traced
     try:
         for name in [root, *names]:
@@ -59,9 +61,11 @@ def probe(root: str) -> dict[str, Any]:
                 importlib.import_module(name)
             except BaseException as e:  # noqa: BLE001 - every failure is reported, none raised
                 failed[name] = "".join(traceback.format_exception_only(e)).strip()
+            loads[name] = sorted(m for m in sys.modules if m.startswith(f"{root}."))
     finally:
         builtins.__import__ = _real_import
-    return {"modules": len(names) + 1, "failed": failed, "cycles": sorted(cycles)}
+    return {"modules": len(names) + 1, "failed": failed, "cycles": sorted(cycles),
+            "loads": loads}
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""The package's imports: every module can be imported first, and none imports one still loading.
+"""The package's imports: every module can be imported first, none imports one still loading,
+and the bus imports nothing of the remote cell built on it.
 
 One interpreter imports every module of `episodic_cli` first in turn (import_probe.py), which is
 what a fresh interpreter per module would show, in a few seconds instead of a minute.
@@ -35,3 +36,16 @@ def test_every_module_can_be_imported_first(report: dict[str, Any]) -> None:
 def test_no_module_imports_one_still_loading(report: dict[str, Any]) -> None:
     """No runtime import cycle: no import gets back a module that is still being executed."""
     assert report["cycles"] == []
+
+
+# The run-ahead modules still in bus/ until issue 19's executor slice lands; then remote/.
+NOT_MOVED_YET = {"episodic_cli.bus.ahead_frames", "episodic_cli.bus.ahead_replay",
+                 "episodic_cli.bus.stand_in"}
+
+
+def test_the_bus_loads_nothing_of_the_remote_cell(report: dict[str, Any]) -> None:
+    """Importing any module of bus/ first loads no module of remote/, which builds on it."""
+    up = {name: [m for m in loaded if m.startswith("episodic_cli.remote")]
+          for name, loaded in report["loads"].items()
+          if name.startswith("episodic_cli.bus") and name not in NOT_MOVED_YET}
+    assert {name: mods for name, mods in up.items() if mods} == {}
