@@ -206,6 +206,19 @@ def test_parse_knows_a_protocol_type_whose_module_nobody_imported() -> None:
     assert done.stdout.split() == ["episodic_cli.remote.heartbeat", "3"], done.stderr
 
 
+def test_every_registered_type_is_in_a_module_parse_loads() -> None:
+    """PROTOCOLS names every module of the package that registers a type: none is left out."""
+    code = "import importlib, pkgutil, episodic_cli; from episodic_cli.bus import messages; " \
+           "known = set(messages.message_types()); " \
+           "[importlib.import_module(m.name) for m in " \
+           "pkgutil.walk_packages(episodic_cli.__path__, 'episodic_cli.') " \
+           "if not m.name.endswith('__main__')]; " \
+           "print(sorted(set(messages._TYPES) - known), len(known))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    left_out, known = done.stdout.rsplit(" ", 1)
+    assert left_out == "[]" and int(known) > 6, done.stderr
+
+
 def test_a_message_type_is_registered_once() -> None:
     """Registering a second class under a type's name is refused."""
 
