@@ -92,7 +92,7 @@ def message_types() -> Mapping[str, type[Message]]:
 
 
 def _load_protocols() -> bool:
-    """Import PROTOCOLS once; whether this call did (so a lookup that failed is worth again)."""
+    """Import PROTOCOLS the first time; True when this call did (a type missing may be in now)."""
     global _loaded
     if _loaded:
         return False
