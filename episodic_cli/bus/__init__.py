@@ -1,8 +1,12 @@
 """The message bus drivers talk through (README, "Spreading a cell over processes"; docs/broker.md).
 
 `connect(None)` is the default in-process bus; `connect("amqp://…")` is RabbitMQ. Both have the
-same synchronous, deterministic contract (base.py). The AMQP adapter and pika are imported
-only when a broker URL is given, so nothing here slows the CLI down.
+same synchronous, deterministic contract (base.py). The AMQP adapter (amqp/) and pika are
+imported only when a broker URL is given, so nothing here slows the CLI down.
+
+Here: the messages and their wire format (messages.py, wire.py, topics.py), the two buses
+(inprocess.py, amqp/) and an element's driver on them (facade.py, driver.py). A cell served
+over the bus, and its clients, are `episodic_cli.remote`, which builds on this package.
 """
 
 from __future__ import annotations
