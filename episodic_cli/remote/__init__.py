@@ -5,8 +5,8 @@ checked by `checks.py`); the client side (`cell.py`, `session.py`, `apps.py`) dr
 in-process session drives a world: a mirror of the world's elements (`mirror.py`), requests on
 one line that survives a lost broker (`request_line.py`, `rebuild.py`), the cell's heartbeat
 (`heartbeat.py`) and its lease (`lease.py`). A headless run lets the cell run the executor ahead
-(`ahead_messages.py`). The bus underneath is `episodic_cli.bus`; this package builds on it and
-the bus never imports it.
+(`ahead_messages.py`). The bus underneath is `episodic_cli.bus`: this package builds on it, and
+importing the bus loads nothing of this one (tests/test_imports.py).
 
 Nothing is imported here: each module is loaded when it is used.
 """
