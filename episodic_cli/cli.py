@@ -133,7 +133,7 @@ def main() -> NoReturn:
             sys.exit(2)
         # A plugin refusing to set up an element of the cell (a YuMi home the arm cannot
         # take) when a command builds the world: the cell file's error, at that element.
-        sim_error = getattr(sys.modules.get("episodic_cli.sim.world"), "SimError", None)
+        sim_error = getattr(sys.modules.get("episodic_cli.cell.errors"), "SimError", None)
         if sim_error is not None and isinstance(exc, sim_error):
             typer.echo(exc.located(), err=True)
             sys.exit(2)

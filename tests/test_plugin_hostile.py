@@ -34,7 +34,7 @@ API_VERSION = 1
 CHATTY = """
 import os
 from episodic_cli.api import ElementKind, Member, OptionSpec, StateMachine, StateSpec, hookimpl
-from episodic_cli.sim.bridge import Bridge
+from episodic_cli.cell.bridge import Bridge
 
 API_VERSION = 1
 print("chatty: imported")

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from episodic_cli.cell.errors import SimError
+from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import COMMON_STATES
-from episodic_cli.sim.snapshot import Snapshot
-from episodic_cli.sim.world import SimError, World
+from episodic_cli.sim.world import World
 from tests import sim_support
 from tests.sim_support import (
     LEFT,

@@ -9,7 +9,7 @@ from textual.pilot import Pilot
 from textual.screen import Screen
 from tui_support import run_pilot, session
 
-from episodic_cli.sim.snapshot import Circle, Label, Polygon, Segment, Snapshot
+from episodic_cli.cell.snapshot import Circle, Label, Polygon, Segment, Snapshot
 from episodic_cli.tui.app import EpisodicApp
 from episodic_cli.tui.cell_view import CellView, SegmentCache, frame_strips
 from episodic_cli.tui.raster import BACKDROP, SELECTED, Background, Overlay, colour, rasterise

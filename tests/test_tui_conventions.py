@@ -21,7 +21,7 @@ from tui_support import (
     teach_tui,
 )
 
-from episodic_cli.sim.snapshot import FLOOR, Snapshot
+from episodic_cli.cell.snapshot import FLOOR, Snapshot
 from episodic_cli.tui.cell_view import CellView
 from episodic_cli.tui.raster import rasterise
 

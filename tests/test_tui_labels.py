@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rich.color import ColorSystem
 
-from episodic_cli.sim.snapshot import Circle, Label, Polygon, Snapshot
+from episodic_cli.cell.snapshot import Circle, Label, Polygon, Snapshot
 from episodic_cli.tui.cell_view import readable
 from episodic_cli.tui.labels import place_labels
 from episodic_cli.tui.raster import rasterise

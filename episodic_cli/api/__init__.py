@@ -21,11 +21,18 @@ version it was built for, as a module attribute: ``API_VERSION = 1`` or ``API_VE
 in ``plugins list`` when its minor is newer than ours or when it declares no API_VERSION, and
 refuses a value that is neither an int nor "major.minor". The major changes when something
 here changes incompatibly; a minor bump only adds.
+
+The simulation half (a kind's ``Bridge``, its ``Tool``s, ``Zone``s and ``Obstacle``s, the
+``Canvas`` it draws into) comes from ``episodic_cli.cell``, which imports no simulator: a
+plugin's modules load fast, and a bridge to real hardware needs no pymunk.
 """
 
-from typing import TYPE_CHECKING, Any
-
 from episodic_cli import hookimpl
+from episodic_cli.cell.bridge import Bridge, MotionStatus, Obstacle, RobotArm, Tool
+from episodic_cli.cell.errors import SimError
+from episodic_cli.cell.geometry import Point, Rect, Zone
+from episodic_cli.cell.parts import PART_RADIUS, PartInfo
+from episodic_cli.cell.snapshot import FLOOR, LABEL, MACHINE, OUTLINE, PART, ROBOT, Canvas
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import (
     COMMON_STATES,
@@ -40,35 +47,7 @@ from episodic_cli.model.esm import (
 )
 from episodic_cli.model.layout import Footprint, Reach, centred_box
 
-if TYPE_CHECKING:
-    from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, Tool
-    from episodic_cli.sim.snapshot import Canvas
-    from episodic_cli.sim.zones import Rect, Zone
-
 API_VERSION = 1
-
-# The simulation half of the API (a kind's bridge) imports pymunk, so it is loaded only when a
-# plugin's sim module asks for it: registering kinds and `--help` stay fast.
-_SIM_NAMES = {
-    "Bridge": "episodic_cli.sim.bridge",
-    "MotionStatus": "episodic_cli.sim.bridge",
-    "Obstacle": "episodic_cli.sim.bridge",
-    "Tool": "episodic_cli.sim.bridge",
-    "Point": "episodic_cli.sim.bridge",
-    "Rect": "episodic_cli.sim.zones",
-    "Zone": "episodic_cli.sim.zones",
-    "Canvas": "episodic_cli.sim.snapshot",
-}
-
-
-def __getattr__(name: str) -> Any:
-    module = _SIM_NAMES.get(name)
-    if module is None:
-        raise AttributeError(f"module 'episodic_cli.api' has no attribute {name!r}")
-    import importlib
-
-    return getattr(importlib.import_module(module), name)
-
 
 __all__ = [
     "API_VERSION",
@@ -77,10 +56,20 @@ __all__ = [
     "Canvas",
     "MotionStatus",
     "Obstacle",
+    "PART_RADIUS",
+    "PartInfo",
     "Point",
     "Rect",
+    "RobotArm",
+    "SimError",
     "Tool",
     "Zone",
+    "FLOOR",
+    "OUTLINE",
+    "MACHINE",
+    "PART",
+    "ROBOT",
+    "LABEL",
     "ArgSpec",
     "ChangeEvent",
     "Command",

@@ -12,9 +12,9 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from episodic_cli.cell.bridge import Point, Tool
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.sim.bridge import Point, Tool
 from episodic_cli.sim.world import World
 
 GRASP_TOLERANCE = 6.0  # mm between a part's centre and the tool point, as a SmartGripper's

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 from episodic_cli.bus.cell_messages import CellInfo, CellUpdate
 from episodic_cli.bus.messages import StateChanged
+from episodic_cli.cell.bridge import MotionStatus
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 
@@ -25,16 +25,6 @@ log = logging.getLogger("episodic.bus")
 
 class CellError(Exception):
     """The served cell cannot be driven from here (wrong kinds, reset by someone else…)."""
-
-
-@dataclass(frozen=True)
-class Motion:
-    """An arm's last move goal, as `sim.bridge.MotionStatus` has it (that module is the sim's:
-    a remote client has no physics to import)."""
-
-    busy: bool = False
-    reached: bool = False
-    refusal: str | None = None
 
 
 class Mirror:
@@ -66,10 +56,10 @@ class Mirror:
         a = self._arm(arm)
         return (a[0], a[1], a[2])
 
-    def motion(self, arm: str) -> Motion:
+    def motion(self, arm: str) -> MotionStatus:
         self._settle()
         a = self._arm(arm)
-        return Motion(a[3], a[4], a[5])
+        return MotionStatus(a[3], a[4], a[5])
 
     def container_contents(self) -> dict[str, dict[str, int]]:
         self._settle()

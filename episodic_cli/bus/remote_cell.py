@@ -38,14 +38,14 @@ from episodic_cli.bus.cell_messages import (
 from episodic_cli.bus.heartbeat import Watch
 from episodic_cli.bus.lease import LeaseReply, LeaseRequest
 from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
-from episodic_cli.bus.mirror import CellError, Mirror, Motion
+from episodic_cli.bus.mirror import CellError, Mirror
 from episodic_cli.bus.rebuild import Journal
 from episodic_cli.bus.request_line import CellDown, RequestLine
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 
-__all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell", "RequestLine"]
+__all__ = ["BUS_DOWN", "CellDown", "CellError", "RemoteCell", "RequestLine"]
 
 log = logging.getLogger("episodic.bus")
 BUS_DOWN = "the message bus is down"  # in every refusal a fault causes, for people and tests

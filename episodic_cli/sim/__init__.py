@@ -1,23 +1,8 @@
 """The simulated cell: a deterministic top-down pymunk world, its bridges and lead-through.
 
-Importing this package imports pymunk; the domain (model, learn, run) must not.
+Its modules import pymunk (``world``, ``parts``, ``digest``); this package itself imports
+nothing, so that ``episodic_cli.sim.aim`` or ``sim.leadthrough`` load only what they use. The
+contract the world implements (port, bridge base classes, geometry, snapshot) is in
+``episodic_cli.cell``, which needs no simulator; the domain (model, learn, run) imports
+neither.
 """
-
-from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, RobotArm, Tool
-from episodic_cli.sim.leadthrough import LeadThrough
-from episodic_cli.sim.parts import PartInfo
-from episodic_cli.sim.snapshot import Snapshot
-from episodic_cli.sim.world import SimError, World
-
-__all__ = [
-    "Bridge",
-    "LeadThrough",
-    "MotionStatus",
-    "Obstacle",
-    "PartInfo",
-    "RobotArm",
-    "SimError",
-    "Snapshot",
-    "Tool",
-    "World",
-]

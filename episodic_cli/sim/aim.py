@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from episodic_cli.sim.bridge import RobotArm
+from episodic_cli.cell.bridge import RobotArm
 from episodic_cli.sim.world import World
 
 SLOT_WORDS = {"next_part": "next part", "next_free": "next free slot"}

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import pymunk.batch
 
-from episodic_cli.sim.snapshot import Canvas, ElementView, Snapshot
+from episodic_cli.cell.snapshot import Canvas, ElementView, Snapshot
 
 if TYPE_CHECKING:
     from episodic_cli.sim.world import World

@@ -20,8 +20,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from episodic_cli.cell.bridge import RobotArm
 from episodic_cli.model.element import Command, not_by_hand
-from episodic_cli.sim.bridge import RobotArm
 from episodic_cli.sim.world import World
 
 # level: (speed mm/s, increment mm, yaw increment degrees)

@@ -13,27 +13,14 @@ reading them costs nothing; only loose parts are read back from pymunk.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import pymunk
 
-PART_RADIUS = 14.0  # a 28 mm round part
+from episodic_cli.cell.parts import PART_RADIUS, PartInfo
+
 PART_DENSITY = 0.0025  # g/mm^2 of the top-down disc: about 6 g
 FLOOR_DECEL = 2500.0  # mm/s^2 that floor friction takes off a sliding part
 FLOOR_SPIN_DECEL = 40.0  # rad/s^2
 COLLISION_TYPE = 3
-
-
-@dataclass(frozen=True)
-class PartInfo:
-    """Where a part is: a container element, a gripper element, or None (on the table)."""
-
-    id: int
-    result: str | None  # the true test result, None until tested
-    where: str | None
-    x: float
-    y: float
-    element: str | None = None  # the part element, for parts that are cell entries
 
 
 class Part:

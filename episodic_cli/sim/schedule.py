@@ -11,7 +11,7 @@ import heapq
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from episodic_cli.sim.bridge import Bridge
+    from episodic_cli.cell.bridge import Bridge
 
 NEVER = 1 << 62
 

@@ -28,39 +28,22 @@ from collections.abc import Callable, Mapping
 
 import pymunk
 
+from episodic_cli.cell.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
+from episodic_cli.cell.errors import SimError
+from episodic_cli.cell.geometry import Zone
+from episodic_cli.cell.parts import PartInfo
+from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
 from episodic_cli.sim.digest import draw_snapshot, state_hash
-from episodic_cli.sim.parts import PartInfo, PartRegistry
+from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.schedule import Schedule
-from episodic_cli.sim.snapshot import Snapshot
-from episodic_cli.sim.zones import Zone, ZoneIndex
+from episodic_cli.sim.zones import ZoneIndex
 
 RESULTS = ("positive", "negative", "untested")
 SKIP_LOOK_TICKS = 4  # quiet stretches at least this long are skipped when nothing can move
 LOOK_AGAIN_TICKS = 50  # after a look that found motion, the ticks before the next look
-
-
-class SimError(Exception):
-    """A cell cannot be simulated (a kind without a bridge, a bridge that fails to load, an
-    element its plugin cannot set up); `element` names the cell entry at fault, if one is,
-    and `where` its place in the cell file: (path, line, column)."""
-
-    def __init__(self, message: str, element: str | None = None,
-                 where: tuple[str, int, int] | None = None) -> None:
-        super().__init__(message)
-        self.message = message
-        self.element = element
-        self.where = where
-
-    def located(self) -> str:
-        """`path:line:col: element 'x' cannot be set up: …`, as a cell file's error reads."""
-        if self.where is None or self.element is None:
-            return f"the cell cannot be simulated: {self.message}"
-        path, line, col = self.where
-        return f"{path}:{line}:{col}: element {self.element!r} cannot be set up: {self.message}"
 
 
 def _located(entry: ElementEntry, cell: Cell, err: SimError) -> SimError:

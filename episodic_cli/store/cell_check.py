@@ -76,7 +76,8 @@ def setup_problems(cell: Cell, kinds: Mapping[str, ElementKind]) -> list[FileErr
     """The plugins' own refusal of the cell, when the world is built, at the element's line."""
     from dataclasses import replace
 
-    from episodic_cli.sim.world import SimError, World
+    from episodic_cli.cell.errors import SimError
+    from episodic_cli.sim.world import World
 
     # A kind without a sim bridge (one only ever driven for real) is valid in a cell file: the
     # world is built of the others, whose plugins can still refuse them.

@@ -18,7 +18,7 @@ from textual.message import Message
 from textual.strip import Strip
 from textual.widget import Widget
 
-from episodic_cli.sim.snapshot import Snapshot
+from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.tui.raster import Background, Frame, Overlay, View, rasterise
 
 HALF = "▀"  # foreground paints the top pixel, background the bottom one

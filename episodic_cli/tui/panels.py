@@ -16,8 +16,8 @@ from textual import events
 from textual.message import Message
 from textual.widgets import Log, Static
 
+from episodic_cli.cell.snapshot import ElementView
 from episodic_cli.model.element import ChangeEvent, Command
-from episodic_cli.sim.snapshot import ElementView
 
 
 class ElementPanel(Static):

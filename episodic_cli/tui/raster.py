@@ -12,7 +12,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from episodic_cli.sim.snapshot import (
+from episodic_cli.cell.snapshot import (
     FLOOR,
     OUTLINE,
     Circle,

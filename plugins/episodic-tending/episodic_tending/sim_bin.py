@@ -6,11 +6,7 @@ from typing import Any
 
 import pymunk
 
-from episodic_cli.api import Element
-from episodic_cli.sim.bridge import Point
-from episodic_cli.sim.parts import PART_RADIUS
-from episodic_cli.sim.snapshot import Canvas
-from episodic_cli.sim.zones import Rect
+from episodic_cli.api import PART_RADIUS, Canvas, Element, Point, Rect
 from episodic_tending.sim_common import ACTIVE, ACTIVE_COLOUR, ENTER_MARGIN, ZoneContainer, point_of
 
 WALL = 4.0

@@ -11,9 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.api import Command, Element
-from episodic_cli.sim.bridge import Bridge, Point
-from episodic_cli.sim.zones import Rect, Zone
+from episodic_cli.api import Bridge, Command, Element, Point, Rect, Zone
 
 GIVING = "giving_object"
 GETTING = "getting_object"

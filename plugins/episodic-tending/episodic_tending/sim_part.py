@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from episodic_cli.sim.bridge import Bridge
+from episodic_cli.api import Bridge
 from episodic_tending.sim_common import point_of
 
 

@@ -24,10 +24,7 @@ from typing import Any
 
 import pymunk
 
-from episodic_cli.api import Command, Element
-from episodic_cli.sim.bridge import Bridge, Obstacle, Point
-from episodic_cli.sim.snapshot import Canvas
-from episodic_cli.sim.zones import Rect, Zone
+from episodic_cli.api import Bridge, Canvas, Command, Element, Obstacle, Point, Rect, Zone
 from episodic_tending.sim_common import ACTIVE_COLOUR, point_of
 from episodic_tending.sim_part import mark_result, mark_testing
 

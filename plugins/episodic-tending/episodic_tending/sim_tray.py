@@ -12,10 +12,7 @@ from typing import Any
 
 import pymunk
 
-from episodic_cli.api import Command, Element
-from episodic_cli.sim.bridge import Point
-from episodic_cli.sim.snapshot import Canvas
-from episodic_cli.sim.zones import Rect
+from episodic_cli.api import Canvas, Command, Element, Point, Rect
 from episodic_tending.sim_common import (
     ACTIVE,
     ACTIVE_COLOUR,

@@ -11,10 +11,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.api import Command, Element
-from episodic_cli.sim.bridge import Bridge, Point
-from episodic_cli.sim.snapshot import ROBOT, Canvas
-from episodic_cli.sim.world import SimError
+from episodic_cli.api import ROBOT, Bridge, Canvas, Command, Element, Point, SimError
 from episodic_yumi.kinematics import ArmGeometry, ArmKinematics
 from episodic_yumi.sim_arm import ArmSim
 from episodic_yumi.sim_glider import Glider

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from episodic_cli.sim.bridge import MotionStatus, Point, Tool
+from episodic_cli.api import MotionStatus, Point, Tool
 from episodic_yumi.collision import GRIPPER_LENGTH, body_box
 from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
 from episodic_yumi.sim_clearance import Clearance, Seg, full_check
@@ -62,7 +62,7 @@ class Goal:
 
 
 class ArmSim:
-    """Implements the RobotArm protocol of episodic_cli.sim.bridge for one arm."""
+    """Implements the RobotArm protocol of episodic_cli.cell.bridge for one arm."""
 
     def __init__(self, bridge: Any, element: Element, gripper: Element, kin: ArmKinematics,
                  home: Point, yaw: float, speed: float, jog_speed: float) -> None:

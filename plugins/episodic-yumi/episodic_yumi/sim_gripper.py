@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from episodic_cli.sim.parts import PART_RADIUS
+from episodic_cli.api import PART_RADIUS
 
 if TYPE_CHECKING:
     from episodic_cli.api import Command, Element

@@ -12,7 +12,7 @@ import math
 
 import pymunk
 
-from episodic_cli.sim.bridge import Point
+from episodic_cli.api import Point
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
 from episodic_yumi.kinematics import ArmKinematics, Joints
 

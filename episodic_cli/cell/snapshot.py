@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-Point = tuple[float, float]
+from episodic_cli.cell.geometry import Point
 
 # Layers, back to front.
 FLOOR, OUTLINE, MACHINE, PART, ROBOT, LABEL = range(6)

@@ -18,14 +18,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
+from episodic_cli.cell.geometry import Point, Zone
 from episodic_cli.model.element import Command, Element
 
 if TYPE_CHECKING:
+    from episodic_cli.cell.snapshot import Canvas
     from episodic_cli.model.cell import ElementEntry
-    from episodic_cli.sim.snapshot import Canvas
     from episodic_cli.sim.world import World
-
-Point = tuple[float, float]
 
 
 class Bridge:
@@ -73,7 +72,7 @@ class Bridge:
         """The point of a semantic target on this element, or why it has none."""
         return f"{element.name} has no target point"
 
-    def on_zone(self, zone: Any) -> None:
+    def on_zone(self, zone: Zone) -> None:
         """A tool entered or left one of this bridge's zones, or a tool inside changed."""
 
     # Containers: the world offers them released parts and tells them of grasps.

@@ -1,0 +1,99 @@
+"""The port of a running cell: what the recorder, the tutor, the executor and the session use.
+
+Two protocols, one per hand on the cell. ``CellPort`` is the cell as the domain sees it: its
+clock, its elements, the changes and commands it reports, the commands it takes and the points
+it resolves. ``LeadThroughPort`` is the operator's (or the tutor's) hands on a robot of it: jog
+an arm, grip, command an element, act on one by hand. The simulated world and lead-through
+(``episodic_cli.sim``) implement them in process; the remote cell and its lead do over a bus;
+a bridge to real hardware would implement the same. Nothing here imports the simulator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any, Protocol
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.bridge import MotionStatus
+    from episodic_cli.cell.geometry import Point
+    from episodic_cli.cell.snapshot import Snapshot
+    from episodic_cli.model.element import ChangeEvent, Command, Element
+
+EventListener = Callable[["ChangeEvent"], None]
+# A command given to the cell, with its refusal (None: accepted), heard after it was answered.
+CommandListener = Callable[["Command", "str | None"], None]
+
+
+class CellPort(Protocol):
+    """A running cell: the clock, the elements, and what the domain may ask of it."""
+
+    tick: int  # the sim (or cell) clock; time is tick * dt
+    dt: float  # seconds per tick
+    elements: Mapping[str, Element]  # every element by full name ("yumi.left_arm")
+
+    def subscribe(self, fn: EventListener) -> None:
+        """Hear every state change, in the cell's order."""
+        ...
+
+    def subscribe_commands(self, fn: CommandListener) -> None:
+        """Hear every command given (but hand guidance), with its refusal."""
+        ...
+
+    def command(self, cmd: Command) -> str | None:
+        """Give a command; the refusal, or None when the cell took it."""
+        ...
+
+    def resolve(self, element: str, slot: str | None = None) -> Point | str:
+        """The point of a semantic target, or why it has none."""
+        ...
+
+    def tool_pose(self, arm: str) -> tuple[float, float, float]:
+        """x, y (mm) and yaw (degrees) of an arm's tool point."""
+        ...
+
+    def motion(self, arm: str) -> MotionStatus:
+        """The state of an arm's last move goal."""
+        ...
+
+    def container_contents(self) -> dict[str, dict[str, int]]:
+        """Per container element: how many parts it holds, by true result."""
+        ...
+
+
+class ViewPort(CellPort, Protocol):
+    """A cell that can also be drawn (the TUI's cell view and panels)."""
+
+    revision: int  # changes whenever what a snapshot shows changes
+
+    def snapshot(self) -> Snapshot:
+        """A plain-data picture of the cell for drawing."""
+        ...
+
+
+class LeadThroughPort(Protocol):
+    """The hands on a robot of the cell: what a tutor script or the operator does with it."""
+
+    def jog_to(self, arm: str, point: Point, speed: float | None = None) -> str | None:
+        """Move an arm's tool point to a point by hand guidance; the refusal, if any."""
+        ...
+
+    def busy(self, arm: str | None = None) -> bool:
+        """Whether the arm (any arm of the robot, for None) is still moving."""
+        ...
+
+    def stop_all(self) -> None:
+        """Stop every arm of the robot where it is."""
+        ...
+
+    def grip(self, arm: str, do: str) -> str | None:
+        """Open or close an arm's gripper (``do``: "open" | "close"); the refusal, if any."""
+        ...
+
+    def command(self, element: str, name: str,
+                args: Mapping[str, Any] | None = None) -> str | None:
+        """An element command given by the tutor; the refusal, if any."""
+        ...
+
+    def operator(self, element: str, action: str) -> str | None:
+        """A hand action of the operator on an element; the refusal, if any."""
+        ...
