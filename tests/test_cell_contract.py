@@ -82,3 +82,11 @@ def test_a_scaffolded_plugin_imports_only_the_api(tmp_path: Path) -> None:
     assert sources, "the scaffold wrote no Python module"
     imported = set().union(*(_episodic_imports(p) for p in sources))
     assert "episodic_cli.api" in imported and imported <= ALLOWED_IN_TESTS
+
+
+def test_a_plain_bridge_has_no_glide_deferral() -> None:
+    """commit/materialize live on GlidingBridge only; a plain Bridge subclass never meets them."""
+    from episodic_cli.api import Bridge, GlidingBridge
+
+    assert not hasattr(Bridge, "commit") and not hasattr(Bridge, "materialize")
+    assert issubclass(GlidingBridge, Bridge) and callable(GlidingBridge.commit)

@@ -164,3 +164,15 @@ def test_commands_and_events_carry_who_gave_them(world: World) -> None:
     command(world, "yumi.left_gripper", "close", by="executor")
     assert [(e.dst, e.cause, e.command) for e in events] == [
         ("closing", "executor", "close")]
+
+
+def test_the_world_defers_only_a_gliding_bridge() -> None:
+    """World.defer refuses a plain Bridge: glide deferral is the GlidingBridge's opt-in."""
+    from episodic_cli.api import testing
+    from episodic_tending.kinds import TRAY_KIND
+
+    w = testing.world(TRAY_KIND, "t", at=[200.0, 150.0])
+    (tray,) = w.bridges
+    with pytest.raises(TypeError, match="only a GlidingBridge may be deferred"):
+        w.defer(tray)
+    assert w.schedule.deferred == []

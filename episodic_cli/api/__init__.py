@@ -28,7 +28,14 @@ plugin's modules load fast, and a bridge to real hardware needs no pymunk.
 """
 
 from episodic_cli import hookimpl
-from episodic_cli.cell.bridge import Bridge, MotionStatus, Obstacle, RobotArm, Tool
+from episodic_cli.cell.bridge import (
+    Bridge,
+    GlidingBridge,
+    MotionStatus,
+    Obstacle,
+    RobotArm,
+    Tool,
+)
 from episodic_cli.cell.errors import SimError
 from episodic_cli.cell.geometry import Point, Rect, Zone
 from episodic_cli.cell.parts import PART_RADIUS, PartInfo
@@ -54,6 +61,7 @@ __all__ = [
     "COMMON_STATES",
     "Bridge",
     "Canvas",
+    "GlidingBridge",
     "MotionStatus",
     "Obstacle",
     "PART_RADIUS",

@@ -5,7 +5,8 @@ World makes the entry's elements, then ``Class(world, entry, elements)``, and ca
 order: ``setup()`` (build bodies in ``world.space``, register zones, tools, obstacles, arms),
 ``boot()`` (every element from ``start`` to its first operational state), then ``advance()``
 every tick while the bridge is awake (``world.wake``) and on each tick it asked for
-(``world.wake_at``).
+(``world.wake_at``). A bridge that plans ticks ahead and lets the world skip them subclasses
+``GlidingBridge`` (commit before a command, materialize before a query).
 
 A bridge changes its elements' states only through ``Element.enter`` (declared transitions),
 from what happens in the world. Everything here is plain Python: the signatures carry no
@@ -57,13 +58,6 @@ class Bridge:
     def advance(self) -> None:
         """One tick, called before the physics step when due; world.tick is the new tick."""
 
-    def commit(self) -> None:
-        """While deferred (World.defer): make the state that of the current tick, then plan
-        again from it (a command is coming). Undefer, and wake_at the next tick if needed."""
-
-    def materialize(self) -> None:
-        """While deferred: show the current tick's state to a query, leaving the plan as it is."""
-
     def command(self, element: Element, cmd: Command) -> str | None:
         """Carry out a command Element.refusal accepted; return a reason when it cannot."""
         return f"{element.name}: {cmd.name} is not simulated"
@@ -93,6 +87,25 @@ class Bridge:
     def digest(self) -> tuple[Any, ...]:
         """Internal state (timers, counters) for the world's state hash: plain values only."""
         return ()
+
+
+class GlidingBridge(Bridge):
+    """A bridge that may plan several ticks at once (an arm gliding along a line) and skip them.
+
+    Opt in by subclassing this instead of ``Bridge``. While its state runs ahead of the world's
+    clock it registers with ``world.defer(self)``; the world then has it ``commit()`` before
+    any command and ``materialize()`` before any query, so nobody sees a state that is not the
+    current tick's. Only such a bridge may be deferred: a plain ``Bridge`` never meets either.
+    """
+
+    def commit(self) -> None:
+        """While deferred (World.defer): make the state that of the current tick, then plan
+        again from it (a command is coming). Undefer, and wake_at the next tick if needed."""
+        raise NotImplementedError(f"{type(self).__name__} must implement commit()")
+
+    def materialize(self) -> None:
+        """While deferred: show the current tick's state to a query, leaving the plan as it is."""
+        raise NotImplementedError(f"{type(self).__name__} must implement materialize()")
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ import heapq
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from episodic_cli.cell.bridge import Bridge
+    from episodic_cli.cell.bridge import Bridge, GlidingBridge
 
 NEVER = 1 << 62
 
@@ -23,7 +23,7 @@ class Schedule:
         self.awake: list[int] = []  # the bridges (indices) due every tick, in cell order
         self._at: list[int] = []  # per bridge: the tick asked for, or NEVER
         self._heap: list[tuple[int, int]] = []  # (tick, bridge index); stale entries skipped
-        self.deferred: list[Bridge] = []  # bridges part way through work planned ahead
+        self.deferred: list[GlidingBridge] = []  # bridges part way through work planned ahead
 
     def add(self, bridge: Bridge) -> None:
         self._index[id(bridge)] = len(self.bridges)

@@ -28,7 +28,15 @@ from collections.abc import Callable, Mapping
 
 import pymunk
 
-from episodic_cli.cell.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
+from episodic_cli.cell.bridge import (
+    Bridge,
+    GlidingBridge,
+    MotionStatus,
+    Obstacle,
+    Point,
+    RobotArm,
+    Tool,
+)
 from episodic_cli.cell.errors import SimError
 from episodic_cli.cell.geometry import Zone
 from episodic_cli.cell.parts import PartInfo
@@ -145,8 +153,11 @@ class World:
             raise ValueError(f"{bridge.name}: wake_at({tick}) is not after tick {self.tick}")
         self.schedule.at(bridge, tick)
 
-    def defer(self, bridge: Bridge, on: bool = True) -> None:
+    def defer(self, bridge: GlidingBridge, on: bool = True) -> None:
         """``bridge`` planned ticks ahead (on) or is back in step (off); see the docstring."""
+        if not isinstance(bridge, GlidingBridge):
+            raise TypeError(f"{bridge.name}: only a GlidingBridge may be deferred "
+                            f"({type(bridge).__name__} is a plain Bridge)")
         deferred = self.schedule.deferred
         if on and bridge not in deferred:
             deferred.append(bridge)

@@ -11,7 +11,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.api import ROBOT, Bridge, Canvas, Command, Element, Point, SimError
+from episodic_cli.api import ROBOT, Canvas, Command, Element, GlidingBridge, Point, SimError
 from episodic_yumi.kinematics import ArmGeometry, ArmKinematics
 from episodic_yumi.sim_arm import ArmSim
 from episodic_yumi.sim_glider import Glider
@@ -22,7 +22,7 @@ _DEFAULT_HOME = {"left": (300.0, 200.0), "right": (300.0, -200.0)}
 _ARM_COLOUR = {"left": "#5a8fd0", "right": "#d07a5a"}
 
 
-class YumiBridge(Bridge):
+class YumiBridge(GlidingBridge):
     """Both arms and grippers of one YuMi entry."""
 
     def setup(self) -> None:
