@@ -62,6 +62,11 @@ class RemoteLead:
             Command(element, name, dict(args or {}), TUTOR)
         )
 
+    def is_hand_action(self, element: str, name: str) -> bool:
+        el = self.port.elements.get(element)
+        spec = el.machine.command(name) if el is not None else None
+        return bool(spec is not None and spec.operator)
+
     def operator(self, element: str, action: str) -> str | None:
         refusal = not_by_hand(self.port.elements.get(element), action)
         if refusal is not None:

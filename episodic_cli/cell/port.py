@@ -3,7 +3,8 @@
 Two protocols, one per hand on the cell. ``CellPort`` is the cell as the domain sees it: its
 clock, its elements, the changes and commands it reports, the commands it takes and the points
 it resolves. ``LeadThroughPort`` is the operator's (or the tutor's) hands on a robot of it: jog
-an arm, grip, command an element, act on one by hand. The simulated world and lead-through
+an arm, grip, command an element, act on one by hand (``KeyLead``: by the teach screen's
+keys). The simulated world and lead-through
 (``episodic_cli.sim``) implement them in process; the remote cell and its lead do over a bus;
 a bridge to real hardware would implement the same. Nothing here imports the simulator.
 """
@@ -14,8 +15,9 @@ from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
-    from episodic_cli.cell.bridge import MotionStatus
+    from episodic_cli.cell.bridge import MotionStatus, RobotArm
     from episodic_cli.cell.geometry import Point
+    from episodic_cli.cell.parts import PartInfo
     from episodic_cli.cell.snapshot import Snapshot
     from episodic_cli.model.element import ChangeEvent, Command, Element
 
@@ -60,13 +62,30 @@ class CellPort(Protocol):
         ...
 
 
-class ViewPort(CellPort, Protocol):
+class SessionPort(CellPort, Protocol):
+    """A cell a session drives: it also has a clock to step (run.session)."""
+
+    def step(self, n: int = 1) -> None:
+        """Advance the cell ``n`` ticks."""
+        ...
+
+    def quiet_ticks(self) -> int:
+        """How many of the next ticks no element is due on (they may be stepped at once).
+        Asked only by an in-process session; a remote one steps in batches of its own."""
+        ...
+
+
+class ViewPort(SessionPort, Protocol):
     """A cell that can also be drawn (the TUI's cell view and panels)."""
 
     revision: int  # changes whenever what a snapshot shows changes
 
     def snapshot(self) -> Snapshot:
         """A plain-data picture of the cell for drawing."""
+        ...
+
+    def parts(self) -> list[PartInfo]:
+        """Every workpiece and where it is."""
         ...
 
 
@@ -97,3 +116,40 @@ class LeadThroughPort(Protocol):
     def operator(self, element: str, action: str) -> str | None:
         """A hand action of the operator on an element; the refusal, if any."""
         ...
+
+    def is_hand_action(self, element: str, name: str) -> bool:
+        """Whether ``name`` is a person's hand action on ``element`` (unload a tray)."""
+        ...
+
+
+class KeyLead(LeadThroughPort, Protocol):
+    """Lead-through by keys, as the teach screen binds them: a selected arm, three jog levels
+    (speed and increment), jog by one increment, home, toggle the gripper."""
+
+    selected: str  # the side ("left") the keys move
+    speed_level: int  # 1, 2 or 3
+
+    @property
+    def increment(self) -> float:
+        """Distance of one jog at the current level, mm."""
+        ...
+
+    def select_arm(self, side: str) -> None: ...
+
+    def side_of(self, arm: str) -> str:
+        """The side ("left") of an arm given by side or element name."""
+        ...
+
+    def set_speed_level(self, level: int) -> None: ...
+
+    def arm(self, arm: str | None = None) -> RobotArm:
+        """An arm by side, by element name, or the selected one."""
+        ...
+
+    def jog(self, dx: float, dy: float, dyaw: float = 0.0, arm: str | None = None) -> str | None:
+        """One increment of the tool in direction (dx, dy) and/or yaw sign; the refusal."""
+        ...
+
+    def go_home(self, arm: str | None = None) -> str | None: ...
+
+    def toggle_grip(self, arm: str | None = None) -> str | None: ...

@@ -18,12 +18,16 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Generator, Iterator
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from episodic_cli.learn.tutor import Tutor, TutorError
 from episodic_cli.learn.tutor_script import Grip, Jog, ScriptStep, TutorScript
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.port import KeyLead, LeadThroughPort, ViewPort
+    from episodic_cli.run.session import Session
 
 Pt = tuple[float, float]
 
@@ -50,8 +54,8 @@ class Habits:
 class PersonTutor(Tutor):
     """Plays `script` as a person would; `seed` fixes every habit drawn (deterministic)."""
 
-    def __init__(self, world: Any, lead: Any, step: Any, robot: str = "yumi", seed: int = 0,
-                 habits: Habits | None = None) -> None:
+    def __init__(self, world: ViewPort, lead: LeadThroughPort, step: Callable[[], None],
+                 robot: str = "yumi", seed: int = 0, habits: Habits | None = None) -> None:
         super().__init__(world, lead, step, robot)
         self.seed = seed
         self.habits = habits or Habits()
@@ -232,7 +236,7 @@ class KeyPerson:
     palette commands as (element, command). Drive it headless with `play_keys`, or through
     the real screen with Pilot (the tests do)."""
 
-    def __init__(self, world: Any, lead: Any, robot: str = "yumi", seed: int = 0,
+    def __init__(self, world: ViewPort, lead: KeyLead, robot: str = "yumi", seed: int = 0,
                  habits: KeyHabits | None = None) -> None:
         self.world = world
         self.lead = lead
@@ -418,7 +422,7 @@ class KeyPerson:
         yield from self._grip("close")
 
     # ---- time
-    def _until(self, done: Any, timeout_s: float) -> Iterator[None]:
+    def _until(self, done: Callable[[], bool], timeout_s: float) -> Iterator[None]:
         for _ in range(round(timeout_s / self.world.dt)):
             if done():
                 return
@@ -434,7 +438,7 @@ class KeyPerson:
         yield from self._ticks(self.rng.uniform(*span))
 
 
-def _aim(tutor: Tutor, world: Any, st: Jog, nxt: ScriptStep | None) -> Pt:
+def _aim(tutor: Tutor, world: ViewPort, st: Jog, nxt: ScriptStep | None) -> Pt:
     """Where a person aims for a jog: the target, or the part they see there for a pick."""
     goal = tutor.resolve(st.arm, st.to)
     if isinstance(nxt, Grip) and nxt.do == "close" and st.to.element is not None:
@@ -446,7 +450,7 @@ def _aim(tutor: Tutor, world: Any, st: Jog, nxt: ScriptStep | None) -> Pt:
     return goal
 
 
-def play_keys(session: Any, person: KeyPerson, script: TutorScript) -> None:
+def play_keys(session: Session, person: KeyPerson, script: TutorScript) -> None:
     """Drive a session headless with a KeyPerson's inputs: each key does what the teach
     screen's binding does (the same LeadThrough calls), each None is one tick."""
     lead = session.lead
@@ -457,7 +461,7 @@ def play_keys(session: Any, person: KeyPerson, script: TutorScript) -> None:
         person.refusal = press(lead, item)
 
 
-def press(lead: Any, item: str | tuple[str, str]) -> str | None:
+def press(lead: KeyLead, item: str | tuple[str, str]) -> str | None:
     """One key (or palette command) on the lead-through, as the teach screen binds it."""
     if isinstance(item, tuple):
         element, name = item

@@ -9,33 +9,23 @@ from __future__ import annotations
 from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.learn.episode import ElementInfo, EpisodeWriter, header_for
-from episodic_cli.model.element import ChangeEvent, Command, Element
+from episodic_cli.model.element import ChangeEvent, Command
 from episodic_cli.model.esm import ElementKind
 
-
-class CellPort(Protocol):
-    """What the recorder, the tutor and the executor need from a running cell."""
-
-    tick: int
-    dt: float
-    elements: dict[str, Element]
-
-    def subscribe(self, fn: Any) -> None: ...
-    def subscribe_commands(self, fn: Any) -> None: ...
-    def tool_pose(self, arm: str) -> tuple[float, float, float]: ...
-    def resolve(self, element: str, slot: str | None = None) -> tuple[float, float] | str: ...
+if TYPE_CHECKING:
+    from episodic_cli.cell.port import CellPort
+    from episodic_cli.model.cell import Cell
 
 
 def new_episode_id() -> str:
     return datetime.now(UTC).strftime("%Y%m%dT%H%M%S%f")[:-3]
 
 
-def element_infos(port: CellPort, kinds: Mapping[str, ElementKind], cell: Any) -> dict[
-    str, ElementInfo
-]:
+def element_infos(port: CellPort, kinds: Mapping[str, ElementKind],
+                  cell: Cell) -> dict[str, ElementInfo]:
     infos: dict[str, ElementInfo] = {}
     for entry in cell.elements:
         kind = kinds[entry.kind]
@@ -60,7 +50,7 @@ class Recorder:
         infos: Mapping[str, ElementInfo],
         cell_name: str,
         episode_id: str | None = None,
-        fix: Mapping[str, Any] | None = None,
+        fix: Mapping[str, str | None] | None = None,
         pose_every: int = 5,
         **header_extra: Any,
     ) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import random
 from collections.abc import Callable, Iterator
-from typing import Any, Protocol
+from typing import TYPE_CHECKING
 
 from episodic_cli.learn.tutor_script import (
     ElementCommand,
@@ -22,6 +22,10 @@ from episodic_cli.learn.tutor_script import (
     Wait,
 )
 
+if TYPE_CHECKING:
+    from episodic_cli.cell.port import CellPort, LeadThroughPort
+    from episodic_cli.model.element import Element
+
 GRIPPER_DONE = {"open", "holding", "closed_empty"}
 COMMAND_SETTLE_S = 5.0  # a command's effect (a door) must show within this sim time
 
@@ -30,24 +34,12 @@ class TutorError(Exception):
     """A script step could not be done: says which line and why."""
 
 
-class LeadThroughPort(Protocol):
-    def jog_to(
-        self, arm: str, point: tuple[float, float], speed: float | None = None
-    ) -> str | None: ...
-    def busy(self, arm: str | None = None) -> bool: ...
-    def grip(self, arm: str, do: str) -> str | None: ...
-    def command(
-        self, element: str, name: str, args: dict[str, Any] | None = None
-    ) -> str | None: ...
-    def operator(self, element: str, action: str) -> str | None: ...
-
-
 class Tutor:
     """Runs a script step by step; `step()` advances the cell one tick (and records it)."""
 
     def __init__(
         self,
-        world: Any,
+        world: CellPort,
         lead: LeadThroughPort,
         step: Callable[[], None],
         robot: str = "yumi",
@@ -120,7 +112,7 @@ class Tutor:
                     f"{st.element} did not reach {' or '.join(st.states)} within {st.timeout:g} s",
                 )
 
-    def _element(self, name: str) -> Any:
+    def _element(self, name: str) -> Element:
         el = self.world.elements.get(name)
         if el is None:
             raise TutorError(f"the cell has no element {name!r}")

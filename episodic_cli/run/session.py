@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from episodic_cli.learn.episode import read_episode
+from episodic_cli.learn.episode import Episode, read_episode
 from episodic_cli.learn.learner import learn
 from episodic_cli.learn.recorder import Recorder, element_infos, new_episode_id
 from episodic_cli.learn.tutor import Tutor
@@ -19,8 +19,24 @@ from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
 
+if TYPE_CHECKING:
+    from episodic_cli.cell.port import LeadThroughPort, SessionPort
+
+
+def default_robot(cell: Cell, robot: str | None) -> str:
+    """The robot the tutor's hands are on: the one named, else the cell's first YuMi."""
+    return robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
+
 
 class Session:
+    """A cell (its port) and its lead-through, with the recorder and executor on them.
+
+    ``Session(cell, kinds)`` simulates the cell in process (a pymunk World); a session on
+    another port (a served cell: bus/remote_session.py) is made by ``_attach`` instead."""
+
+    world: SessionPort
+    lead: LeadThroughPort
+
     def __init__(
         self,
         cell: Cell,
@@ -32,12 +48,20 @@ class Session:
         from episodic_cli.sim.leadthrough import LeadThrough
         from episodic_cli.sim.world import World
 
+        world = World(cell, kinds, seed=seed)
+        robot = default_robot(cell, robot)
+        self._attach(world, LeadThrough(world, robot=robot), cell, kinds, seed, robot, pose_every)
+
+    def _attach(self, world: SessionPort, lead: LeadThroughPort, cell: Cell,
+                kinds: Mapping[str, ElementKind], seed: int, robot: str,
+                pose_every: int) -> None:
+        """What every session holds, whatever port its cell is behind."""
         self.cell = cell
         self.kinds = kinds
         self.seed = seed
-        self.world = World(cell, kinds, seed=seed)
-        self.robot = robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
-        self.lead = LeadThrough(self.world, robot=self.robot)
+        self.world = world
+        self.robot = robot
+        self.lead = lead
         self.infos = element_infos(self.world, kinds, cell)
         self.roles = {n: i.role for n, i in self.infos.items()}
         self.pose_every = pose_every
@@ -76,7 +100,8 @@ class Session:
 
     # ---- teaching
     def start_recording(
-        self, path: Path, fix: Mapping[str, Any] | None = None, episode_id: str | None = None
+        self, path: Path, fix: Mapping[str, str | None] | None = None,
+        episode_id: str | None = None,
     ) -> Recorder:
         if self.recorder is not None:
             raise RuntimeError("already recording")
@@ -181,7 +206,7 @@ class Session:
             self.step(max(1, self._calm(end - self.world.tick)) if quiet else 1)
         return ex.status
 
-    def fix_header(self, info: ExceptionInfo) -> dict[str, Any]:
+    def fix_header(self, info: ExceptionInfo) -> dict[str, str | None]:
         return {
             "asm_state": info.asm_state,
             "element": info.element,
@@ -251,7 +276,7 @@ class Session:
         return asm, path
 
 
-def calm_ticks(world: Any, ex: Executor | None, limit: int) -> int:
+def calm_ticks(world: SessionPort, ex: Executor | None, limit: int) -> int:
     """How many of the next ticks (at most `limit`) change nothing the executor looks at
     and find it with nothing to do: no bridge is due on them (World.quiet_ticks), it would
     not act on an unchanged cell, and its timeout is not due. Those are stepped at once;
@@ -275,7 +300,7 @@ class FixRefused(Exception):
         self.episode = episode
 
 
-def _state_of_step(asm: Asm, fix_episode: Any, index: int) -> str | None:
+def _state_of_step(asm: Asm, fix_episode: Episode, index: int) -> str | None:
     from episodic_cli.learn.learner import chain_of
 
     steps, _ = chain_of(fix_episode)
@@ -285,13 +310,13 @@ def _state_of_step(asm: Asm, fix_episode: Any, index: int) -> str | None:
     return next((s.id for s in asm.states if prov in s.provenance), None)
 
 
-def resume_state(asm: Asm, fix_episode: Any) -> str | None:
+def resume_state(asm: Asm, fix_episode: Episode) -> str | None:
     """Where the run picks up after a fix: the ASM state the fix's last step became (None:
     the fix has no step)."""
     return _state_of_step(asm, fix_episode, -1)
 
 
-def unattached(asm: Asm, fix_episode: Any) -> str | None:
+def unattached(asm: Asm, fix_episode: Episode) -> str | None:
     """Why the fix can never run (its first step has no way in), or None when it can."""
     first = _state_of_step(asm, fix_episode, 0)
     if first is None:

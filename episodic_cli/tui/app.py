@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from textual.app import App, SystemCommand
 from textual.binding import Binding, BindingType
@@ -12,13 +12,22 @@ from textual.screen import Screen
 from episodic_cli.tui.choice import Choice
 from episodic_cli.tui.commands import ElementCommands
 
+if TYPE_CHECKING:
+    from textual.command import Provider
+
+    from episodic_cli.learn.tutor_script import TutorScript
+    from episodic_cli.run.session import Session
+    from episodic_cli.store.app_file import App as LearnedApp
+    from episodic_cli.store.library import Library
+
 
 class EpisodicApp(App[int]):
     """Holds one screen made by `make_screen` (TeachScreen or RunScreen)."""
 
     CSS_PATH = "episodic.tcss"
     TITLE = "episodic"
-    COMMANDS: ClassVar[set[Any]] = App.COMMANDS | {ElementCommands}
+    COMMANDS: ClassVar[set[type[Provider] | Callable[[], type[Provider]]]] = (
+        App.COMMANDS | {ElementCommands})
     BINDINGS: ClassVar[list[BindingType]] = [
         Binding("ctrl+q", "quit", "quit", priority=True),
     ]
@@ -64,7 +73,8 @@ class EpisodicApp(App[int]):
 
 
 def teach_app(
-    session: Any, app_name: str, library: Any, *, script: Any = None, autorun: bool = True,
+    session: Session, app_name: str, library: Library, *, script: TutorScript | None = None,
+    autorun: bool = True,
     add: bool = False, replaces: str | None = None,
 ) -> EpisodicApp:
     from episodic_cli.tui.teach_screen import TeachScreen
@@ -76,7 +86,8 @@ def teach_app(
 
 
 def run_app(
-    session: Any, app: Any, library: Any, *, parts: int | None = None, autorun: bool = True
+    session: Session, app: LearnedApp, library: Library, *, parts: int | None = None,
+    autorun: bool = True,
 ) -> EpisodicApp:
     from episodic_cli.tui.run_screen import RunScreen
 

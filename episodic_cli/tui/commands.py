@@ -11,10 +11,11 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import partial
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 from rich.text import Text
 from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.fuzzy import Matcher
 
 from episodic_cli.model.element import Element
 
@@ -95,7 +96,7 @@ class ElementCommands(Provider):
                           help=entry.description or None)
 
 
-def words_score(matchers: list[Any], text: str) -> float:
+def words_score(matchers: list[Matcher], text: str) -> float:
     """Every word must match (in any order: "door open" finds "tester open_door"); the score
     is their mean, so entries matching all words well come first."""
     scores = [m.match(text) for m in matchers]

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from episodic_cli.tui.app import run_app, teach_app
 
+if TYPE_CHECKING:
+    from episodic_cli.learn.tutor_script import TutorScript
+    from episodic_cli.run.session import Session
+    from episodic_cli.store.app_file import App as LearnedApp
+    from episodic_cli.store.library import Library
 
-def run_teach_tui(session: Any, app_name: str, library: Any, script: Any = None,
+
+def run_teach_tui(session: Session, app_name: str, library: Library,
+                  script: TutorScript | None = None,
                   add: bool = False, replaces: str | None = None) -> int:
     """Teach screen on a live session; saving writes `app_name` into the library (with
     `add`, learned from its episodes and the new ones; `replaces` says what saving replaces).
@@ -19,7 +26,8 @@ def run_teach_tui(session: Any, app_name: str, library: Any, script: Any = None,
     return tui.return_code or 0
 
 
-def run_run_tui(session: Any, app: Any, library: Any, parts: int | None = None) -> int:
+def run_run_tui(session: Session, app: LearnedApp, library: Library,
+                parts: int | None = None) -> int:
     """Run screen for a learned app; exit code 1 when the run ended in an exception."""
     tui = run_app(session, app, library, parts=parts)
     tui.run()

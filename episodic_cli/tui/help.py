@@ -9,14 +9,14 @@ line, so nothing is listed twice; Esc, ? or F1 close it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from rich.table import Table
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import VerticalScroll
-from textual.screen import ModalScreen
+from textual.screen import ModalScreen, Screen
 from textual.widgets import Static
 
 
@@ -27,7 +27,7 @@ class KeyHelp:
     now: bool  # False: bound, but not available at the moment
 
 
-def key_help(screen: Any) -> list[KeyHelp]:
+def key_help(screen: Screen[object]) -> list[KeyHelp]:
     """One entry per key description ("jog": the four arrows) of the screen's and the app's
     active bindings, in the order the screen declares them; a focused widget's own keys (the
     tree's cursor) are left to that widget."""

@@ -8,11 +8,14 @@ tray is three cells wide, and a click a cell off must still find it.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from episodic_cli.model.element import Element
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.port import CellPort
 
 ARM_SLACK_MM = 60.0  # at least this near an arm's tool point picks the arm
 ELEMENT_SLACK_MM = 150.0  # at least this near an element's point picks the element
@@ -25,7 +28,7 @@ class Hit:
     arm: str | None = None  # the arm to select (its element name), when an arm was hit
 
 
-def clicked(world: Any, tools: Mapping[str, tuple[float, float]], point: tuple[float, float],
+def clicked(world: CellPort, tools: Mapping[str, tuple[float, float]], point: tuple[float, float],
             mm_per_cell: float) -> Hit | None:
     """The arm or element nearest `point`, or None when nothing is near enough."""
     arm = _nearest(tools.items(), point)
@@ -44,7 +47,8 @@ def clicked(world: Any, tools: Mapping[str, tuple[float, float]], point: tuple[f
     return None
 
 
-def _nearest(items: Any, point: tuple[float, float]) -> tuple[str, float] | None:
+def _nearest(items: Iterable[tuple[str, tuple[float, float]]],
+             point: tuple[float, float]) -> tuple[str, float] | None:
     best = None
     for name, (x, y) in items:
         d = math.hypot(x - point[0], y - point[1])

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import time
-from typing import Any
+from typing import TYPE_CHECKING
 
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
@@ -25,6 +25,11 @@ from episodic_cli.tui.screen_base import (
     TEACH_ACTIONS,
     CellScreen,
 )
+
+if TYPE_CHECKING:
+    from episodic_cli.run.journal import Journal
+    from episodic_cli.run.session import Session
+    from episodic_cli.store.library import Library
 
 RUN_ACTIONS = {"toggle_run", "single_step", "faster", "slower"}
 
@@ -55,9 +60,9 @@ class RunScreen(CellScreen):
 
     def __init__(
         self,
-        session: Any,
+        session: Session,
         app: LearnedApp,
-        library: Any,
+        library: Library,
         *,
         parts: int | None = None,
         autorun: bool = True,
@@ -73,7 +78,8 @@ class RunScreen(CellScreen):
         self._save_error = ""
         self._shown_status = INIT
         self._run_speed: float | None = 1.0  # the run's clock speed while a fix is shown
-        self.journal: Any = None  # the run's journal (run.journal), as a headless run has
+        # the run's journal (run.journal), as a headless run has
+        self.journal: Journal | None = None
         self._wall0 = time.perf_counter()
 
     def compose_extra(self) -> ComposeResult:
@@ -253,7 +259,7 @@ class RunScreen(CellScreen):
                                        time.perf_counter() - self._wall0))
             journal.close()
 
-    def _journal(self, ex: Executor) -> Any:
+    def _journal(self, ex: Executor) -> Journal | None:
         """Journal this run like a headless one; a journal that cannot be written is said,
         it does not keep the run from going."""
         from episodic_cli.run.journal import JournalError

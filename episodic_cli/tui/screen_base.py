@@ -9,10 +9,10 @@ teach screen always, the run screen while the tutor demonstrates a fix.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING
 
 from textual.app import ComposeResult
-from textual.binding import Binding, BindingType
+from textual.binding import ActiveBinding, Binding, BindingType
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import Footer, Static
@@ -26,6 +26,9 @@ from episodic_cli.tui.commands import PaletteEntry, valid_entries
 from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
 from episodic_cli.tui.pick import clicked, element_detail
 from episodic_cli.tui.readout import ToolReadout
+
+if TYPE_CHECKING:
+    from episodic_cli.run.session import Session
 
 PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks)
 
@@ -72,7 +75,7 @@ class CellScreen(Screen[None]):
     HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (120, "-wide")]
     VERTICAL_BREAKPOINTS = [(0, "-short"), (36, "-tall")]
 
-    def __init__(self, session: Any, *, autorun: bool = True) -> None:
+    def __init__(self, session: Session, *, autorun: bool = True) -> None:
         super().__init__()
         self.session = session
         self.autorun = autorun  # False in tests: they step the session themselves
@@ -224,7 +227,7 @@ class CellScreen(Screen[None]):
         return self.mode
 
     @property
-    def active_bindings(self) -> dict[str, Any]:
+    def active_bindings(self) -> dict[str, ActiveBinding]:
         """Textual's, in the order the screen declares its keys (the footer shows them in this
         order and cuts the last ones): Textual keeps a key where a base class first bound it,
         which put tab and the arrows before save."""

@@ -9,11 +9,15 @@ same ``Tutor`` that ``Session.play`` uses.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from episodic_cli.learn.tutor_script import TutorScript
+    from episodic_cli.run.session import Session
 
 
 class ScriptPlayer:
-    def __init__(self, session: Any, script: Any) -> None:
+    def __init__(self, session: Session, script: TutorScript) -> None:
         from episodic_cli.learn.tutor import Tutor
 
         self.session = session

@@ -9,7 +9,7 @@ demonstration is saved only after a confirmation; quitting with work unsaved ask
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from textual import work
 from textual.binding import Binding, BindingType
@@ -22,6 +22,11 @@ from episodic_cli.store.library import LibraryError
 from episodic_cli.tui.choice import Choice
 from episodic_cli.tui.screen_base import COMMON_BINDINGS, LEAD_BINDINGS, CellScreen
 from episodic_cli.tui.script_player import ScriptPlayer
+
+if TYPE_CHECKING:
+    from episodic_cli.learn.tutor_script import TutorScript
+    from episodic_cli.run.session import Session
+    from episodic_cli.store.library import Library
 
 
 class TeachScreen(CellScreen):
@@ -38,11 +43,11 @@ class TeachScreen(CellScreen):
 
     def __init__(
         self,
-        session: Any,
+        session: Session,
         app_name: str,
-        library: Any,
+        library: Library,
         *,
-        script: Any = None,
+        script: TutorScript | None = None,
         autorun: bool = True,
         add: bool = False,
         replaces: str | None = None,
