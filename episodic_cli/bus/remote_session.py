@@ -18,9 +18,9 @@ most once), resumes the executor exactly where it was and hands it what happened
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli import __version__
 from episodic_cli.bus.ahead_messages import MAX_AHEAD_TICKS, RunAhead
@@ -30,14 +30,17 @@ from episodic_cli.bus.remote_cell import BUS_DOWN, CellDown, CellError, RemoteCe
 from episodic_cli.bus.remote_lead import RemoteLead, RemoteTutor
 from episodic_cli.bus.stepping import plan
 from episodic_cli.bus.topics import ctl_topic
-from episodic_cli.learn.recorder import element_infos
-from episodic_cli.model.asm import CMD, GM, RM
+from episodic_cli.model.asm import CMD, GM, RM, Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo
-from episodic_cli.run.session import Session
+from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
+from episodic_cli.run.session import Session, default_robot
 from episodic_cli.store.app_write import asm_data
+
+if TYPE_CHECKING:
+    from episodic_cli.bus.messages import Message
+    from episodic_cli.learn.tutor_script import TutorScript
 
 MOVING = ("moving", "closing", "opening")
 
@@ -61,6 +64,9 @@ def protective_stop(ex: Any, info: ExceptionInfo) -> None:
 class RemoteSession(Session):
     """Session on a served cell; see the module docstring."""
 
+    world: RemoteCell
+    lead: RemoteLead
+
     def __init__(
         self,
         port: RemoteCell,
@@ -70,28 +76,17 @@ class RemoteSession(Session):
         pose_every: int = 5,
         run_ahead: bool = True,
     ) -> None:
-        # Not Session.__init__: it builds a World here; this session's world is the served one.
-        self.cell = cell
-        self.kinds = kinds
-        self.seed = port.seed
-        self.world = port  # type: ignore[assignment]
-        self.robot = robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
-        self.lead = RemoteLead(port, self.robot)  # type: ignore[assignment]
-        self.infos = element_infos(port, kinds, cell)
-        self.roles = {n: i.role for n, i in self.infos.items()}
-        self.pose_every = pose_every
-        self.recorder = None
-        self.executor = None
-        self._tick_hooks: list[Callable[[], None]] = []
-        self._fixing = None  # the stopped run while a fix is shown (Session.begin_fix)
+        # Session.__init__ builds a World; this session's cell is the served one.
+        robot = default_robot(cell, robot)
+        self._attach(port, RemoteLead(port, robot), cell, kinds, port.seed, robot, pose_every)
         self.held: Held | None = None
         self.bus_stops: list[str] = []  # every time the bus went, in words
         self.run_ahead = run_ahead  # let the served cell run the executor ahead (headless)
-        self._asm_sent: tuple[Any, dict[str, Any]] = (None, {})
+        self._asm_sent: tuple[Asm | None, dict[str, Any]] = (None, {})
 
     @property
     def port(self) -> RemoteCell:
-        return self.world  # type: ignore[return-value]
+        return self.world
 
     # ---- the clock
     def advance(self, limit: int) -> int:
@@ -181,7 +176,7 @@ class RemoteSession(Session):
         self._replay(reply)
         return True
 
-    def _replay(self, reply: Any) -> None:
+    def _replay(self, reply: Message) -> None:
         port = self.port
         if not isinstance(reply, CellUpdate):
             raise CellError(f"cell {port.cell!r} answered run_ahead with a {reply.TYPE}")
@@ -190,17 +185,24 @@ class RemoteSession(Session):
         AheadReplay(port, self.executor).play(reply)
         port.watch_sent()
 
-    def _asm_data(self, asm: Any) -> dict[str, Any]:
+    def _asm_data(self, asm: Asm) -> dict[str, Any]:
         if self._asm_sent[0] is not asm:
             self._asm_sent = (asm, asm_data(asm))
         return self._asm_sent[1]
 
-    def play(self, script: Any) -> None:
+    def play(self, script: TutorScript) -> None:
         tutor = RemoteTutor(self.port, self.lead, self.step, self.robot, self._tutor_advance)
         tutor.run(script)
 
-    def start_run(self, asm: Any, *args: Any, **kw: Any) -> Any:
-        ex = super().start_run(asm, *args, **kw)
+    def start_run(
+        self,
+        asm: Asm,
+        allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
+        parts: int | None = None,
+        speed: float | None = None,
+        batches: int | None = 1,
+    ) -> Executor:
+        ex = super().start_run(asm, allowed_extra, parts, speed, batches)
         self.port.watch.extend(_targets(asm, self.port))  # resolved with every update
         return ex
 
@@ -280,7 +282,7 @@ class RemoteSession(Session):
         return n
 
 
-def deferrable(ex: Any, cmd: Command, entered: int) -> bool:
+def deferrable(ex: Executor, cmd: Command, entered: int) -> bool:
     """Whether the executor's command may go out unanswered: the one action of the state it
     entered in this tick (on a refusal it would stop at once, which `_refused_late` does)."""
     st = ex.state
@@ -292,7 +294,7 @@ def deferrable(ex: Any, cmd: Command, entered: int) -> bool:
     return cmd.name == ("move_to" if st.type == RM else a.do) and st.type in (RM, GM, CMD)
 
 
-def _targets(asm: Any, port: RemoteCell) -> list[list[Any]]:
+def _targets(asm: Asm, port: RemoteCell) -> list[list[Any]]:
     """The targets an ASM resolves, to be watched from the start (no first-cycle queries)."""
     out: list[list[Any]] = []
     for st in asm.states:
