@@ -194,15 +194,8 @@ class RemoteSession(Session):
         tutor = RemoteTutor(self.port, self.lead, self.step, self.robot, self._tutor_advance)
         tutor.run(script)
 
-    def start_run(
-        self,
-        asm: Asm,
-        allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
-        parts: int | None = None,
-        speed: float | None = None,
-        batches: int | None = 1,
-    ) -> Executor:
-        ex = super().start_run(asm, allowed_extra, parts, speed, batches)
+    def start_run(self, asm: Asm, *args: Any, **kw: Any) -> Executor:
+        ex = super().start_run(asm, *args, **kw)
         self.port.watch.extend(_targets(asm, self.port))  # resolved with every update
         return ex
 

@@ -62,7 +62,7 @@ class Goal:
 
 
 class ArmSim:
-    """Implements the RobotArm protocol of episodic_cli.cell.bridge for one arm."""
+    """Implements the RobotArm protocol (episodic_cli.api) for one arm."""
 
     def __init__(self, bridge: Any, element: Element, gripper: Element, kin: ArmKinematics,
                  home: Point, yaw: float, speed: float, jog_speed: float) -> None:
