@@ -1,12 +1,13 @@
 """The port of a running cell: what the recorder, the tutor, the executor and the session use.
 
-Two protocols, one per hand on the cell. ``CellPort`` is the cell as the domain sees it: its
-clock, its elements, the changes and commands it reports, the commands it takes and the points
-it resolves. ``LeadThroughPort`` is the operator's (or the tutor's) hands on a robot of it: jog
-an arm, grip, command an element, act on one by hand (``KeyLead``: by the teach screen's
-keys). The simulated world and lead-through
-(``episodic_cli.sim``) implement them in process; the remote cell and its lead do over a bus;
-a bridge to real hardware would implement the same. Nothing here imports the simulator.
+``CellPort`` is the cell as the domain sees it: its clock, its elements, the changes and
+commands it reports, the commands it takes and the points it resolves. A session also steps it
+(``SessionPort``); the TUI also draws it (``ViewPort``). ``LeadThroughPort`` is the operator's
+(or the tutor's) hands on a robot of it: jog an arm, grip, command an element, act on one by
+hand; ``KeyLead`` adds the teach screen's keys. The simulated world and lead-through
+(``episodic_cli.sim``) implement them in process; the remote cell and its lead do over a bus
+(they have no snapshot: the TUI drives an in-process session); a bridge to real hardware would
+implement the same. Nothing here imports the simulator.
 """
 
 from __future__ import annotations

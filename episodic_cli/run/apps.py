@@ -20,6 +20,8 @@ from episodic_cli.store.library import Library
 
 if TYPE_CHECKING:
     from episodic_cli.learn.tutor_script import TutorScript
+    from episodic_cli.model.asm import Asm
+    from episodic_cli.run.executor import Executor
 
 # The learner and the tutor scripts are imported where they are used: a headless run of an
 # app needs neither, and it is a whole process, of which they cost a tenth.
@@ -59,7 +61,7 @@ def app_from_episodes(
     )
 
 
-def asm_elements(asm: Any) -> set[str]:
+def asm_elements(asm: Asm) -> set[str]:
     """The elements an ASM acts on or conditions on: what a cell must have to run it."""
     used: set[str] = {lit.element for lit in asm.trigger.literals}
     for st in asm.states:
@@ -132,7 +134,7 @@ def run_headless(
     max_sim_time: float = 3600.0,
     seed: int = 0,
     on_exception: str = "stop",
-    progress: Any = None,
+    progress: Callable[[Executor], None] | None = None,
     batches: int | None = 1,
     journal: Journal | bool | None = None,
 ) -> tuple[dict[str, Any], App]:
@@ -164,7 +166,7 @@ def drive_run(
     parts: int | None = None,
     max_sim_time: float = 3600.0,
     on_exception: str = "stop",
-    progress: Any = None,
+    progress: Callable[[Executor], None] | None = None,
     on_held: Callable[[Session, str], bool] | None = None,
     batches: int | None = 1,
     journal: Journal | None = None,

@@ -36,9 +36,13 @@ import time
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.model.element import Command
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.port import CellPort
+    from episodic_cli.run.executor import Executor
 
 FOLDER = ".runs"
 FORMAT = 1
@@ -107,7 +111,7 @@ class Journal:
         self._past = [e for e in past or [] if e.get("t") in REPLAYED]
         self._at = 0
         self._n = 0  # commands given so far: a command's id in the run
-        self._executor: Any = None
+        self._executor: Executor | None = None
         self.resumed = past is not None
 
     # ---- making one
@@ -189,7 +193,7 @@ class Journal:
         self._fd = -1
 
     # ---- the hooks into a run
-    def attach(self, port: Any, executor: Any) -> None:
+    def attach(self, port: CellPort, executor: Executor) -> None:
         """Journal every command given to `port` (by the executor, the tutor or the operator)
         and every state change of `executor`. The port's `command` is wrapped on the instance:
         the one door every input of the cell goes through, and nothing else slows down."""
@@ -209,7 +213,7 @@ class Journal:
         port.command = command
         executor.on_state_change(self._on_state)
 
-    def _on_state(self, ex: Any) -> None:
+    def _on_state(self, ex: Executor) -> None:
         info = ex.exception.to_json() if ex.exception is not None else None
         self.record({"t": "state", "tick": ex.port.tick, "status": ex.status,
                      "current": ex.current, "exception": info, "elements": ex.states()})

@@ -21,7 +21,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor import TutorError
@@ -30,6 +30,11 @@ from episodic_cli.run.executor import EXCEPTION
 from episodic_cli.run.session import FixRefused
 from episodic_cli.store.app_file import App
 from episodic_cli.store.library import LibraryError, SavedRevision
+
+if TYPE_CHECKING:
+    from episodic_cli.run.journal import Journal
+    from episodic_cli.run.session import Session
+    from episodic_cli.store.library import Library
 
 
 @dataclass(frozen=True)
@@ -45,7 +50,8 @@ class Answered:
 class Operator:
     """Answers the stops of the run on `session` (an app of `library`)."""
 
-    def __init__(self, session: Any, library: Any, app: App, journal: Any = None) -> None:
+    def __init__(self, session: Session, library: Library, app: App,
+                 journal: Journal | None = None) -> None:
         self.session = session
         self.library = library
         self.app = app

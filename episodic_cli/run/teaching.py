@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor_script import TutorScript
@@ -24,6 +24,9 @@ from episodic_cli.run.apps import _now, app_from_episodes
 from episodic_cli.run.verify import Verdict, verify_app
 from episodic_cli.store.app_file import App
 from episodic_cli.store.library import Library, LibraryError
+
+if TYPE_CHECKING:
+    from episodic_cli.run.session import Session
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,7 @@ def replacing(library: Library, name: str) -> str | None:
 
 
 def teach_on(
-    session: Any,
+    session: Session,
     library: Library,
     name: str,
     cell: Cell,
