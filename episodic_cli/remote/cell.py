@@ -41,11 +41,11 @@ from episodic_cli.remote.messages import (
     LeadRequest,
     StepUntil,
 )
-from episodic_cli.remote.mirror import CellError, Mirror, Motion
+from episodic_cli.remote.mirror import CellError, Mirror
 from episodic_cli.remote.rebuild import Journal
 from episodic_cli.remote.request_line import CellDown, RequestLine
 
-__all__ = ["BUS_DOWN", "CellDown", "CellError", "Motion", "RemoteCell", "RequestLine"]
+__all__ = ["BUS_DOWN", "CellDown", "CellError", "RemoteCell", "RequestLine"]
 
 log = logging.getLogger("episodic.bus")
 BUS_DOWN = "the message bus is down"  # in every refusal a fault causes, for people and tests
