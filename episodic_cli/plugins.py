@@ -5,7 +5,8 @@ every entry point is loaded on its own here, and the failure is kept for ``plugi
 A plugin built for another major version of the plugin API is refused the same way
 (plugin_version). Whatever a plugin prints while it loads goes to stderr, an import slower
 than its budget is named while it runs (plugin_guard), and a kind two plugins offer belongs to
-neither until the user picks one (plugin_kinds).
+neither until the user picks one (plugin_kinds). A kind that breaks the contract of the role
+its machine claims (model/roles.py) is refused, named in the plugin's error.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import pluggy
 from episodic_cli import hookspecs
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.kinds import Kinds
+from episodic_cli.model.roles import contract_problems
 from episodic_cli.plugin_cache import FoundEntryPoint
 from episodic_cli.plugin_cache import entry_points as cached_entry_points
 from episodic_cli.plugin_guard import IMPORT_BUDGET_S, stdout_to_stderr, watch
@@ -270,6 +272,8 @@ def _collect_kinds(obj: object) -> tuple[list[ElementKind], str | None]:
             problems.append(f"registered {kind!r}, which is not an ElementKind")
         elif any(k.name == kind.name for k in kinds):
             problems.append(f"registered element kind {kind.name!r} twice")
+        elif broken := contract_problems(kind):
+            problems += broken  # the kind is refused: its role promises what it lacks
         else:
             kinds.append(kind)
     return kinds, "; ".join(problems) or None
