@@ -13,7 +13,6 @@ from plugin_support import write_dist
 
 from episodic_cli import hookimpl
 from episodic_cli.api import CommandSpec, ElementKind, Member, StateMachine, StateSpec
-from episodic_cli.store.cell_file import load_cell
 from episodic_cli.model.roles import (
     DEFAULT_ROBOT,
     Refusal,
@@ -24,6 +23,7 @@ from episodic_cli.model.roles import (
     robot_of,
 )
 from episodic_cli.plugins import PluginHost, load_plugins
+from episodic_cli.store.cell_file import load_cell
 from episodic_tending.kinds import TRAY
 from episodic_yumi.kinds import ARM, YUMI_KIND
 

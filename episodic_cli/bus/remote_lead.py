@@ -14,6 +14,7 @@ from typing import Any
 
 from episodic_cli.learn.tutor import Tutor, TutorError
 from episodic_cli.model.element import Command, not_by_hand
+from episodic_cli.model.roles import DEFAULT_ROBOT
 
 TUTOR, OPERATOR = "tutor", "operator"  # who gives a command (sim.leadthrough's; no sim import)
 
@@ -21,7 +22,7 @@ TUTOR, OPERATOR = "tutor", "operator"  # who gives a command (sim.leadthrough's;
 class RemoteLead:
     """The tutor's hands on one robot of a served cell (see LeadThrough for the semantics)."""
 
-    def __init__(self, port: Any, robot: str = "yumi") -> None:
+    def __init__(self, port: Any, robot: str = DEFAULT_ROBOT) -> None:
         self.port = port
         self.robot = robot
         self._arms = {i["side"]: a for a, i in port.arm_info.items() if i["robot"] == robot}

@@ -35,11 +35,10 @@ from episodic_cli.model.asm import CMD, GM, RM
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import IN_MOTION, robot_of
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo
 from episodic_cli.run.session import Session
 from episodic_cli.store.app_write import asm_data
-
-MOVING = ("moving", "closing", "opening")
 
 
 @dataclass(frozen=True)
@@ -75,7 +74,7 @@ class RemoteSession(Session):
         self.kinds = kinds
         self.seed = port.seed
         self.world = port  # type: ignore[assignment]
-        self.robot = robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
+        self.robot = robot or robot_of(cell, kinds)
         self.lead = RemoteLead(port, self.robot)  # type: ignore[assignment]
         self.infos = element_infos(port, kinds, cell)
         self.roles = {n: i.role for n, i in self.infos.items()}
@@ -137,7 +136,7 @@ class RemoteSession(Session):
     def settle(self, max_s: float = 2.0) -> None:
         left = round(max_s / self.port.dt)
         while left > 0:
-            if not any(e.state in MOVING for e in self.port.elements.values()):
+            if not any(e.state in IN_MOTION for e in self.port.elements.values()):
                 return
             left -= self._moved(self.advance(left))
 

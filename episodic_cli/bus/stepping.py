@@ -25,14 +25,8 @@ import math
 from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, SS
-from episodic_cli.run.executor import (
-    GRIPPER_DONE,
-    INIT,
-    OWN_MOTION,
-    RUNNING,
-    TIMEOUT_FACTOR,
-    TIMEOUT_MARGIN_S,
-)
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, Role
+from episodic_cli.run.executor import INIT, RUNNING, TIMEOUT_FACTOR, TIMEOUT_MARGIN_S
 
 ANY = "*"
 Quiet = list[list[str]]  # [[element or "*", state or "*"], ...]
@@ -118,14 +112,14 @@ def quiet_events(ex: Any) -> Quiet:
             if st.type == GM:  # the gripper moving is not the gripper done
                 out.extend([e, s] for s in sorted(OWN_MOTION))
             continue  # a CMD's own event is told by its command name: never quiet
-        if role == "workpiece":
+        if role == Role.WORKPIECE:
             out.append([e, ANY])
             continue
         if e in ex.trigger_elements and any(el == e for el, _ in st.allowed):
             out.append([e, ANY])  # the source running empty is no exception
             continue
         states = {s for el, s in allowed | goes_on if el == e}
-        if role in ("robot_arm", "gripper"):
+        if role in ROBOT_ROLES:
             states |= OWN_MOTION
         out.extend([e, s] for s in sorted(states))
     return out

@@ -24,6 +24,7 @@ from episodic_cli.bus.cell_messages import (
 from episodic_cli.bus.messages import StateChanged
 from episodic_cli.bus.stepping import is_quiet
 from episodic_cli.model.element import ChangeEvent
+from episodic_cli.model.roles import MOVING
 
 FRAME_BUDGET = MAX_FRAMES - 100  # a batch stops early rather than outgrow one message
 MAX_CLIENTS = 64  # hello'd clients remembered; the oldest is forgotten beyond this
@@ -111,7 +112,7 @@ class WorldView:
             world.step()
             if every and world.tick % every == 0:
                 poses = {a.name: a.pose() for a in arms
-                         if world.elements[a.name].state == "moving"}
+                         if world.elements[a.name].state == MOVING}
                 if poses:
                     samples.append((self.base + len(log), world.tick, poses))
             if behind + len(log) + len(samples) >= FRAME_BUDGET:

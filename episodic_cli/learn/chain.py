@@ -15,6 +15,7 @@ from episodic_cli.learn.normalize import SETTLE_S, Touched, normalize
 from episodic_cli.learn.segment import Observed, Segment
 from episodic_cli.learn.targets import arm_word, motion_action
 from episodic_cli.model.asm import CMD, GM, RM, SS, Action, Condition, Provenance
+from episodic_cli.model.roles import NOT_PROCESS_ROLES
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,7 @@ def _trigger(episode: Episode, segs: list[Segment], boot: dict[str, str]) -> Con
 
 def _is_outside(episode: Episode, ev: Observed) -> bool:
     info = episode.elements.get(ev.element)
-    if info is None or info.role in ("robot_arm", "gripper", "workpiece"):
+    if info is None or info.role in NOT_PROCESS_ROLES:
         return False
     if ev.active or ev.src in info.active:
         return False  # a tool entering or leaving a zone: the robot did that

@@ -24,6 +24,7 @@ from typing import Any
 
 from episodic_cli.learn.tutor import Tutor, TutorError
 from episodic_cli.learn.tutor_script import Grip, Jog, ScriptStep, TutorScript
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_DONE, STANDSTILL
 
 Pt = tuple[float, float]
 
@@ -50,7 +51,7 @@ class Habits:
 class PersonTutor(Tutor):
     """Plays `script` as a person would; `seed` fixes every habit drawn (deterministic)."""
 
-    def __init__(self, world: Any, lead: Any, step: Any, robot: str = "yumi", seed: int = 0,
+    def __init__(self, world: Any, lead: Any, step: Any, robot: str = DEFAULT_ROBOT, seed: int = 0,
                  habits: Habits | None = None) -> None:
         super().__init__(world, lead, step, robot)
         self.seed = seed
@@ -199,7 +200,6 @@ def _jitter(rng: random.Random, p: Pt, radius: float) -> Pt:
 
 # ---- the keyboard: a person who only presses keys ------------------------------------------
 
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 LEVEL_STEP = {1: 1.0, 2: 5.0, 3: 25.0}  # mm per press at each jog speed level (leadthrough)
 Input = str | tuple[str, str] | None  # a key, a palette command (element, command), a tick
 
@@ -232,7 +232,7 @@ class KeyPerson:
     palette commands as (element, command). Drive it headless with `play_keys`, or through
     the real screen with Pilot (the tests do)."""
 
-    def __init__(self, world: Any, lead: Any, robot: str = "yumi", seed: int = 0,
+    def __init__(self, world: Any, lead: Any, robot: str = DEFAULT_ROBOT, seed: int = 0,
                  habits: KeyHabits | None = None) -> None:
         self.world = world
         self.lead = lead
@@ -393,7 +393,7 @@ class KeyPerson:
 
     def _settled(self) -> Iterator[None]:
         arm = self.world.elements[self.arm()]
-        yield from self._until(lambda: arm.state == "standstill", 2.0)
+        yield from self._until(lambda: arm.state == STANDSTILL, 2.0)
 
     # ---- grips
     def _grip(self, do: str) -> Iterator[Input]:

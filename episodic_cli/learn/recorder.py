@@ -14,6 +14,7 @@ from typing import Any, Protocol
 from episodic_cli.learn.episode import ElementInfo, EpisodeWriter, header_for
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import MOVING, NOT_PROCESS_ROLES, Role
 
 
 class CellPort(Protocol):
@@ -72,7 +73,7 @@ class Recorder:
         self.fix = fix
         self.pose_every = max(1, pose_every)
         self.header_extra = header_extra
-        self.arms = [n for n, i in self.infos.items() if i.role == "robot_arm"]
+        self.arms = [n for n, i in self.infos.items() if i.role == Role.ROBOT_ARM]
         self._writer: EpisodeWriter | None = None
         self._subscribed = False
         self.events = 0
@@ -89,7 +90,7 @@ class Recorder:
                 poses[arm] = {"home": [round(home[0], 3), round(home[1], 3)]}
         anchors: dict[str, list[float]] = {}
         for name, info in self.infos.items():
-            if info.role in ("robot_arm", "gripper", "workpiece"):
+            if info.role in NOT_PROCESS_ROLES:
                 continue
             where = self.port.resolve(name, None)
             if not isinstance(where, str):
@@ -128,7 +129,7 @@ class Recorder:
             return
         for arm in self.arms:
             el = self.port.elements.get(arm)
-            if el is not None and el.state == "moving":
+            if el is not None and el.state == MOVING:
                 self._pose(arm, t)
 
     def stop(self) -> Path:

@@ -14,10 +14,20 @@ from typing import Any
 
 from episodic_cli.learn.episode import Episode
 from episodic_cli.model.asm import CMD, GM, RM
+from episodic_cli.model.roles import (
+    CLOSE,
+    CLOSING,
+    GRIPPER_DONE,
+    GRIPPER_MOVING,
+    MOVING,
+    OPEN,
+    ROBOT_ROLES,
+    STANDSTILL,
+    Role,
+    arm_of,
+)
 
 FLICKER_S = 0.25  # an element back in its old state within this time never left it
-GRIPPER_END = {"holding", "closed_empty", "open"}
-GRIPPER_MOVING = {"closing", "opening"}
 
 
 @dataclass
@@ -87,11 +97,6 @@ def roles_of(episode: Episode) -> dict[str, str]:
     return {n: e.role for n, e in episode.elements.items()}
 
 
-def gripper_arm(gripper: str) -> str:
-    """`yumi.left_gripper` → `yumi.left_arm`: the YuMi plugin names a gripper after its arm."""
-    return gripper.replace("_gripper", "_arm")
-
-
 def segment(episode: Episode) -> tuple[list[Segment], list[Observed], dict[str, str]]:
     """Split the recording into actions; return them, the filtered changes and the boot vector."""
     roles = roles_of(episode)
@@ -104,15 +109,15 @@ def segment(episode: Episode) -> tuple[list[Segment], list[Observed], dict[str, 
         if ev == "pose":
             poses.setdefault(r["arm"], []).append((r["t"], r["x"], r["y"]))
         elif ev == "state":
-            if roles.get(r["el"]) != "workpiece":
+            if roles.get(r["el"]) != Role.WORKPIECE:
                 raw.append(Observed(r["t"], r["el"], r["from"], r["to"], r["active"],
                                     r.get("cause", ""), r.get("cmd")))
         elif ev == "cmd":
             if not r.get("refused"):
                 cmds.append(r)
         elif ev == "boot":
-            boot = {k: v for k, v in r["states"].items() if roles.get(k) != "workpiece"}
-    robot = frozenset(n for n, r in roles.items() if r in ("robot_arm", "gripper"))
+            boot = {k: v for k, v in r["states"].items() if roles.get(k) != Role.WORKPIECE}
+    robot = frozenset(n for n, r in roles.items() if r in ROBOT_ROLES)
     events = filter_flicker(raw, episode.dt, robot)
     # In a fix, the operator's hand actions are the remedy itself (the paper's operator swaps
     # the full tray): steps the run asks for again. In a demonstration they are outside events.
@@ -152,8 +157,7 @@ def _build(
             ending = []
         if kind == "cmd":
             el = item["el"]
-            if (item.get("by") == "operator" and not hand_steps) or roles.get(el) in (
-                    "robot_arm", "gripper"):
+            if (item.get("by") == "operator" and not hand_steps) or roles.get(el) in ROBOT_ROLES:
                 continue  # operator actions are outside events; arm/gripper come from states
             seg = Segment(CMD, el, None, tick, tick, item["name"], dict(item.get("args") or {}),
                           vector=dict(state))
@@ -162,22 +166,22 @@ def _build(
             continue
         ev: Observed = item
         role = roles.get(ev.element)
-        if role == "robot_arm":
-            if ev.dst == "moving" and ev.element not in open_rm:
+        if role == Role.ROBOT_ARM:
+            if ev.dst == MOVING and ev.element not in open_rm:
                 seg = Segment(RM, ev.element, ev.element, tick, tick, vector=dict(state))
                 segs.append(seg)
                 open_rm[ev.element] = seg
-            elif ev.dst == "standstill" and ev.element in open_rm:
+            elif ev.dst == STANDSTILL and ev.element in open_rm:
                 seg = open_rm.pop(ev.element)
                 seg.t1, seg.done = tick, True
-        elif role == "gripper":
+        elif role == Role.GRIPPER:
             if ev.dst in GRIPPER_MOVING and ev.element not in open_gm:
-                cmd = "close" if ev.dst == "closing" else "open"
-                seg = Segment(GM, ev.element, gripper_arm(ev.element), tick, tick, cmd,
+                cmd = CLOSE if ev.dst == CLOSING else OPEN
+                seg = Segment(GM, ev.element, arm_of(ev.element), tick, tick, cmd,
                               vector=dict(state))
                 segs.append(seg)
                 open_gm[ev.element] = seg
-            elif ev.dst in GRIPPER_END and ev.element in open_gm:
+            elif ev.dst in GRIPPER_DONE and ev.element in open_gm:
                 seg = open_gm.pop(ev.element)
                 seg.t1, seg.done = tick, True
                 seg.outcome = {ev.element: ev.dst}
@@ -192,7 +196,7 @@ def _build(
         else:
             active.pop(ev.element, None)
         state[ev.element] = ev.dst
-        if role == "robot_arm" and ev.dst == "standstill":
+        if role == Role.ROBOT_ARM and ev.dst == STANDSTILL:
             done = _last(segs, RM, ev.element)
             if done is not None and done.t1 == tick:
                 ending.append(done)

@@ -21,8 +21,8 @@ from episodic_cli.learn.tutor_script import (
     TutorScript,
     Wait,
 )
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_DONE
 
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 COMMAND_SETTLE_S = 5.0  # a command's effect (a door) must show within this sim time
 
 
@@ -50,7 +50,7 @@ class Tutor:
         world: Any,
         lead: LeadThroughPort,
         step: Callable[[], None],
-        robot: str = "yumi",
+        robot: str = DEFAULT_ROBOT,
     ) -> None:
         self.world = world
         self.lead = lead

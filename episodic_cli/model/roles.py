@@ -57,6 +57,8 @@ GRIPPER_MOVING = frozenset({CLOSING, OPENING})
 GRIPPER_DONE = frozenset({OPEN, HOLDING, CLOSED_EMPTY})  # where a grip (open or close) ends
 GRIPPER_CLOSED = frozenset({CLOSING, CLOSED_EMPTY, HOLDING})  # the grip key opens these
 
+# An arm or a gripper still on its way (a settled cell has none of these).
+IN_MOTION = frozenset({MOVING}) | GRIPPER_MOVING
 # Events the robot's own elements make by moving: never a reason to stop or to wait.
 OWN_MOTION = frozenset({MOVING, STANDSTILL}) | GRIPPER_MOVING
 

@@ -42,7 +42,8 @@ from episodic_cli.model.asm import (
     Condition,
 )
 from episodic_cli.model.esm import StateMachine
-from episodic_cli.run.executor import GRIPPER_DONE, OWN_MOTION, TIMEOUT_FACTOR, TIMEOUT_MARGIN_S
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES
+from episodic_cli.run.executor import TIMEOUT_FACTOR, TIMEOUT_MARGIN_S
 from episodic_cli.store.app_file import App
 
 UNKNOWN = "unknown"  # an element region before the cell reported the element's state
@@ -280,7 +281,7 @@ class _Mapper:
             events |= {(lit.element, lit.state) for lit in t.condition.literals
                        if not lit.negated}
         for el in self.machines:
-            if self._role(el) in ("robot_arm", "gripper"):
+            if self._role(el) in ROBOT_ROLES:
                 events |= {(el, s) for s in self._states_of(el) if s in OWN_MOTION}
         whole: set[str] = set()
         for el in self.trigger_elements:

@@ -14,9 +14,8 @@ from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, Role
 
-OWN_MOTION = {"moving", "standstill", "closing", "opening"}
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
 VIA_MIN_DETOUR_MM = 10.0  # a via-point this close to the straight way is on it
 
@@ -463,7 +462,7 @@ class Executor:
             return
         self._dirty = True
         role = self.roles.get(ev.element)
-        if role == "workpiece" or (role in ("robot_arm", "gripper") and ev.dst in OWN_MOTION):
+        if role == Role.WORKPIECE or (role in ROBOT_ROLES and ev.dst in OWN_MOTION):
             return
         st = self.by_id[self.current]
         if (

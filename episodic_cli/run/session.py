@@ -17,6 +17,7 @@ from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import IN_MOTION, robot_of
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
 
 
@@ -36,7 +37,7 @@ class Session:
         self.kinds = kinds
         self.seed = seed
         self.world = World(cell, kinds, seed=seed)
-        self.robot = robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
+        self.robot = robot or robot_of(cell, kinds)
         self.lead = LeadThrough(self.world, robot=self.robot)
         self.infos = element_infos(self.world, kinds, cell)
         self.roles = {n: i.role for n, i in self.infos.items()}
@@ -96,9 +97,8 @@ class Session:
 
     def settle(self, max_s: float = 2.0) -> None:
         """Step until no arm or gripper is still in motion (the last standstill is recorded)."""
-        moving = ("moving", "closing", "opening")
         for _ in range(round(max_s / self.world.dt)):
-            if not any(e.state in moving for e in self.world.elements.values()):
+            if not any(e.state in IN_MOTION for e in self.world.elements.values()):
                 return
             self.step()
 

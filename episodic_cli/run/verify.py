@@ -26,10 +26,8 @@ from episodic_cli.learn.episode import Episode, read_episode
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import GETTING, GRIPPER_MOVING, NOT_PROCESS_ROLES, Role
 from episodic_cli.run.session import Session
-
-IGNORED_ROLES = ("robot_arm", "gripper", "workpiece")
-GRIPPING = ("closing", "opening")
 
 
 @dataclass(frozen=True)
@@ -52,9 +50,9 @@ def essential_sequences(
     actives = {el: set(states) for el, states in active.items()}
     for el, dst in changes:
         role = roles.get(el)
-        if role == "gripper" and dst in GRIPPING:
+        if role == Role.GRIPPER and dst in GRIPPER_MOVING:
             grips += 1
-        if role in IGNORED_ROLES:
+        if role in NOT_PROCESS_ROLES:
             continue
         seq = seqs.setdefault(el, [])
         if el in entered:
@@ -80,8 +78,8 @@ def _demo(ep: Episode) -> tuple[dict[str, list[str]], int]:
     roles, active = _roles_and_active(ep)
     changes = [(r["el"], r["to"]) for r in ep.records if r["ev"] == "state"]
     seqs = essential_sequences(changes, roles, active)
-    placed = sum(seq.count("getting_object") for el, seq in seqs.items()
-                 if roles.get(el) == "container")
+    placed = sum(seq.count(GETTING) for el, seq in seqs.items()
+                 if roles.get(el) == Role.CONTAINER)
     return seqs, placed
 
 

@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from episodic_cli.model.element import Command, not_by_hand
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_CLOSED
 from episodic_cli.sim.bridge import RobotArm
 from episodic_cli.sim.world import World
 
@@ -30,7 +31,6 @@ LEVELS: dict[int, tuple[float, float, float]] = {
     2: (50.0, 5.0, 3.0),
     3: (250.0, 25.0, 10.0),
 }
-GRIPPER_CLOSED = {"closing", "closed_empty", "holding"}  # the grip key opens these
 TUTOR = "tutor"
 OPERATOR = "operator"
 
@@ -38,7 +38,7 @@ OPERATOR = "operator"
 class LeadThrough:
     """The tutor's hands on one robot of a world."""
 
-    def __init__(self, world: World, robot: str = "yumi") -> None:
+    def __init__(self, world: World, robot: str = DEFAULT_ROBOT) -> None:
         self.world = world
         self.robot = robot
         self._arms: dict[str, RobotArm] = {
