@@ -39,6 +39,7 @@ from episodic_cli.model.esm import (
     TransitionSpec,
 )
 from episodic_cli.model.layout import Footprint, Reach, centred_box
+from episodic_cli.model.roles import Refusal, RefusalCode
 
 if TYPE_CHECKING:
     from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, Tool
@@ -94,6 +95,8 @@ __all__ = [
     "TransitionSpec",
     "Footprint",
     "Reach",
+    "Refusal",
+    "RefusalCode",
     "centred_box",
     "hookimpl",
 ]

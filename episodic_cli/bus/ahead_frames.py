@@ -13,7 +13,7 @@ is a `cell_update` whose frames hold, in the order they happened in the world:
   caused in order (with any command given on them) and what was read after it;
 - `{"check": crc}`: the decision state at the end.
 
-A view is `{"arms": {arm: [x, y, yaw, busy, reached, refusal]}, "contents": {container:
+A view is `{"arms": {arm: [x, y, yaw, busy, reached, refusal, code]}, "contents": {container:
 {result: n}}, "targets": [[element, slot, where]]}`, each part as a cell_update has it.
 
 The client replays the frames through its own executor (ahead_replay.py), which must give the

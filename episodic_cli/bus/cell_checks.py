@@ -81,9 +81,11 @@ def target(t: Any) -> list[Any] | None:
 
 
 def arm_view(a: Any) -> list[Any] | None:
-    if isinstance(a, list | tuple) and len(a) == 6 and pose(a[:3]) is not None and isinstance(
+    """[x, y, yaw, busy, reached, refusal, code], checked (an older peer sends no code)."""
+    if isinstance(a, list | tuple) and len(a) in (6, 7) and pose(a[:3]) is not None and isinstance(
             a[3], bool) and isinstance(a[4], bool) and (a[5] is None or (
-            isinstance(a[5], str) and len(a[5]) <= 2000)):
+            isinstance(a[5], str) and len(a[5]) <= 2000)) and (
+            len(a) == 6 or a[6] is None or (isinstance(a[6], str) and is_name(a[6]))):
         return list(a)
     return None
 

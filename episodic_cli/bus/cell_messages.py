@@ -225,8 +225,9 @@ class CellUpdate(Message):
     """The answer to request `id` (refused when not `ok`) and the world after it; see the
     module docstring; the view holds what changed since this client's last update. `frames`
     are `{"ev": <state_changed>, "pose": [x, y, yaw] | null}` (the arm's pose when an arm
-    changed) or `{"tick": t, "poses": {arm: [x, y, yaw]}}` samples;
-    `arms` arm → [x, y, yaw, busy, reached, refusal]; `contents` container → {result: count};
+    changed) or `{"tick": t, "poses": {arm: [x, y, yaw]}}` samples; `arms` arm → [x, y,
+    yaw, busy, reached, refusal, its code (model/roles.RefusalCode)]; `contents` container →
+    {result: count};
     `targets` [element, slot, [x, y] or the reason there is no point]; `answers` the carried
     commands' refusals by id (null: accepted)."""
 

@@ -19,6 +19,7 @@ from episodic_cli.bus.cell_messages import CellInfo, CellUpdate
 from episodic_cli.bus.messages import StateChanged
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import Refusal, refusal_from
 
 log = logging.getLogger("episodic.bus")
 
@@ -34,7 +35,11 @@ class Motion:
 
     busy: bool = False
     reached: bool = False
-    refusal: str | None = None
+    refused: Refusal | None = None
+
+    @property
+    def refusal(self) -> str | None:
+        return None if self.refused is None else self.refused.text
 
 
 class Mirror:
@@ -69,7 +74,7 @@ class Mirror:
     def motion(self, arm: str) -> Motion:
         self._settle()
         a = self._arm(arm)
-        return Motion(a[3], a[4], a[5])
+        return Motion(a[3], a[4], refusal_from(a[5], a[6] if len(a) > 6 else None))
 
     def container_contents(self) -> dict[str, dict[str, int]]:
         self._settle()

@@ -26,6 +26,7 @@ from episodic_cli.bus.messages import CommandMsg, StateChanged
 from episodic_cli.bus.world_view import Client, WorldView, saw_poses
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import code_of
 from episodic_cli.run.executor import INIT, RUNNING, Executor
 from episodic_cli.run.session import calm_ticks
 
@@ -187,7 +188,7 @@ class StandIn:
             if key[0] == "arm":
                 a = self.world.arms[key[1]]
                 m = a.motion()
-                arms[key[1]] = [*a.pose(), m.busy, m.reached, m.refusal]
+                arms[key[1]] = [*a.pose(), m.busy, m.reached, m.refusal, code_of(m.refused)]
             elif key[0] == "contents":
                 contents = self.world.container_contents()
             else:

@@ -24,7 +24,7 @@ from episodic_cli.bus.cell_messages import (
 from episodic_cli.bus.messages import StateChanged
 from episodic_cli.bus.stepping import is_quiet
 from episodic_cli.model.element import ChangeEvent
-from episodic_cli.model.roles import MOVING
+from episodic_cli.model.roles import MOVING, code_of
 
 FRAME_BUDGET = MAX_FRAMES - 100  # a batch stops early rather than outgrow one message
 MAX_CLIENTS = 64  # hello'd clients remembered; the oldest is forgotten beyond this
@@ -164,7 +164,7 @@ class WorldView:
         for a in self._arms:
             x, y, yaw = a.pose()
             m = a.motion()
-            arms[a.name] = [x, y, yaw, m.busy, m.reached, m.refusal]
+            arms[a.name] = [x, y, yaw, m.busy, m.reached, m.refusal, code_of(m.refused)]
         targets = {}
         for element, slot in client.targets:
             where = world.resolve(element, slot)

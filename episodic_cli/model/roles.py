@@ -164,6 +164,7 @@ class RefusalCode(StrEnum):
     COLLISION = "collision"  # the way ahead hits something
     SPEED = "speed"  # a joint would pass its speed limit
     BAD_ARGUMENT = "bad_argument"  # the command's arguments cannot be carried out
+    NO_TARGET = "no_target"  # a semantic target resolves to nothing (no part left, no slot)
     OTHER = "other"  # a refusal that says no more than its sentence
 
 
@@ -176,6 +177,11 @@ class Refusal:
 
     def __str__(self) -> str:
         return self.text
+
+
+def code_of(refusal: Refusal | None) -> str | None:
+    """A refusal's code as a message carries it beside the text; None when not refused."""
+    return None if refusal is None else refusal.code.value
 
 
 def refusal_from(text: str | None, code: str | None) -> Refusal | None:

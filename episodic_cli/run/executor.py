@@ -14,7 +14,7 @@ from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
-from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, Role
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, RefusalCode, Role
 
 TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
 VIA_MIN_DETOUR_MM = 10.0  # a via-point this close to the straight way is on it
@@ -50,6 +50,7 @@ class ExceptionInfo:
     waited_s: float | None = None
     learned_from: tuple[tuple[str, float, float], ...] = ()
     label: str = ""
+    code: str | None = None  # for a refused motion: its RefusalCode (model/roles.py)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -59,6 +60,7 @@ class ExceptionInfo:
             "element": self.element,
             "state": self.state,
             "reason": self.reason,
+            "code": self.code,
             "expected": list(self.expected),
             "waited_for": [{"element": e, "states": list(s)} for e, s in self.waited_for],
             "waited_s": self.waited_s,
@@ -240,10 +242,12 @@ class Executor:
     def _finished(self, st: AsmState) -> bool:
         if st.type == RM:
             m = self.port.motion(st.arm)
-            if m.refusal:
-                if not self._detoured and "collision" in m.refusal and self._detour(st):
+            why = m.refused
+            if why is not None:
+                if not self._detoured and why.code == RefusalCode.COLLISION and self._detour(st):
                     return False
-                self._stop(ExceptionInfo(st.id, st.arm, None, m.refusal, kind="command"))
+                self._stop(ExceptionInfo(st.id, st.arm, None, why.text, kind="command",
+                                         code=why.code))
                 return False
             return m.reached and not m.busy
         if st.type == GM:

@@ -26,7 +26,7 @@ from episodic_cli.learn.episode import Episode, read_episode
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.model.roles import GETTING, GRIPPER_MOVING, NOT_PROCESS_ROLES, Role
+from episodic_cli.model.roles import GETTING, GRIPPER_MOVING, NOT_PROCESS_ROLES, RefusalCode, Role
 from episodic_cli.run.session import Session
 
 
@@ -132,7 +132,7 @@ def verify_episode(
 def _advice(info: Any) -> str:
     if info is None:
         return "run it with more sim time, or show the task again"
-    if info.kind == "command" and "collision" in info.reason:
+    if info.kind == "command" and info.code == RefusalCode.COLLISION:
         return ("show that motion again, on a way clear of the obstacle (go through the "
                 "point in front of the machine's door)")
     if info.kind == "command":

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from episodic_cli.model.element import Command, Element
+from episodic_cli.model.roles import Refusal
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import ElementEntry
@@ -102,7 +103,12 @@ class MotionStatus:
 
     busy: bool = False
     reached: bool = False
-    refusal: str | None = None
+    refused: Refusal | None = None
+
+    @property
+    def refusal(self) -> str | None:
+        """The refusal's sentence, as the operator reads it; None while not refused."""
+        return None if self.refused is None else self.refused.text
 
 
 class Tool:

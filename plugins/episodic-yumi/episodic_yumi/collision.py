@@ -11,7 +11,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .kinematics import ArmKinematics, Joints, Point, Refusal, _body_to_cell, _cell_to_body
+from episodic_cli.api import Refusal, RefusalCode
+
+from .kinematics import ArmKinematics, Joints, Point, _body_to_cell, _cell_to_body
 
 UPPER_ARM_RADIUS = 65.0
 FOREARM_RADIUS = 60.0
@@ -133,7 +135,7 @@ def _capsule_refusal(mine: Capsule, other: Capsule) -> Refusal | None:
     if gap > need:
         return None
     return Refusal(
-        "collision",
+        RefusalCode.COLLISION,
         f"{mine.name} would hit {other.name}: centre lines {gap:.0f} mm apart, "
         f"{need:.0f} mm needed",
     )
@@ -144,7 +146,7 @@ def _box_refusal(mine: Capsule, box: Box) -> Refusal | None:
     if gap > mine.r:
         return None
     return Refusal(
-        "collision",
+        RefusalCode.COLLISION,
         f"{mine.name} would hit {box.name}: centre line {gap:.0f} mm from it, "
         f"{mine.r:.0f} mm needed",
     )

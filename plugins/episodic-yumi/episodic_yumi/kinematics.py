@@ -19,8 +19,9 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+from episodic_cli.api import Refusal, RefusalCode
+
 Side = Literal["left", "right"]
-RefusalCode = Literal["out_of_reach", "too_close", "joint_limit", "collision", "speed"]
 Point = tuple[float, float]
 
 POS_TOL_MM = 0.01
@@ -116,12 +117,6 @@ class Pose:
     x: float
     y: float
     yaw: float
-
-
-@dataclass(frozen=True, slots=True)
-class Refusal:
-    code: RefusalCode
-    reason: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -292,7 +287,7 @@ class ArmKinematics:
         """ik() for configuration code, where a refusal is a setup error."""
         j = self.ik(Pose(point[0], point[1], yaw))
         if isinstance(j, Refusal):
-            raise ValueError(j.reason)
+            raise ValueError(j.text)
         return j
 
     def plan_step(
@@ -379,7 +374,7 @@ class ArmKinematics:
                 refusal = self._path_refusal(refusal, target)
             else:
                 refusal = Refusal(
-                    "speed",
+                    RefusalCode.SPEED,
                     f"{g.side} arm: no progress toward ({target.x:.1f}, {target.y:.1f}) "
                     f"within the joint speed limits in {dt:g} s",
                 )
@@ -393,7 +388,7 @@ class ArmKinematics:
             return at_target
         return Refusal(
             blocked.code,
-            f"{blocked.reason}, on the straight line to ({target.x:.1f}, {target.y:.1f})",
+            f"{blocked.text}, on the straight line to ({target.x:.1f}, {target.y:.1f})",
         )
 
     def _moved(self, j: Joints, target: Pose) -> StepResult:
@@ -412,9 +407,9 @@ class ArmKinematics:
         wy = y - self._sy
         r2 = wx * wx + wy * wy
         if r2 > self._r2_max:
-            return self._refuse_radius("out_of_reach", x, y, r2)
+            return self._refuse_radius(RefusalCode.OUT_OF_REACH, x, y, r2)
         if r2 < self._r2_min:
-            return self._refuse_radius("too_close", x, y, r2)
+            return self._refuse_radius(RefusalCode.TOO_CLOSE, x, y, r2)
         l1 = self._l1
         l2 = self._l2
         c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
@@ -436,7 +431,7 @@ class ArmKinematics:
         if q1 is None:
             g = self._geometry
             return Refusal(
-                "joint_limit",
+                RefusalCode.JOINT_LIMIT,
                 f"{g.side} arm: target ({x:.1f}, {y:.1f}) needs shoulder angle "
                 f"q1 = {_wrap180(raw):.1f} deg, outside its {g.q1_range[0]:g} to "
                 f"{g.q1_range[1]:g} deg range",
@@ -463,7 +458,7 @@ class ArmKinematics:
         if q3 is None:
             g = self._geometry
             return Refusal(
-                "joint_limit",
+                RefusalCode.JOINT_LIMIT,
                 f"{g.side} arm: tool yaw {_wrap180(yaw):.1f} deg at ({x:.1f}, {y:.1f}) "
                 f"needs wrist angle q3 = {shown:.1f} deg, outside its "
                 f"{g.q3_range[0]:g} to {g.q3_range[1]:g} deg range",
@@ -473,7 +468,7 @@ class ArmKinematics:
     def _refuse_radius(self, code: RefusalCode, x: float, y: float, r2: float) -> Refusal:
         g = self._geometry
         r = math.sqrt(r2)
-        if code == "out_of_reach":
+        if code == RefusalCode.OUT_OF_REACH:
             where = f"beyond the {g.r_max:.1f} mm reach"
         else:
             where = f"inside the {g.r_min:.1f} mm minimum reach"

@@ -11,7 +11,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.api import Command, Element
+from episodic_cli.api import Command, Element, Refusal, RefusalCode
 from episodic_cli.sim.bridge import Bridge, Point
 from episodic_cli.sim.snapshot import ROBOT, Canvas
 from episodic_cli.sim.world import SimError
@@ -74,7 +74,7 @@ class YumiBridge(Bridge):
             _, hit = arm._clearance(arm.joints)
             if hit is not None:
                 raise SimError(f"{self.name}: the {arm.side} arm's home is in collision: "
-                               f"{hit.reason}")
+                               f"{hit.text}")
             arm.element.variables["lead_through"] = False
             arm.element.boot("standstill")
         for grip in self.grippers:
@@ -114,12 +114,12 @@ class YumiBridge(Bridge):
     def _move_to(self, arm: ArmSim, cmd: Command) -> str | None:
         args = cmd.args
         target = self._point(arm, args.get("target"), "target")
-        if isinstance(target, str):
+        if isinstance(target, Refusal):
             return arm._refuse(target)
         points: list[Point] = []
         for i, via in enumerate(args.get("via") or ()):
             p = self._point(arm, via, f"via[{i}]")
-            if isinstance(p, str):
+            if isinstance(p, Refusal):
                 return arm._refuse(p)
             points.append(p)
         points.append(target)
@@ -128,19 +128,24 @@ class YumiBridge(Bridge):
         for key, value in (("yaw", yaw), ("speed", speed)):
             if value is not None and (isinstance(value, bool)
                                       or not isinstance(value, int | float)):
-                return arm._refuse(f"{arm.name}.move_to: {key} must be a number, got {value!r}")
+                return arm._refuse(Refusal(RefusalCode.BAD_ARGUMENT,
+                                           f"{arm.name}.move_to: {key} must be a number, "
+                                           f"got {value!r}"))
         return arm.go(points, None if yaw is None else float(yaw),
                       None if speed is None else float(speed), cmd.by)
 
-    def _point(self, arm: ArmSim, value: Any, what: str) -> Point | str:
+    def _point(self, arm: ArmSim, value: Any, what: str) -> Point | Refusal:
         if isinstance(value, Mapping):
             if "element" not in value:
-                return f"{arm.name}.move_to: {what} needs an element, got {dict(value)!r}"
-            return self.world.resolve(str(value["element"]), value.get("slot"))
+                return Refusal(RefusalCode.BAD_ARGUMENT,
+                               f"{arm.name}.move_to: {what} needs an element, got {dict(value)!r}")
+            where = self.world.resolve(str(value["element"]), value.get("slot"))
+            return Refusal(RefusalCode.NO_TARGET, where) if isinstance(where, str) else where
         if (isinstance(value, list | tuple) and len(value) == 2
                 and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
             return (float(value[0]), float(value[1]))
-        return f"{arm.name}.move_to: {what} must be a point [x, y], got {value!r}"
+        return Refusal(RefusalCode.BAD_ARGUMENT,
+                       f"{arm.name}.move_to: {what} must be a point [x, y], got {value!r}")
 
     def draw(self, canvas: Canvas) -> None:
         canvas.polygon(self.arms[0].body.corners(), "#707880", fill=True, layer=ROBOT)

@@ -21,9 +21,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from episodic_cli.api import Refusal, RefusalCode
 from episodic_cli.sim.bridge import MotionStatus, Point, Tool
 from episodic_yumi.collision import GRIPPER_LENGTH, body_box
-from episodic_yumi.kinematics import ArmKinematics, Joints, Pose, Refusal
+from episodic_yumi.kinematics import ArmKinematics, Joints, Pose
 from episodic_yumi.sim_clearance import Clearance, Seg, full_check
 from episodic_yumi.sim_glide import Glide
 from episodic_yumi.sim_gripper import GRASP_TOLERANCE
@@ -43,13 +44,13 @@ _CAUSES = {"out_of_reach": "out of reach", "too_close": "too close to its should
            "speed": "joint speed limit"}
 
 
-def sentence(arm: str, side: str, refusal: Refusal) -> str:
-    """A refusal as one sentence naming the arm and the cause."""
-    reason = refusal.reason
+def sentence(arm: str, side: str, refusal: Refusal) -> Refusal:
+    """A refusal of the kinematics as one sentence naming the arm and the cause; same code."""
+    reason = refusal.text
     prefix = f"{side} arm: "
     if reason.startswith(prefix):
         reason = reason[len(prefix):]
-    return f"{arm}: {_CAUSES.get(refusal.code, refusal.code)}: {reason}"
+    return Refusal(refusal.code, f"{arm}: {_CAUSES.get(refusal.code, refusal.code)}: {reason}")
 
 
 class Goal:
@@ -123,7 +124,8 @@ class ArmSim:
         limit = geo.jog_max if lead else geo.tcp_max
         v = float(speed) if speed is not None else (self.jog_speed if lead else self.default_speed)
         if not v > 0:
-            return self._refuse(f"{self.name}: speed must be positive, got {v:g} mm/s")
+            return self._refuse(Refusal(RefusalCode.BAD_ARGUMENT,
+                                        f"{self.name}: speed must be positive, got {v:g} mm/s"))
         q1, q3 = self.joints.q1, self.joints.q3
         for px, py in points:
             goal_yaw = self.yaw if yaw is None else yaw
@@ -155,10 +157,10 @@ class ArmSim:
             eyaw = self.yaw + math.copysign(2 * abs(dyaw), turn)
         j = self.kin.ik(Pose(ex, ey, eyaw), self.joints)
         if isinstance(j, Refusal):
-            return sentence(self.name, self.side, j)
+            return sentence(self.name, self.side, j).text
         _, hit = self._clearance(j)
         if hit is not None:
-            return sentence(self.name, self.side, hit)
+            return sentence(self.name, self.side, hit).text
         speed = min(float(speed), self.kin.geometry.jog_max)
         self._start(Goal([(ex, ey)], eyaw, speed, by, jog=True), lead=True)
         return None
@@ -172,9 +174,10 @@ class ArmSim:
         self.bridge.wake()
 
     # -- goals --------------------------------------------------------------------------------
-    def _refuse(self, reason: str) -> str:
-        self.status = MotionStatus(False, False, reason)
-        return reason
+    def _refuse(self, refusal: Refusal) -> str:
+        """Stop with ``refusal`` as the goal's; its sentence is the command's answer."""
+        self.status = MotionStatus(False, False, refusal)
+        return refusal.text
 
     def _start(self, goal: Goal, lead: bool) -> None:
         self.goal = goal

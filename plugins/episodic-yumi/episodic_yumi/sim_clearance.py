@@ -14,8 +14,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from episodic_cli.api import Refusal, RefusalCode
 from episodic_yumi.collision import Box
-from episodic_yumi.kinematics import Refusal
 
 Seg = tuple[float, float, float, float, float, str]  # ax, ay, bx, by, radius, name
 EXACT_WITHIN = 30.0  # mm: pairs whose boxes are farther apart get the box gap as a bound
@@ -81,7 +81,7 @@ def box_gap(s: Seg, box: Box) -> float:
 
 
 def _hit(s: Seg, other: str, gap: float) -> Refusal:
-    return Refusal("collision", f"{s[5]} would hit the {other} ({-gap:.0f} mm overlap)")
+    return Refusal(RefusalCode.COLLISION, f"{s[5]} would hit the {other} ({-gap:.0f} mm overlap)")
 
 
 class Clearance:

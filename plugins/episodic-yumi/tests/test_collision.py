@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from episodic_cli.api import Refusal
 from episodic_yumi.collision import (
     Box,
     Capsule,
@@ -16,7 +17,7 @@ from episodic_yumi.collision import (
     check_arm,
     segment_distance,
 )
-from episodic_yumi.kinematics import ArmGeometry, ArmKinematics, Joints, Refusal
+from episodic_yumi.kinematics import ArmGeometry, ArmKinematics, Joints
 
 LEFT = ArmKinematics(ArmGeometry.yumi("left"))
 RIGHT = ArmKinematics(ArmGeometry.yumi("right"))
@@ -136,14 +137,14 @@ def test_arms_crossing_are_refused() -> None:
     """The left arm reaching across the right arm is refused, naming both parts."""
     left_across = LEFT.home_joints((800.0, 400.0), 0.0)
     right_across = RIGHT.home_joints((650.0, 450.0), 180.0)
-    reason = collision(check_arm(LEFT, left_across, RIGHT, right_across, ())).reason
+    reason = collision(check_arm(LEFT, left_across, RIGHT, right_across, ())).text
     assert reason.startswith("left forearm would hit right upper arm")
 
 
 def test_forearm_into_body_is_refused() -> None:
     """The right arm swung back with its elbow beside the body is refused at the body."""
     swung_back = Joints(-160.0, 16.0, 0.0)
-    reason = collision(check_arm(RIGHT, swung_back, LEFT, LEFT_APART, ())).reason
+    reason = collision(check_arm(RIGHT, swung_back, LEFT, LEFT_APART, ())).text
     assert reason.startswith("right forearm would hit robot body")
 
 
@@ -157,7 +158,7 @@ def test_upper_arm_inside_body_is_allowed() -> None:
 def test_wrist_folded_onto_own_upper_arm_is_refused() -> None:
     """Fully folded with the gripper turned toward the upper arm is a self-collision."""
     folded = Joints(60.0, -150.0, -120.0)
-    reason = collision(check_arm(LEFT, folded, RIGHT, RIGHT_APART, ())).reason
+    reason = collision(check_arm(LEFT, folded, RIGHT, RIGHT_APART, ())).text
     assert reason.startswith("left wrist would hit left upper arm")
 
 
@@ -170,12 +171,12 @@ def test_wrist_folded_away_from_upper_arm_passes() -> None:
 def test_arm_into_wall_capsule_is_refused() -> None:
     """Reaching to within a forearm radius of a wall capsule is refused, naming the wall."""
     near_wall = LEFT.home_joints((475.0, 540.0), 90.0)
-    reason = collision(check_arm(LEFT, near_wall, RIGHT, RIGHT_APART, (BACK_WALL,))).reason
+    reason = collision(check_arm(LEFT, near_wall, RIGHT, RIGHT_APART, (BACK_WALL,))).text
     assert reason.startswith("left forearm would hit back wall")
 
 
 def test_arm_into_door_box_is_refused() -> None:
     """Reaching into a closed door given as a box is refused, naming the door."""
     at_door = LEFT.home_joints((260.0, 450.0), 0.0)
-    reason = collision(check_arm(LEFT, at_door, RIGHT, RIGHT_APART, (DOOR,))).reason
+    reason = collision(check_arm(LEFT, at_door, RIGHT, RIGHT_APART, (DOOR,))).text
     assert "would hit closed door" in reason

@@ -6,12 +6,12 @@ import math
 
 import pytest
 
+from episodic_cli.api import Refusal
 from episodic_yumi.kinematics import (
     ArmGeometry,
     ArmKinematics,
     Joints,
     Pose,
-    Refusal,
     Side,
     StepResult,
 )
@@ -231,7 +231,7 @@ def test_point_behind_shoulder_is_joint_limit(side: Side) -> None:
 
 def test_out_of_reach_reason_names_arm_and_distance() -> None:
     """The out_of_reach reason names the arm, the target, its distance and the reach."""
-    reason = refused(kin("left").ik(Pose(900.0, 700.0, 0.0))).reason
+    reason = refused(kin("left").ik(Pose(900.0, 700.0, 0.0))).text
     assert reason == (
         "left arm: target (900.0, 700.0) is 720.7 mm from the shoulder, beyond the 495.1 mm reach"
     )
@@ -430,7 +430,7 @@ def test_plan_step_refusal_names_the_unreachable_target() -> None:
     """The edge refusal explains the requested target, not the last step's point."""
     _, steps = unreachable_run()
     assert steps[-1].refusal is not None
-    assert "target (475.0, 1000.0) is 882.0 mm from the shoulder" in steps[-1].refusal.reason
+    assert "target (475.0, 1000.0) is 882.0 mm from the shoulder" in steps[-1].refusal.text
 
 
 def test_plan_step_refuses_to_unwind_q3_past_its_limit() -> None:
