@@ -7,6 +7,7 @@ import math
 import pytest
 
 from episodic_cli.model.element import Command
+from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.sim.leadthrough import LeadThrough
 from episodic_cli.sim.world import World
 from tests import sim_support
@@ -85,7 +86,8 @@ def test_an_unreachable_move_is_refused_up_front(world: World) -> None:
     """move_to beyond the reach is refused with the reason and the arm does not move."""
     refusal = world.command(Command(LEFT, "move_to", {"target": [1150, 700]}, "executor"))
     assert refusal is not None and refusal.startswith(f"{LEFT}: out of reach: ")
-    assert world.motion(LEFT) == world.motion(LEFT).__class__(False, False, refusal)
+    assert world.motion(LEFT) == world.motion(LEFT).__class__(
+        False, False, Refusal(RefusalCode.OUT_OF_REACH, refusal))
 
 
 def test_a_move_into_the_other_arm_stops_with_collision_ahead(world: World) -> None:
