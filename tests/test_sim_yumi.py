@@ -100,6 +100,15 @@ def test_a_move_into_the_other_arm_stops_with_collision_ahead(world: World) -> N
     assert not world.motion(RIGHT).reached
 
 
+def test_a_move_stopped_by_a_collision_says_so_by_its_code(world: World) -> None:
+    """The stopped goal's Refusal has the code COLLISION, and its text is the sentence."""
+    command(world, RIGHT, "move_to", by="executor", target=list(world.tool_pose(LEFT)[:2]))
+    run_until(world, lambda: not world.motion(RIGHT).busy)
+    refused = world.motion(RIGHT).refused
+    assert refused is not None
+    assert (refused.code, refused.text) == (RefusalCode.COLLISION, world.motion(RIGHT).refusal)
+
+
 def test_stop_ends_the_goal_where_the_arm_is(world: World) -> None:
     """stop during a move: the goal ends, neither reached nor refused."""
     command(world, LEFT, "move_to", target=list(FAR))

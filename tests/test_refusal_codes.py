@@ -1,0 +1,94 @@
+"""The executor and verify decide on a refusal's code, never on the words of its sentence."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from episodic_cli.api import MotionStatus
+from episodic_cli.model.asm import RM, Action, Asm, AsmState, Condition
+from episodic_cli.model.element import Command
+from episodic_cli.model.roles import Refusal, RefusalCode
+from episodic_cli.run.executor import EXCEPTION, ExceptionInfo, Executor
+from episodic_cli.run.verify import _advice
+
+ARM = "r.left_arm"
+HOME = (10.0, 20.0)
+MOVE = AsmState("s1", RM, ARM, (Action("move_to", ARM, target={"point": [300.0, 200.0]}),),
+                label="move left arm")
+
+
+@dataclass
+class Port:
+    """A cell whose one arm takes every command and stops every goal with ``refused``."""
+
+    refused: Refusal
+    tick: int = 0
+    dt: float = 0.01
+    elements: dict[str, Any] = field(default_factory=dict)
+    commands: list[Command] = field(default_factory=list)
+
+    def subscribe(self, fn: Any) -> None:
+        """No element changes state in this cell."""
+
+    def motion(self, arm: str) -> MotionStatus:
+        return MotionStatus(False, False, self.refused)
+
+    def resolve(self, element: str, slot: str | None) -> tuple[float, float] | str:
+        return HOME if slot == "home" else "nowhere"
+
+    def command(self, cmd: Command) -> str | None:
+        self.commands.append(cmd)
+        return None
+
+    def container_contents(self) -> dict[str, dict[str, int]]:
+        return {}
+
+
+def run(refused: Refusal, ticks: int = 3) -> tuple[Executor, Port]:
+    """An executor on the one-motion ASM, ticked ``ticks`` times."""
+    port = Port(refused)
+    ex = Executor(Asm((MOVE,), (), Condition(), "s1"), port, roles={ARM: "robot_arm"})
+    for _ in range(ticks):
+        port.tick += 1
+        ex.tick()
+    return ex, port
+
+
+def moves(port: Port) -> list[dict[str, Any]]:
+    """The move_to commands' arguments, in order."""
+    return [dict(c.args) for c in port.commands if c.name == "move_to"]
+
+
+def test_a_collision_coded_refusal_is_tried_again_through_home() -> None:
+    """Code COLLISION, whatever the words: the executor goes once more, via the arm's home."""
+    _, port = run(Refusal(RefusalCode.COLLISION, "r.left_arm: blocked"))
+    assert moves(port)[1] == {"target": [300.0, 200.0], "via": [list(HOME)]}
+
+
+def test_a_sentence_saying_collision_without_the_code_is_no_detour() -> None:
+    """Another code with "collision" in its sentence stops the run at once."""
+    ex, port = run(Refusal(RefusalCode.OTHER, "r.left_arm: collision ahead: who knows"))
+    assert (ex.status, len(moves(port))) == (EXCEPTION, 1)
+
+
+def test_the_protective_stop_keeps_the_refusals_code() -> None:
+    """The exception (and so the run report) carries the code beside the sentence."""
+    ex, _ = run(Refusal(RefusalCode.OUT_OF_REACH, "r.left_arm: out of reach: far"))
+    assert ex.exception is not None
+    assert (ex.exception.to_json()["code"], ex.exception.reason) == (
+        "out_of_reach", "r.left_arm: out of reach: far")
+
+
+def test_verify_advises_a_clear_way_for_a_collision_by_its_code() -> None:
+    """A refused motion coded COLLISION gets the advice to show the motion on a clear way."""
+    info = ExceptionInfo("s1", ARM, None, "r.left_arm: blocked", kind="command",
+                         code=RefusalCode.COLLISION)
+    assert _advice(info).startswith("show that motion again, on a way clear of the obstacle")
+
+
+def test_verify_gives_the_general_advice_for_other_refusals() -> None:
+    """A refusal whose sentence says collision but whose code does not gets the plain advice."""
+    info = ExceptionInfo("s1", ARM, None, "collision ahead", kind="command",
+                         code=RefusalCode.OTHER)
+    assert _advice(info) == "show that step again: the cell could not do it as learned"
