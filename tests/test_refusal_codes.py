@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from episodic_cli.api import MotionStatus
+from episodic_cli.bus.cell_checks import arm_view
 from episodic_cli.model.asm import RM, Action, Asm, AsmState, Condition
 from episodic_cli.model.element import Command
 from episodic_cli.model.roles import Refusal, RefusalCode
@@ -92,3 +93,20 @@ def test_verify_gives_the_general_advice_for_other_refusals() -> None:
     info = ExceptionInfo("s1", ARM, None, "collision ahead", kind="command",
                          code=RefusalCode.OTHER)
     assert _advice(info) == "show that step again: the cell could not do it as learned"
+
+
+def test_an_arm_view_carries_the_refusals_code_on_the_bus() -> None:
+    """[x, y, yaw, busy, reached, refusal, code] is a valid arm view."""
+    view = [1.0, 2.0, 0.0, False, False, "r.left_arm: blocked", "collision"]
+    assert arm_view(view) == view
+
+
+def test_an_arm_view_from_an_older_peer_has_no_code() -> None:
+    """The six entries an older cell sends are still read."""
+    view = [1.0, 2.0, 0.0, False, False, "r.left_arm: blocked"]
+    assert arm_view(view) == view
+
+
+def test_an_arm_view_with_a_malformed_code_is_refused() -> None:
+    """A code that is not a name makes the view invalid."""
+    assert arm_view([1.0, 2.0, 0.0, False, False, "x", 7]) is None

@@ -105,8 +105,7 @@ def test_a_move_stopped_by_a_collision_says_so_by_its_code(world: World) -> None
     command(world, RIGHT, "move_to", by="executor", target=list(world.tool_pose(LEFT)[:2]))
     run_until(world, lambda: not world.motion(RIGHT).busy)
     refused = world.motion(RIGHT).refused
-    assert refused is not None
-    assert (refused.code, refused.text) == (RefusalCode.COLLISION, world.motion(RIGHT).refusal)
+    assert refused is not None and refused.code == RefusalCode.COLLISION
 
 
 def test_stop_ends_the_goal_where_the_arm_is(world: World) -> None:

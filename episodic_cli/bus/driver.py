@@ -26,6 +26,7 @@ from episodic_cli.bus.facade import Facade
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged
 from episodic_cli.bus.topics import state_topic
 from episodic_cli.model.element import ChangeEvent, Command, Element
+from episodic_cli.model.roles import Role
 
 log = logging.getLogger("episodic.bus")
 
@@ -128,7 +129,7 @@ def world_driver(
     bus: Bus, cell: str, world: Any, entry: Any, names: Collection[str], answer: Answer
 ) -> Facade:
     """The driver of one cell entry of a world in this process: Façade(Decorator(WorldBridge))."""
-    arms = [n for n in names if world.elements[n].machine.role == "robot_arm"]
+    arms = [n for n in names if world.elements[n].machine.role == Role.ROBOT_ARM]
     bridge = WorldBridge(world, names, robot=entry.name if arms else None)
     cls = RobotDecorator if arms else Decorator
     logic = cls(bus, cell, names, bridge, answer)

@@ -29,6 +29,7 @@ from dataclasses import replace
 
 from episodic_cli.learn.segment import Observed, Segment
 from episodic_cli.model.asm import CMD, GM, RM
+from episodic_cli.model.roles import CLOSED_EMPTY, HOLDING, OPEN
 
 OUT_AND_BACK_MM = 15.0  # a motion ending this close to its start went nowhere
 REGRASP_MM = 15.0  # an open-and-close again within this distance is on the same part
@@ -60,9 +61,9 @@ def drop_fumbles(segs: list[Segment]) -> list[Segment]:
         if j is None or j in dropped:
             continue
         b = segs[j]
-        missed = a.outcome.get(a.element) == "closed_empty" and b.outcome.get(b.element) == "open"
-        regrasp = (a.command == "open" and a.vector.get(a.element) == "holding"
-                   and b.outcome.get(b.element) == "holding" and _stayed(segs, i, j)
+        missed = a.outcome.get(a.element) == CLOSED_EMPTY and b.outcome.get(b.element) == OPEN
+        regrasp = (a.command == OPEN and a.vector.get(a.element) == HOLDING
+                   and b.outcome.get(b.element) == HOLDING and _stayed(segs, i, j)
                    and _same_vector(a.vector, _after(b)))
         if missed or regrasp:
             dropped |= {i, j}

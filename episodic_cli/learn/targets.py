@@ -27,6 +27,7 @@ from typing import Any
 from episodic_cli.learn.episode import Episode
 from episodic_cli.learn.segment import Segment
 from episodic_cli.model.asm import Action, Via
+from episodic_cli.model.roles import GETTING, GIVING, SLOT_FOR, Role
 
 Pt = tuple[float, float]
 
@@ -37,10 +38,10 @@ END_CORRECTION_MM = 30.0
 LOOP_MM = 20.0  # a path back this close to where it was closes a loop (erased)
 ANCHOR_RADIUS_MM = 250.0
 INTERACTION = {
-    ("container", "giving_object"): ("next_part", "pick from"),
-    ("container", "getting_object"): ("next_free", "place into"),
-    ("machine", "getting_object"): (None, "put into"),
-    ("machine", "giving_object"): (None, "take from"),
+    (Role.CONTAINER, GIVING): (SLOT_FOR[GIVING], "pick from"),
+    (Role.CONTAINER, GETTING): (SLOT_FOR[GETTING], "place into"),
+    (Role.MACHINE, GETTING): (None, "put into"),
+    (Role.MACHINE, GIVING): (None, "take from"),
 }
 
 

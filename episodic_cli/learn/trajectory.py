@@ -24,6 +24,7 @@ from typing import Any
 from episodic_cli.learn.episode import Episode
 from episodic_cli.learn.learner import chain_of
 from episodic_cli.model.asm import EXCEPTION, INIT, SS, Asm
+from episodic_cli.model.roles import Role
 
 START_LABEL = "(recording starts)"
 
@@ -104,7 +105,7 @@ class _Vectors:
 
 def trajectory(episode: Episode, asm: Asm | None = None) -> Trajectory:
     """The table of one episode; with the app's ASM, each row's ASM state."""
-    elements = tuple(n for n, e in episode.elements.items() if e.role != "workpiece")
+    elements = tuple(n for n, e in episode.elements.items() if e.role != Role.WORKPIECE)
     vectors = _Vectors(episode, elements)
     steps, _ = chain_of(episode)
     # two commands given on one tick share a time span: the action tells them apart

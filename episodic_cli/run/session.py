@@ -17,7 +17,7 @@ from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.model.roles import IN_MOTION, robot_of
+from episodic_cli.model.roles import IN_MOTION, Role, robot_of
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
 
 
@@ -147,7 +147,7 @@ class Session:
         assert ex is not None
         contents = self.world.container_contents()
         for name, counts in sorted(contents.items()):
-            if (name in ex.trigger_elements or self.roles.get(name) != "container"
+            if (name in ex.trigger_elements or self.roles.get(name) != Role.CONTAINER
                     or not sum(counts.values())
                     or not self.lead.is_hand_action(name, "unload")):
                 continue

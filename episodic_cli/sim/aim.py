@@ -13,10 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from episodic_cli.model.roles import HOLDING, NEXT_FREE, NEXT_PART, OPEN, Role
 from episodic_cli.sim.bridge import RobotArm
 from episodic_cli.sim.world import World
 
-SLOT_WORDS = {"next_part": "next part", "next_free": "next free slot"}
+SLOT_WORDS = {NEXT_PART: "next part", NEXT_FREE: "next free slot"}
 
 
 @dataclass(frozen=True)
@@ -53,13 +54,13 @@ class Aim:
 def aim(world: World, arm: RobotArm) -> Aim:
     x, y, yaw = arm.pose()
     gripper = world.elements.get(arm.gripper)
-    state = gripper.state if gripper is not None else "open"
-    holding = state == "holding"
+    state = gripper.state if gripper is not None else OPEN
+    holding = state == HOLDING
     points: list[tuple[str, tuple[float, float]]] = []
     for name, el in world.elements.items():
         role = el.machine.role
-        if role == "container":
-            slot = "next_free" if holding else "next_part" if state == "open" else None
+        if role == Role.CONTAINER:
+            slot = NEXT_FREE if holding else NEXT_PART if state == OPEN else None
             if slot is not None:
                 points.append((f"{name} {SLOT_WORDS[slot]}", _at(world, name, slot)))
         for slot in el.machine.targets:
@@ -71,7 +72,7 @@ def aim(world: World, arm: RobotArm) -> Aim:
     part = _nearest((x, y), loose)
     tolerance = getattr(arm, "grasp_tolerance", None)
     grasp = None
-    if (tolerance is not None and state == "open" and part is not None
+    if (tolerance is not None and state == OPEN and part is not None
             and part.distance <= tolerance):
         grasp = (x + part.dx, y + part.dy)
     return Aim(arm.name, x, y, yaw, target, grasp, part)

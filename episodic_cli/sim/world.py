@@ -31,6 +31,7 @@ import pymunk
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import Role
 from episodic_cli.sim.bridge import Bridge, MotionStatus, Obstacle, Point, RobotArm, Tool
 from episodic_cli.sim.digest import draw_snapshot, state_hash
 from episodic_cli.sim.parts import PartInfo, PartRegistry
@@ -238,7 +239,8 @@ class World:
         out = []
         for entry in self.cell.elements:
             kind = self.kinds[entry.kind]
-            if any(m.machine.role == "robot_arm" for m in kind.members) and "at" in entry.options:
+            robot = any(m.machine.role == Role.ROBOT_ARM for m in kind.members)
+            if robot and "at" in entry.options:
                 at = entry.options["at"]
                 out.append((float(at[0]), float(at[1])))
         return out
