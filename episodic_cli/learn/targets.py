@@ -27,7 +27,7 @@ from typing import Any
 from episodic_cli.learn.episode import Episode
 from episodic_cli.learn.segment import Segment
 from episodic_cli.model.asm import Action, Via
-from episodic_cli.model.roles import GETTING, GIVING, SLOT_FOR, Role
+from episodic_cli.model.roles import GETTING, GIVING, MOVE_TO, SLOT_FOR, Role
 
 Pt = tuple[float, float]
 
@@ -61,7 +61,7 @@ def motion_action(episode: Episode, seg: Segment) -> tuple[Action, str]:
     near += [el for el, st in seg.vector.items()
              if el in episode.elements and st in episode.elements[el].active]
     via = path_vias(episode, seg, near, end_slot=_slot_of(target))
-    return Action("move_to", seg.element, target=target, via=via), (
+    return Action(MOVE_TO, seg.element, target=target, via=via), (
         f"move {arm_word(seg.element)} → {what}"
     )
 

@@ -14,6 +14,7 @@ from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, Asm, AsmState
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import MOVE_TO
 from episodic_cli.store.yamlio import FileError, Map, Node, Problems, Seq, error_at
 
 MAX_DURATION_S = 86_400.0  # a day: one state of a cycle never takes longer
@@ -65,7 +66,7 @@ def _state_problems(st: AsmState) -> list[tuple[str, str]]:
     # The executor issues each action by what it does (an optimised app overlaps a command
     # with a motion): every move, in whatever state, needs a target, and a pose an arm.
     for a in st.actions[1:] if st.type == RM else st.actions:
-        if a.do != "move_to":
+        if a.do != MOVE_TO:
             continue
         if a.target is None:
             out.append(("a move_to action needs a target", "do"))

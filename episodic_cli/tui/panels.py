@@ -17,6 +17,7 @@ from textual.message import Message
 from textual.widgets import Log, Static
 
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import MOVE_TO
 from episodic_cli.sim.snapshot import ElementView
 
 
@@ -112,7 +113,7 @@ def event_line(time_s: float, ev: ChangeEvent) -> str:
 
 
 def command_line(time_s: float, cmd: Command, refusal: str | None) -> str:
-    args = f" {dict(cmd.args)}" if cmd.args and cmd.name != "move_to" else ""
+    args = f" {dict(cmd.args)}" if cmd.args and cmd.name != MOVE_TO else ""
     if refusal:
         return f"{time_s:7.2f} s  {cmd.by}: {cmd.element}.{cmd.name}{args} REFUSED: {refusal}"
     return f"{time_s:7.2f} s  {cmd.by}: {cmd.element}.{cmd.name}{args}"

@@ -18,6 +18,7 @@ from textual.screen import Screen
 from textual.widgets import Footer, Static
 
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import CLOSED_EMPTY
 from episodic_cli.sim.aim import aim, miss_reason
 from episodic_cli.tui.asm_tree import AsmTree
 from episodic_cli.tui.cell_view import FPS, CellView
@@ -169,7 +170,7 @@ class CellScreen(Screen[None]):
     # ---- feeds
     def _on_event(self, ev: ChangeEvent) -> None:
         self._lines.append(event_line(ev.tick * self.session.world.dt, ev))
-        if ev.dst == "closed_empty":
+        if ev.dst == CLOSED_EMPTY:
             self._missed.append(ev.element)  # worded at the next sync, the step being over
 
     def _on_command(self, cmd: Command, refusal: str | None) -> None:
