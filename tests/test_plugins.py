@@ -10,7 +10,7 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
-from plugin_support import write_dist
+from plugin_support import Provides, write_dist
 from typer.testing import CliRunner, Result
 
 from episodic_cli import clihelp, hookimpl
@@ -51,18 +51,6 @@ def by_name(host: PluginHost) -> dict[str, PluginInfo]:
 def no_traceback(done: subprocess.CompletedProcess[str]) -> bool:
     """True when neither stream of a run holds a Python traceback."""
     return "Traceback" not in done.stdout + done.stderr
-
-
-class Provides:
-    """A plugin object that registers the kinds (or other things) it is given."""
-
-    def __init__(self, *kinds: object) -> None:
-        self.kinds = kinds
-
-    @hookimpl
-    def register_element_kinds(self, register: Callable[[ElementKind], None]) -> None:
-        for kind in self.kinds:
-            register(kind)  # type: ignore[arg-type]
 
 
 class Raises:

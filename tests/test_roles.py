@@ -9,9 +9,8 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
-from plugin_support import write_dist
+from plugin_support import Provides, write_dist
 
-from episodic_cli import hookimpl
 from episodic_cli.api import CommandSpec, ElementKind, Member, StateMachine, StateSpec
 from episodic_cli.model.roles import (
     DEFAULT_ROBOT,
@@ -57,18 +56,6 @@ ARM = StateMachine(name="still_arm", role="robot_arm",
 def register_element_kinds(register):
     register(ElementKind(name="still_robot", members=(Member("arm", ARM),)))
 '''
-
-
-class Provides:
-    """A plugin object that registers the kinds it is given."""
-
-    def __init__(self, *kinds: ElementKind) -> None:
-        self.kinds = kinds
-
-    @hookimpl
-    def register_element_kinds(self, register: Callable[[ElementKind], None]) -> None:
-        for kind in self.kinds:
-            register(kind)
 
 
 def loaded(first_party: EntryPoints, *kinds: ElementKind) -> PluginHost:
