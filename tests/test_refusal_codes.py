@@ -7,6 +7,8 @@ from typing import Any
 
 from episodic_cli.api import MotionStatus
 from episodic_cli.bus.cell_checks import arm_view
+from episodic_cli.bus.cell_messages import CellInfo
+from episodic_cli.bus.mirror import Mirror, Motion
 from episodic_cli.model.asm import RM, Action, Asm, AsmState, Condition
 from episodic_cli.model.element import Command
 from episodic_cli.model.roles import Refusal, RefusalCode
@@ -110,3 +112,23 @@ def test_an_arm_view_from_an_older_peer_has_no_code() -> None:
 def test_an_arm_view_with_a_malformed_code_is_refused() -> None:
     """A code that is not a name makes the view invalid."""
     assert arm_view([1.0, 2.0, 0.0, False, False, "x", 7]) is None
+
+
+def mirrored(view: list[Any]) -> Motion:
+    """The motion a remote client's mirror reads from an arm view."""
+    info = CellInfo("h1", "c", 0, 0, 0.01, {}, {}, [])
+    mirror = Mirror("c", info, {})
+    mirror.take_view({ARM: view}, {}, [])
+    return mirror.motion(ARM)
+
+
+def test_a_remote_client_reads_the_code_a_cell_sent() -> None:
+    """The mirror's motion has the refusal the served cell's arm has, code and text."""
+    got = mirrored([1.0, 2.0, 0.0, False, False, "r.left_arm: blocked", "collision"])
+    assert got.refused == Refusal(RefusalCode.COLLISION, "r.left_arm: blocked")
+
+
+def test_a_remote_client_reads_an_older_cells_refusal_as_other() -> None:
+    """An arm view without a code (an older cell) gives a refusal coded OTHER, text kept."""
+    got = mirrored([1.0, 2.0, 0.0, False, False, "r.left_arm: collision ahead"])
+    assert got.refused == Refusal(RefusalCode.OTHER, "r.left_arm: collision ahead")

@@ -50,7 +50,7 @@ class ExceptionInfo:
     waited_s: float | None = None
     learned_from: tuple[tuple[str, float, float], ...] = ()
     label: str = ""
-    code: str | None = None  # for a refused motion: its RefusalCode (model/roles.py)
+    code: RefusalCode | None = None  # for a refused motion: why, as a value
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -60,7 +60,7 @@ class ExceptionInfo:
             "element": self.element,
             "state": self.state,
             "reason": self.reason,
-            "code": self.code,
+            "code": None if self.code is None else self.code.value,
             "expected": list(self.expected),
             "waited_for": [{"element": e, "states": list(s)} for e, s in self.waited_for],
             "waited_s": self.waited_s,
