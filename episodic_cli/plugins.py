@@ -205,20 +205,24 @@ def _load(
     candidates += [(PluginInfo(n, n, "test", ""), obj) for n, obj in extra.items()]
     admitted = [(ok, obj) for info, obj in candidates if (ok := _admit(host, info, obj))]
     offers: list[Offer] = []
+    refused: dict[str, str] = {}  # kind → why it broke its role's contract
     loaded: list[PluginInfo] = []
     for info, obj in admitted:
         on_step(info.name, "register_element_kinds")
         what = f"plugin {info.name!r} ({info.distribution}) registering its kinds"
         with watch(what, budget_s):
-            found, error = _collect_kinds(obj)
+            found, error, broken = _collect_kinds(obj)
         on_step(info.name, None)
         loaded.append(replace(info, kinds=tuple(k.name for k in found), error=error))
         offers += [Offer(info.name, info.distribution, k) for k in found]
+        refused.update((k, f"{why}: plugin {info.name!r} ({info.distribution}) offers it, and "
+                           "it is refused until that is fixed") for k, why in broken.items())
         if error:
             host.errors.append(f"episodic: plugin {info.name!r} ({info.distribution}) failed: "
                                f"{error}")
     owned = resolve(offers, environ)
     host.kinds, host.kind_owner, host.kind_notes = owned.kinds, owned.owner, owned.notes
+    host.kinds.refused.update((k, why) for k, why in refused.items() if k not in host.kinds)
     for info in loaded:
         withheld = owned.withheld.get(info.name, set())
         given = owned.set_aside.get(info.name, set())
@@ -255,18 +259,20 @@ def _fail_import(host: PluginHost, info: PluginInfo, message: str) -> None:
     )
 
 
-def _collect_kinds(obj: object) -> tuple[list[ElementKind], str | None]:
-    """The kinds a plugin registers, and what was wrong with what it registered (or None)."""
+def _collect_kinds(obj: object) -> tuple[list[ElementKind], str | None, dict[str, str]]:
+    """The kinds a plugin registers, what was wrong with what it registered (or None), and
+    the kinds refused for breaking their role's contract, with why."""
     hook = getattr(obj, "register_element_kinds", None)
     if hook is None:
-        return [], None
+        return [], None, {}
     found: list[object] = []
     try:
         hook(register=found.append)
     except (Exception, SystemExit) as exc:  # noqa: BLE001
-        return [], f"register_element_kinds raised {one_line(exc)}"
+        return [], f"register_element_kinds raised {one_line(exc)}", {}
     kinds: list[ElementKind] = []
     problems: list[str] = []
+    refused: dict[str, str] = {}
     for kind in found:
         if not isinstance(kind, ElementKind):
             problems.append(f"registered {kind!r}, which is not an ElementKind")
@@ -274,6 +280,7 @@ def _collect_kinds(obj: object) -> tuple[list[ElementKind], str | None]:
             problems.append(f"registered element kind {kind.name!r} twice")
         elif broken := contract_problems(kind):
             problems += broken  # the kind is refused: its role promises what it lacks
+            refused[kind.name] = "; ".join(broken)
         else:
             kinds.append(kind)
-    return kinds, "; ".join(problems) or None
+    return kinds, "; ".join(problems) or None, refused

@@ -23,6 +23,7 @@ from episodic_cli.model.roles import (
 )
 from episodic_cli.plugins import PluginHost, load_plugins
 from episodic_cli.store.cell_file import load_cell
+from episodic_cli.store.yamlio import FileErrors
 from episodic_tending.kinds import TRAY
 from episodic_yumi.kinds import ARM, YUMI_KIND
 
@@ -176,3 +177,15 @@ def test_a_refusal_reads_back_with_its_code() -> None:
 def test_a_refusal_from_an_older_file_has_no_code_of_its_own() -> None:
     """A refusal written before codes existed reads as OTHER, its text kept."""
     assert refusal_from("collision ahead", None) == Refusal(RefusalCode.OTHER, "collision ahead")
+
+
+def test_a_cell_naming_a_refused_kind_says_why(first_party: EntryPoints, tmp_path: Path) -> None:
+    """Not "unknown kind": the cell's error names the kind's broken contract and its plugin."""
+    host = loaded(first_party, STILL_KIND)
+    cell = tmp_path / "still.yaml"
+    cell.write_text("format: 1\nname: still\nsize: [800, 600]\nelements:\n"
+                    "  r: {kind: still_robot, at: [400, 0]}\n")
+    with pytest.raises(FileErrors) as err:
+        load_cell(cell, host.kinds)
+    assert str(err.value) == (f"{cell}:5:13: {MISSING}: plugin 'odd' (odd) offers it, and it "
+                              "is refused until that is fixed")
