@@ -16,8 +16,10 @@ from episodic_cli.model.roles import (
     DEFAULT_ROBOT,
     Refusal,
     RefusalCode,
+    arm_element,
     arm_of,
     contract_problems,
+    gripper_element,
     refusal_from,
     robot_of,
 )
@@ -189,3 +191,9 @@ def test_a_cell_naming_a_refused_kind_says_why(first_party: EntryPoints, tmp_pat
         load_cell(cell, host.kinds)
     assert str(err.value) == (f"{cell}:5:13: {MISSING}: plugin 'odd' (odd) offers it, and it "
                               "is refused until that is fixed")
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_a_sides_gripper_pairs_with_that_sides_arm(side: str) -> None:
+    """The names a robot's side gets pair its gripper with its arm."""
+    assert arm_of(gripper_element("r2", side)) == arm_element("r2", side)

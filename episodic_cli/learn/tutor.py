@@ -21,7 +21,7 @@ from episodic_cli.learn.tutor_script import (
     TutorScript,
     Wait,
 )
-from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_DONE
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_DONE, arm_element, gripper_element
 
 COMMAND_SETTLE_S = 5.0  # a command's effect (a door) must show within this sim time
 
@@ -58,10 +58,10 @@ class Tutor:
         self.robot = robot
 
     def arm(self, side: str) -> str:
-        return f"{self.robot}.{side}_arm"
+        return arm_element(self.robot, side)
 
     def gripper(self, side: str) -> str:
-        return f"{self.robot}.{side}_gripper"
+        return gripper_element(self.robot, side)
 
     def run(self, script: TutorScript) -> None:
         for _ in self.ticks(script):

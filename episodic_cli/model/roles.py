@@ -138,10 +138,21 @@ def contract_problems(kind: ElementKind) -> list[str]:
     return out
 
 
+# A robot kind names its members by side: ``<robot>.<side>_arm`` carries
+# ``<robot>.<side>_gripper``. The learner reads the pairing from a recording's names alone,
+# without the bridge that knows it; a tutor script names arms by side.
+def arm_element(robot: str, side: str) -> str:
+    """The arm element on ``side`` of robot entry ``robot``."""
+    return f"{robot}.{side}_arm"
+
+
+def gripper_element(robot: str, side: str) -> str:
+    """The gripper element on ``side`` of robot entry ``robot``."""
+    return f"{robot}.{side}_gripper"
+
+
 def arm_of(gripper: str) -> str:
-    """The arm element a gripper element sits on. Robot kinds name a gripper after its arm
-    (``<robot>.left_gripper`` on ``<robot>.left_arm``): the learner reads the pairing from a
-    recording's names alone, without the bridge that knows it."""
+    """The arm element a gripper element sits on."""
     return gripper.replace("_gripper", "_arm")
 
 
