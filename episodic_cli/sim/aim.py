@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from episodic_cli.cell.bridge import RobotArm
 from episodic_cli.model.roles import HOLDING, NEXT_FREE, NEXT_PART, OPEN, Role
-from episodic_cli.sim.bridge import RobotArm
 from episodic_cli.sim.world import World
 
 SLOT_WORDS = {NEXT_PART: "next part", NEXT_FREE: "next free slot"}
