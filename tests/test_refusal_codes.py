@@ -8,7 +8,7 @@ from typing import Any
 from episodic_cli.api import MotionStatus
 from episodic_cli.bus.cell_checks import arm_view
 from episodic_cli.bus.cell_messages import CellInfo
-from episodic_cli.bus.mirror import Mirror, Motion
+from episodic_cli.bus.mirror import Mirror
 from episodic_cli.model.asm import RM, Action, Asm, AsmState, Condition
 from episodic_cli.model.element import Command
 from episodic_cli.model.roles import Refusal, RefusalCode
@@ -114,7 +114,7 @@ def test_an_arm_view_with_a_malformed_code_is_refused() -> None:
     assert arm_view([1.0, 2.0, 0.0, False, False, "x", 7]) is None
 
 
-def mirrored(view: list[Any]) -> Motion:
+def mirrored(view: list[Any]) -> MotionStatus:
     """The motion a remote client's mirror reads from an arm view."""
     info = CellInfo("h1", "c", 0, 0, 0.01, {}, {}, [])
     mirror = Mirror("c", info, {})
