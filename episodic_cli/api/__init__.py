@@ -53,6 +53,7 @@ from episodic_cli.model.esm import (
     TransitionSpec,
 )
 from episodic_cli.model.layout import Footprint, Reach, centred_box
+from episodic_cli.model.roles import Refusal, RefusalCode
 
 API_VERSION = 1
 
@@ -91,6 +92,8 @@ __all__ = [
     "TransitionSpec",
     "Footprint",
     "Reach",
+    "Refusal",
+    "RefusalCode",
     "centred_box",
     "hookimpl",
 ]

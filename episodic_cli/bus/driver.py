@@ -25,6 +25,7 @@ from episodic_cli.bus.facade import Facade
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged
 from episodic_cli.bus.topics import state_topic
 from episodic_cli.model.element import ChangeEvent, Command, Element
+from episodic_cli.model.roles import Role
 
 if TYPE_CHECKING:  # a lead request reaches the robot's driver parsed; the bus imports no remote/
     from episodic_cli.remote.messages import LeadRequest
@@ -130,7 +131,7 @@ def world_driver(
     bus: Bus, cell: str, world: Any, entry: Any, names: Collection[str], answer: Answer
 ) -> Facade:
     """The driver of one cell entry of a world in this process: Façade(Decorator(WorldBridge))."""
-    arms = [n for n in names if world.elements[n].machine.role == "robot_arm"]
+    arms = [n for n in names if world.elements[n].machine.role == Role.ROBOT_ARM]
     bridge = WorldBridge(world, names, robot=entry.name if arms else None)
     cls = RobotDecorator if arms else Decorator
     logic = cls(bus, cell, names, bridge, answer)

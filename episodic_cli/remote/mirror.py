@@ -18,6 +18,7 @@ from episodic_cli.bus.messages import StateChanged
 from episodic_cli.cell.bridge import MotionStatus
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import refusal_from
 from episodic_cli.remote.messages import CellInfo, CellUpdate
 
 log = logging.getLogger("episodic.bus")
@@ -59,7 +60,7 @@ class Mirror:
     def motion(self, arm: str) -> MotionStatus:
         self._settle()
         a = self._arm(arm)
-        return MotionStatus(a[3], a[4], a[5])
+        return MotionStatus(a[3], a[4], refusal_from(a[5], a[6] if len(a) > 6 else None))
 
     def container_contents(self) -> dict[str, dict[str, int]]:
         self._settle()

@@ -30,19 +30,18 @@ from episodic_cli.model.asm import CMD, GM, RM, Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import IN_MOTION, robot_of
 from episodic_cli.remote.ahead_messages import MAX_AHEAD_TICKS, RunAhead
 from episodic_cli.remote.cell import BUS_DOWN, CellDown, CellError, RemoteCell
 from episodic_cli.remote.lead import RemoteLead, RemoteTutor
 from episodic_cli.remote.messages import CellUpdate
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
-from episodic_cli.run.session import Session, default_robot
+from episodic_cli.run.session import Session
 from episodic_cli.store.app_write import asm_data
 
 if TYPE_CHECKING:
     from episodic_cli.bus.messages import Message
     from episodic_cli.learn.tutor_script import TutorScript
-
-MOVING = ("moving", "closing", "opening")
 
 
 @dataclass(frozen=True)
@@ -77,7 +76,7 @@ class RemoteSession(Session):
         run_ahead: bool = True,
     ) -> None:
         # Session.__init__ builds a World; this session's cell is the served one.
-        robot = default_robot(cell, robot)
+        robot = robot or robot_of(cell, kinds)
         self._attach(port, RemoteLead(port, robot), cell, kinds, port.seed, robot, pose_every)
         self.held: Held | None = None
         self.bus_stops: list[str] = []  # every time the bus went, in words
@@ -132,7 +131,7 @@ class RemoteSession(Session):
     def settle(self, max_s: float = 2.0) -> None:
         left = round(max_s / self.port.dt)
         while left > 0:
-            if not any(e.state in MOVING for e in self.port.elements.values()):
+            if not any(e.state in IN_MOTION for e in self.port.elements.values()):
                 return
             left -= self._moved(self.advance(left))
 

@@ -17,15 +17,11 @@ from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import IN_MOTION, Role, robot_of
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
 
 if TYPE_CHECKING:
     from episodic_cli.cell.port import LeadThroughPort, SessionPort
-
-
-def default_robot(cell: Cell, robot: str | None) -> str:
-    """The robot the tutor's hands are on: the one named, else the cell's first YuMi."""
-    return robot or next((e.name for e in cell.elements if e.kind == "yumi"), "yumi")
 
 
 class Session:
@@ -49,7 +45,7 @@ class Session:
         from episodic_cli.sim.world import World
 
         world = World(cell, kinds, seed=seed)
-        robot = default_robot(cell, robot)
+        robot = robot or robot_of(cell, kinds)
         self._attach(world, LeadThrough(world, robot=robot), cell, kinds, seed, robot, pose_every)
 
     def _attach(self, world: SessionPort, lead: LeadThroughPort, cell: Cell,
@@ -121,9 +117,8 @@ class Session:
 
     def settle(self, max_s: float = 2.0) -> None:
         """Step until no arm or gripper is still in motion (the last standstill is recorded)."""
-        moving = ("moving", "closing", "opening")
         for _ in range(round(max_s / self.world.dt)):
-            if not any(e.state in moving for e in self.world.elements.values()):
+            if not any(e.state in IN_MOTION for e in self.world.elements.values()):
                 return
             self.step()
 
@@ -172,7 +167,7 @@ class Session:
         assert ex is not None
         contents = self.world.container_contents()
         for name, counts in sorted(contents.items()):
-            if (name in ex.trigger_elements or self.roles.get(name) != "container"
+            if (name in ex.trigger_elements or self.roles.get(name) != Role.CONTAINER
                     or not sum(counts.values())
                     or not self.lead.is_hand_action(name, "unload")):
                 continue
