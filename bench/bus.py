@@ -174,7 +174,7 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
     from episodic_cli.bus.remote_apps import run_headless_remote
     from episodic_cli.learn.tutor_script import load_script
     from episodic_cli.plugins import load_plugins
-    from episodic_cli.run.apps import run_headless, teach_headless
+    from episodic_cli.run.library_ops import run_headless, teach_headless
     from episodic_cli.store.cell_file import load_cell
     from episodic_cli.store.library import Library
 
@@ -186,8 +186,8 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
         local = InProcessBus("bench")
         CellServer(local, cell, kinds)
         server = subprocess.Popen(
-            [sys.executable, "-m", "episodic_cli.bus", "cell", "serve", str(CELL), "--broker",
-             url], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+            [sys.executable, "-m", "episodic_cli.cli.cell_serve", "cell", "serve", str(CELL),
+             "--broker", url], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
         )
         try:
             if server.stdout is None or not server.stdout.readline().strip().endswith("ready"):

@@ -41,7 +41,7 @@ from teach_support import CELL, SCRIPT, kinds  # noqa: E402
 from episodic_cli.learn.episode import read_episode  # noqa: E402
 from episodic_cli.learn.tutor_script import load_script  # noqa: E402
 from episodic_cli.model.asm import RM, Asm  # noqa: E402
-from episodic_cli.run.apps import teach_headless  # noqa: E402
+from episodic_cli.run.library_ops import teach_headless  # noqa: E402
 from episodic_cli.run.optimize_check import optimize_app, run_batch  # noqa: E402
 from episodic_cli.run.session import Session  # noqa: E402
 from episodic_cli.sim.world import World  # noqa: E402

@@ -26,7 +26,7 @@ from handcoded_tending import HandcodedTending  # noqa: E402
 from teach_support import CELL, SCRIPT, kinds  # noqa: E402
 
 from episodic_cli.learn.tutor_script import load_script  # noqa: E402
-from episodic_cli.run.apps import teach_headless  # noqa: E402
+from episodic_cli.run.library_ops import teach_headless  # noqa: E402
 from episodic_cli.run.session import Session  # noqa: E402
 from episodic_cli.sim.world import World  # noqa: E402
 from episodic_cli.store.cell_file import load_cell  # noqa: E402

@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from teach_support import CELL, kinds  # noqa: E402
 
-from episodic_cli.run.apps import run_headless  # noqa: E402
+from episodic_cli.run.library_ops import run_headless  # noqa: E402
 from episodic_cli.run.runs import start_journal  # noqa: E402
 from episodic_cli.store.cell_file import load_cell  # noqa: E402
 from episodic_cli.store.library import Library  # noqa: E402

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from teach_support import CELL, SCRIPT, kinds  # noqa: E402
 
 from episodic_cli.learn.tutor_script import load_script  # noqa: E402
-from episodic_cli.run.apps import run_headless, teach_headless  # noqa: E402
+from episodic_cli.run.library_ops import run_headless, teach_headless  # noqa: E402
 from episodic_cli.sim.world import World  # noqa: E402
 from episodic_cli.store.cell_file import load_cell  # noqa: E402
 from episodic_cli.store.library import Library  # noqa: E402

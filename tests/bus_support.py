@@ -65,10 +65,11 @@ def same_run(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
 
 @contextmanager
 def process(*args: str) -> Iterator[tuple[subprocess.Popen[str], Callable[[], str]]]:
-    """`python -m episodic_cli.bus ARGS` in a process of its own, with a bounded readline."""
+    """`python -m episodic_cli.cli.cell_serve ARGS` in a process of its own, with a bounded
+    readline."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "episodic_cli.bus", *args], cwd=REPO, env=dict(os.environ),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [sys.executable, "-m", "episodic_cli.cli.cell_serve", *args], cwd=REPO,
+        env=dict(os.environ), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     lines: queue.Queue[str] = queue.Queue()
     errors: list[str] = []  # read all along: a full pipe would stop a process that logs a lot

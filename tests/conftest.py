@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner, Result
 
-from episodic_cli import clihelp
-from episodic_cli.cli import app
+from episodic_cli.cli import help as cli_help
+from episodic_cli.cli.main import app
 from episodic_cli.plugins import DISABLE_ENV, PluginHost, list_entry_points, load_plugins
 
 REPO = Path(__file__).resolve().parents[1]
@@ -61,9 +61,9 @@ FOREIGN_PLUGINS = _foreign_plugins()
 def _isolated_plugins(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
     """Block plugins that are not first-party and forget the CLI's cached plugin host."""
     monkeypatch.setenv(DISABLE_ENV, FOREIGN_PLUGINS)
-    clihelp.reset_plugin_host()
+    cli_help.reset_plugin_host()
     yield
-    clihelp.reset_plugin_host()
+    cli_help.reset_plugin_host()
 
 
 @pytest.fixture
@@ -87,7 +87,7 @@ def data_dir() -> Path:
 @pytest.fixture
 def invoke(monkeypatch: pytest.MonkeyPatch, host: PluginHost) -> InvokeCli:
     """Run the Typer app in process with the first-party host; returns the CliRunner result."""
-    monkeypatch.setattr(clihelp, "_host", host)
+    monkeypatch.setattr(cli_help, "_host", host)
     runner = CliRunner()
 
     def run(*args: str) -> Result:

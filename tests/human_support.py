@@ -18,7 +18,7 @@ from teach_support import CELL, SCRIPT, cell_variant, kinds
 
 from episodic_cli.learn.person import KeyPerson, PersonTutor, play_keys
 from episodic_cli.learn.tutor_script import load_script
-from episodic_cli.run.apps import run_headless
+from episodic_cli.run.library_ops import run_headless
 from episodic_cli.run.session import Session
 from episodic_cli.run.teaching import Checked, learn_checked
 from episodic_cli.store.cell_file import load_cell

@@ -9,7 +9,7 @@ import pytest
 from teach_support import CELL, SCRIPT, kinds
 
 from episodic_cli.learn.tutor_script import load_script
-from episodic_cli.run.apps import run_headless, teach_headless
+from episodic_cli.run.library_ops import run_headless, teach_headless
 from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library
 

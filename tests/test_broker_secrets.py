@@ -7,14 +7,14 @@ import logging
 import pytest
 from rabbit import rabbit_node, rabbit_url  # noqa: F401 - fixtures
 
-from episodic_cli.broker_url import (
+from episodic_cli.bus.rabbit_node import free_port
+from episodic_cli.cli.broker_url import (
     BrokerUrlError,
     RedactingFilter,
     read_url_file,
     redact,
     scrub,
 )
-from episodic_cli.bus.rabbit_node import free_port
 
 SECRET = "s3cret-Pa55"
 CELL = "cells/machine_tending.yaml"

@@ -6,22 +6,22 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from episodic_cli import clihelp
-from episodic_cli.bus import cli as bus_cli
 from episodic_cli.bus.rabbit_node import free_port
+from episodic_cli.cli import cell_serve
+from episodic_cli.cli import help as cli_help
 
 
 @pytest.fixture
 def cell_cli(monkeypatch, host):
     """Run an app that has only the `cell` group, as `register` adds it to episodic's."""
-    monkeypatch.setattr(clihelp, "_host", host)
+    monkeypatch.setattr(cli_help, "_host", host)
     app = typer.Typer()
 
     @app.callback()
     def root() -> None:
         """episodic"""
 
-    bus_cli.register(app)
+    cell_serve.register(app)
     return lambda *args: CliRunner().invoke(app, list(args), catch_exceptions=False)
 
 

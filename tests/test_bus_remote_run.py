@@ -17,7 +17,7 @@ from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.remote_apps import run_headless_remote, teach_headless_remote
 from episodic_cli.bus.remote_cell import BUS_DOWN
 from episodic_cli.learn.tutor_script import load_script
-from episodic_cli.run.apps import teach_headless
+from episodic_cli.run.library_ops import teach_headless
 from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library
 

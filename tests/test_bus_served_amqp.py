@@ -20,7 +20,7 @@ from episodic_cli.bus.remote_apps import run_headless_remote, teach_headless_rem
 from episodic_cli.bus.remote_cell import RemoteCell
 from episodic_cli.bus.topics import cmd_topic, ctl_topic
 from episodic_cli.learn.tutor_script import load_script
-from episodic_cli.run.apps import teach_headless
+from episodic_cli.run.library_ops import teach_headless
 from episodic_cli.store.library import Library
 
 pytestmark = pytest.mark.amqp

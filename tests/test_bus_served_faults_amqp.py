@@ -37,9 +37,9 @@ def run_remote(library, path, url, **kw):
 
 
 def serve_cli(url: str, path, *extra: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "episodic_cli.bus", "cell", "serve", str(path),
-                           "--broker", url, *extra], cwd=REPO, capture_output=True, text=True,
-                          timeout=WAIT, env=dict(os.environ))
+    return subprocess.run([sys.executable, "-m", "episodic_cli.cli.cell_serve", "cell", "serve",
+                           str(path), "--broker", url, *extra], cwd=REPO, capture_output=True,
+                          text=True, timeout=WAIT, env=dict(os.environ))
 
 
 def test_a_second_client_without_the_lease_is_refused_while_a_run_holds_it(  # noqa: F811

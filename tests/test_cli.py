@@ -104,7 +104,7 @@ def test_the_help_path_imports_no_heavy_module(run_python: RunPython, argv: list
     code = (
         "import json, sys\n"
         f"sys.argv = ['episodic', *{argv!r}]\n"
-        "from episodic_cli.cli import main\n"
+        "from episodic_cli.cli.main import main\n"
         "try:\n"
         "    main()\n"
         "except SystemExit as exit:\n"

@@ -1,4 +1,4 @@
-"""Command-line values without pydantic: the light conversion of episodic_cli.cli_coerce."""
+"""Command-line values without pydantic: the light conversion of episodic_cli.cli.coerce."""
 
 from __future__ import annotations
 
@@ -12,13 +12,13 @@ import typer
 from conftest import REPO, cli_env
 from typer.testing import CliRunner
 
-from episodic_cli import cli_coerce
+from episodic_cli.cli import coerce as cli_coerce
 
 PROBE = """
 import sys
 sys.argv = ["episodic", *sys.argv[1:]]
 try:
-    from episodic_cli.cli import main
+    from episodic_cli.cli.main import main
     main()
 except SystemExit:
     pass

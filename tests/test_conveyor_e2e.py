@@ -23,7 +23,7 @@ from episodic_cli.model.asm import Literal
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.plugins import DISABLE_ENV, list_entry_points, load_plugins
-from episodic_cli.run.apps import run_headless, teach_headless
+from episodic_cli.run.library_ops import run_headless, teach_headless
 from episodic_cli.sim.world import World
 from episodic_cli.store.app_file import App
 from episodic_cli.store.cell_file import load_cell

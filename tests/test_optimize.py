@@ -17,7 +17,7 @@ from episodic_cli.learn.optimize import Optimized, is_optimized, optimize
 from episodic_cli.learn.timeline import Timeline
 from episodic_cli.learn.tutor_script import load_script
 from episodic_cli.model.asm import Asm
-from episodic_cli.run.apps import teach_headless
+from episodic_cli.run.library_ops import teach_headless
 from episodic_cli.run.optimize_check import optimize_app, run_batch
 from episodic_cli.run.session import Session
 from episodic_cli.run.teaching import learn_checked
@@ -292,7 +292,7 @@ def test_an_app_with_a_learned_fix_keeps_its_fix_when_optimised(tmp_path: Path) 
     good tray fills up: every part ends where the learned app puts it, overflow too."""
     from test_run_e2e import FIX, _small_good
 
-    from episodic_cli.run.apps import run_headless
+    from episodic_cli.run.library_ops import run_headless
 
     k = kinds()
     lib = Library(tmp_path / "apps_library")

@@ -10,8 +10,8 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from episodic_cli import clihelp
 from episodic_cli.api import ElementKind, Member, StateMachine, StateSpec, hookimpl
+from episodic_cli.cli import help as cli_help
 from episodic_cli.plugins import load_plugins
 
 EntryPoints = list[metadata.EntryPoint]
@@ -52,14 +52,14 @@ def app_with(monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints,
              **extra: object) -> typer.Typer:
     """A root app of its own, after the plugins (first-party plus ``extra``) added commands."""
     host = load_plugins(entry_points=first_party, extra=dict(extra), report=False)
-    monkeypatch.setattr(clihelp, "_host", host)
+    monkeypatch.setattr(cli_help, "_host", host)
     app = typer.Typer()
 
     @app.command("builtin")
     def builtin() -> None:
         typer.echo("built in")
 
-    clihelp.add_plugin_commands(app)
+    cli_help.add_plugin_commands(app)
     return app
 
 

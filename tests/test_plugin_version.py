@@ -14,8 +14,9 @@ from pathlib import Path
 import pytest
 from typer.testing import Result
 
-from episodic_cli import api, clihelp
+from episodic_cli import api
 from episodic_cli.api import API_VERSION, ElementKind, Member, StateMachine, StateSpec, hookimpl
+from episodic_cli.cli import help as cli_help
 from episodic_cli.plugins import (
     PluginHost,
     PluginInfo,
@@ -208,10 +209,10 @@ def list_with(monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints) -> Call
     """Run `plugins list [args]` in process with the first-party plugins plus test plugins."""
     from typer.testing import CliRunner
 
-    from episodic_cli.cli import app
+    from episodic_cli.cli.main import app
 
     def run(extra: dict[str, object], *args: str) -> Result:
-        monkeypatch.setattr(clihelp, "_host", load(first_party, **extra))
+        monkeypatch.setattr(cli_help, "_host", load(first_party, **extra))
         return CliRunner().invoke(app, ["plugins", "list", *args], catch_exceptions=False)
 
     return run

@@ -13,9 +13,10 @@ import pytest
 from plugin_support import write_dist
 from typer.testing import CliRunner, Result
 
-from episodic_cli import clihelp, hookimpl
+from episodic_cli import hookimpl
 from episodic_cli.api import ElementKind, Member, StateMachine, StateSpec
-from episodic_cli.cli import app
+from episodic_cli.cli import help as cli_help
+from episodic_cli.cli.main import app
 from episodic_cli.plugins import DISABLE_ENV, PluginHost, PluginInfo, load_plugins
 from episodic_tending.kinds import TRAY_KIND
 
@@ -325,7 +326,7 @@ def test_a_cell_using_a_clashing_kind_names_both_at_its_position(
     monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
 ) -> None:
     """`cells validate` exits 2 with file:line:col and the clash, for each tray entry."""
-    monkeypatch.setattr(clihelp, "_host", clash_host(first_party))
+    monkeypatch.setattr(cli_help, "_host", clash_host(first_party))
     result = CliRunner().invoke(app, ["cells", "validate", GOOD_CELL])
     assert (result.exit_code, result.stderr) == (2, f"{GOOD_CELL}:6:18: {TRAY_CLASH}\n")
 
@@ -334,7 +335,7 @@ def test_plugins_list_marks_a_clash_on_both_providers(
     monkeypatch: pytest.MonkeyPatch, first_party: EntryPoints
 ) -> None:
     """Both providers are CLASH, the kind marked (clash), the reason on the next line."""
-    monkeypatch.setattr(clihelp, "_host", clash_host(first_party))
+    monkeypatch.setattr(cli_help, "_host", clash_host(first_party))
     lines = CliRunner().invoke(app, ["plugins", "list"]).stdout.splitlines()
     got = {}
     for name in ("tending", "copycat"):

@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 from typer.testing import Result
 
-from episodic_cli import clihelp, plugins_cli
-from episodic_cli.plugins_cli import install_argv, plugin_distribution
+from episodic_cli.cli import help as cli_help
+from episodic_cli.cli import plugins as plugins_cli
+from episodic_cli.cli.plugins import install_argv, plugin_distribution
 
 InvokeCli = Callable[..., Result]
 PIP = [sys.executable, "-m", "pip"]
@@ -50,7 +51,7 @@ def loaded(invoke: InvokeCli, monkeypatch: pytest.MonkeyPatch) -> list[str]:
         names.append(self.name)
         raise ImportError("tests forbid importing plugins here")
 
-    monkeypatch.setattr(clihelp, "_host", None)  # so that asking for the host would load
+    monkeypatch.setattr(cli_help, "_host", None)  # so that asking for the host would load
     monkeypatch.setattr(metadata.EntryPoint, "load", record)
     return names
 

@@ -19,8 +19,8 @@ from chart_replay import Recording, differences, record_run, replay
 from teach_support import CELL, ROOT, kinds, script_variant
 from test_run_e2e import FIX, _small_good
 
-from episodic_cli.run.apps import run_headless
 from episodic_cli.run.chart import Chart, chart_of, machines_for
+from episodic_cli.run.library_ops import run_headless
 from episodic_cli.store.app_file import App
 from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library
@@ -111,7 +111,7 @@ def test_the_conveyor_app_runs_the_same(tmp_path: Path):
     from test_conveyor_e2e import kinds as conveyor_kinds
 
     from episodic_cli.learn.tutor_script import load_script
-    from episodic_cli.run.apps import teach_headless
+    from episodic_cli.run.library_ops import teach_headless
 
     k = conveyor_kinds()
     lib = Library(tmp_path / "apps_library")

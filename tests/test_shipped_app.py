@@ -7,7 +7,7 @@ from pathlib import Path
 
 from run_support import run
 
-from episodic_cli.run.apps import relearn
+from episodic_cli.run.library_ops import relearn
 from episodic_cli.store.library import Library
 
 SHIPPED = Path(__file__).resolve().parent.parent / "apps_library"

@@ -10,7 +10,7 @@ from run_support import run
 from teach_support import SCRIPT, script_variant
 
 from episodic_cli.learn.tutor_script import load_script
-from episodic_cli.run.apps import teach_headless
+from episodic_cli.run.library_ops import teach_headless
 from episodic_cli.store.cell_file import load_cell
 from episodic_cli.store.library import Library
 

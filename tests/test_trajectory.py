@@ -144,7 +144,7 @@ def test_a_fix_episode_starts_at_the_exception(tmp_path: Path) -> None:
     from teach_support import kinds, script_variant
     from test_run_e2e import FIX, _small_good
 
-    from episodic_cli.run.apps import run_headless
+    from episodic_cli.run.library_ops import run_headless
     from episodic_cli.store.cell_file import load_cell
 
     shutil.copytree(LIB, tmp_path / "lib")

@@ -73,7 +73,7 @@ def learned_app(tmp: Path, name: str = "machine_tending") -> tuple[Any, Library]
     from teach_support import SCRIPT
 
     from episodic_cli.learn.tutor_script import load_script
-    from episodic_cli.run.apps import teach_headless
+    from episodic_cli.run.library_ops import teach_headless
 
     lib = Library(tmp / "library")
     k = kinds()

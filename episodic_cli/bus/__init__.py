@@ -10,8 +10,8 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-# Names are loaded on first use (PEP 562), so that importing `episodic_cli.bus.cli` — which the
-# `episodic` command does at every start — costs nothing until a bus is really used.
+# Names are loaded on first use (PEP 562), so that importing `episodic_cli.cli.cell_serve` —
+# which the `episodic` command does at every start — costs nothing until a bus is really used.
 _WHERE = {
     **dict.fromkeys(
         ("DEFAULT_TIMEOUT", "Bus", "BusDown", "BusError", "BusRefused", "BusStatus", "Delivery",
@@ -101,7 +101,7 @@ def connect(url: str | None = None, client: str | None = None,
 
         return InProcessBus(client or "local")
     if not url.startswith(("amqp://", "amqps://")):
-        from episodic_cli.broker_url import redact
+        from episodic_cli.cli.broker_url import redact
 
         raise ValueError(f"not a broker URL: {redact(url)!r} "
                          f"(expected amqp://user:pass@host:port/ or amqps://…)")

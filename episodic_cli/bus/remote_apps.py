@@ -1,4 +1,4 @@
-"""Headless teach and run against a served cell: `run.apps.teach_headless` / `run_headless`
+"""Headless teach and run against a served cell: `run.library_ops.teach_headless` / `run_headless`
 with the world on a bus, returning the same app and the same report.
 
 Both start by resetting the served world from the seed, because the in-process commands start
@@ -22,7 +22,7 @@ from episodic_cli.bus.remote_session import RemoteSession
 from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run import apps
+from episodic_cli.run import library_ops
 from episodic_cli.run.executor import EXCEPTION
 from episodic_cli.store.app_file import App
 from episodic_cli.store.library import Library
@@ -66,7 +66,7 @@ def teach_headless_remote(
     with _bus(broker, ca_file) as bus:
         session = session_on(bus, cell, kinds, seed)
         try:
-            return apps.teach_on(session, library, name, cell, script, add, force)
+            return library_ops.teach_on(session, library, name, cell, script, add, force)
         finally:
             session.port.release_lease()
 
@@ -105,7 +105,7 @@ def run_headless_remote(
             return True
 
         try:
-            report, app = apps.drive_run(library, app, cell, session, parts, max_sim_time,
+            report, app = library_ops.drive_run(library, app, cell, session, parts, max_sim_time,
                                          on_exception, progress, on_held)
         finally:
             session.port.release_lease()

@@ -218,7 +218,7 @@ class Journal:
         self.record({"t": "answer", "tick": tick, "answer": answer, **more})
 
     def saved(self, saved: Mapping[str, Any]) -> None:
-        """A revision saved during the run (run.apps.saved_json)."""
+        """A revision saved during the run (run.operator.saved_json)."""
         self.record({"t": "saved", **saved})
 
     def next_saved(self) -> dict[str, Any] | None:

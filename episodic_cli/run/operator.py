@@ -105,7 +105,7 @@ class Operator:
 
     def finish_learn(self) -> Answered:
         """Learn the fix with the app's episodes and resume where the fix really ends."""
-        from episodic_cli.run.apps import app_after_fix
+        from episodic_cli.run.library_ops import app_after_fix
 
         episodes, self._fix = self._fix, None
         assert episodes is not None, "no fix is being shown"

@@ -165,7 +165,7 @@ def _now() -> str:
 def resume_headless(library: Library, path: Path, kinds: Mapping[str, Any],
                     progress: Any = None) -> tuple[dict[str, Any], App]:
     """Resume the run of journal `path` headless, with the options it was started with."""
-    from episodic_cli.run.apps import run_headless
+    from episodic_cli.run.library_ops import run_headless
     from episodic_cli.store.cell_file import load_cell
 
     journal, head, app = resume_plan(path)

@@ -20,7 +20,7 @@ from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.apps import _now, app_from_episodes
+from episodic_cli.run.library_ops import _now, app_from_episodes
 from episodic_cli.run.verify import Verdict, verify_app
 from episodic_cli.store.app_file import App
 from episodic_cli.store.library import Library, LibraryError

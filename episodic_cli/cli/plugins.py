@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host, plugin_report
-from episodic_cli.completion import plugin_names
+from episodic_cli.cli.completion import plugin_names
+from episodic_cli.cli.help import fail_with, plugin_host, plugin_report
 
 if TYPE_CHECKING:
     from collections.abc import Mapping

@@ -11,9 +11,9 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from episodic_cli.clihelp import fail_with, write_output
-from episodic_cli.cliopts import LibraryOption
-from episodic_cli.completion import app_names
+from episodic_cli.cli.completion import app_names
+from episodic_cli.cli.help import fail_with, write_output
+from episodic_cli.cli.options import LibraryOption
 
 if TYPE_CHECKING:
     from episodic_cli.learn.trajectory import Trajectory
@@ -53,7 +53,7 @@ def episodes_show(
     """An episode as the paper's state-trajectory table: one row per system state (SS0, RM0,
     GM0, …) with its time, every element's state, the command given and the ASM state it
     became."""
-    from episodic_cli.apps_cli import open_library
+    from episodic_cli.cli.apps import open_library
     from episodic_cli.learn.episode import EpisodeError, read_episode
     from episodic_cli.learn.trajectory import trajectory
     from episodic_cli.store.library import LibraryError

@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host
-from episodic_cli.cliopts import LibraryOption
+from episodic_cli.cli.help import fail_with, plugin_host
+from episodic_cli.cli.options import LibraryOption
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import Cell
@@ -40,7 +40,7 @@ def apps_optimize(
 ) -> None:
     """Make a faster copy of an app: overlap what its demonstrations show to be independent,
     check it in the sim, say what changed. Exit 1 when nothing can be changed safely."""
-    from episodic_cli.apps_cli import load_cell, open_library
+    from episodic_cli.cli.apps import load_cell, open_library
     from episodic_cli.store.library import LibraryError, check_name
     from episodic_cli.store.yamlio import FileError, FileErrors
 

@@ -6,7 +6,7 @@ commands take only str, int, float, bool, Path, their `| None` forms and lists o
 conversion of our own gives Typer the same values, and `coerce_cli_path` (Typer's own) still
 does the path checks (exists, dir_okay, resolve_path). Anything else — ranges, enums, files,
 a type we do not know — goes to Typer's own builder, pydantic and all. Installed once by
-`episodic_cli.cli`; a Typer without these internals is left as it is.
+`episodic_cli.cli.main`; a Typer without these internals is left as it is.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-# worded as clihelp words Typer's own conversions: "'abc' is not a whole number"
+# worded as cli/help.py words Typer's own conversions: "'abc' is not a whole number"
 _LEAVES: dict[type, str] = {str: "text", int: "a whole number", float: "a number",
                             bool: "true or false"}
 _TRUE, _FALSE = {"1", "true", "t", "yes", "y", "on"}, {"0", "false", "f", "no", "n", "off"}

@@ -9,8 +9,9 @@ from typing import Annotated, Any
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host
-from episodic_cli.cliopts import (
+from episodic_cli.cli.completion import app_names, cell_files, script_files
+from episodic_cli.cli.help import fail_with, plugin_host
+from episodic_cli.cli.options import (
     MAX_PARTS,
     MAX_SIM_TIME_S,
     LibraryOption,
@@ -19,7 +20,6 @@ from episodic_cli.cliopts import (
     seconds_in,
     whole_in,
 )
-from episodic_cli.completion import app_names, cell_files, script_files
 
 BrokerOpt = Annotated[
     str | None,
@@ -62,7 +62,7 @@ def _broker(option: str | None, url_file: Path | None, headless: bool) -> str | 
 
     `$EPISODIC_BROKER_URL` counts for headless commands only: a screen always drives a cell in
     this process, and a variable set for the shell must not stop it from opening."""
-    from episodic_cli.broker_url import ENV, BrokerUrlError, choose
+    from episodic_cli.cli.broker_url import ENV, BrokerUrlError, choose
 
     if not headless:
         if url_file is not None or option is not None:
@@ -160,7 +160,7 @@ def teach(
     from episodic_cli.run.teaching import NotSaved, replacing
 
     broker = _broker(broker, broker_url_file, headless)
-    from episodic_cli.teach_report import report_not_saved, report_saved
+    from episodic_cli.cli.teach_report import report_not_saved, report_saved
 
     c = _cell(cell)
     name = _app_name(app_name if app_name is not None else c.name)
@@ -171,7 +171,7 @@ def teach(
         if script is None:
             fail_with("teach --headless needs --script FILE (a tutor script)")
         from episodic_cli.learn.tutor import TutorError
-        from episodic_cli.run.apps import teach_headless
+        from episodic_cli.run.library_ops import teach_headless
 
         s = _script(script)
         if max_sim_time is not None:
@@ -180,8 +180,8 @@ def teach(
             if broker is None:
                 new = teach_headless(lib, name, c, kinds, s, seed=seed, add=add, force=force)
             else:
-                from episodic_cli.bus.cli import remote_errors
                 from episodic_cli.bus.remote_apps import teach_headless_remote
+                from episodic_cli.cli.cell_serve import remote_errors
 
                 with remote_errors(broker):
                     new = teach_headless_remote(lib, name, c, kinds, s, broker, seed=seed,
@@ -232,11 +232,11 @@ def learn_cmd(
 ) -> None:
     """Learn an app (again) from its episodes or from recordings, check it, save it (same
     episodes → same app file)."""
+    from episodic_cli.cli.teach_report import adopt_episodes, report_learned, report_not_saved
     from episodic_cli.learn.episode import EpisodeError
     from episodic_cli.run.session import Session
     from episodic_cli.run.teaching import NotSaved, existing, relearn_checked
     from episodic_cli.store.library import LibraryError
-    from episodic_cli.teach_report import adopt_episodes, report_learned, report_not_saved
 
     lib = _library(library, saves=_app_name(app_name))
     old = existing(lib, app_name)
@@ -259,7 +259,7 @@ def learn_cmd(
         raise typer.Exit(1) from None
     report_learned(lib, checked, saved)
     if optimize:
-        from episodic_cli.optimize_cli import SUFFIX, optimize_saved
+        from episodic_cli.cli.optimize import SUFFIX, optimize_saved
 
         code = optimize_saved(lib, lib.load(app_name), c, f"{app_name}{SUFFIX}")
         if code:
@@ -322,7 +322,7 @@ def run(
     Every headless run keeps a journal (`episodic runs list`)."""
     broker = _broker(broker, broker_url_file, headless)
     if resume:
-        from episodic_cli.runs_cli import resume_run
+        from episodic_cli.cli.runs import resume_run
 
         if not headless or broker is not None:
             fail_with("--resume needs --headless, on the sim (not --broker)")
@@ -352,8 +352,8 @@ def run(
         from episodic_cli.tui.entry import run_run_tui
 
         raise typer.Exit(run_run_tui(Session(c, kinds, seed=seed), app, lib, parts=parts))
-    from episodic_cli.run.apps import run_headless
-    from episodic_cli.runs_cli import print_report, progress_line
+    from episodic_cli.cli.runs import print_report, progress_line
+    from episodic_cli.run.library_ops import run_headless
 
     progress = progress_line(as_json)
     options: dict[str, Any] = dict(
@@ -373,8 +373,8 @@ def run(
         if broker is None:
             report, _ = run_headless(lib, app, c, kinds, journal=True, **options)
         else:
-            from episodic_cli.bus.cli import remote_errors
             from episodic_cli.bus.remote_apps import run_headless_remote
+            from episodic_cli.cli.cell_serve import remote_errors
 
             with remote_errors(broker):
                 report, _ = run_headless_remote(lib, app, c, kinds, broker,

@@ -8,8 +8,8 @@ from typing import Annotated, Any
 
 import typer
 
-from episodic_cli.clihelp import fail_with
-from episodic_cli.cliopts import LibraryOption
+from episodic_cli.cli.help import fail_with
+from episodic_cli.cli.options import LibraryOption
 
 runs_app = typer.Typer(help="The runs' journals: list them, show one.", no_args_is_help=True)
 
@@ -108,7 +108,7 @@ def print_report(report: dict[str, Any], as_json: bool) -> None:
 
 def resume_run(lib: Any, app_name: str, run_id: str | None, as_json: bool) -> None:
     """`episodic run APP --headless --resume [ID]`: go on with the run, report as a run."""
-    from episodic_cli.clihelp import plugin_host
+    from episodic_cli.cli.help import plugin_host
     from episodic_cli.plugin_guard import stdout_to_stderr
     from episodic_cli.run.journal import JournalError
     from episodic_cli.run.runs import find_run, resume_headless, summary

@@ -8,9 +8,9 @@ from typing import Annotated
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host, write_output
-from episodic_cli.cliopts import LibraryOption
-from episodic_cli.completion import app_names
+from episodic_cli.cli.completion import app_names
+from episodic_cli.cli.help import fail_with, plugin_host, write_output
+from episodic_cli.cli.options import LibraryOption
 
 
 class ExportFormat(StrEnum):
@@ -35,7 +35,7 @@ def apps_export(
     library: LibraryOption = None,
 ) -> None:
     """Export an app's state machine, with the Init, Idle and Exception states, as SCXML."""
-    from episodic_cli.apps_cli import open_library
+    from episodic_cli.cli.apps import open_library
     from episodic_cli.run.chart import ChartError
     from episodic_cli.store.library import LibraryError
     from episodic_cli.store.scxml import export_scxml

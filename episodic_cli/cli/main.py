@@ -9,23 +9,23 @@ from typing import Annotated, NoReturn
 
 import typer
 
-from episodic_cli import __version__, cli_coerce, export_cli, optimize_cli, teach_run_cli
-from episodic_cli.apps_cli import apps_app
-from episodic_cli.bus import cli as bus_cli
-from episodic_cli.clihelp import conventional_help, fail_with, plugin_host
-from episodic_cli.completion import cell_files
-from episodic_cli.episodes_cli import episodes_app
-from episodic_cli.plugins_cli import plugins_app
-from episodic_cli.runs_cli import runs_app
+from episodic_cli import __version__
+from episodic_cli.cli import cell_serve, coerce, export, optimize, teach_run
+from episodic_cli.cli.apps import apps_app
+from episodic_cli.cli.completion import cell_files
+from episodic_cli.cli.episodes import episodes_app
+from episodic_cli.cli.help import conventional_help, fail_with, plugin_host
+from episodic_cli.cli.plugins import plugins_app
+from episodic_cli.cli.runs import runs_app
 
-cli_coerce.install()  # plain option values converted without importing pydantic
+coerce.install()  # plain option values converted without importing pydantic
 
 conventional_help()
 app = typer.Typer(
     name="episodic",
     help="Teach a robot work cell a whole task from one demonstration, then run it.",
     no_args_is_help=True,
-    # --install-completion / --show-completion: bash, zsh, fish (episodic_cli/completion.py).
+    # --install-completion / --show-completion: bash, zsh, fish (episodic_cli/cli/completion.py).
     add_completion=True,
     epilog="Plugins can add commands of their own: see `episodic plugins list`.",
     pretty_exceptions_enable=False,
@@ -38,10 +38,10 @@ app.add_typer(cells_app, name="cells")
 app.add_typer(apps_app, name="apps")
 app.add_typer(episodes_app, name="episodes")
 app.add_typer(runs_app, name="runs")
-export_cli.register(apps_app)
-optimize_cli.register(apps_app)
-teach_run_cli.register(app)
-bus_cli.register(app)
+export.register(apps_app)
+optimize.register(apps_app)
+teach_run.register(app)
+cell_serve.register(app)
 
 
 def _version(value: bool) -> None:
@@ -94,7 +94,7 @@ def cells_show(
     ],
 ) -> None:
     """Show a cell: its elements, their kinds, states (active marked *) and commands."""
-    from episodic_cli.cellview import describe_cell
+    from episodic_cli.cli.cell_text import describe_cell
 
     host = plugin_host()
     cell = load_cell_or_exit(file, host)
@@ -113,7 +113,7 @@ def load_cell_or_exit(file: Path, host: object) -> object:
 
 def main() -> NoReturn:
     """Console-script entry point: plugins may add commands before Typer parses argv."""
-    from episodic_cli.clihelp import add_plugin_commands, wants_plugin_commands
+    from episodic_cli.cli.help import add_plugin_commands, wants_plugin_commands
 
     builtin = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
     if wants_plugin_commands(sys.argv[1:], {n for n in builtin if n}):

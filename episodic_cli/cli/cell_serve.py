@@ -11,8 +11,8 @@ client holds the cell's lease: a run is not ended from under it) and takes over.
 beats (heartbeat.py) on a connection of its own, so its clients know within seconds that it
 is gone.
 
-`register(app)` adds the `cell` group to the episodic app (`python -m episodic_cli.bus` runs
-the group on its own). Both commands print one line ending in "ready" on stdout once they
+`register(app)` adds the `cell` group to the episodic app (`python -m episodic_cli.cli.cell_serve`
+runs the group on its own). Both commands print one line ending in "ready" on stdout once they
 answer on the broker, then serve until interrupted (Ctrl-C, SIGTERM) or, for `serve`, until a
 `shutdown` message. Only typer is imported at module level: this is on the CLI's start path.
 """
@@ -28,8 +28,8 @@ from typing import Annotated, Any, NoReturn
 
 import typer
 
-from episodic_cli.cliopts import SeedOpt
-from episodic_cli.completion import cell_files
+from episodic_cli.cli.completion import cell_files
+from episodic_cli.cli.options import SeedOpt
 
 cell_app = typer.Typer(
     help="Serve a cell, or one element's driver, on a message broker (RabbitMQ).",
@@ -68,11 +68,11 @@ def remote_errors(url: str | None = None) -> Iterator[None]:
     """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2).
 
     The message never holds the password of `url`."""
-    from episodic_cli.broker_url import scrub
     from episodic_cli.bus.ahead_replay import Diverged
     from episodic_cli.bus.base import BusError
     from episodic_cli.bus.remote_cell import CellDown, CellError
-    from episodic_cli.clihelp import fail_with
+    from episodic_cli.cli.broker_url import scrub
+    from episodic_cli.cli.help import fail_with
 
     try:
         yield
@@ -155,7 +155,7 @@ def driver(
 # ---- helpers
 def broker_needed(option: str | None, url_file: Path | None) -> str:
     """The broker URL a command that serves needs: from the option, its variable or the file."""
-    from episodic_cli.broker_url import ENV, BrokerUrlError, choose
+    from episodic_cli.cli.broker_url import ENV, BrokerUrlError, choose
 
     try:
         url = choose(option, url_file, os.environ.get(ENV))
@@ -167,7 +167,7 @@ def broker_needed(option: str | None, url_file: Path | None) -> str:
 
 
 def _cell_and_kinds(path: Path) -> tuple[Any, Any]:
-    from episodic_cli.clihelp import fail_with, plugin_host
+    from episodic_cli.cli.help import fail_with, plugin_host
     from episodic_cli.store.cell_file import load_cell
     from episodic_cli.store.yamlio import FileError, FileErrors
 
@@ -187,10 +187,10 @@ def _ask_to_stop(url: str, cell: str, ca_file: Path | None) -> None:
     """--replace: ask the `cell serve` of `cell` running now to stop (nobody serving: fine)."""
     import uuid
 
-    from episodic_cli.broker_url import redact, scrub
     from episodic_cli.bus import BusError, NoReply, connect
     from episodic_cli.bus.cell_messages import Shutdown
     from episodic_cli.bus.topics import ctl_topic
+    from episodic_cli.cli.broker_url import redact, scrub
 
     try:
         with connect(url, ca_file=_str(ca_file)) as bus:
@@ -210,8 +210,8 @@ def _connected(url: str, client: str | None = None, ca_file: Path | None = None,
                cell: str | None = None, replacing: bool = False) -> Iterator[Any]:
     import time
 
-    from episodic_cli.broker_url import log_to_stderr_redacted, redact, scrub
     from episodic_cli.bus import BusError, BusRefused, connect
+    from episodic_cli.cli.broker_url import log_to_stderr_redacted, redact, scrub
 
     log_to_stderr_redacted(url)
     end = time.monotonic() + (REPLACE_WAIT_S if replacing else 0.0)
@@ -251,13 +251,13 @@ def _interrupt(signum: int, frame: Any) -> None:
 
 
 def _fail(message: str) -> NoReturn:
-    from episodic_cli.clihelp import fail_with
+    from episodic_cli.cli.help import fail_with
 
     fail_with(message)
 
 
 def main() -> None:
-    """`python -m episodic_cli.bus`: the `cell` group as a program of its own."""
+    """`python -m episodic_cli.cli.cell_serve`: the `cell` group as a program of its own."""
     app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                       rich_markup_mode=None)
 
@@ -267,3 +267,7 @@ def main() -> None:
 
     register(app)
     app()
+
+
+if __name__ == "__main__":
+    main()

@@ -13,9 +13,9 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from episodic_cli.clihelp import fail_with, plugin_host, write_output
-from episodic_cli.cliopts import LibraryOption
-from episodic_cli.completion import app_names
+from episodic_cli.cli.completion import app_names
+from episodic_cli.cli.help import fail_with, plugin_host, write_output
+from episodic_cli.cli.options import LibraryOption
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import Cell
