@@ -217,7 +217,7 @@ def test_a_save_failing_mid_command_is_a_message(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], library: Library
 ) -> None:
     """A library write failing after the checks (a disk filling up) exits 2 without traceback."""
-    from episodic_cli import cli
+    from episodic_cli.cli.main import main
 
     path = library.app_path("machine_tending")
     path.write_text(path.read_text().replace("first: s1", "first: s2"))  # learn must save
@@ -229,7 +229,7 @@ def test_a_save_failing_mid_command_is_a_message(
     monkeypatch.setattr(sys, "argv", ["episodic", "learn", "machine_tending",
                                       "--library", str(library.root)])
     with pytest.raises(SystemExit) as exited:
-        cli.main()
+        main()
     assert (exited.value.code, capsys.readouterr().err) == (
         2, f"cannot save app 'machine_tending' to {path}: No space left on device\n",
     )
