@@ -20,7 +20,7 @@ from episodic_cli.store.cell_file import load_cell
 ARM = "yumi.left_arm"
 
 
-class CountingBridge:
+class CountingDevice:
     """A Bridge over a real element that records what reaches the device."""
 
     def __init__(self, element) -> None:
@@ -44,26 +44,26 @@ def make_tester_driver():
     machine = kinds()["test_machine"].members[0].machine
     el = Element("tester", machine, lambda ev: None)
     el.state = "machine_empty"
-    bridge = CountingBridge(el)
+    device = CountingDevice(el)
     bus = InProcessBus("t")
-    facade = Facade(Decorator(bus, "c", ["tester"], bridge), "tester", elements={"tester"},
+    facade = Facade(Decorator(bus, "c", ["tester"], device), "tester", elements={"tester"},
                     with_delivery=True)
     bus.subscribe(cmd_topic("c", "tester"), facade)
-    return bus, bridge
+    return bus, device
 
 
 def test_the_decorator_refuses_what_the_state_machine_does_not_allow():
     """start_test on an empty machine never reaches the device; the reason says why."""
-    bus, bridge = make_tester_driver()
+    bus, device = make_tester_driver()
     reply = bus.request(cmd_topic("c", "tester"), CommandMsg("a", "tester", "start_test"))
-    assert not reply.ok and "not valid in machine_empty" in reply.refusal and bridge.done == []
+    assert not reply.ok and "not valid in machine_empty" in reply.refusal and device.done == []
 
 
-def test_the_decorator_passes_an_allowed_command_to_its_bridge():
+def test_the_decorator_passes_an_allowed_command_to_its_device():
     """open_door in machine_empty is the device's to carry out."""
-    bus, bridge = make_tester_driver()
+    bus, device = make_tester_driver()
     assert bus.request(cmd_topic("c", "tester"), CommandMsg("a", "tester", "open_door")).ok
-    assert bridge.done == ["open_door"]
+    assert device.done == ["open_door"]
 
 
 def served(lease: bool = True, **kw):

@@ -6,9 +6,11 @@
   against the element's state machine (`Element.refusal`) before the device sees it, and each
   state change becomes one `state_changed` on the element's state topic — a change, never a
   message per tick.
-- The Bridge is the link to the device: `WorldBridge` is the simulated world in this process;
-  `DeviceBridge` reaches the world's half of an element whose driver runs in a process of its
-  own (its commands go to the device topic, its state comes back from the world).
+- The paper's Bridge is the link to the device, `DevicePort` here (not to be confused with the
+  element kinds' `Bridge` in sim/bridge.py, which is a body in the simulated world):
+  `WorldDevice` is the simulated world in this process; `RemoteDevice` (remote_driver.py)
+  reaches the world's half of an element whose driver runs in a process of its own (its
+  commands go to the device topic, its state comes back from the world).
 
 One driver serves one cell entry: a YuMi's driver carries both arms and both grippers, "packed
 in one driver" as the paper has it, and also takes their lead-through.
@@ -33,8 +35,8 @@ log = logging.getLogger("episodic.bus")
 Answer = Callable[[str, "str | None", Delivery], "Message | str | None"]
 
 
-class Bridge(Protocol):
-    """What a Decorator needs from its device."""
+class DevicePort(Protocol):
+    """What a Decorator needs from its device (the paper's Bridge)."""
 
     def element(self, name: str) -> Element:
         """The element as the device has it now (its state is what commands are checked on)."""
@@ -54,22 +56,22 @@ class Decorator:
         bus: Bus,
         cell: str,
         names: Collection[str],
-        bridge: Bridge,
+        device: DevicePort,
         answer: Answer | None = None,
     ) -> None:
         self.bus = bus
         self.cell = cell
         self.names = frozenset(names)
-        self.bridge = bridge
+        self.device = device
         self.answer = answer
         self.published = 0
-        bridge.on_change(self.publish)
+        device.on_change(self.publish)
 
     def on_command(self, msg: CommandMsg, delivery: Delivery) -> Message | str | None:
         cmd = msg.to_command()
-        refusal = self.bridge.element(cmd.element).refusal(cmd.name, cmd.args)
+        refusal = self.device.element(cmd.element).refusal(cmd.name, cmd.args)
         if refusal is None:
-            refusal = self.bridge.carry_out(cmd, msg.id)
+            refusal = self.device.carry_out(cmd, msg.id)
         return self.answer(msg.id, refusal, delivery) if self.answer else refusal
 
     def publish(self, ev: ChangeEvent) -> None:
@@ -88,13 +90,13 @@ class RobotDecorator(Decorator):
     "lead through programming support")."""
 
     def on_lead(self, msg: LeadRequest, delivery: Delivery) -> Message | str | None:
-        lead = getattr(self.bridge, "lead", None)
+        lead = getattr(self.device, "lead", None)
         refusal = lead(msg) if lead is not None else f"{msg.element}: no lead-through here"
         return self.answer(msg.id, refusal, delivery) if self.answer else refusal
 
 
-class WorldBridge:
-    """The Bridge to the simulated world in this process (hardware would replace it)."""
+class WorldDevice:
+    """The device port to the simulated world in this process (hardware would replace it)."""
 
     def __init__(self, world: Any, names: Collection[str], robot: str | None = None) -> None:
         self.world = world
@@ -127,9 +129,9 @@ class WorldBridge:
 def world_driver(
     bus: Bus, cell: str, world: Any, entry: Any, names: Collection[str], answer: Answer
 ) -> Facade:
-    """The driver of one cell entry of a world in this process: Façade(Decorator(WorldBridge))."""
+    """The driver of one cell entry of a world in this process: Façade(Decorator(WorldDevice))."""
     arms = [n for n in names if world.elements[n].machine.role == "robot_arm"]
-    bridge = WorldBridge(world, names, robot=entry.name if arms else None)
+    device = WorldDevice(world, names, robot=entry.name if arms else None)
     cls = RobotDecorator if arms else Decorator
-    logic = cls(bus, cell, names, bridge, answer)
+    logic = cls(bus, cell, names, device, answer)
     return Facade(logic, f"{entry.name} driver", elements=names, with_delivery=True)

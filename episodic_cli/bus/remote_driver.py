@@ -1,8 +1,8 @@
 """A driver in a process of its own: an element's Façade and Decorator away from the world.
 
 `episodic cell driver CELL ELEMENT --broker URL` serves ELEMENT's command topic, checks every
-command against the element's state machine here, and publishes its state changes; its Bridge
-(`DeviceBridge`) reaches the world's half of the element — served by `episodic cell serve
+command against the element's state machine here, and publishes its state changes; its device
+port (`RemoteDevice`) reaches the world's half of the element — served by `episodic cell serve
 --external ELEMENT` — over the bus: accepted commands go to the device topic, the state comes
 back with the world's updates, its changes on the device state topic.
 
@@ -42,8 +42,8 @@ from episodic_cli.model.esm import ElementKind
 log = logging.getLogger("episodic.bus")
 
 
-class DeviceBridge:
-    """The Bridge of a driver whose element lives in a world served elsewhere."""
+class RemoteDevice:
+    """The device port of a driver whose element lives in a world served elsewhere."""
 
     def __init__(
         self, bus: Bus, cell: str, name: str, machine: Any, timeout: float = 10.0
@@ -60,7 +60,7 @@ class DeviceBridge:
         self._sub = bus.subscribe(device_state_topic(self.cell, name),
                                   Facade(self, f"{name} bridge", elements={name}))
 
-    # ---- the Bridge protocol
+    # ---- the DevicePort protocol (driver.py)
     def element(self, name: str) -> Element:
         self._sync()
         return self.mirror
@@ -110,14 +110,14 @@ class DeviceBridge:
 
 def serve_driver(
     bus: Bus, cell: Any, kinds: Mapping[str, ElementKind], element: str
-) -> tuple[Facade, DeviceBridge]:
-    """Subscribe ELEMENT's driver (Façade + Decorator + DeviceBridge); dispatch to run it."""
+) -> tuple[Facade, RemoteDevice]:
+    """Subscribe ELEMENT's driver (Façade + Decorator + RemoteDevice); dispatch to run it."""
     entry = next((e for e in cell.elements if e.name == element), None)
     if entry is None or len(kinds[entry.kind].members) != 1:
         raise ValueError(f"{element!r} is not a one-element entry of cell {cell.name!r}")
     machine = kinds[entry.kind].members[0].machine
-    bridge = DeviceBridge(bus, cell.name, element, machine)
-    logic = Decorator(bus, cell.name, [element], bridge)
+    device = RemoteDevice(bus, cell.name, element, machine)
+    logic = Decorator(bus, cell.name, [element], device)
     facade = Facade(logic, f"{element} driver", elements={element}, with_delivery=True)
     bus.subscribe(cmd_topic(cell.name, element), facade)
-    return facade, bridge
+    return facade, device
