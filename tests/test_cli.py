@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import subprocess
+import tomllib
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
@@ -17,6 +19,7 @@ RunCli = Callable[..., "subprocess.CompletedProcess[str]"]
 RunPython = Callable[..., "subprocess.CompletedProcess[str]"]
 InvokeCli = Callable[..., Result]
 
+ROOT = Path(__file__).resolve().parents[1]
 GOOD = "tests/data/good_small.yaml"
 TRAY_ONLY = "tests/data/good_tray_only.yaml"
 HEAVY = ("pluggy", "yaml", "textual", "pymunk", "episodic_tending", "episodic_yumi")
@@ -92,6 +95,20 @@ def test_the_console_script_prints_help(run_cli: RunCli) -> None:
     """The installed `episodic --help` exits 0 with its usage."""
     done = run_cli("--help", script=True)
     assert (done.returncode, done.stdout.startswith("Usage: episodic ")) == (0, True)
+
+
+def test_the_console_script_names_a_callable() -> None:
+    """pyproject's `episodic` script, module:attribute, imports and is callable."""
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    module, _, attr = scripts["episodic"].partition(":")
+    assert callable(getattr(importlib.import_module(module), attr))
+
+
+def test_the_installed_console_script_is_pyproject_s() -> None:
+    """The installed distribution's `episodic` entry point is the one pyproject names."""
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    installed = metadata.distribution("episodic").entry_points.select(group="console_scripts")
+    assert {ep.name: ep.value for ep in installed}.get("episodic") == scripts["episodic"]
 
 
 @pytest.mark.parametrize(
