@@ -1,4 +1,7 @@
-"""A cell as text for `episodic cells show`: elements, kinds, states, commands."""
+"""A cell as text for `episodic cells show`: elements, kinds, states, commands.
+
+What the cell file declares, as lines of text; `tui/cell_view.py` is another thing, the widget
+that draws the simulated world's snapshot in the TUI."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
-"""The `episodic` command line. Heavy modules (sim, TUI, learner) are imported inside commands
-so that `--help` and light commands start fast."""
+"""The `episodic` command line's root: the Typer app every group is added to, and `main`, the
+console script's entry point. Heavy modules (sim, TUI, learner) are imported inside commands so
+that `--help` and light commands start fast."""
 
 from __future__ import annotations
 

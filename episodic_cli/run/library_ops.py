@@ -1,4 +1,6 @@
-"""Teaching, learning and running apps against the library: the glue the CLI and TUI share."""
+"""Teaching, learning and running apps against the apps library (teach, learn and save an app;
+run a saved one into a report): the glue the CLI and TUI share. The `episodic apps` commands
+are cli/apps.py; the library itself is store/library.py."""
 
 from __future__ import annotations
 
