@@ -13,9 +13,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from episodic_cli.cli.completion import app_names
 from episodic_cli.cli.help import fail_with, plugin_host, write_output
-from episodic_cli.cli.options import LibraryOption
+from episodic_cli.cli.options import AppArgument, LibraryOption, OutputOption
 
 if TYPE_CHECKING:
     from episodic_cli.model.cell import Cell
@@ -34,13 +33,6 @@ class Format(StrEnum):
     json = "json"
     svg = "svg"
     png = "png"
-
-
-OutputOption = Annotated[
-    Path | None,
-    typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
-                 show_default=False),
-]
 
 
 def open_library(option: Path | None) -> Library:
@@ -175,8 +167,7 @@ def cell_elements(cell: Cell) -> dict[str, str]:
 
 @apps_app.command("show")
 def apps_show(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
-                                      autocompletion=app_names)],
+    name: AppArgument,
     fmt: Annotated[
         Format,
         typer.Option("--format", "-f", help="tree (for people), mermaid, dot, json, or a "
@@ -212,8 +203,7 @@ def apps_show(
 
 @apps_app.command("verify")
 def apps_verify(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
-                                      autocompletion=app_names)],
+    name: AppArgument,
     cell: Annotated[
         Path | None, typer.Option("--cell", help="Replay on another cell (default: the app's).")
     ] = None,

@@ -11,9 +11,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from episodic_cli.cli.completion import app_names
 from episodic_cli.cli.help import fail_with, write_output
-from episodic_cli.cli.options import LibraryOption
+from episodic_cli.cli.options import AppArgument, LibraryOption, OutputOption
 
 if TYPE_CHECKING:
     from episodic_cli.learn.trajectory import Trajectory
@@ -32,8 +31,7 @@ class TableFormat(StrEnum):
 
 @episodes_app.command("show")
 def episodes_show(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
-                                      autocompletion=app_names)],
+    name: AppArgument,
     episode: Annotated[
         str | None,
         typer.Argument(metavar="EPISODE", show_default=False,
@@ -43,11 +41,7 @@ def episodes_show(
         TableFormat,
         typer.Option("--format", "-f", help="table (paged in a terminal), csv or json."),
     ] = TableFormat.table,
-    output: Annotated[
-        Path | None,
-        typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
-                     show_default=False),
-    ] = None,
+    output: OutputOption = None,
     library: LibraryOption = None,
 ) -> None:
     """An episode as the paper's state-trajectory table: one row per system state (SS0, RM0,

@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 from enum import StrEnum
-from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from episodic_cli.cli.completion import app_names
 from episodic_cli.cli.help import fail_with, plugin_host, write_output
-from episodic_cli.cli.options import LibraryOption
+from episodic_cli.cli.options import AppArgument, LibraryOption, OutputOption
 
 
 class ExportFormat(StrEnum):
@@ -22,16 +20,11 @@ def register(apps_app: typer.Typer) -> None:
 
 
 def apps_export(
-    name: Annotated[str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
-                                      autocompletion=app_names)],
+    name: AppArgument,
     fmt: Annotated[
         ExportFormat, typer.Option("--format", "-f", help="scxml: a W3C SCXML statechart.")
     ] = ExportFormat.scxml,
-    output: Annotated[
-        Path | None,
-        typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
-                     show_default=False),
-    ] = None,
+    output: OutputOption = None,
     library: LibraryOption = None,
 ) -> None:
     """Export an app's state machine, with the Init, Idle and Exception states, as SCXML."""

@@ -2,7 +2,8 @@
 
 Each check is a Typer callback: a value out of range, infinite or NaN stops the command before
 it does anything, with exit code 2 and the allowed range in the message, never a traceback
-from deep inside a run. This module is on the CLI's start path: it imports only typer.
+from deep inside a run. The options and arguments several commands share are declared here
+once. This module is on the CLI's start path: it imports only typer and completion.py.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from episodic_cli.cli.completion import app_names
 
 MAX_SIM_TIME_S = 1_000_000.0  # about 11.6 days of simulated time
 MAX_PARTS = 1_000_000
@@ -66,6 +69,18 @@ LibraryOption = Annotated[
     Path | None,
     typer.Option("--library", metavar="DIR", show_default=False,
                  help="The apps library (default: $EPISODIC_LIBRARY, else ./apps_library)."),
+]
+
+# An app of the library, named as a command's argument; Tab offers the library's apps.
+AppArgument = Annotated[
+    str, typer.Argument(metavar="APP", help="The app's name.", show_default=False,
+                        autocompletion=app_names),
+]
+
+OutputOption = Annotated[
+    Path | None,
+    typer.Option("--output", "-o", metavar="FILE", help="Write to FILE instead of stdout.",
+                 show_default=False),
 ]
 
 SeedOpt = Annotated[
