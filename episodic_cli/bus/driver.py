@@ -7,7 +7,7 @@
   state change becomes one `state_changed` on the element's state topic — a change, never a
   message per tick.
 - The paper's Bridge is the link to the device, `DevicePort` here (not to be confused with the
-  element kinds' `Bridge` in sim/bridge.py, which is a body in the simulated world):
+  element kinds' `Bridge` in cell/bridge.py, a kind's half in the world, which a plugin writes):
   `WorldDevice` is the simulated world in this process; `RemoteDevice` (remote_driver.py)
   reaches the world's half of an element whose driver runs in a process of its own (its
   commands go to the device topic, its state comes back from the world).
