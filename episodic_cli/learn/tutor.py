@@ -21,12 +21,12 @@ from episodic_cli.learn.tutor_script import (
     TutorScript,
     Wait,
 )
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_DONE, arm_element, gripper_element
 
 if TYPE_CHECKING:
     from episodic_cli.cell.port import CellPort, LeadThroughPort
     from episodic_cli.model.element import Element
 
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 COMMAND_SETTLE_S = 5.0  # a command's effect (a door) must show within this sim time
 
 
@@ -42,7 +42,7 @@ class Tutor:
         world: CellPort,
         lead: LeadThroughPort,
         step: Callable[[], None],
-        robot: str = "yumi",
+        robot: str = DEFAULT_ROBOT,
     ) -> None:
         self.world = world
         self.lead = lead
@@ -50,10 +50,10 @@ class Tutor:
         self.robot = robot
 
     def arm(self, side: str) -> str:
-        return f"{self.robot}.{side}_arm"
+        return arm_element(self.robot, side)
 
     def gripper(self, side: str) -> str:
-        return f"{self.robot}.{side}_gripper"
+        return gripper_element(self.robot, side)
 
     def run(self, script: TutorScript) -> None:
         for _ in self.ticks(script):

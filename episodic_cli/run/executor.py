@@ -14,9 +14,8 @@ from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, RefusalCode, Role
 
-OWN_MOTION = {"moving", "standstill", "closing", "opening"}
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
 VIA_MIN_DETOUR_MM = 10.0  # a via-point this close to the straight way is on it
 
@@ -51,6 +50,7 @@ class ExceptionInfo:
     waited_s: float | None = None
     learned_from: tuple[tuple[str, float, float], ...] = ()
     label: str = ""
+    code: RefusalCode | None = None  # for a refused motion: why, as a value
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -60,6 +60,7 @@ class ExceptionInfo:
             "element": self.element,
             "state": self.state,
             "reason": self.reason,
+            "code": None if self.code is None else self.code.value,
             "expected": list(self.expected),
             "waited_for": [{"element": e, "states": list(s)} for e, s in self.waited_for],
             "waited_s": self.waited_s,
@@ -241,10 +242,12 @@ class Executor:
     def _finished(self, st: AsmState) -> bool:
         if st.type == RM:
             m = self.port.motion(st.arm)
-            if m.refusal:
-                if not self._detoured and "collision" in m.refusal and self._detour(st):
+            why = m.refused
+            if why is not None:
+                if not self._detoured and why.code == RefusalCode.COLLISION and self._detour(st):
                     return False
-                self._stop(ExceptionInfo(st.id, st.arm, None, m.refusal, kind="command"))
+                self._stop(ExceptionInfo(st.id, st.arm, None, why.text, kind="command",
+                                         code=why.code))
                 return False
             return m.reached and not m.busy
         if st.type == GM:
@@ -463,7 +466,7 @@ class Executor:
             return
         self._dirty = True
         role = self.roles.get(ev.element)
-        if role == "workpiece" or (role in ("robot_arm", "gripper") and ev.dst in OWN_MOTION):
+        if role == Role.WORKPIECE or (role in ROBOT_ROLES and ev.dst in OWN_MOTION):
             return
         st = self.by_id[self.current]
         if (
