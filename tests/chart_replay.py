@@ -39,7 +39,7 @@ class Recording:
 class Replay:
     entered: list[str] = field(default_factory=list)  # the chart's learned states, in order
     exception_at: int | None = None
-    idle: bool = False
+    ended: bool = False  # back in Init after a batch (its source ran out), or in Idle
 
 
 def record_run(app: App, cell: Path, kinds: Any, chart: Chart,
@@ -106,8 +106,8 @@ class _Listener:
             self.replay.entered.append(sid)
         elif sid == "exception" and self.replay.exception_at is None:
             self.replay.exception_at = self.index
-        elif sid == "idle":
-            self.replay.idle = True
+        elif sid == "idle" or (sid == "init" and self.replay.entered):
+            self.replay.ended = True
 
 
 def replay(scxml: str, chart: Chart, inputs: list[Input]) -> Replay:
@@ -132,6 +132,6 @@ def differences(rec: Recording, rp: Replay) -> list[str]:
                    f"chart {rp.entered[n:n + 3]}")
     if rp.exception_at != rec.stopped_at:
         out.append(f"exception at input {rp.exception_at}, executor stopped at {rec.stopped_at}")
-    if rp.idle != (rec.status == "completed"):
-        out.append(f"chart idle: {rp.idle}, executor {rec.status}")
+    if rp.ended != (rec.status == "completed"):
+        out.append(f"chart ended: {rp.ended}, executor {rec.status}")
     return out

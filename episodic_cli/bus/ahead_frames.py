@@ -13,6 +13,8 @@ is a `cell_update` whose frames hold, in the order they happened in the world:
   caused in order (with any command given on them) and what was read after it;
 - `{"check": crc}`: the decision state at the end.
 
+The executor's side of it (its snapshot, decision state and checksum) is run/run_ahead.py.
+
 A view is `{"arms": {arm: [x, y, yaw, busy, reached, refusal]}, "contents": {container:
 {result: n}}, "targets": [[element, slot, where]]}`, each part as a cell_update has it.
 
@@ -22,8 +24,6 @@ same commands and reach the same checksums: the stand-in predicts, the client de
 
 from __future__ import annotations
 
-import json
-import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -73,11 +73,6 @@ class CheckMark:
 Mark = ExecMark | CmdMark | CheckMark
 MARK_KEYS = {"exec": ["after", "cmds", "exec", "view"],
              "cmd": ["cmd", "frames", "refusal", "view"], "check": ["check"]}
-
-
-def decision_crc(state: Mapping[str, Any]) -> int:
-    """The checksum both ends take of `Executor.decision_state()`."""
-    return zlib.crc32(json.dumps(state, sort_keys=True).encode())
 
 
 def is_mark(frame: Any) -> bool:

@@ -16,11 +16,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Any
 
-from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View, decision_crc
+from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.bus.cell_messages import CellUpdate
 from episodic_cli.bus.mirror import CellError
 from episodic_cli.bus.wire import plain
 from episodic_cli.model.element import Command
+from episodic_cli.run.run_ahead import decision_crc, decision_state
 
 Frames = Iterator[tuple[Any, Any]]
 
@@ -98,7 +99,7 @@ class AheadReplay:
         self._check(mark.after, f"after the tick at {mark.tick}")
 
     def _check(self, crc: int, when: str) -> None:
-        mine = self.ex.decision_state()
+        mine = decision_state(self.ex)
         if decision_crc(mine) != crc:
             raise self.diverged(f"another decision state {when}: here {mine}")
 

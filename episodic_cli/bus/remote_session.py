@@ -35,8 +35,10 @@ from episodic_cli.model.asm import CMD, GM, RM
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.run import run_ahead
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo
 from episodic_cli.run.session import Session
+from episodic_cli.run.targets import targets_of
 from episodic_cli.store.app_write import asm_data
 
 MOVING = ("moving", "closing", "opening")
@@ -54,8 +56,7 @@ class Held:
 
 def protective_stop(ex: Any, info: ExceptionInfo) -> None:
     """Put the executor into its Exception state (motion held, nothing resumes by itself)."""
-    stop = getattr(ex, "protective_stop", None)  # the public name, once the executor has one
-    (stop if callable(stop) else ex._stop)(info)
+    ex.protective_stop(info)
 
 
 class RemoteSession(Session):
@@ -170,7 +171,7 @@ class RemoteSession(Session):
         """One stretch run ahead by the served cell and replayed here; False: the bus went."""
         ex, port = self.executor, self.port
         assert ex is not None
-        snapshot = ex.snapshot()
+        snapshot = run_ahead.snapshot(ex)
         msg = RunAhead(port.line.new_id(), min(ticks, MAX_AHEAD_TICKS), snapshot,
                        self._asm_data(ex.asm), dict(ex.roles), __version__, port.watch_news())
         try:
@@ -232,7 +233,7 @@ class RemoteSession(Session):
         self.held = None
         resume = ex is not None and held.sid is not None and ex.status == EXCEPTION
         if resume and held.snapshot is not None:
-            ex.restore(held.snapshot)  # exactly as it was sent to run ahead
+            run_ahead.restore(ex, held.snapshot)  # exactly as it was sent to run ahead
         elif resume:
             # the world did not move: the state keeps its clock, as if nothing had happened
             ex.resume_here(held.sid, redo=False, done=held.done)
@@ -294,16 +295,5 @@ def deferrable(ex: Any, cmd: Command, entered: int) -> bool:
 
 def _targets(asm: Any, port: RemoteCell) -> list[list[Any]]:
     """The targets an ASM resolves, to be watched from the start (no first-cycle queries)."""
-    out: list[list[Any]] = []
-    for st in asm.states:
-        for a in st.actions:
-            t = a.target or {}
-            if "pose" in t and st.arm:
-                out.append([st.arm, t["pose"]])
-            elif "element" in t:
-                out.append([t["element"], t.get("slot")])
-            out.extend([v[2], None] for v in a.via if len(v) == 3)
-        if st.type == RM and st.arm:
-            out.append([st.arm, "home"])  # the detour goes through it
     have = {tuple(w) for w in port.watch}
-    return [t for i, t in enumerate(out) if tuple(t) not in have and t not in out[:i]]
+    return [t for t in targets_of(asm) if tuple(t) not in have]

@@ -19,14 +19,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View, decision_crc
+from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.bus.ahead_messages import RunAhead
 from episodic_cli.bus.cell_messages import CellUpdate
 from episodic_cli.bus.messages import CommandMsg, StateChanged
 from episodic_cli.bus.world_view import Client, WorldView, saw_poses
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.element import ChangeEvent, Command
-from episodic_cli.run.executor import INIT, RUNNING, Executor
+from episodic_cli.run.executor import Executor
+from episodic_cli.run.run_ahead import decision_crc, decision_state, restore
 from episodic_cli.run.session import calm_ticks
 
 BUDGET = 400  # frames in one answer, all levels: well inside a message (MAX_FRAMES, MAX_BYTES)
@@ -112,7 +113,7 @@ class StandIn:
         if msg.targets:
             client.targets = [list(t) for t in msg.targets]
         ex = Executor(asm, self.port, roles=msg.roles)
-        ex.restore(msg.executor)
+        restore(ex, msg.executor)
         top: list[Any] = []
         self._streams, self._client, self._id, self._ids, self.size = [top], client, msg.id, 0, 0
         try:
@@ -122,14 +123,14 @@ class StandIn:
                 self._change(ev, pose)
             client.cursor = view.end
             until = world.tick + msg.ticks
-            while world.tick < until and ex.status in (INIT, RUNNING) and self.size < BUDGET:
+            while world.tick < until and ex.driving and self.size < BUDGET:
                 calm = calm_ticks(world, ex, until - world.tick)
                 if calm > 0:
                     world.step(calm)
                     continue
                 world.step()
                 self._tick(ex)
-            top.append(CheckMark(decision_crc(ex.decision_state())))
+            top.append(CheckMark(decision_crc(decision_state(ex))))
         finally:
             self._streams, self.port.listener, self._client = [], None, None
         client.cursor = view.end  # every change is in `top` already
@@ -169,7 +170,7 @@ class StandIn:
             self._close()  # the world has not moved since the tick's last reads
             self._streams[-1].append(rec)
             self._spare = _Tick(0)
-            rec.after = decision_crc(ex.decision_state())
+            rec.after = decision_crc(decision_state(ex))
             self.size += 1
             self._saw(rec.view)
             for c in rec.cmds:

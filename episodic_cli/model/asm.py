@@ -10,11 +10,22 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
-# State types: robot motion, gripper motion, standstill (paper), plus element commands.
-RM, GM, SS, CMD = "RM", "GM", "SS", "CMD"
-STATE_TYPES = (RM, GM, SS, CMD)
+
+class StateType(StrEnum):
+    """State types: robot motion, gripper motion, standstill (paper), plus element commands;
+    the strings are what app files hold."""
+
+    RM = "RM"
+    GM = "GM"
+    SS = "SS"
+    CMD = "CMD"
+
+
+RM, GM, SS, CMD = StateType.RM, StateType.GM, StateType.SS, StateType.CMD
+STATE_TYPES = tuple(t.value for t in StateType)  # plain strings, as a file has them
 # The fixed states every ASM has (paper, "Single shot learning of task").
 START, SYSTEM_CONFIG, INIT, IDLE, EXCEPTION = "start", "system_config", "init", "idle", "exception"
 FIXED_STATES = (START, SYSTEM_CONFIG, INIT, IDLE, EXCEPTION)
@@ -142,7 +153,7 @@ class Action:
 @dataclass(frozen=True)
 class AsmState:
     id: str
-    type: str
+    type: StateType
     arm: str | None
     actions: tuple[Action, ...]
     allowed: frozenset[tuple[str, str]] = frozenset()
@@ -209,7 +220,7 @@ class Asm:
         source = {lit.element for lit in self.trigger.literals}
         return frozenset(
             s.id for s in self.states
-            if s.type == "RM" and s.actions and s.actions[0].target is not None
+            if s.type == RM and s.actions and s.actions[0].target is not None
             and s.actions[0].target.get("element") in source
         )
 

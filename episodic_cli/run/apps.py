@@ -11,7 +11,8 @@ from typing import TYPE_CHECKING, Any
 
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.executor import EXCEPTION
+from episodic_cli.run.executor import EXCEPTION, STOPPED
+from episodic_cli.run.executor_rules import DRIVING, ExceptionKind
 from episodic_cli.run.journal import Journal
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session
@@ -201,7 +202,7 @@ def drive_run(
         if status == EXCEPTION and ex.exception is not None:
             answer = None
             if on_exception == "continue":
-                if ex.exception.kind != "event":
+                if ex.exception.kind != ExceptionKind.EVENT:
                     break  # allowing an event cannot make an impossible command possible
                 answer = operator.continue_run()
             elif fix_script is not None:
@@ -222,11 +223,11 @@ def drive_run(
                 continue
             error = f"cannot start the next batch: {refusal}"
             break
-        if status not in ("init", "running") or port.tick >= end_tick:
+        if status not in DRIVING or port.tick >= end_tick:
             break
-    timed_out = ex.status in ("init", "running") and port.tick >= end_tick
-    if ex.status in ("init", "running"):
-        ex.status = "stopped"
+    timed_out = ex.driving and port.tick >= end_tick
+    if ex.driving:
+        ex.status = STOPPED
     report = run_report(operator.app.name, cell.name, ex, port.tick * port.dt,
                         time.perf_counter() - wall0)
     if timed_out:  # an app that would loop for ever ends here, and says so

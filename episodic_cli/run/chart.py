@@ -8,7 +8,9 @@ can run (store/scxml.py writes it as W3C SCXML, docs/export.md explains the mapp
 - one region per part source the ASM picks from, saying whether it has a part to give
   (`cell.part.infeed` / `cell.no_part.infeed`): episodic asks the cell, a chart is told;
 - the ASM region: Start → System config (until every region knows its state) → Init (until
-  the trigger holds) → the learned states → Idle when the source ran out, or Exception.
+  the trigger holds) → the learned states → back to Init when the source ran out (the batch
+  is done, as the ASM's fixed transitions say), Idle when the last state is done, or
+  Exception.
 
 A learned state is `act` (its action under way) → `check` (a successor's condition holds
 already?) → `wait` (for an event that makes one hold). An arm's move is done when the cell
@@ -37,12 +39,17 @@ from episodic_cli.model.asm import (
     SS,
     START,
     SYSTEM_CONFIG,
-    Asm,
     AsmState,
     Condition,
 )
 from episodic_cli.model.esm import StateMachine
-from episodic_cli.run.executor import GRIPPER_DONE, OWN_MOTION, TIMEOUT_FACTOR, TIMEOUT_MARGIN_S
+from episodic_cli.run.executor_rules import (
+    GRIPPER_DONE,
+    OWN_MOTION,
+    batch_ends,
+    cycle_source,
+    timeout_s,
+)
 from episodic_cli.store.app_file import App
 
 UNKNOWN = "unknown"  # an element region before the cell reported the element's state
@@ -108,20 +115,9 @@ def supply_id(element: str, has_part: bool) -> str:
     return f"supply.{element}.{'part' if has_part else 'no_part'}"
 
 
-def timeout_s(state: AsmState) -> float:
-    """How long the executor waits in a state before its protective stop (executor._limit)."""
-    return round(state.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S, 3)
-
-
-def cycle_source(asm: Asm, st: AsmState) -> tuple[str, str | None] | None:
-    """The part source (element, slot) of a cycle start, else None: a move to the trigger's
-    element, which episodic makes only while that element has a part (executor._enter)."""
-    trigger = {lit.element for lit in asm.trigger.literals}
-    a = st.actions[0] if st.actions else None
-    if st.type != RM or a is None or a.target is None:
-        return None
-    el = a.target.get("element")
-    return (el, a.target.get("slot")) if el in trigger else None
+def _timeout(state: AsmState) -> float:
+    """How long the executor waits in a state before its protective stop, as written."""
+    return round(timeout_s(state), 3)
 
 
 def chart_of(app: App, machines: Mapping[str, StateMachine]) -> Chart:
@@ -138,6 +134,7 @@ class _Mapper:
         self.machines = {e: machines[e] for e in sorted(app.elements)}
         self.trigger_elements = {lit.element for lit in self.asm.trigger.literals}
         self.seen_anywhere = {ev for st in self.asm.states for ev in st.allowed}
+        self.ends = batch_ends(self.asm)
         found: dict[str, str | None] = {}
         for s in self.asm.states:
             src = self._source(s)
@@ -158,7 +155,7 @@ class _Mapper:
 
     # ---- what the executor decides on
     def _source(self, st: AsmState) -> tuple[str, str | None] | None:
-        return cycle_source(self.asm, st)
+        return cycle_source(st, self.ends)
 
     def _states_of(self, element: str) -> list[str]:
         m = self.machines.get(element)
@@ -176,7 +173,8 @@ class _Mapper:
 
     def _into(self, target: str, cond: Condition, event: str, note: str) -> list[Edge]:
         """Transitions into `target` when `cond` holds; into a cycle start only while its
-        source has a part (else Idle: the batch is done, executor._enter)."""
+        source has a part (else back to Init, as the ASM's fixed transitions say: the batch
+        is done, the next waits for the trigger)."""
         st = self.by_id.get(target)
         src = self._source(st) if st else None
         if src is None:
@@ -184,7 +182,7 @@ class _Mapper:
         part, none = supply_id(src[0], True), supply_id(src[0], False)
         return [
             Edge(event, target, self._guard(cond.literals, Guard((part,))), note=note),
-            Edge(event, IDLE, self._guard(cond.literals, Guard((none,))),
+            Edge(event, INIT, self._guard(cond.literals, Guard((none,))),
                  note=f"{src[0]} has no part left: the batch is done"),
         ]
 
@@ -300,7 +298,7 @@ class _Mapper:
     def _to_exception(self, st: AsmState) -> tuple[Edge, ...]:
         return (
             Edge(REFUSED, EXCEPTION, note="the cell refused the command"),
-            Edge(TIMEOUT, EXCEPTION, note=f"nothing expected within {timeout_s(st):g} s"),
+            Edge(TIMEOUT, EXCEPTION, note=f"nothing expected within {_timeout(st):g} s"),
             Edge("*", EXCEPTION, note="anything else is unexpected: protective stop"),
         )
 
@@ -337,7 +335,7 @@ def state_data(st: AsmState) -> dict[str, Any]:
             act["via"] = [list(v) for v in a.via]
         actions.append(act)
     data: dict[str, Any] = {"type": st.type, "label": st.label, "actions": actions,
-                            "duration_s": st.duration_s, "timeout_s": timeout_s(st)}
+                            "duration_s": st.duration_s, "timeout_s": _timeout(st)}
     if st.arm:
         data["arm"] = st.arm
     data["learned_from"] = [{"episode": p.episode, "t": [p.t_start, p.t_end]}
@@ -363,5 +361,5 @@ def machines_for(app: App, kinds: Mapping[str, Any]) -> dict[str, StateMachine]:
     return out
 
 
-__all__ = ["Chart", "ChartError", "Edge", "Guard", "Node", "chart_of", "cycle_source",
-           "machines_for", "state_data"]
+__all__ = ["Chart", "ChartError", "Edge", "Guard", "Node", "chart_of", "machines_for",
+           "state_data"]

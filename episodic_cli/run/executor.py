@@ -4,6 +4,10 @@ It waits in Init for the trigger, issues each state's action, and takes the succ
 condition holds. Anything the ASM did not see in that state — an element entering an unknown
 state, a command that cannot be carried out, an expected event that does not come in time —
 is a protective stop: motion held, state kept, nothing resumes without the operator.
+
+Its rules (statuses, what finishes a state, the timeout, which changes cannot wake it) are in
+run/executor_rules.py, where the cell steppers read them; semantic targets are resolved in
+run/targets.py; run/run_ahead.py holds it as plain data for a served cell's run-ahead.
 """
 
 from __future__ import annotations
@@ -14,23 +18,27 @@ from typing import Any
 
 from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
-
-OWN_MOTION = {"moving", "standstill", "closing", "opening"}
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
-TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
-VIA_MIN_DETOUR_MM = 10.0  # a via-point this close to the straight way is on it
-
-# what decision_key() holds, in its order
-DECISION_FIELDS = ("status", "current", "done", "entered_tick", "deadline", "dirty", "cmd_done",
-                   "detoured", "last_target")
-
-INIT, RUNNING, EXCEPTION, COMPLETED, STOPPED = (
-    "init",
-    "running",
-    "exception",
-    "completed",
-    "stopped",
+from episodic_cli.run.executor_rules import (
+    COMPLETED,
+    DRIVING,
+    EXCEPTION,
+    GRIPPER_DONE,
+    INIT,
+    OWN_MOTION,
+    RUNNING,
+    STOPPED,
+    ExceptionKind,
+    Status,
+    batch_ends,
+    cycle_source,
+    deadline_after,
+    timeout_s,
+    waited_past,
 )
+from episodic_cli.run.targets import DETOUR_POSE, resolve_target, target_element, via_points
+
+__all__ = ["COMPLETED", "EXCEPTION", "INIT", "RUNNING", "STOPPED", "ExceptionInfo", "Executor",
+           "RunStats", "Status", "described"]
 
 
 @dataclass(frozen=True)
@@ -46,7 +54,7 @@ class ExceptionInfo:
     state: str | None
     reason: str
     expected: tuple[str, ...] = ()
-    kind: str = "event"  # event | command | timeout | bus
+    kind: ExceptionKind = ExceptionKind.EVENT
     waited_for: tuple[tuple[str, tuple[str, ...]], ...] = ()
     waited_s: float | None = None
     learned_from: tuple[tuple[str, float, float], ...] = ()
@@ -105,12 +113,12 @@ class Executor:
         self.roles = dict(roles or {n: e.machine.role for n, e in port.elements.items()})
         self.trigger_elements = {lit.element for lit in asm.trigger.literals}
         # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
-        self._batch_ends = _batch_ends(asm)
+        self._batch_ends = batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.parts_goal = parts_goal
         self.batches = batches  # None: batch after batch until stopped
         self.batches_done = 0
-        self.status = INIT
+        self.status: Status = INIT
         self.current: str | None = None
         self.done = False
         self.entered_tick = 0
@@ -150,52 +158,32 @@ class Executor:
         """Up to this tick `tick()` does not look at the current state's timeout."""
         return self._deadline
 
-    def snapshot(self) -> dict[str, Any]:
-        """Everything `tick()` and `on_event` decide on, besides the ASM and the cell, as
-        plain data: `restore` on an executor of the same ASM makes it act the same from here
-        (a served cell runs a stand-in from it, and a run held by a lost bus resumes from it)."""
-        return {
-            **self.decision_state(),
-            "allowed_extra": {k: sorted([e, s] for e, s in v)
-                              for k, v in sorted(self.allowed_extra.items())},
-            "speed": self.speed,
-            "parts_goal": self.parts_goal,
-        }
-
-    def decision_state(self) -> dict[str, Any]:
-        """The part of `snapshot` a tick or an event changes (`decision_key`, by name)."""
-        state = dict(zip(DECISION_FIELDS, self.decision_key(), strict=True))
-        last = state["last_target"]
-        state["last_target"] = None if last is None else list(last)
-        return state
-
     def decision_key(self) -> tuple[Any, ...]:
-        """What `decision_state()` holds, as a tuple: cheap to take and compare after every
-        tick (a served cell's stand-in leaves out the ticks that change nothing)."""
+        """Everything a tick or an event changes, as a tuple: cheap to take and compare after
+        every tick (a served cell's stand-in leaves out the ticks that change nothing;
+        run_ahead.decision_state names its fields)."""
         return (self.status, self.current, self.done, self.entered_tick, self._deadline,
                 self._dirty, self._cmd_done, self._detoured, self._last_target)
 
-    def restore(self, data: Mapping[str, Any]) -> None:
-        """Take up a `snapshot` (of a running or waiting executor: no exception)."""
-        if data["current"] is not None and data["current"] not in self.by_id:
-            raise ValueError(f"no state {data['current']!r} in this ASM")
-        self.status, self.current, self.done = data["status"], data["current"], data["done"]
-        self.entered_tick, self._deadline = data["entered_tick"], data["deadline"]
-        self._dirty, self._cmd_done = data["dirty"], data["cmd_done"]
-        self._detoured = data["detoured"]
-        last = data["last_target"]
-        self._last_target = None if last is None else (float(last[0]), float(last[1]))
-        self.allowed_extra = {k: {(e, s) for e, s in v}
-                              for k, v in data["allowed_extra"].items()}
-        self.speed, self.parts_goal = data["speed"], data["parts_goal"]
+    def take_up(self, key: tuple[Any, ...]) -> None:
+        """Take up a `decision_key` (of a running or waiting executor: no exception)."""
+        (self.status, self.current, self.done, self.entered_tick, self._deadline, self._dirty,
+         self._cmd_done, self._detoured, self._last_target) = key
+        self.status = Status(self.status)
         self.exception = None
         self._notify()
+
+    @property
+    def driving(self) -> bool:
+        """Whether it still acts: waiting for the trigger or running (not stopped or done)."""
+        return self.status in DRIVING
 
     def may_act_unchanged(self) -> bool:
         """Whether `tick()` may act at the next tick even if nothing in the cell changes (no
         event, no arm's motion status): it has just entered a state that is done at once,
         its trigger holds, or a successor's condition does. Else, up to `deadline_tick`,
-        ticks without a change are no-ops for it (Session.step and bus/stepping skip them)."""
+        ticks without a change are no-ops for it (run.session.calm_ticks and bus/stepping
+        skip them; executor_rules.py lists the changes that leave it so)."""
         port = self.port
         if self.status == INIT:
             return self.asm.first is not None and self.asm.trigger.holds(self.states())
@@ -244,7 +232,8 @@ class Executor:
             if m.refusal:
                 if not self._detoured and "collision" in m.refusal and self._detour(st):
                     return False
-                self._stop(ExceptionInfo(st.id, st.arm, None, m.refusal, kind="command"))
+                self.protective_stop(ExceptionInfo(st.id, st.arm, None, m.refusal,
+                                                   kind=ExceptionKind.COMMAND))
                 return False
             return m.reached and not m.busy
         if st.type == GM:
@@ -263,26 +252,24 @@ class Executor:
         if not self.succ[st.id]:
             left = self.parts_left()
             if left:
-                self._stop(ExceptionInfo(st.id, left[0][0], left[0][1],
-                                         f"the ASM ends at '{st.label}' ({st.id}) but the batch "
-                                         f"is not done: {_left_text(left)}", kind="batch"))
+                self.protective_stop(ExceptionInfo(
+                    st.id, left[0][0], left[0][1], f"the ASM ends at '{st.label}' ({st.id}) but "
+                    f"the batch is not done: {_left_text(left)}", kind=ExceptionKind.BATCH))
                 return
             self._finish()
             return
         self._check_timeout(st)
 
-    def _limit(self, st: AsmState) -> float:
-        return st.duration_s * TIMEOUT_FACTOR + TIMEOUT_MARGIN_S
-
     def _check_timeout(self, st: AsmState) -> None:
-        limit = self._limit(st)
-        waited = (self.port.tick - self.entered_tick) * self.port.dt
-        if waited > limit:
+        limit = timeout_s(st)
+        ticks = self.port.tick - self.entered_tick
+        waited = ticks * self.port.dt
+        if waited_past(st, ticks, self.port.dt):
             waits = self.waited_for(st)
             now = self.states()
             el = waits[0][0] if waits else None
             what = "; ".join(f"{e} to be {' or '.join(s)} (it is {now.get(e)})" for e, s in waits)
-            self._stop(
+            self.protective_stop(
                 ExceptionInfo(
                     st.id,
                     el,
@@ -290,7 +277,7 @@ class Executor:
                     f"in '{st.label}' ({st.id}) nothing expected happened within {limit:.0f} s"
                     + (f": waited for {what}" if what else ""),
                     self.expected(st),
-                    kind="timeout",
+                    kind=ExceptionKind.TIMEOUT,
                     waited_for=waits,
                     waited_s=round(waited, 2),
                 )
@@ -312,12 +299,12 @@ class Executor:
 
     def _enter(self, sid: str) -> None:
         st = self.by_id[sid]
-        if self._is_cycle_start(st):
+        source = cycle_source(st, self._batch_ends)
+        if source is not None:
             if self.parts_goal is not None and self.parts_done() >= self.parts_goal:
                 self._finish()
                 return
-            target = st.actions[0].target or {}
-            if isinstance(self.port.resolve(target["element"], target.get("slot")), str):
+            if isinstance(self.port.resolve(*source), str):
                 self._batch_end(sid)  # the source ran out: the batch is done, back to Init
                 return
             if not self._picking:  # the same pick taken up again after a fix is one cycle
@@ -326,7 +313,7 @@ class Executor:
         elif st.type == GM:
             self._picking = False
         self.current, self.done, self._cmd_done = sid, False, False
-        self._deadline = self.port.tick + round(self._limit(st) / self.port.dt)
+        self._deadline = deadline_after(self.port.tick, st, self.port.dt)
         self._detoured, self._last_target = False, None
         self.entered_tick = self.port.tick
         self.history.append(sid)
@@ -334,9 +321,6 @@ class Executor:
             if not self._do(st, action):
                 break
         self._notify()
-
-    def _is_cycle_start(self, st: AsmState) -> bool:
-        return st.id in self._batch_ends
 
     def _do(self, st: AsmState, a: Action) -> bool:
         # by what the action does, not by the state's type: an optimised app issues an element
@@ -350,7 +334,7 @@ class Executor:
                 return False
             self._last_target = where
             args: dict[str, Any] = {"target": [where[0], where[1]]}
-            via = self._via(st, a, where)
+            via = via_points(self.port, st.arm, a, where)
             if via:
                 args["via"] = via
             if self.speed:
@@ -371,7 +355,7 @@ class Executor:
         """A straight path blocked on the way: try once more through the arm's home pose,
         the way a robot programmer routes a move around the cell."""
         self._detoured = True
-        home = self.port.resolve(st.arm, "home")
+        home = self.port.resolve(st.arm or "", DETOUR_POSE)
         target = self._last_target
         if isinstance(home, str) or target is None:
             return False
@@ -381,77 +365,35 @@ class Executor:
         return self.port.command(Command(st.arm or "", "move_to", args, "executor")) is None
 
     def _resolve(self, st: AsmState, target: Mapping[str, Any]) -> tuple[float, float] | None:
-        if "point" in target:
-            x, y = target["point"]
-            near = target.get("near")
-            if near is None:
-                return (float(x), float(y))
-            target = {"element": near}  # an offset from where that element is now
-            base = self.port.resolve(near, None)
-            if not isinstance(base, str):
-                return (base[0] + float(x), base[1] + float(y))
-        if "pose" in target:
-            where = self.port.resolve(st.arm, target["pose"])
-        else:
-            where = self.port.resolve(target["element"], target.get("slot"))
+        where = resolve_target(self.port, st.arm, target)
         if isinstance(where, str):
-            el = target.get("element")
+            el = target_element(target)
             if el in self.trigger_elements and target.get("slot") == "next_part":
                 self._batch_end(st.id)  # the source ran out: the batch is done, back to Init
                 return None
-            self._stop(
+            self.protective_stop(
                 ExceptionInfo(
                     st.id,
                     el,
                     self.port.elements[el].state if el else None,
                     f"cannot {st.label}: {where}",
-                    kind="command",
+                    kind=ExceptionKind.COMMAND,
                 )
             )
             return None
         return where
 
-    def _via(self, st: AsmState, a: Action, goal: tuple[float, float]) -> list[list[float]]:
-        """The learned way, where it is: through an element's fixed target (in front of a
-        door) always; another via-point unless it lies on the straight way between the point
-        before it and the next, where going through it changes nothing."""
-        if not a.via:
-            return []
-        points: list[tuple[tuple[float, float], bool]] = []  # (point, semantic)
-        for v in a.via:
-            if isinstance(v[0], str):
-                at = self.port.resolve(str(v[0]), str(v[1]))
-                if not isinstance(at, str):
-                    points.append((at, True))
-                continue
-            if len(v) == 3:
-                base = self.port.resolve(str(v[2]), None)
-                if isinstance(base, str):
-                    continue
-                points.append(((base[0] + float(v[0]), base[1] + float(v[1])), False))
-            else:
-                points.append(((float(v[0]), float(v[1])), False))
-        x0, y0, _ = self.port.tool_pose(st.arm)
-        keep: list[list[float]] = []
-        prev = (x0, y0)
-        for k, (p, semantic) in enumerate(points):
-            nxt = points[k + 1][0] if k + 1 < len(points) else goal
-            if semantic or _dist_to_segment(p, prev, nxt) > VIA_MIN_DETOUR_MM:
-                keep.append([p[0], p[1]])
-                prev = p
-        return keep
-
     def _command(self, st: AsmState, cmd: Command) -> bool:
         refusal = self.port.command(cmd)
         if refusal:
             el = self.port.elements.get(cmd.element)
-            self._stop(
+            self.protective_stop(
                 ExceptionInfo(
                     st.id,
                     cmd.element,
                     el.state if el else None,
                     f"cannot {st.label}: {refusal}",
-                    kind="command",
+                    kind=ExceptionKind.COMMAND,
                 )
             )
             return False
@@ -497,7 +439,7 @@ class Executor:
         if by_hand:
             expect = (f"it was changed by hand ({ev.command or 'an operator action'}), which "
                       f"this app was not taught here; {expect}")
-        self._stop(
+        self.protective_stop(
             ExceptionInfo(
                 st.id,
                 ev.element,
@@ -508,7 +450,8 @@ class Executor:
         )
 
     # ---- stops and answers
-    def _stop(self, info: ExceptionInfo) -> None:
+    def protective_stop(self, info: ExceptionInfo) -> None:
+        """Into Exception: every arm stopped, the state kept; only the operator resumes it."""
         self.status = EXCEPTION
         self.exception = described(info, self.by_id.get(info.asm_state))
         for name, role in self.roles.items():
@@ -540,9 +483,9 @@ class Executor:
         left = [p for p in self.parts_left() if p[0] not in self.trigger_elements]
         if left:
             sid = st.id if st is not None else (self.current or "init")
-            self._stop(ExceptionInfo(sid, left[0][0], left[0][1],
-                                     f"the source ran out but the batch is not done: "
-                                     f"{_left_text(left)}", kind="batch"))
+            self.protective_stop(ExceptionInfo(sid, left[0][0], left[0][1],
+                                               f"the source ran out but the batch is not done: "
+                                               f"{_left_text(left)}", kind=ExceptionKind.BATCH))
             return
         self.batches_done += 1
         if self.batches is not None and self.batches_done >= self.batches:
@@ -574,10 +517,10 @@ class Executor:
         if info is None or self.status != EXCEPTION:
             return None
         added = None
-        if info.element and info.state and info.kind == "event":
+        if info.element and info.state and info.kind == ExceptionKind.EVENT:
             added = (info.element, info.state)
             self.allowed_extra.setdefault(info.asm_state, set()).add(added)
-        self.resume_here(info.asm_state, redo=info.kind != "timeout")
+        self.resume_here(info.asm_state, redo=info.kind != ExceptionKind.TIMEOUT)
         return added
 
     def resume_here(self, sid: str, redo: bool = True, done: bool = False) -> None:
@@ -587,7 +530,7 @@ class Executor:
         st = self.by_id[sid]
         self.current = sid
         self.entered_tick = self.port.tick
-        self._deadline = self.port.tick + round(self._limit(st) / self.port.dt)
+        self._deadline = deadline_after(self.port.tick, st, self.port.dt)
         self._dirty = True
         self.done = done
         if redo and not done and st.type == RM:
@@ -596,7 +539,7 @@ class Executor:
 
     def replace_asm(self, asm: Asm) -> None:
         self.asm = asm
-        self._batch_ends = _batch_ends(asm)
+        self._batch_ends = batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.by_id = {s.id: s for s in asm.states}
         self.succ = {s.id: asm.successors(s.id) for s in asm.states}
@@ -619,18 +562,6 @@ class Executor:
             fn(self)
 
 
-def _batch_ends(asm: Asm) -> frozenset[str]:
-    return frozenset(t.src for t in asm.frame() if t.on == "source_empty" and t.dst == INIT)
-
-
 def _left_text(left: list[tuple[str, str, str]]) -> str:
     return ", ".join(what for _e, _s, what in left)
 
-
-def _dist_to_segment(p: tuple[float, float], a: tuple[float, float],
-                     b: tuple[float, float]) -> float:
-    ax, ay = a
-    dx, dy = b[0] - ax, b[1] - ay
-    n = dx * dx + dy * dy
-    t = 0.0 if n == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / n))
-    return ((p[0] - ax - t * dx) ** 2 + (p[1] - ay - t * dy) ** 2) ** 0.5

@@ -17,7 +17,7 @@ from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
+from episodic_cli.run.executor import EXCEPTION, RUNNING, ExceptionInfo, Executor
 
 
 class Session:
@@ -174,7 +174,7 @@ class Session:
         ex = self.executor
         assert ex is not None
         end = self.world.tick + round(max_sim_time / self.world.dt)
-        while self.world.tick < end and ex.status in ("init", RUNNING):
+        while self.world.tick < end and ex.driving:
             if ex.waiting_for_trigger:
                 break  # back in Init after a batch: the operator's turn
             quiet = self.recorder is None and not self._tick_hooks
@@ -257,7 +257,7 @@ def calm_ticks(world: Any, ex: Executor | None, limit: int) -> int:
     not act on an unchanged cell, and its timeout is not due. Those are stepped at once;
     the run is the same as tick by tick (a served cell's stand-in steps the same way)."""
     calm = min(world.quiet_ticks(), limit)
-    if calm <= 0 or ex is None or ex.status not in (INIT, RUNNING):
+    if calm <= 0 or ex is None or not ex.driving:
         return calm
     if ex.may_act_unchanged():
         return 0

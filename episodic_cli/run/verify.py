@@ -26,6 +26,7 @@ from episodic_cli.learn.episode import Episode, read_episode
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.run.executor import COMPLETED
 from episodic_cli.run.session import Session
 
 IGNORED_ROLES = ("robot_arm", "gripper", "workpiece")
@@ -117,7 +118,7 @@ def verify_episode(
                 f"replayed {' → '.join(g) or 'nothing'}"
             )
     advice = ""
-    if status != "completed":
+    if status != COMPLETED:
         info = ex.exception
         reason = info.reason if info else status
         where = ""

@@ -17,7 +17,7 @@ import subprocess
 from collections.abc import Iterator
 
 from episodic_cli.model.asm import CMD, EXCEPTION, GM, IDLE, INIT, RM, SS, START, Asm, AsmState
-from episodic_cli.run.chart import cycle_source
+from episodic_cli.run.executor_rules import batch_ends, cycle_source
 from episodic_cli.store.app_file import App
 from episodic_cli.store.asm_render import condition_text, label
 
@@ -97,10 +97,11 @@ def picture_dot(app: App) -> str:
             attrs += ["penwidth=2", 'color="#000000"', 'fontcolor="#000000"']
         tail = f" [{', '.join(attrs)}]" if attrs else ""
         lines.append(f"  {_q(t.src)} -> {_q(t.dst)}{tail};")
+    ends = batch_ends(asm)
     for s in asm.states:
-        src = cycle_source(asm, s)
-        if src is not None:
-            lines.append(f"  {_q(s.id)} -> {_q(IDLE)} [style=dotted, "
+        src = cycle_source(s, ends)
+        if src is not None:  # the batch is done: back to Init (the fixed source_empty)
+            lines.append(f"  {_q(s.id)} -> {_q(INIT)} [style=dotted, "
                          f"label={_q(f'{src[0]} has no part left')}];")
         elif not asm.successors(s.id):
             lines.append(f"  {_q(s.id)} -> {_q(IDLE)} [style=dotted];")

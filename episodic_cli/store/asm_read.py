@@ -17,6 +17,7 @@ from episodic_cli.model.asm import (
     Condition,
     Literal,
     Provenance,
+    StateType,
     Transition,
     Via,
 )
@@ -208,7 +209,7 @@ def _state_fields(m: Map, problems: Problems, refs: Refs) -> AsmState | None:
     provenance = get("learned_from", _provenance, ())
     if len(problems.errors) > before:
         return None
-    return AsmState(sid, typ, arm, actions, allowed, provenance, duration, label)
+    return AsmState(sid, StateType(typ), arm, actions, allowed, provenance, duration, label)
 
 
 def _state_id(node: Node) -> str:
