@@ -93,6 +93,16 @@ def test_a_condition_is_a_guard_on_element_states(host: PluginHost) -> None:
                                 "&& In('esm.infeed.empty') == false", "target": "s1"}]
 
 
+def test_a_cycle_start_without_a_part_goes_back_to_init(host: PluginHost) -> None:
+    """As the app's fixed transition source_empty says: the batch is done, wait in Init."""
+    app = machine_tending()
+    states = states_by_id(export_scxml(app, host.kinds))
+    empty = [t for t in transitions(states["s7.check"])
+             if "In('supply.infeed.no_part')" in t.get("cond", "")]
+    fixed = {t.dst for t in app.asm.frame() if t.src == "s1" and t.on == "source_empty"}
+    assert [t["target"] for t in empty] == ["init"] and fixed == {"init"}
+
+
 def test_a_command_is_done_on_its_own_event(host: PluginHost) -> None:
     """A CMD state's action ends on its element's event caused by that command."""
     states = states_by_id(export_scxml(shipped(), host.kinds))

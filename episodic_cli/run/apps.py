@@ -11,8 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.executor import EXCEPTION, STOPPED
-from episodic_cli.run.executor_rules import DRIVING, ExceptionKind
+from episodic_cli.run.executor_rules import DRIVING, EXCEPTION, STOPPED, ExceptionKind
 from episodic_cli.run.journal import Journal
 from episodic_cli.run.report import run_report
 from episodic_cli.run.session import Session

@@ -37,8 +37,9 @@ from episodic_cli.run.executor_rules import (
 )
 from episodic_cli.run.targets import DETOUR_POSE, resolve_target, target_element, via_points
 
-__all__ = ["COMPLETED", "EXCEPTION", "INIT", "RUNNING", "STOPPED", "ExceptionInfo", "Executor",
-           "RunStats", "Status", "described"]
+# the statuses are the executor's public names (defined beside its other rules)
+__all__ = ["COMPLETED", "EXCEPTION", "INIT", "RUNNING", "STOPPED", "ExceptionInfo",
+           "ExceptionKind", "Executor", "RunStats", "Status", "described"]
 
 
 @dataclass(frozen=True)
@@ -146,12 +147,6 @@ class Executor:
     @property
     def state(self) -> AsmState | None:
         return self.by_id.get(self.current) if self.current else None
-
-    @property
-    def command_done(self) -> bool:
-        """Whether the current CMD state's command has shown its event (the state is done at
-        the next tick); bus/stepping.py batches a remote cell's ticks on it."""
-        return self._cmd_done
 
     @property
     def deadline_tick(self) -> int:

@@ -20,6 +20,7 @@ from enum import StrEnum
 from typing import TYPE_CHECKING
 
 from episodic_cli.model.asm import CMD, GM, RM, SS, Asm, AsmState
+from episodic_cli.model.asm import INIT as ASM_INIT  # the fixed state, not the status
 
 if TYPE_CHECKING:
     from episodic_cli.run.executor import Executor
@@ -86,7 +87,7 @@ def timeout_tick(ex: Executor) -> int | None:
 def batch_ends(asm: Asm) -> frozenset[str]:
     """The cycle starts: the states the ASM's fixed transitions take back to Init when the
     source has no part left (the batch is done)."""
-    return frozenset(t.src for t in asm.frame() if t.on == "source_empty" and t.dst == INIT)
+    return frozenset(t.src for t in asm.frame() if t.on == "source_empty" and t.dst == ASM_INIT)
 
 
 def cycle_source(st: AsmState, ends: frozenset[str]) -> tuple[str, str | None] | None:

@@ -89,7 +89,11 @@ def targets_of(asm: Asm) -> list[list[Any]]:
                 out.append([st.arm, t["pose"]])
             elif "element" in t:
                 out.append([t["element"], t.get("slot")])
-            out.extend([v[2], None] for v in a.via if len(v) == 3)
+            for v in a.via:  # as via_points resolves them
+                if isinstance(v[0], str):
+                    out.append([str(v[0]), str(v[1])])
+                elif len(v) == 3:
+                    out.append([str(v[2]), None])
         if st.type == RM and st.arm:
             out.append([st.arm, DETOUR_POSE])
     return [t for i, t in enumerate(out) if t not in out[:i]]

@@ -26,7 +26,7 @@ from episodic_cli.learn.episode import Episode, read_episode
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.run.executor import COMPLETED
+from episodic_cli.run.executor_rules import COMPLETED
 from episodic_cli.run.session import Session
 
 IGNORED_ROLES = ("robot_arm", "gripper", "workpiece")

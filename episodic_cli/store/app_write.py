@@ -50,7 +50,7 @@ def action_data(action: Action) -> dict[str, Any]:
 
 
 def state_data(state: AsmState) -> dict[str, Any]:
-    out: dict[str, Any] = {"id": state.id, "type": state.type}
+    out: dict[str, Any] = {"id": state.id, "type": str(state.type)}  # plain, as a file has it
     if state.arm is not None:
         out["arm"] = state.arm
     if state.label:
