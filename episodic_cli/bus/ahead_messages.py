@@ -41,9 +41,10 @@ _STATE_KEYS = sorted(("status", "current", "entered_tick", "deadline", "last_tar
 @register
 @dataclass(frozen=True)
 class RunAhead(Message):
-    """See the module docstring. `executor` is `Executor.snapshot()`; `asm` the ASM as an app
-    file has it (store/app_write.asm_data); `roles` element → role, as the executor takes them;
-    `targets` ([element, slot]) as in step_until: resolved into this and later updates."""
+    """See the module docstring. `executor` is `run.run_ahead.snapshot(executor)`; `asm` the
+    ASM as an app file has it (store/app_write.asm_data); `roles` element → role, as the
+    executor takes them; `targets` ([element, slot]) as in step_until: resolved into this and
+    later updates."""
 
     TYPE: ClassVar[str] = "run_ahead"
     ONCE: ClassVar[bool] = True

@@ -105,17 +105,12 @@ class Executor:
         parts_goal: int | None = None,
         batches: int | None = 1,
     ) -> None:
-        self.asm = asm
         self.port = port
-        self.by_id = {s.id: s for s in asm.states}
-        self.succ = {s.id: asm.successors(s.id) for s in asm.states}
+        self.replace_asm(asm)
         self.allowed_extra = {k: set(v) for k, v in (allowed_extra or {}).items()}
         self.speed = speed
         self.roles = dict(roles or {n: e.machine.role for n, e in port.elements.items()})
         self.trigger_elements = {lit.element for lit in asm.trigger.literals}
-        # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
-        self._batch_ends = batch_ends(asm)
-        self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.parts_goal = parts_goal
         self.batches = batches  # None: batch after batch until stopped
         self.batches_done = 0
@@ -413,15 +408,11 @@ class Executor:
         key = (ev.element, ev.dst)
         if key in st.allowed or key in self.allowed_extra.get(st.id, ()):
             return
-        for t in self.succ[st.id]:
-            if any(
-                not lit.negated and (lit.element, lit.state) == key for lit in t.condition.literals
-            ):
-                return
+        if key in self.goes_on[st.id]:
+            return
         by_hand = ev.cause == "operator"
-        if not by_hand and ev.element in self.trigger_elements and (
-            any(e == ev.element for e, _ in st.allowed) or key in self._seen_anywhere
-        ):
+        if not by_hand and (self.source_in(st, ev.element) or (
+                ev.element in self.trigger_elements and key in self._seen_anywhere)):
             # the source changes on its own clock (running empty ends the batch; a conveyor
             # brings the next part whenever it arrives): not an exception
             return
@@ -533,11 +524,22 @@ class Executor:
         self._notify()
 
     def replace_asm(self, asm: Asm) -> None:
+        """Follow `asm` from now on (a fix learned into the app; at the start, the app's)."""
         self.asm = asm
+        # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
         self._batch_ends = batch_ends(asm)
         self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
         self.by_id = {s.id: s for s in asm.states}
         self.succ = {s.id: asm.successors(s.id) for s in asm.states}
+        # the (element, state) a successor's condition waits for: on_event takes them
+        self.goes_on = {sid: frozenset((lit.element, lit.state) for t in succ
+                                       for lit in t.condition.literals if not lit.negated)
+                        for sid, succ in self.succ.items()}
+
+    def source_in(self, st: AsmState, element: str) -> bool:
+        """Whether `element` is the part source and `st` was taught with it changing: then
+        it changes on its own clock (running empty ends the batch), which is no exception."""
+        return element in self.trigger_elements and any(e == element for e, _ in st.allowed)
 
     def parts_done(self) -> int:
         contents = self.port.container_contents()

@@ -129,8 +129,7 @@ def quiet_events(ex: Executor) -> Quiet:
     done = ex.done or st.type == SS
     read = {lit.element for t in succ for lit in t.condition.literals} if done else set()
     own = st.actions[0].element if st.type in (GM, CMD) else None  # what finishes the state
-    goes_on = {(lit.element, lit.state) for t in succ for lit in t.condition.literals
-               if not lit.negated}  # on_event takes these without a stop
+    goes_on = ex.goes_on[st.id]  # on_event takes these without a stop
     allowed = set(st.allowed) | set(ex.allowed_extra.get(st.id, ()))
     out: Quiet = []
     for e in names:
@@ -144,7 +143,7 @@ def quiet_events(ex: Executor) -> Quiet:
         if role == "workpiece":
             out.append([e, ANY])
             continue
-        if e in ex.trigger_elements and any(el == e for el, _ in st.allowed):
+        if ex.source_in(st, e):
             out.append([e, ANY])  # the source running empty is no exception
             continue
         states = {s for el, s in allowed | goes_on if el == e}
