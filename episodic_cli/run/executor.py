@@ -65,7 +65,7 @@ class ExceptionInfo:
         return {
             "asm_state": self.asm_state,
             "label": self.label,
-            "kind": self.kind,
+            "kind": str(self.kind),
             "element": self.element,
             "state": self.state,
             "reason": self.reason,

@@ -21,7 +21,7 @@ def run_report(
     return {
         "app": app,
         "cell": cell,
-        "status": ex.status,
+        "status": str(ex.status),  # the plain string, as the file has it
         "parts_done": ex.parts_done(),
         "batches": ex.batches_done,
         "cycles": len(picks),

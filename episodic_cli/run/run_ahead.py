@@ -35,6 +35,7 @@ def snapshot(ex: Executor) -> dict[str, Any]:
 def decision_state(ex: Executor) -> dict[str, Any]:
     """The part of `snapshot` a tick or an event changes (`Executor.decision_key`, by name)."""
     state = dict(zip(DECISION_FIELDS, ex.decision_key(), strict=True))
+    state["status"] = str(state["status"])  # plain, as the wire and a message show it
     last = state["last_target"]
     state["last_target"] = None if last is None else list(last)
     return state
