@@ -131,6 +131,25 @@ class Executor:
         self._listeners: list[Any] = []
         port.subscribe(self.on_event)
 
+    # ---- the ASM it follows
+    def replace_asm(self, asm: Asm) -> None:
+        """Follow `asm` from now on (a fix learned into the app; at the start, the app's)."""
+        self.asm = asm
+        # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
+        self._batch_ends = batch_ends(asm)
+        self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
+        self.by_id = {s.id: s for s in asm.states}
+        self.succ = {s.id: asm.successors(s.id) for s in asm.states}
+        # the (element, state) a successor's condition waits for: on_event takes them
+        self.goes_on = {sid: frozenset((lit.element, lit.state) for t in succ
+                                       for lit in t.condition.literals if not lit.negated)
+                        for sid, succ in self.succ.items()}
+
+    def source_in(self, st: AsmState, element: str) -> bool:
+        """Whether `element` is the part source and `st` was taught with it changing: then
+        it changes on its own clock (running empty ends the batch), which is no exception."""
+        return element in self.trigger_elements and any(e == element for e, _ in st.allowed)
+
     # ---- observation
     def on_state_change(self, fn: Any) -> None:
         """`fn(executor)` after every ASM state change or stop (the tree follows it)."""
@@ -143,25 +162,11 @@ class Executor:
     def state(self) -> AsmState | None:
         return self.by_id.get(self.current) if self.current else None
 
+    # ---- when it may be left alone (the rules: run/executor_rules.py)
     @property
     def deadline_tick(self) -> int:
         """Up to this tick `tick()` does not look at the current state's timeout."""
         return self._deadline
-
-    def decision_key(self) -> tuple[Any, ...]:
-        """Everything a tick or an event changes, as a tuple: cheap to take and compare after
-        every tick (a served cell's stand-in leaves out the ticks that change nothing;
-        run_ahead.decision_state names its fields)."""
-        return (self.status, self.current, self.done, self.entered_tick, self._deadline,
-                self._dirty, self._cmd_done, self._detoured, self._last_target)
-
-    def take_up(self, key: tuple[Any, ...]) -> None:
-        """Take up a `decision_key` (of a running or waiting executor: no exception)."""
-        (self.status, self.current, self.done, self.entered_tick, self._deadline, self._dirty,
-         self._cmd_done, self._detoured, self._last_target) = key
-        self.status = Status(self.status)
-        self.exception = None
-        self._notify()
 
     @property
     def driving(self) -> bool:
@@ -523,24 +528,6 @@ class Executor:
             self._do(st, st.actions[0])
         self._notify()
 
-    def replace_asm(self, asm: Asm) -> None:
-        """Follow `asm` from now on (a fix learned into the app; at the start, the app's)."""
-        self.asm = asm
-        # the ASM's own fixed transitions say where a batch ends and the run goes back to Init
-        self._batch_ends = batch_ends(asm)
-        self._seen_anywhere = {ev for st in asm.states for ev in st.allowed}
-        self.by_id = {s.id: s for s in asm.states}
-        self.succ = {s.id: asm.successors(s.id) for s in asm.states}
-        # the (element, state) a successor's condition waits for: on_event takes them
-        self.goes_on = {sid: frozenset((lit.element, lit.state) for t in succ
-                                       for lit in t.condition.literals if not lit.negated)
-                        for sid, succ in self.succ.items()}
-
-    def source_in(self, st: AsmState, element: str) -> bool:
-        """Whether `element` is the part source and `st` was taught with it changing: then
-        it changes on its own clock (running empty ends the batch), which is no exception."""
-        return element in self.trigger_elements and any(e == element for e, _ in st.allowed)
-
     def parts_done(self) -> int:
         contents = self.port.container_contents()
         return sum(
@@ -553,6 +540,22 @@ class Executor:
             for res, n in counts.items()
             if res != "untested"
         )
+
+    # ---- as plain data (run/run_ahead.py)
+    def decision_key(self) -> tuple[Any, ...]:
+        """Everything a tick or an event changes, as a tuple: cheap to take and compare after
+        every tick (a served cell's stand-in leaves out the ticks that change nothing;
+        run_ahead.decision_state names its fields)."""
+        return (self.status, self.current, self.done, self.entered_tick, self._deadline,
+                self._dirty, self._cmd_done, self._detoured, self._last_target)
+
+    def take_up(self, key: tuple[Any, ...]) -> None:
+        """Take up a `decision_key` (of a running or waiting executor: no exception)."""
+        (self.status, self.current, self.done, self.entered_tick, self._deadline, self._dirty,
+         self._cmd_done, self._detoured, self._last_target) = key
+        self.status = Status(self.status)
+        self.exception = None
+        self._notify()
 
     def _notify(self) -> None:
         for fn in self._listeners:
