@@ -87,3 +87,12 @@ def test_a_loop_is_drawn_as_a_back_edge() -> None:
     branch = next(ln for ln in lines if ln.startswith('  "s9" -> "s25"'))
     assert "style=dashed" in loop and "constraint=false" in loop
     assert "penwidth=2" in branch and "tester=result_negative" in branch
+
+
+def test_a_batch_end_is_drawn_back_to_init() -> None:
+    """Each cycle start has a dotted line to Init, as its fixed transition source_empty goes."""
+    app = shipped()
+    text = picture_dot(app)
+    starts = sorted(t.src for t in app.asm.frame() if t.on == "source_empty")
+    assert starts and all(f'"{s}" -> "init" [style=dotted' in text for s in starts)
+    assert not any(f'"{s}" -> "idle"' in text for s in starts)
