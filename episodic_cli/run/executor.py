@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from episodic_cli.cell.port import CellPort
 from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
 from episodic_cli.run.executor_rules import (
@@ -98,7 +99,7 @@ class Executor:
     def __init__(
         self,
         asm: Asm,
-        port: Any,
+        port: CellPort,
         allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
         speed: float | None = None,
         roles: Mapping[str, str] | None = None,

@@ -10,24 +10,17 @@ the targets an ASM will resolve (`targets_of`) so that its first cycle asks no q
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol
+from typing import Any
 
+from episodic_cli.cell.port import CellPort
 from episodic_cli.model.asm import RM, Action, Asm
+from episodic_cli.model.layout import Point
 
 VIA_MIN_DETOUR_MM = 10.0  # a via-point this close to the straight way is on it
 DETOUR_POSE = "home"  # a blocked move is tried once more through the arm's home pose
-Point = tuple[float, float]
 
 
-class Resolves(Protocol):
-    """What resolving needs of a cell port."""
-
-    def resolve(self, element: str, slot: str | None = None) -> Point | str: ...
-
-    def tool_pose(self, arm: str) -> tuple[float, float, float]: ...
-
-
-def resolve_target(port: Resolves, arm: str | None, target: Mapping[str, Any]) -> Point | str:
+def resolve_target(port: CellPort, arm: str | None, target: Mapping[str, Any]) -> Point | str:
     """Where `target` is now, or why it cannot be reached: a fixed point; a point offset from
     where an element is (`near`); one of the arm's poses; an element's slot."""
     if "point" in target:
@@ -47,7 +40,7 @@ def target_element(target: Mapping[str, Any]) -> str | None:
     return target.get("near") if "point" in target else target.get("element")
 
 
-def via_points(port: Resolves, arm: str | None, a: Action, goal: Point) -> list[list[float]]:
+def via_points(port: CellPort, arm: str | None, a: Action, goal: Point) -> list[list[float]]:
     """The learned way, where it is: through an element's fixed target (in front of a door)
     always; another via-point unless it lies on the straight way between the point before it
     and the next, where going through it changes nothing."""
