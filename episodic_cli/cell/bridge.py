@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from episodic_cli.cell.geometry import Point, Zone
 from episodic_cli.model.element import Command, Element
+from episodic_cli.model.roles import Refusal
 
 if TYPE_CHECKING:
     from episodic_cli.cell.snapshot import Canvas
@@ -114,7 +115,12 @@ class MotionStatus:
 
     busy: bool = False
     reached: bool = False
-    refusal: str | None = None
+    refused: Refusal | None = None
+
+    @property
+    def refusal(self) -> str | None:
+        """The refusal's sentence, as the operator reads it; None while not refused."""
+        return None if self.refused is None else self.refused.text
 
 
 class Tool:

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 from episodic_cli.learn.tutor import Tutor, TutorError
 from episodic_cli.learn.tutor_script import Grip, Jog, ScriptStep, TutorScript
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_DONE, STANDSTILL
 
 if TYPE_CHECKING:
     from episodic_cli.cell.port import KeyLead, LeadThroughPort, ViewPort
@@ -55,7 +56,7 @@ class PersonTutor(Tutor):
     """Plays `script` as a person would; `seed` fixes every habit drawn (deterministic)."""
 
     def __init__(self, world: ViewPort, lead: LeadThroughPort, step: Callable[[], None],
-                 robot: str = "yumi", seed: int = 0, habits: Habits | None = None) -> None:
+                 robot: str = DEFAULT_ROBOT, seed: int = 0, habits: Habits | None = None) -> None:
         super().__init__(world, lead, step, robot)
         self.seed = seed
         self.habits = habits or Habits()
@@ -203,7 +204,6 @@ def _jitter(rng: random.Random, p: Pt, radius: float) -> Pt:
 
 # ---- the keyboard: a person who only presses keys ------------------------------------------
 
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 LEVEL_STEP = {1: 1.0, 2: 5.0, 3: 25.0}  # mm per press at each jog speed level (leadthrough)
 Input = str | tuple[str, str] | None  # a key, a palette command (element, command), a tick
 
@@ -236,7 +236,7 @@ class KeyPerson:
     palette commands as (element, command). Drive it headless with `play_keys`, or through
     the real screen with Pilot (the tests do)."""
 
-    def __init__(self, world: ViewPort, lead: KeyLead, robot: str = "yumi", seed: int = 0,
+    def __init__(self, world: ViewPort, lead: KeyLead, robot: str = DEFAULT_ROBOT, seed: int = 0,
                  habits: KeyHabits | None = None) -> None:
         self.world = world
         self.lead = lead
@@ -397,7 +397,7 @@ class KeyPerson:
 
     def _settled(self) -> Iterator[None]:
         arm = self.world.elements[self.arm()]
-        yield from self._until(lambda: arm.state == "standstill", 2.0)
+        yield from self._until(lambda: arm.state == STANDSTILL, 2.0)
 
     # ---- grips
     def _grip(self, do: str) -> Iterator[Input]:

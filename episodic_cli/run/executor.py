@@ -19,13 +19,12 @@ from typing import Any
 from episodic_cli.cell.port import CellPort
 from episodic_cli.model.asm import CMD, GM, RM, Action, Asm, AsmState
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, RefusalCode, Role
 from episodic_cli.run.executor_rules import (
     COMPLETED,
     DRIVING,
     EXCEPTION,
-    GRIPPER_DONE,
     INIT,
-    OWN_MOTION,
     RUNNING,
     STOPPED,
     ExceptionKind,
@@ -61,6 +60,7 @@ class ExceptionInfo:
     waited_s: float | None = None
     learned_from: tuple[tuple[str, float, float], ...] = ()
     label: str = ""
+    code: RefusalCode | None = None  # for a refused motion: why, as a value
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -70,6 +70,7 @@ class ExceptionInfo:
             "element": self.element,
             "state": self.state,
             "reason": self.reason,
+            "code": None if self.code is None else self.code.value,
             "expected": list(self.expected),
             "waited_for": [{"element": e, "states": list(s)} for e, s in self.waited_for],
             "waited_s": self.waited_s,
@@ -225,11 +226,12 @@ class Executor:
     def _finished(self, st: AsmState) -> bool:
         if st.type == RM:
             m = self.port.motion(st.arm)
-            if m.refusal:
-                if not self._detoured and "collision" in m.refusal and self._detour(st):
+            why = m.refused
+            if why is not None:
+                if not self._detoured and why.code == RefusalCode.COLLISION and self._detour(st):
                     return False
-                self.protective_stop(ExceptionInfo(st.id, st.arm, None, m.refusal,
-                                                   kind=ExceptionKind.COMMAND))
+                self.protective_stop(ExceptionInfo(st.id, st.arm, None, why.text,
+                                                   kind=ExceptionKind.COMMAND, code=why.code))
                 return False
             return m.reached and not m.busy
         if st.type == GM:
@@ -401,7 +403,7 @@ class Executor:
             return
         self._dirty = True
         role = self.roles.get(ev.element)
-        if role == "workpiece" or (role in ("robot_arm", "gripper") and ev.dst in OWN_MOTION):
+        if role == Role.WORKPIECE or (role in ROBOT_ROLES and ev.dst in OWN_MOTION):
             return
         st = self.by_id[self.current]
         if (

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 
 from episodic_cli.model.asm import CMD, GM, RM, SS, Asm, AsmState
 from episodic_cli.model.asm import INIT as ASM_INIT  # the fixed state, not the status
+from episodic_cli.model.roles import GRIPPER_DONE, OWN_MOTION, ROBOT_ROLES, Role
 
 if TYPE_CHECKING:
     from episodic_cli.run.executor import Executor
@@ -50,8 +51,6 @@ INIT, RUNNING, EXCEPTION, COMPLETED, STOPPED = (
     Status.INIT, Status.RUNNING, Status.EXCEPTION, Status.COMPLETED, Status.STOPPED)
 DRIVING = frozenset({INIT, RUNNING})  # statuses in which the executor still acts
 
-OWN_MOTION = {"moving", "standstill", "closing", "opening"}
-GRIPPER_DONE = {"open", "holding", "closed_empty"}
 TIMEOUT_FACTOR, TIMEOUT_MARGIN_S = 3.0, 10.0
 ANY = "*"
 Quiet = list[list[str]]  # [[element or "*", state or "*"], ...]
@@ -140,14 +139,14 @@ def quiet_events(ex: Executor) -> Quiet:
             if st.type == GM:  # the gripper moving is not the gripper done
                 out.extend([e, s] for s in sorted(OWN_MOTION))
             continue  # a CMD's own event is told by its command name: never quiet
-        if role == "workpiece":
+        if role == Role.WORKPIECE:
             out.append([e, ANY])
             continue
         if ex.source_in(st, e):
             out.append([e, ANY])  # the source running empty is no exception
             continue
         states = {s for el, s in allowed | goes_on if el == e}
-        if role in ("robot_arm", "gripper"):
+        if role in ROBOT_ROLES:
             states |= OWN_MOTION
         out.extend([e, s] for s in sorted(states))
     return out

@@ -44,6 +44,7 @@ from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import Role
 from episodic_cli.sim.digest import draw_snapshot, state_hash
 from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.schedule import Schedule
@@ -232,7 +233,8 @@ class World:
         out = []
         for entry in self.cell.elements:
             kind = self.kinds[entry.kind]
-            if any(m.machine.role == "robot_arm" for m in kind.members) and "at" in entry.options:
+            robot = any(m.machine.role == Role.ROBOT_ARM for m in kind.members)
+            if robot and "at" in entry.options:
                 at = entry.options["at"]
                 out.append((float(at[0]), float(at[1])))
         return out

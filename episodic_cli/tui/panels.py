@@ -18,6 +18,7 @@ from textual.widgets import Log, Static
 
 from episodic_cli.cell.snapshot import ElementView
 from episodic_cli.model.element import ChangeEvent, Command
+from episodic_cli.model.roles import MOVE_TO
 
 
 class ElementPanel(Static):
@@ -112,7 +113,7 @@ def event_line(time_s: float, ev: ChangeEvent) -> str:
 
 
 def command_line(time_s: float, cmd: Command, refusal: str | None) -> str:
-    args = f" {dict(cmd.args)}" if cmd.args and cmd.name != "move_to" else ""
+    args = f" {dict(cmd.args)}" if cmd.args and cmd.name != MOVE_TO else ""
     if refusal:
         return f"{time_s:7.2f} s  {cmd.by}: {cmd.element}.{cmd.name}{args} REFUSED: {refusal}"
     return f"{time_s:7.2f} s  {cmd.by}: {cmd.element}.{cmd.name}{args}"
