@@ -27,6 +27,7 @@ from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import GETTING, GRIPPER_MOVING, NOT_PROCESS_ROLES, RefusalCode, Role
+from episodic_cli.run.executor_rules import COMPLETED
 from episodic_cli.run.session import Session
 
 
@@ -115,7 +116,7 @@ def verify_episode(
                 f"replayed {' → '.join(g) or 'nothing'}"
             )
     advice = ""
-    if status != "completed":
+    if status != COMPLETED:
         info = ex.exception
         reason = info.reason if info else status
         where = ""
