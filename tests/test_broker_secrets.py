@@ -8,7 +8,7 @@ import pytest
 from broker_node import free_port
 from rabbit import rabbit_node, rabbit_url  # noqa: F401 - fixtures
 
-from episodic_cli.broker_url import (
+from episodic_cli.cli.broker_url import (
     BrokerUrlError,
     RedactingFilter,
     read_url_file,

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import subprocess
+import tomllib
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
@@ -17,6 +19,7 @@ RunCli = Callable[..., "subprocess.CompletedProcess[str]"]
 RunPython = Callable[..., "subprocess.CompletedProcess[str]"]
 InvokeCli = Callable[..., Result]
 
+ROOT = Path(__file__).resolve().parents[1]
 GOOD = "tests/data/good_small.yaml"
 TRAY_ONLY = "tests/data/good_tray_only.yaml"
 HEAVY = ("pluggy", "yaml", "textual", "pymunk", "episodic_tending", "episodic_yumi")
@@ -94,6 +97,20 @@ def test_the_console_script_prints_help(run_cli: RunCli) -> None:
     assert (done.returncode, done.stdout.startswith("Usage: episodic ")) == (0, True)
 
 
+def test_the_console_script_names_a_callable() -> None:
+    """pyproject's `episodic` script, module:attribute, imports and is callable."""
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    module, _, attr = scripts["episodic"].partition(":")
+    assert callable(getattr(importlib.import_module(module), attr))
+
+
+def test_the_installed_console_script_is_pyproject_s() -> None:
+    """The installed distribution's `episodic` entry point is the one pyproject names."""
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    installed = metadata.distribution("episodic").entry_points.select(group="console_scripts")
+    assert {ep.name: ep.value for ep in installed}.get("episodic") == scripts["episodic"]
+
+
 @pytest.mark.parametrize(
     "argv",
     [["--help"], ["--version"], ["cells", "--help"], ["plugins", "--help"]],
@@ -104,7 +121,7 @@ def test_the_help_path_imports_no_heavy_module(run_python: RunPython, argv: list
     code = (
         "import json, sys\n"
         f"sys.argv = ['episodic', *{argv!r}]\n"
-        "from episodic_cli.cli import main\n"
+        "from episodic_cli.cli.main import main\n"
         "try:\n"
         "    main()\n"
         "except SystemExit as exit:\n"
