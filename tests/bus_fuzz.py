@@ -7,7 +7,6 @@ import math
 import random
 from typing import Any
 
-from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.bus.messages import (
     CommandMsg,
     CommandReply,
@@ -18,6 +17,7 @@ from episodic_cli.bus.messages import (
     StepRequest,
     message_types,
 )
+from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.heartbeat import Alive
 from episodic_cli.remote.lease import LeaseReply, LeaseRequest

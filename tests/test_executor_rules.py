@@ -29,7 +29,7 @@ def started(ticks: int) -> tuple[Session, Executor]:
 
 
 def test_the_timeout_tick_is_the_first_tick_past_the_states_timeout() -> None:
-    """What bus/stepping batches up to is where the executor's own timeout test turns true."""
+    """What remote/stepping batches up to is where the executor's own timeout test turns true."""
     session, ex = started(300)
     st, dt, entered = ex.state, session.world.dt, ex.entered_tick
     t = timeout_tick(ex)

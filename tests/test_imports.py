@@ -38,14 +38,9 @@ def test_no_module_imports_one_still_loading(report: dict[str, Any]) -> None:
     assert report["cycles"] == []
 
 
-# The run-ahead modules still in bus/ until issue 19's executor slice lands; then remote/.
-NOT_MOVED_YET = {"episodic_cli.bus.ahead_frames", "episodic_cli.bus.ahead_replay",
-                 "episodic_cli.bus.stand_in"}
-
-
 def test_the_bus_loads_nothing_of_the_remote_cell(report: dict[str, Any]) -> None:
     """Importing any module of bus/ first loads no module of remote/, which builds on it."""
     up = {name: [m for m in loaded if m.startswith("episodic_cli.remote")]
           for name, loaded in report["loads"].items()
-          if name.startswith("episodic_cli.bus") and name not in NOT_MOVED_YET}
+          if name.startswith("episodic_cli.bus")}
     assert {name: mods for name, mods in up.items() if mods} == {}

@@ -9,11 +9,11 @@ from run_support import run
 from teach_support import CELL, kinds
 
 from episodic_cli import __version__
-from episodic_cli.bus import stand_in
-from episodic_cli.bus.ahead_replay import Diverged
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.topics import ctl_topic
+from episodic_cli.remote import stand_in
 from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.ahead_replay import Diverged
 from episodic_cli.remote.apps import run_headless_remote
 from episodic_cli.remote.messages import CellHello, CellUpdate
 from episodic_cli.remote.server import CellServer

@@ -68,10 +68,10 @@ def remote_errors(url: str | None = None) -> Iterator[None]:
     """Turn a broker that cannot be reached, or a cell nobody serves, into a message (exit 2).
 
     The message never holds the password of `url`."""
-    from episodic_cli.bus.ahead_replay import Diverged
     from episodic_cli.bus.base import BusError
     from episodic_cli.cli.broker_url import scrub
     from episodic_cli.cli.help import fail_with
+    from episodic_cli.remote.ahead_replay import Diverged
     from episodic_cli.remote.cell import CellDown, CellError
 
     try:

@@ -21,7 +21,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from episodic_cli.bus import ahead_frames
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged, register
 from episodic_cli.bus.wire import (
     BadMessage,
@@ -35,6 +34,7 @@ from episodic_cli.bus.wire import (
     is_name,
     is_number,
 )
+from episodic_cli.remote import ahead_frames
 from episodic_cli.remote.checks import (
     arm_view,
     carried_command,

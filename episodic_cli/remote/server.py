@@ -43,7 +43,6 @@ from episodic_cli.bus.messages import (
     StepDone,
     StepRequest,
 )
-from episodic_cli.bus.stand_in import StandIn
 from episodic_cli.bus.topics import (
     check_word,
     cmd_topic,
@@ -66,6 +65,7 @@ from episodic_cli.remote.messages import (
     Shutdown,
     StepUntil,
 )
+from episodic_cli.remote.stand_in import StandIn
 from episodic_cli.remote.world_view import WorldView
 from episodic_cli.store.asm_read import asm_of
 from episodic_cli.store.yamlio import FileErrors

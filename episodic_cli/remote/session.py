@@ -23,8 +23,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from episodic_cli import __version__
-from episodic_cli.bus.ahead_replay import AheadReplay
-from episodic_cli.bus.stepping import plan
 from episodic_cli.bus.topics import ctl_topic
 from episodic_cli.model.asm import CMD, GM, RM, Asm
 from episodic_cli.model.cell import Cell
@@ -32,9 +30,11 @@ from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import IN_MOTION, robot_of
 from episodic_cli.remote.ahead_messages import MAX_AHEAD_TICKS, RunAhead
+from episodic_cli.remote.ahead_replay import AheadReplay
 from episodic_cli.remote.cell import BUS_DOWN, CellDown, CellError, RemoteCell
 from episodic_cli.remote.lead import RemoteLead, RemoteTutor
 from episodic_cli.remote.messages import CellUpdate
+from episodic_cli.remote.stepping import plan
 from episodic_cli.run import run_ahead
 from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
 from episodic_cli.run.session import Session

@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from episodic_cli.bus.messages import StateChanged
-from episodic_cli.bus.stepping import is_quiet
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.roles import MOVING, code_of
 from episodic_cli.remote.messages import (
@@ -25,6 +24,7 @@ from episodic_cli.remote.messages import (
     event_frame,
     sample_frame,
 )
+from episodic_cli.remote.stepping import is_quiet
 
 FRAME_BUDGET = MAX_FRAMES - 100  # a batch stops early rather than outgrow one message
 MAX_CLIENTS = 64  # hello'd clients remembered; the oldest is forgotten beyond this

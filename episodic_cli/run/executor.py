@@ -179,7 +179,7 @@ class Executor:
         """Whether `tick()` may act at the next tick even if nothing in the cell changes (no
         event, no arm's motion status): it has just entered a state that is done at once,
         its trigger holds, or a successor's condition does. Else, up to `deadline_tick`,
-        ticks without a change are no-ops for it (run.session.calm_ticks and bus/stepping
+        ticks without a change are no-ops for it (run.session.calm_ticks and remote/stepping
         skip them; executor_rules.py lists the changes that leave it so)."""
         port = self.port
         if self.status == INIT:

@@ -3,7 +3,7 @@ before a timeout, where a batch ends, and which changes cannot wake it.
 
 `run/executor.py` decides by these; whoever steps a cell for it without ticking it every tick
 asks them instead of restating them: `run.session.calm_ticks` (in process, and on a served
-cell's stand-in, bus/stand_in.py) and `bus/stepping.py` (a remote cell stepped in batches).
+cell's stand-in, remote/stand_in.py) and `remote/stepping.py` (a remote cell stepped in batches).
 The executor may be left alone while nothing it looks at changes:
 
 - `Executor.may_act_unchanged()` says whether it would act at the next tick anyway;

@@ -1,9 +1,9 @@
 """The executor as plain data, for running it ahead elsewhere and taking it up again.
 
 A served cell runs a stand-in of a remote run's executor on its world for a stretch
-(bus/stand_in.py) from a `snapshot`; the client replays what the stand-in did through its own
+(remote/stand_in.py) from a `snapshot`; the client replays what the stand-in did through its own
 executor and checks, after every tick, that both reached the same `decision_state`
-(`decision_crc`; bus/ahead_replay.py). A run held by a lost bus resumes from a snapshot too.
+(`decision_crc`; remote/ahead_replay.py). A run held by a lost bus resumes from a snapshot too.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The served cell's half of `run_ahead` (remote/ahead_messages.py): a stand-in of the client's
+"""The served cell's half of `run_ahead` (ahead_messages.py): a stand-in of the client's
 executor, run on the world for one stretch, and the record of what it did.
 
 The stand-in is the client's executor rebuilt from its snapshot, on a port that is the world
@@ -19,11 +19,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.bus.messages import CommandMsg, StateChanged
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.element import ChangeEvent, Command
 from episodic_cli.model.roles import code_of
+from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.messages import CellUpdate
 from episodic_cli.remote.world_view import Client, WorldView, saw_poses

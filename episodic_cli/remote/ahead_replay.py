@@ -1,4 +1,4 @@
-"""The client's half of `run_ahead` (remote/ahead_messages.py): the stand-in's record, replayed
+"""The client's half of `run_ahead` (ahead_messages.py): the stand-in's record, replayed
 through this run's own executor, which must do exactly what the stand-in did.
 
 The frames (ahead_frames.py) go through the mirror in the world's order: a change reaches the
@@ -16,9 +16,9 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Any
 
-from episodic_cli.bus.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.bus.wire import plain
 from episodic_cli.model.element import Command
+from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.remote.messages import CellUpdate
 from episodic_cli.remote.mirror import CellError
 from episodic_cli.run.run_ahead import decision_crc, decision_state
