@@ -116,15 +116,38 @@ def test_every_part_ends_where_the_learned_app_puts_it(tmp_path: Path, outcomes:
 
 def test_apps_optimize_says_what_it_changed_and_keeps_the_learned_app(
         library: Library, invoke) -> None:  # noqa: F811
-    """The CLI prints each change, saves APP_optimized, leaves the app's file as it was."""
+    """The CLI prints each change, saves the optimised app as a revision that is not made
+    current, and leaves the app's file as it was."""
     before = library.app_path("machine_tending").read_bytes()
     result = invoke("apps", "optimize", "machine_tending", "--library", str(library.root))
     assert result.exit_code == 0, result.output
     assert "changed: tester: open_door" in result.output
     assert "kept:    'tester: close_door'" in result.output
     assert library.app_path("machine_tending").read_bytes() == before
-    opt = library.load("machine_tending_optimized")
+    latest = library.history("machine_tending")[-1]
+    assert not latest.current and latest.who == "optimize"
+    assert f"`episodic apps use machine_tending {latest.rev}`" in result.output
+    opt = library.load_revision("machine_tending", latest.rev)
     assert is_optimized(opt.asm) and opt.episodes == library.load("machine_tending").episodes
+
+
+def test_apps_use_makes_the_optimised_revision_what_runs(library: Library, invoke) -> None:  # noqa: F811
+    """`apps use APP REV` after `apps optimize`: `run APP` runs the optimised ASM."""
+    invoke("apps", "optimize", "machine_tending", "--library", str(library.root))
+    rev = library.history("machine_tending")[-1].rev
+    result = invoke("apps", "use", "machine_tending", str(rev), "--library", str(library.root))
+    assert result.exit_code == 0, result.output
+    assert is_optimized(library.load("machine_tending").asm)
+
+
+def test_apps_optimize_as_saves_an_app_of_its_own(library: Library, invoke) -> None:  # noqa: F811
+    """--as NAME: the optimised app is NAME, with the app's episodes; the app is untouched."""
+    result = invoke("apps", "optimize", "machine_tending", "--as", "fast",
+                    "--library", str(library.root))
+    assert result.exit_code == 0, result.output
+    assert is_optimized(library.load("fast").asm)
+    assert library.load("fast").episodes == library.load("machine_tending").episodes
+    assert len(library.history("machine_tending")) == 1
 
 
 def test_apps_optimize_refuses_with_the_reason_when_nothing_can_change(
@@ -136,20 +159,20 @@ def test_apps_optimize_refuses_with_the_reason_when_nothing_can_change(
     assert result.exit_code == 1
     assert "fast was not optimised" in result.output
     assert "nothing the demonstrations show to be independent" in result.output
-    assert "fast_optimized" not in library.names()
+    assert len(library.history("fast")) == 1
 
 
 def test_apps_optimize_will_not_overwrite_the_app_itself(library: Library, invoke) -> None:  # noqa: F811
     """--as APP is bad input (exit 2): the learned app stays the default."""
     result = invoke("apps", "optimize", "machine_tending", "--as", "machine_tending",
                     "--library", str(library.root))
-    assert result.exit_code == 2 and "the learned app is kept" in result.output
+    assert result.exit_code == 2 and "that is the app itself" in result.output
 
 
 def test_apps_verify_replays_the_optimised_app(library: Library, invoke) -> None:  # noqa: F811
     """`apps verify` on the optimised app: its demonstration is reproduced in the sim."""
-    invoke("apps", "optimize", "machine_tending", "--library", str(library.root))
-    result = invoke("apps", "verify", "machine_tending_optimized", "--library", str(library.root))
+    invoke("apps", "optimize", "machine_tending", "--as", "fast", "--library", str(library.root))
+    result = invoke("apps", "verify", "fast", "--library", str(library.root))
     assert result.exit_code == 0, result.output
     assert "reproduced (completed)" in result.output
 
@@ -198,11 +221,14 @@ def test_a_persons_demonstration_is_optimised_and_sorts_the_same(
 
 
 def test_learn_optimize_saves_the_optimised_app_too(library: Library, invoke) -> None:  # noqa: F811
-    """`episodic learn APP --optimize`: the app learned again, and APP_optimized beside it."""
+    """`episodic learn APP --optimize`: the app learned again, and an optimised revision
+    beside it that is not current."""
     result = invoke("learn", "machine_tending", "--optimize", "--library", str(library.root))
     assert result.exit_code == 0, result.output
     assert "changed: tester: open_door" in result.output
-    assert is_optimized(library.load("machine_tending_optimized").asm)
+    latest = library.history("machine_tending")[-1]
+    assert not latest.current
+    assert is_optimized(library.load_revision("machine_tending", latest.rev).asm)
     assert not is_optimized(library.load("machine_tending").asm)
 
 
@@ -227,8 +253,8 @@ def test_the_optimised_app_runs_over_the_bus_as_it_runs_in_process(
     from episodic_cli.bus.inprocess import InProcessBus
     from episodic_cli.bus.remote_apps import run_headless_remote
 
-    assert invoke("apps", "optimize", "machine_tending", "--library",
-                  str(library.root)).exit_code == 0
+    assert invoke("apps", "optimize", "machine_tending", "--as", "machine_tending_optimized",
+                  "--library", str(library.root)).exit_code == 0
     k = kinds()
     cell = load_cell(str(CELL), k)
     bus = InProcessBus("test")

@@ -226,7 +226,8 @@ def learn_cmd(
         bool, typer.Option("--force", help="Save even if it does not reproduce its episodes.")
     ] = False,
     optimize: Annotated[
-        bool, typer.Option("--optimize", help="Also save APP_optimized (`apps optimize`).")
+        bool, typer.Option("--optimize", help="Also save an optimised revision of the app, "
+                           "not made current (`apps optimize`).")
     ] = False,
     library: LibraryOption = None,
 ) -> None:
@@ -259,9 +260,9 @@ def learn_cmd(
         raise typer.Exit(1) from None
     report_learned(lib, checked, saved)
     if optimize:
-        from episodic_cli.cli.optimize import SUFFIX, optimize_saved
+        from episodic_cli.cli.optimize import optimize_saved
 
-        code = optimize_saved(lib, lib.load(app_name), c, f"{app_name}{SUFFIX}")
+        code = optimize_saved(lib, lib.load(app_name), c)
         if code:
             raise typer.Exit(code)
 
