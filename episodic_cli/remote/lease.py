@@ -37,7 +37,7 @@ from episodic_cli.bus.wire import check_bool, check_name, check_text, fail, is_n
 
 log = logging.getLogger("episodic.bus")
 LEASE_TTL = 10.0  # s after the holder's last request; a run sends one every few ms
-_TOKEN = re.compile(r"k[0-9a-f]{32}")  # a letter first: ids are names (wire.py)
+_TOKEN = re.compile(r"k[0-9a-f]{32}")  # a letter first: ids are names (bus/wire.py)
 
 
 def new_token() -> str:
