@@ -36,7 +36,14 @@ from episodic_cli.remote.lead import RemoteLead, RemoteTutor
 from episodic_cli.remote.messages import CellUpdate
 from episodic_cli.remote.stepping import plan
 from episodic_cli.run import run_ahead
-from episodic_cli.run.executor import EXCEPTION, INIT, RUNNING, ExceptionInfo, Executor
+from episodic_cli.run.executor import (
+    EXCEPTION,
+    INIT,
+    RUNNING,
+    ExceptionInfo,
+    ExceptionKind,
+    Executor,
+)
 from episodic_cli.run.session import Session
 from episodic_cli.run.targets import targets_of
 from episodic_cli.store.app_write import asm_data
@@ -54,11 +61,6 @@ class Held:
     done: bool
     entered_tick: int
     snapshot: dict[str, Any] | None = None  # the executor as a lost run_ahead left it
-
-
-def protective_stop(ex: Any, info: ExceptionInfo) -> None:
-    """Put the executor into its Exception state (motion held, nothing resumes by itself)."""
-    ex.protective_stop(info)
 
 
 class RemoteSession(Session):
@@ -194,8 +196,15 @@ class RemoteSession(Session):
         tutor = RemoteTutor(self.port, self.lead, self.step, self.robot, self._tutor_advance)
         tutor.run(script)
 
-    def start_run(self, asm: Asm, *args: Any, **kw: Any) -> Executor:
-        ex = super().start_run(asm, *args, **kw)
+    def start_run(
+        self,
+        asm: Asm,
+        allowed_extra: Mapping[str, set[tuple[str, str]]] | None = None,
+        parts: int | None = None,
+        speed: float | None = None,
+        batches: int | None = 1,
+    ) -> Executor:
+        ex = super().start_run(asm, allowed_extra, parts=parts, speed=speed, batches=batches)
         self.port.watch.extend(_targets(asm, self.port))  # resolved with every update
         return ex
 
@@ -213,7 +222,7 @@ class RemoteSession(Session):
                 text = (f"protective stop: {reason}; the motion is held (a served cell that "
                         "is gone does not move); continue waits for `episodic cell serve` to "
                         "answer again — a new one is brought to this run's world first")
-            protective_stop(ex, ExceptionInfo(ex.current, None, None, text, kind="bus"))
+            ex.protective_stop(ExceptionInfo(ex.current, None, None, text, kind=ExceptionKind.BUS))
         else:
             self.held = Held(None, ex.done, ex.entered_tick, snapshot)
 
@@ -262,8 +271,9 @@ class RemoteSession(Session):
             return
         cmd, refusal = late[0]
         st, el = ex.state, port.elements.get(cmd.element)
-        protective_stop(ex, ExceptionInfo(st.id, cmd.element, el.state if el else None,
-                                          f"cannot {st.label}: {refusal}", kind="command"))
+        ex.protective_stop(ExceptionInfo(st.id, cmd.element, el.state if el else None,
+                                         f"cannot {st.label}: {refusal}",
+                                         kind=ExceptionKind.COMMAND))
 
     # ---- internals
     def _tutor_advance(self, limit: int) -> int:

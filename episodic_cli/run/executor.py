@@ -12,7 +12,7 @@ run/targets.py; run/run_ahead.py holds it as plain data for a served cell's run-
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -130,7 +130,7 @@ class Executor:
         self._last_target: tuple[float, float] | None = None
         self._picking = False  # a cycle's first move was entered, its grip not yet
         self._next_batch_at: str | None = None
-        self._listeners: list[Any] = []
+        self._listeners: list[Callable[[Executor], None]] = []
         port.subscribe(self.on_event)
 
     # ---- the ASM it follows
@@ -153,7 +153,7 @@ class Executor:
         return element in self.trigger_elements and any(e == element for e, _ in st.allowed)
 
     # ---- observation
-    def on_state_change(self, fn: Any) -> None:
+    def on_state_change(self, fn: Callable[[Executor], None]) -> None:
         """`fn(executor)` after every ASM state change or stop (the tree follows it)."""
         self._listeners.append(fn)
 

@@ -21,6 +21,7 @@ from episodic_cli.store.app_file import App, ElementNeed
 from episodic_cli.store.library import Library
 
 if TYPE_CHECKING:
+    from episodic_cli.learn.episode import ElementInfo
     from episodic_cli.learn.tutor_script import TutorScript
     from episodic_cli.model.asm import Asm
     from episodic_cli.run.executor import Executor
@@ -39,7 +40,7 @@ def app_from_episodes(
     library: Library,
     name: str,
     cell: Cell,
-    session_infos: Mapping[str, Any],
+    session_infos: Mapping[str, ElementInfo],
     episodes: list[str],
     previous: App | None = None,
 ) -> App:
@@ -81,7 +82,7 @@ def asm_elements(asm: Asm) -> set[str]:
     return used
 
 
-def needs_for(asm: Any, infos: Mapping[str, Any]) -> dict[str, ElementNeed]:
+def needs_for(asm: Asm, infos: Mapping[str, ElementInfo]) -> dict[str, ElementNeed]:
     used = asm_elements(asm)
     return {n: ElementNeed(i.kind, i.machine) for n, i in sorted(infos.items()) if n in used}
 
@@ -246,7 +247,7 @@ def drive_run(
 
 
 def app_after_fix(
-    library: Library, app: App, infos: Mapping[str, Any], asm: Any, fix_episode: Path
+    library: Library, app: App, infos: Mapping[str, ElementInfo], asm: Asm, fix_episode: Path
 ) -> App:
     """The app once a fix is learned: the new ASM, the fix's episode, what it now needs."""
     rel = fix_episode.relative_to(library.app_dir(app.name)).as_posix()

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from episodic_cli.learn.recorder import new_episode_id
 from episodic_cli.learn.tutor_script import TutorScript
@@ -26,6 +26,7 @@ from episodic_cli.store.app_file import App
 from episodic_cli.store.library import Library, LibraryError
 
 if TYPE_CHECKING:
+    from episodic_cli.learn.episode import ElementInfo
     from episodic_cli.run.session import Session
 
 
@@ -77,7 +78,7 @@ def learn_checked(
     name: str,
     cell: Cell,
     kinds: Mapping[str, ElementKind],
-    infos: Mapping[str, Any],
+    infos: Mapping[str, ElementInfo],
     episodes: Sequence[str],
     previous: App | None = None,
 ) -> Checked:
@@ -143,7 +144,7 @@ def relearn_checked(
     name: str,
     cell: Cell,
     kinds: Mapping[str, ElementKind],
-    infos: Mapping[str, Any],
+    infos: Mapping[str, ElementInfo],
     episodes: Sequence[str] | None = None,
     add: bool = False,
     force: bool = False,

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from episodic_cli.learn.episode import Episode, read_episode
 from episodic_cli.model.cell import Cell
@@ -29,6 +30,10 @@ from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import GETTING, GRIPPER_MOVING, NOT_PROCESS_ROLES, RefusalCode, Role
 from episodic_cli.run.executor_rules import COMPLETED
 from episodic_cli.run.session import Session
+
+if TYPE_CHECKING:
+    from episodic_cli.run.executor import ExceptionInfo
+    from episodic_cli.store.app_file import App
 
 
 @dataclass(frozen=True)
@@ -85,7 +90,7 @@ def _demo(ep: Episode) -> tuple[dict[str, list[str]], int]:
 
 
 def verify_episode(
-    app: Any,
+    app: App,
     episode: Episode,
     cell: Cell,
     kinds: Mapping[str, ElementKind],
@@ -130,7 +135,7 @@ def verify_episode(
     return Verdict(episode.id, not diffs, status, tuple(diffs), advice)
 
 
-def _advice(info: Any) -> str:
+def _advice(info: ExceptionInfo | None) -> str:
     if info is None:
         return "run it with more sim time, or show the task again"
     if info.kind == "command" and info.code == RefusalCode.COLLISION:
@@ -145,7 +150,7 @@ def _advice(info: Any) -> str:
 
 
 def verify_app(
-    app: Any, episode_paths: list[Any], cell: Cell, kinds: Mapping[str, ElementKind]
+    app: App, episode_paths: list[Path], cell: Cell, kinds: Mapping[str, ElementKind]
 ) -> list[Verdict]:
     """Replay the demonstrations in the sim and trace every episode, fixes too, through the
     app's ASM."""
