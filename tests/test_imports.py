@@ -1,5 +1,5 @@
 """The package's imports: every module can be imported first, none imports one still loading,
-and the bus imports nothing of the remote cell built on it.
+and the bus imports nothing of the remote cell built on it, nor of the CLI above it.
 
 One interpreter imports every module of `episodic_cli` first in turn (import_probe.py), which is
 what a fresh interpreter per module would show, in a few seconds instead of a minute.
@@ -7,6 +7,7 @@ what a fresh interpreter per module would show, in a few seconds instead of a mi
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
@@ -16,6 +17,7 @@ from typing import Any
 import pytest
 
 PROBE = Path(__file__).resolve().parent / "import_probe.py"
+BUS = Path(__file__).resolve().parent.parent / "episodic_cli" / "bus"
 
 
 @pytest.fixture(scope="module")
@@ -44,3 +46,32 @@ def test_the_bus_loads_nothing_of_the_remote_cell(report: dict[str, Any]) -> Non
           for name, loaded in report["loads"].items()
           if name.startswith("episodic_cli.bus")}
     assert {name: mods for name, mods in up.items() if mods} == {}
+
+
+def _imported(path: Path) -> set[str]:
+    """Every module `path` imports at run time, at its top or inside a function (an import
+    for the type checker only, under `if TYPE_CHECKING:`, is left out)."""
+    names: set[str] = set()
+    todo: list[ast.AST] = [ast.parse(path.read_text(encoding="utf-8"))]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.If) and ast.unparse(node.test) in ("TYPE_CHECKING",
+                                                                   "typing.TYPE_CHECKING"):
+            todo.extend(node.orelse)
+            continue
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module)
+        todo.extend(ast.iter_child_nodes(node))
+    return names
+
+
+def test_the_bus_imports_nothing_from_the_layers_above_it() -> None:
+    """No module of bus/, not even inside a function, imports cli/, tui/ or remote/ at run time."""
+    files = sorted(BUS.rglob("*.py"))
+    assert len(files) > 5  # the walk found the bus, or this proves nothing
+    above = ("episodic_cli.cli", "episodic_cli.tui", "episodic_cli.remote")
+    up = {f.relative_to(BUS).as_posix(): sorted(m for m in _imported(f) if m.startswith(above))
+          for f in files}
+    assert {f: mods for f, mods in up.items() if mods} == {}

@@ -95,7 +95,7 @@ def connect(url: str | None = None, client: str | None = None,
 
         return InProcessBus(client or "local")
     if not url.startswith(("amqp://", "amqps://")):
-        from episodic_cli.cli.broker_url import redact
+        from episodic_cli.bus.url import redact
 
         raise ValueError(f"not a broker URL: {redact(url)!r} "
                          f"(expected amqp://user:pass@host:port/ or amqps://…)")

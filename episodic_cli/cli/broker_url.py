@@ -3,8 +3,9 @@
 A URL on the command line (`--broker amqp://user:pass@host/`) is visible to every user of the
 machine in `ps`, so episodic also takes it from the environment (`EPISODIC_BROKER_URL`) or from
 a file only its owner can read (`--broker-url-file FILE`). Wherever a URL is printed or logged
-it goes through `redact`, and `RedactingFilter` does the same for every log record, pika's
-included, since a library's message may quote what it was given.
+it goes through `redact` (episodic_cli/bus/url.py, since the bus names URLs too), and
+`RedactingFilter` does the same for every log record, pika's included, since a library's
+message may quote what it was given.
 
 Only the standard library is imported here: this is on the CLI's start path.
 """
@@ -15,53 +16,19 @@ import logging
 import os
 import stat
 from pathlib import Path
-from urllib.parse import unquote, urlsplit
+
+# the redaction itself is the bus's (it names URLs in its own errors); re-exported here
+from episodic_cli.bus.url import HIDDEN, password_of, redact, scrub
+
+__all__ = ["ENV", "HIDDEN", "MAX_FILE_BYTES", "BrokerUrlError", "RedactingFilter", "choose",
+           "log_to_stderr_redacted", "password_of", "read_url_file", "redact", "scrub"]
 
 ENV = "EPISODIC_BROKER_URL"
 MAX_FILE_BYTES = 4096  # a URL, not a document: a bigger file is a mistake, not read whole
-HIDDEN = "***"
 
 
 class BrokerUrlError(Exception):
     """A broker URL file that cannot be used: missing, readable by others, empty, too big."""
-
-
-def password_of(url: str) -> str | None:
-    """The password in the URL's user part, if it has one (as written and unquoted)."""
-    try:
-        parts = urlsplit(url)
-    except ValueError:
-        return None
-    userinfo, at, _ = parts.netloc.rpartition("@")
-    if not at or ":" not in userinfo:
-        return None
-    password = userinfo.split(":", 1)[1]
-    return password or None
-
-
-def redact(url: str) -> str:
-    """The URL with its password replaced by ***: what may be printed or logged."""
-    password = password_of(url)
-    if password is None:
-        return url
-    parts = urlsplit(url)
-    userinfo, _, host = parts.netloc.rpartition("@")
-    user = userinfo.split(":", 1)[0]
-    return parts._replace(netloc=f"{user}:{HIDDEN}@{host}").geturl()
-
-
-def scrub(text: str, url: str | None) -> str:
-    """`text` with the URL's password taken out wherever it appears (raw or unquoted)."""
-    if url is None:
-        return text
-    password = password_of(url)
-    if password is None:
-        return text
-    text = text.replace(url, redact(url))
-    for secret in {password, unquote(password)}:
-        if len(secret) >= 3:  # a one-letter password would blank out ordinary words
-            text = text.replace(secret, HIDDEN)
-    return text
 
 
 def read_url_file(path: Path) -> str:
