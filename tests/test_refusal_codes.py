@@ -1,19 +1,25 @@
-"""The executor and verify decide on a refusal's code, never on the words of its sentence."""
+"""The executor and verify decide on a refusal's code, never on the words of its sentence; a
+command refused when issued stops the run with its code beside the sentence."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any
 
+from teach_support import CELL, kinds
+
 from episodic_cli.api import MotionStatus
-from episodic_cli.model.asm import RM, Action, Asm, AsmState, Condition
+from episodic_cli.model.asm import CMD, RM, Action, Asm, AsmState, Condition
 from episodic_cli.model.element import Command
 from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.remote.checks import arm_view
 from episodic_cli.remote.messages import CellInfo
 from episodic_cli.remote.mirror import Mirror
 from episodic_cli.run.executor import EXCEPTION, ExceptionInfo, Executor
+from episodic_cli.run.report import run_report
+from episodic_cli.run.session import Session
 from episodic_cli.run.verify import _advice
+from episodic_cli.store.cell_file import load_cell
 
 ARM = "r.left_arm"
 HOME = (10.0, 20.0)
@@ -40,7 +46,7 @@ class Port:
     def resolve(self, element: str, slot: str | None) -> tuple[float, float] | str:
         return HOME if slot == "home" else "nowhere"
 
-    def command(self, cmd: Command) -> str | None:
+    def command(self, cmd: Command) -> Refusal | None:
         self.commands.append(cmd)
         return None
 
@@ -81,6 +87,36 @@ def test_the_protective_stop_keeps_the_refusals_code() -> None:
     assert ex.exception is not None
     assert (ex.exception.to_json()["code"], ex.exception.reason) == (
         "out_of_reach", "r.left_arm: out of reach: far")
+
+
+def issued(st: AsmState) -> dict[str, Any]:
+    """The run report's exception after the shipped cell's executor entered `st` alone."""
+    k = kinds()
+    session = Session(load_cell(str(CELL), k), k, seed=0)
+    ex = session.start_run(Asm((st,), (), Condition(), st.id))
+    for _ in range(3):
+        session.step()
+    exception: dict[str, Any] = run_report("t", "c", ex, 0.0, 0.0)["exception"]
+    return exception
+
+
+def test_a_command_the_element_does_not_take_now_stops_with_its_code() -> None:
+    """start_test on an empty tester, refused when issued: code not_valid, sentence as ever."""
+    st = AsmState("s1", CMD, None, (Action("start_test", "tester"),), label="start the test")
+    e = issued(st)
+    assert (e["kind"], e["code"], e["reason"]) == (
+        "command", "not_valid", "cannot start the test: tester: start_test is not valid in "
+        "machine_empty (valid in: machine_full)")
+
+
+def test_a_move_refused_when_issued_stops_with_the_arms_code() -> None:
+    """A move_to out of the arm's reach, refused by its bridge at once: code out_of_reach."""
+    arm = "yumi.left_arm"
+    st = AsmState("s1", RM, arm, (Action("move_to", arm, target={"point": [1150.0, 700.0]}),),
+                  label="move far")
+    e = issued(st)
+    assert (e["kind"], e["code"]) == ("command", "out_of_reach")
+    assert e["reason"].startswith(f"cannot move far: {arm}: out of reach: ")
 
 
 def test_verify_advises_a_clear_way_for_a_collision_by_its_code() -> None:

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from episodic_cli.model.element import Command
+from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.sim.world import World
 from tests import sim_support
 from tests.sim_support import (
@@ -114,7 +115,7 @@ def test_open_door_waits_for_a_closing_door_to_shut(world: World) -> None:
     command(world, "tester", "close_door")
     world.step(10)
     refusal = world.command(Command("tester", "open_door", {}, "tutor"))
-    assert refusal is not None and "not valid in ready_to_get" in refusal
+    assert refusal is not None and "not valid in ready_to_get" in refusal.text
     door_settled(world)
     _door(world, "open_door", "ready_to_get")
 
@@ -124,7 +125,7 @@ def test_a_test_cannot_start_while_the_door_opens(world: World) -> None:
     _load(world)
     command(world, "tester", "open_door")
     refusal = world.command(Command("tester", "start_test", {}, "tutor"))
-    assert refusal == "tester: start_test refused, the door is opening"
+    assert refusal == Refusal(RefusalCode.OTHER, "tester: start_test refused, the door is opening")
 
 
 def test_the_closed_door_stops_an_arm_moving_in(world: World) -> None:
@@ -203,7 +204,8 @@ def test_the_door_closing_on_the_gripper_is_an_error_until_reset(world: World) -
     command(world, "tester", "close_door")
     assert [(e.dst, e.cause) for e in events] == [("error", "sim")]
     refusal = world.command(Command("tester", "reset", {}, "operator"))
-    assert refusal == f"tester: reset refused, {LEFT_GRIPPER} is still in the doorway"
+    assert refusal == Refusal(RefusalCode.OTHER,
+                              f"tester: reset refused, {LEFT_GRIPPER} is still in the doorway")
     move(world, LEFT, STAGE)
     events.clear()
     command(world, "tester", "reset", by="operator")
@@ -233,8 +235,8 @@ def test_a_test_cannot_start_with_the_door_open(world: World) -> None:
     """start_test outside machine_full is refused with the element's reason."""
     _door(world, "open_door", "ready_to_get")
     refusal = world.command(Command("tester", "start_test", {}, "tutor"))
-    assert refusal == ("tester: start_test is not valid in ready_to_get "
-                       "(valid in: machine_full)")
+    assert refusal == Refusal(RefusalCode.NOT_VALID, "tester: start_test is not valid in "
+                              "ready_to_get (valid in: machine_full)")
 
 
 @pytest.mark.parametrize("slot", [None, "load"])

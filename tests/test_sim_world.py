@@ -12,6 +12,7 @@ from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import COMMON_STATES
+from episodic_cli.model.roles import RefusalCode
 from episodic_cli.sim.world import World
 from tests import sim_support
 from tests.sim_support import (
@@ -73,10 +74,11 @@ def test_commands_are_reported_with_their_refusal_before_their_events(world: Wor
 
 
 def test_a_command_to_an_unknown_element_is_refused_naming_the_elements(world: World) -> None:
-    """An unknown element name is refused with the list of the cell's elements."""
+    """An unknown element name is refused (no_element) with the list of the cell's elements."""
     refusal = world.command(Command("oven", "open_door", {}, "tutor"))
-    assert refusal is not None and refusal.startswith("no element 'oven' in cell")
-    assert "infeed" in refusal
+    assert refusal is not None and refusal.code == RefusalCode.NO_ELEMENT
+    assert refusal.text.startswith("no element 'oven' in cell")
+    assert "infeed" in refusal.text
 
 
 def test_resolve_gives_points_for_targets_and_reasons_otherwise(world: World) -> None:

@@ -85,9 +85,9 @@ def test_move_to_passes_through_its_via_points(world: World) -> None:
 def test_an_unreachable_move_is_refused_up_front(world: World) -> None:
     """move_to beyond the reach is refused with the reason and the arm does not move."""
     refusal = world.command(Command(LEFT, "move_to", {"target": [1150, 700]}, "executor"))
-    assert refusal is not None and refusal.startswith(f"{LEFT}: out of reach: ")
-    assert world.motion(LEFT) == world.motion(LEFT).__class__(
-        False, False, Refusal(RefusalCode.OUT_OF_REACH, refusal))
+    assert refusal is not None and refusal.text.startswith(f"{LEFT}: out of reach: ")
+    assert world.motion(LEFT) == world.motion(LEFT).__class__(False, False, refusal)
+    assert refusal.code == RefusalCode.OUT_OF_REACH
 
 
 def test_a_move_into_the_other_arm_stops_with_collision_ahead(world: World) -> None:
@@ -187,8 +187,8 @@ def test_a_part_let_go_over_the_table_slides_and_friction_stops_it(world: World)
 def test_a_gripper_command_not_valid_now_is_refused(world: World) -> None:
     """open on an open gripper is refused with the element's reason."""
     refusal = world.command(Command(LEFT_GRIPPER, "open", {}, "executor"))
-    assert refusal == (f"{LEFT_GRIPPER}: open is not valid in open "
-                       "(valid in: closing, closed_empty, holding)")
+    assert refusal == Refusal(RefusalCode.NOT_VALID, f"{LEFT_GRIPPER}: open is not valid in "
+                              "open (valid in: closing, closed_empty, holding)")
 
 
 def test_a_goal_with_a_yaw_turns_the_tool_on_the_way(world: World) -> None:

@@ -27,7 +27,7 @@ from episodic_cli.bus.facade import Facade
 from episodic_cli.bus.messages import CommandMsg, Message, StateChanged
 from episodic_cli.bus.topics import state_topic
 from episodic_cli.model.element import ChangeEvent, Command, Element
-from episodic_cli.model.roles import Role
+from episodic_cli.model.roles import Role, text_of
 
 if TYPE_CHECKING:  # a lead request reaches the robot's driver parsed; the bus imports no remote/
     from episodic_cli.remote.messages import LeadRequest
@@ -114,7 +114,8 @@ class WorldDevice:
         return self.world.elements[name]  # type: ignore[no-any-return]
 
     def carry_out(self, cmd: Command, command_id: str) -> str | None:
-        return self.world.command(cmd)  # type: ignore[no-any-return]
+        # the bus carries the sentence (docs/formats.md, bus messages)
+        return text_of(self.world.command(cmd))
 
     def on_change(self, fn: Callable[[ChangeEvent], None]) -> None:
         self.world.subscribe(fn)

@@ -59,8 +59,10 @@ class Bridge:
     def advance(self) -> None:
         """One tick, called before the physics step when due; world.tick is the new tick."""
 
-    def command(self, element: Element, cmd: Command) -> str | None:
-        """Carry out a command Element.refusal accepted; return a reason when it cannot."""
+    def command(self, element: Element, cmd: Command) -> Refusal | str | None:
+        """Carry out a command Element.refusal accepted; return why when it cannot: a Refusal
+        (a code the executor may decide on, and the sentence), or a plain sentence (the world
+        gives it the code OTHER)."""
         return f"{element.name}: {cmd.name} is not simulated"
 
     def resolve(self, element: Element, slot: str | None) -> Point | str:
@@ -172,7 +174,7 @@ class RobotArm(Protocol):
     def home(self) -> Point: ...
 
     def go(self, points: list[Point], yaw: float | None, speed: float | None, by: str,
-           lead: bool = False) -> str | None: ...
+           lead: bool = False) -> Refusal | str | None: ...
 
     def jog(self, dx: float, dy: float, dyaw: float, speed: float, by: str) -> str | None: ...
 

@@ -21,9 +21,11 @@ if TYPE_CHECKING:
     from episodic_cli.cell.parts import PartInfo
     from episodic_cli.cell.snapshot import Snapshot
     from episodic_cli.model.element import ChangeEvent, Command, Element
+    from episodic_cli.model.roles import Refusal
 
 EventListener = Callable[["ChangeEvent"], None]
-# A command given to the cell, with its refusal (None: accepted), heard after it was answered.
+# A command given to the cell, with its refusal's sentence (None: accepted), heard after it was
+# answered: listeners show it and keep it (the episode's `refused`), they decide nothing on it.
 CommandListener = Callable[["Command", "str | None"], None]
 
 
@@ -42,8 +44,8 @@ class CellPort(Protocol):
         """Hear every command given (but hand guidance), with its refusal."""
         ...
 
-    def command(self, cmd: Command) -> str | None:
-        """Give a command; the refusal, or None when the cell took it."""
+    def command(self, cmd: Command) -> Refusal | None:
+        """Give a command; the refusal (its code and sentence), or None when the cell took it."""
         ...
 
     def resolve(self, element: str, slot: str | None = None) -> Point | str:

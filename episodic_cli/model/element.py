@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from episodic_cli.model.esm import COMMON_STATES, CommandSpec, StateMachine
+from episodic_cli.model.roles import Refusal, RefusalCode
 
 
 @dataclass(frozen=True)
@@ -79,15 +80,23 @@ class Element:
         return event
 
     def refusal(self, name: str, args: Mapping[str, Any] | None = None) -> str | None:
-        """Why this command cannot be accepted now, or None when it can."""
+        """Why this command cannot be accepted now (the sentence), or None when it can."""
+        refused = self.refused(name, args)
+        return None if refused is None else refused.text
+
+    def refused(self, name: str, args: Mapping[str, Any] | None = None) -> Refusal | None:
+        """Why this command cannot be accepted now, as a value, or None when it can."""
         spec = self.machine.command(name)
         if spec is None:
             known = ", ".join(c.name for c in self.machine.commands) or "none"
-            return f"{self.name} has no command {name!r} (it accepts: {known})"
+            return Refusal(RefusalCode.NOT_VALID,
+                           f"{self.name} has no command {name!r} (it accepts: {known})")
         if self.state in COMMON_STATES or (spec.valid_in and self.state not in spec.valid_in):
             where = ", ".join(spec.valid_in) if spec.valid_in else "an operational state"
-            return f"{self.name}: {name} is not valid in {self.state} (valid in: {where})"
-        return _arg_refusal(self.name, spec, args or {})
+            return Refusal(RefusalCode.NOT_VALID,
+                           f"{self.name}: {name} is not valid in {self.state} (valid in: {where})")
+        why = _arg_refusal(self.name, spec, args or {})
+        return None if why is None else Refusal(RefusalCode.BAD_ARGUMENT, why)
 
 
 def _arg_refusal(element: str, spec: CommandSpec, args: Mapping[str, Any]) -> str | None:

@@ -176,6 +176,8 @@ class RefusalCode(StrEnum):
     SPEED = "speed"  # a joint would pass its speed limit
     BAD_ARGUMENT = "bad_argument"  # the command's arguments cannot be carried out
     NO_TARGET = "no_target"  # a semantic target resolves to nothing (no part left, no slot)
+    NO_ELEMENT = "no_element"  # the command names an element the cell does not have
+    NOT_VALID = "not_valid"  # the element's state machine does not take it (unknown, or not now)
     OTHER = "other"  # a refusal that says no more than its sentence
 
 
@@ -188,6 +190,19 @@ class Refusal:
 
     def __str__(self) -> str:
         return self.text
+
+
+def as_refusal(answer: Refusal | str | None) -> Refusal | None:
+    """A command's answer as a value: a bridge may answer with a plain sentence (its code is
+    then OTHER) or with a Refusal; None when it was accepted."""
+    if answer is None or isinstance(answer, Refusal):
+        return answer
+    return Refusal(RefusalCode.OTHER, answer)
+
+
+def text_of(refusal: Refusal | None) -> str | None:
+    """A refusal's sentence, as people read it and files keep it; None when not refused."""
+    return None if refusal is None else refusal.text
 
 
 def code_of(refusal: Refusal | None) -> str | None:

@@ -31,6 +31,7 @@ from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import Refusal, RefusalCode, as_refusal
 from episodic_cli.remote.heartbeat import Watch
 from episodic_cli.remote.lease import LeaseReply, LeaseRequest
 from episodic_cli.remote.messages import (
@@ -134,12 +135,17 @@ class RemoteCell(Mirror):
             log.info("%s: lease not released (%s); it expires on its own", self.cell, e)
 
     # ---- the port surface (World's, for the executor, recorder and tutor)
-    def command(self, cmd: Command) -> str | None:
+    def command(self, cmd: Command) -> Refusal | None:
+        # the bus carries a refusal's sentence, not its code (docs/formats.md): one that came
+        # over it is OTHER; one decided here, from the mirrored state, keeps its code
+        return as_refusal(self._command(cmd))
+
+    def _command(self, cmd: Command) -> Refusal | str | None:
         if self.replaying is not None:  # the world did it already: it must be the same
             return self.replaying.command(cmd)  # type: ignore[no-any-return]
         if cmd.element not in self.elements:  # the world's own words for it
-            return (f"no element {cmd.element!r} in cell {self.cell!r} "
-                    f"(elements: {', '.join(self.elements)})")
+            return Refusal(RefusalCode.NO_ELEMENT, f"no element {cmd.element!r} in cell "
+                           f"{self.cell!r} (elements: {', '.join(self.elements)})")
         if self.fault is not None:
             return f"{cmd.element}: {cmd.name} not sent, {BUS_DOWN} ({self.fault})"
         msg = CommandMsg.from_command(cmd, self.line.new_id())
@@ -283,10 +289,10 @@ class RemoteCell(Mirror):
                 and cmd.element not in self.external  # its driver is elsewhere: not carried
                 and self.defer(cmd))
 
-    def _carry_with_step(self, msg: CommandMsg, cmd: Command) -> str | None:
-        refusal = self.elements[cmd.element].refusal(cmd.name, cmd.args)
+    def _carry_with_step(self, msg: CommandMsg, cmd: Command) -> Refusal | None:
+        refusal = self.elements[cmd.element].refused(cmd.name, cmd.args)
         if refusal is not None:  # what its driver would answer, from the same state
-            self.told(cmd, refusal)
+            self.told(cmd, refusal.text)
             return refusal
         self._carry.append((msg, cmd))
         return None

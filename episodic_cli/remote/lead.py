@@ -10,11 +10,15 @@ batches that stop at the first change — the only ticks at which what it waits 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.learn.tutor import Tutor, TutorError
 from episodic_cli.model.element import Command, not_by_hand
-from episodic_cli.model.roles import DEFAULT_ROBOT
+from episodic_cli.model.roles import DEFAULT_ROBOT, text_of
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.geometry import Point
+    from episodic_cli.remote.cell import RemoteCell
 
 TUTOR, OPERATOR = "tutor", "operator"  # who gives a command (sim.leadthrough's; no sim import)
 
@@ -22,7 +26,7 @@ TUTOR, OPERATOR = "tutor", "operator"  # who gives a command (sim.leadthrough's;
 class RemoteLead:
     """The tutor's hands on one robot of a served cell (see LeadThrough for the semantics)."""
 
-    def __init__(self, port: Any, robot: str = DEFAULT_ROBOT) -> None:
+    def __init__(self, port: RemoteCell, robot: str = DEFAULT_ROBOT) -> None:
         self.port = port
         self.robot = robot
         self._arms = {i["side"]: a for a, i in port.arm_info.items() if i["robot"] == robot}
@@ -39,7 +43,8 @@ class RemoteLead:
             return arm
         raise ValueError(f"{self.robot} has no arm {arm!r} (arms: {', '.join(self._arms)})")
 
-    def jog_to(self, arm: str, point: Any, speed: float | None = None) -> str | None:
+    def jog_to(self, arm: str, point: Point | list[float],
+               speed: float | None = None) -> str | None:
         return self.port.lead(self.arm(arm), "jog_to", [float(point[0]), float(point[1])],
                               speed)  # type: ignore[no-any-return]
 
@@ -56,12 +61,10 @@ class RemoteLead:
         gripper = self.port.arm_info[a]["gripper"]
         if do not in ("open", "close"):
             return f"{gripper}: grip is 'open' or 'close', not {do!r}"
-        return self.port.command(Command(gripper, do, {}, TUTOR))  # type: ignore[no-any-return]
+        return text_of(self.port.command(Command(gripper, do, {}, TUTOR)))
 
     def command(self, element: str, name: str, args: Mapping[str, Any] | None = None) -> str | None:
-        return self.port.command(  # type: ignore[no-any-return]
-            Command(element, name, dict(args or {}), TUTOR)
-        )
+        return text_of(self.port.command(Command(element, name, dict(args or {}), TUTOR)))
 
     def is_hand_action(self, element: str, name: str) -> bool:
         el = self.port.elements.get(element)
@@ -72,9 +75,7 @@ class RemoteLead:
         refusal = not_by_hand(self.port.elements.get(element), action)
         if refusal is not None:
             return refusal
-        return self.port.command(  # type: ignore[no-any-return]
-            Command(element, action, {}, OPERATOR)
-        )
+        return text_of(self.port.command(Command(element, action, {}, OPERATOR)))
 
 
 class RemoteTutor(Tutor):
@@ -82,8 +83,8 @@ class RemoteTutor(Tutor):
 
     def __init__(
         self,
-        world: Any,
-        lead: Any,
+        world: RemoteCell,
+        lead: RemoteLead,
         step: Callable[[], None],
         robot: str,
         advance: Callable[[int], int],

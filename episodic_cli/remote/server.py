@@ -54,6 +54,7 @@ from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.roles import text_of
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.lease import CellLease, LeaseReply, LeaseRequest
 from episodic_cli.remote.messages import (
@@ -83,7 +84,7 @@ class DeviceSide:
         self.world = world
 
     def on_command(self, msg: CommandMsg, delivery: Delivery) -> str | None:
-        return self.world.command(msg.to_command())  # type: ignore[no-any-return]
+        return text_of(self.world.command(msg.to_command()))  # the reply carries the sentence
 
 
 class CellServer:

@@ -22,7 +22,7 @@ from typing import Any
 from episodic_cli.bus.messages import CommandMsg, StateChanged
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.element import ChangeEvent, Command
-from episodic_cli.model.roles import code_of
+from episodic_cli.model.roles import Refusal, as_refusal, code_of
 from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.messages import CellUpdate
@@ -69,8 +69,10 @@ class StandInPort:
     def subscribe(self, fn: Callable[[ChangeEvent], None]) -> None:
         self.listener = fn
 
-    def command(self, cmd: Command) -> str | None:
-        return self.stand_in.command(cmd)
+    def command(self, cmd: Command) -> Refusal | None:
+        # its driver answers with the sentence, as over the bus: the client's replay of this
+        # run sees the same refusal (remote/cell.py's `command`)
+        return as_refusal(self.stand_in.command(cmd))
 
     def motion(self, arm: str) -> Any:
         self._note(("arm", arm))

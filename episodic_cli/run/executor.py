@@ -60,7 +60,7 @@ class ExceptionInfo:
     waited_s: float | None = None
     learned_from: tuple[tuple[str, float, float], ...] = ()
     label: str = ""
-    code: RefusalCode | None = None  # for a refused motion: why, as a value
+    code: RefusalCode | None = None  # for a refused command or motion: why, as a value
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -383,15 +383,16 @@ class Executor:
 
     def _command(self, st: AsmState, cmd: Command) -> bool:
         refusal = self.port.command(cmd)
-        if refusal:
+        if refusal is not None:
             el = self.port.elements.get(cmd.element)
             self.protective_stop(
                 ExceptionInfo(
                     st.id,
                     cmd.element,
                     el.state if el else None,
-                    f"cannot {st.label}: {refusal}",
+                    f"cannot {st.label}: {refusal.text}",
                     kind=ExceptionKind.COMMAND,
+                    code=refusal.code,
                 )
             )
             return False

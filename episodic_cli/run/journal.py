@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from episodic_cli.model.element import Command
+from episodic_cli.model.roles import Refusal, text_of
 
 if TYPE_CHECKING:
     from episodic_cli.cell.port import CellPort
@@ -198,16 +199,16 @@ class Journal:
         and every state change of `executor`. The port's `command` is wrapped on the instance:
         the one door every input of the cell goes through, and nothing else slows down."""
         self._executor = executor
-        send: Callable[[Command], str | None] = port.command
+        send: Callable[[Command], Refusal | None] = port.command
 
-        def command(cmd: Command) -> str | None:
+        def command(cmd: Command) -> Refusal | None:
             self._n += 1
             state = executor.current if cmd.by == "executor" else None
             self.record({"t": "cmd", "n": self._n, "tick": port.tick, "state": state,
                          "element": cmd.element, "name": cmd.name, "args": dict(cmd.args),
                          "by": cmd.by})
             refusal = send(cmd)
-            self.record({"t": "done", "n": self._n, "refusal": refusal})
+            self.record({"t": "done", "n": self._n, "refusal": text_of(refusal)})
             return refusal
 
         port.command = command

@@ -22,7 +22,7 @@ from typing import Any
 
 from episodic_cli.cell.bridge import RobotArm
 from episodic_cli.model.element import Command, not_by_hand
-from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_CLOSED
+from episodic_cli.model.roles import DEFAULT_ROBOT, GRIPPER_CLOSED, Refusal, as_refusal, text_of
 from episodic_cli.sim.world import World
 
 # level: (speed mm/s, increment mm, yaw increment degrees)
@@ -96,13 +96,13 @@ class LeadThrough:
         _, step, yaw_step = LEVELS[self.speed_level]
         ux, uy = (dx / n * step, dy / n * step) if n else (0.0, 0.0)
         turn = math.copysign(yaw_step, dyaw) if dyaw else 0.0
-        return a.jog(ux, uy, turn, self.speed, TUTOR)
+        return said(a.jog(ux, uy, turn, self.speed, TUTOR))
 
     def jog_to(self, arm: str, point: tuple[float, float] | list[float],
                speed: float | None = None) -> str | None:
         """Lead the tool to a point in a straight line at jog speed (the robot's jog_speed)."""
         a = self.arm(arm)
-        return a.go([(float(point[0]), float(point[1]))], None, speed, TUTOR, lead=True)
+        return said(a.go([(float(point[0]), float(point[1]))], None, speed, TUTOR, lead=True))
 
     def go_home(self, arm: str | None = None) -> str | None:
         """Lead the tool back to the arm's home pose in a straight line (the home key)."""
@@ -129,7 +129,7 @@ class LeadThrough:
         a = self.arm(arm)
         if do not in ("open", "close"):
             return f"{a.gripper}: grip is 'open' or 'close', not {do!r}"
-        return self.world.command(Command(a.gripper, do, {}, TUTOR))
+        return said(self.world.command(Command(a.gripper, do, {}, TUTOR)))
 
     def toggle_grip(self, arm: str | None = None) -> str | None:
         """The grip key: close an open gripper, open one that is closing or closed."""
@@ -145,11 +145,17 @@ class LeadThrough:
 
     def command(self, element: str, name: str, args: Mapping[str, Any] | None = None) -> str | None:
         """Send an element command as the tutor."""
-        return self.world.command(Command(element, name, dict(args or {}), TUTOR))
+        return said(self.world.command(Command(element, name, dict(args or {}), TUTOR)))
 
     def operator(self, element: str, action: str) -> str | None:
         """A person's hand action on an element (e.g. unload a tray)."""
         refusal = not_by_hand(self.world.elements.get(element), action)
         if refusal is not None:
             return refusal
-        return self.world.command(Command(element, action, {}, OPERATOR))
+        return said(self.world.command(Command(element, action, {}, OPERATOR)))
+
+
+def said(answer: Refusal | str | None) -> str | None:
+    """What the screen says to a key: the refusal's sentence (the lead-through answers people,
+    who read the sentence; the executor, which decides on the code, asks the world itself)."""
+    return text_of(as_refusal(answer))

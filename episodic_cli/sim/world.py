@@ -44,7 +44,7 @@ from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.model.roles import Role
+from episodic_cli.model.roles import Refusal, RefusalCode, Role, as_refusal, text_of
 from episodic_cli.sim.digest import draw_snapshot, state_hash
 from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.schedule import Schedule
@@ -324,10 +324,11 @@ class World:
                 reg.settle()
             space_step(dt)
 
-    def command(self, cmd: Command) -> str | None:
-        """Validate a command (Element.refusal), then the element's bridge carries it out.
+    def command(self, cmd: Command) -> Refusal | None:
+        """Validate a command (Element.refused), then the element's bridge carries it out.
 
-        Returns the reason it was refused, or None.
+        Returns why it was refused, as a value (a bridge's plain sentence is OTHER), or None.
+        Command listeners hear the refusal's sentence, which is what they show and keep.
         """
         self.commit()
         self.part_registry.at_rest = False  # the command may set something going
@@ -335,18 +336,20 @@ class World:
         element = self.elements.get(cmd.element)
         held: list[ChangeEvent] = []
         if element is None:
-            refusal: str | None = (f"no element {cmd.element!r} in cell {self.cell.name!r} "
-                                   f"(elements: {', '.join(self.elements)})")
+            refusal: Refusal | None = Refusal(
+                RefusalCode.NO_ELEMENT, f"no element {cmd.element!r} in cell "
+                f"{self.cell.name!r} (elements: {', '.join(self.elements)})")
         else:
-            refusal = element.refusal(cmd.name, cmd.args)
+            refusal = element.refused(cmd.name, cmd.args)
             if refusal is None:
                 self._held_events = held
                 try:
-                    refusal = self._owner[element.name].command(element, cmd)
+                    refusal = as_refusal(self._owner[element.name].command(element, cmd))
                 finally:
                     self._held_events = None
+        text = text_of(refusal)
         for fn in self._command_listeners:
-            fn(cmd, refusal)
+            fn(cmd, text)
         for event in held:
             self._emit(event)
         return refusal

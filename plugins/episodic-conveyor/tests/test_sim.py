@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from episodic_cli.api import Command
+from episodic_cli.api import Command, Refusal, RefusalCode
 
 from conveyor_world import AT, NAME, Hand, events, positions, run_until, state, world
 
@@ -157,8 +157,8 @@ def test_start_is_refused_when_nothing_is_left() -> None:
     """An empty belt with its feed used up has nothing to carry."""
     w = world(feed=1)
     Hand(w).pick()
-    assert w.command(Command(NAME, "start", {}, "tutor")) == (
-        "belt: nothing to carry (the feed is used up and the belt empty)")
+    assert w.command(Command(NAME, "start", {}, "tutor")) == Refusal(
+        RefusalCode.OTHER, "belt: nothing to carry (the feed is used up and the belt empty)")
 
 
 def test_parts_travel_along_the_heading() -> None:

@@ -106,7 +106,7 @@ class YumiBridge(GlidingBridge):
     def materialize(self) -> None:
         self.glider.materialize()
 
-    def command(self, element: Element, cmd: Command) -> str | None:
+    def command(self, element: Element, cmd: Command) -> Refusal | str | None:
         grip = self._grip_by_element.get(element.name)
         if grip is not None:
             return grip.command(cmd)
@@ -118,7 +118,7 @@ class YumiBridge(GlidingBridge):
             return self._move_to(arm, cmd)
         return f"{element.name}: unknown command {cmd.name!r}"
 
-    def _move_to(self, arm: ArmSim, cmd: Command) -> str | None:
+    def _move_to(self, arm: ArmSim, cmd: Command) -> Refusal | None:
         args = cmd.args
         target = self._point(arm, args.get("target"), "target")
         if isinstance(target, Refusal):

@@ -117,7 +117,7 @@ class ArmSim:
         self.element.variables["lead_through"] = bool(on)
 
     def go(self, points: list[Point], yaw: float | None, speed: float | None, by: str,
-           lead: bool = False) -> str | None:
+           lead: bool = False) -> Refusal | None:
         self.world.commit()
         geo = self.kin.geometry
         limit = geo.jog_max if lead else geo.tcp_max
@@ -173,10 +173,10 @@ class ArmSim:
         self.bridge.wake()
 
     # -- goals --------------------------------------------------------------------------------
-    def _refuse(self, refusal: Refusal) -> str:
-        """Stop with ``refusal`` as the goal's; its sentence is the command's answer."""
+    def _refuse(self, refusal: Refusal) -> Refusal:
+        """Stop with ``refusal`` as the goal's; it is the command's answer too."""
         self.status = MotionStatus(False, False, refusal)
-        return refusal.text
+        return refusal
 
     def _start(self, goal: Goal, lead: bool) -> None:
         self.goal = goal
