@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Collection
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from episodic_cli.bus.base import Bus, BusError, Delivery
 from episodic_cli.bus.facade import Facade
@@ -30,7 +30,10 @@ from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.roles import Role, text_of
 
 if TYPE_CHECKING:  # a lead request reaches the robot's driver parsed; the bus imports no remote/
+    from episodic_cli.model.cell import ElementEntry
     from episodic_cli.remote.messages import LeadRequest
+    from episodic_cli.sim.leadthrough import LeadThrough
+    from episodic_cli.sim.world import World
 
 log = logging.getLogger("episodic.bus")
 
@@ -101,17 +104,17 @@ class RobotDecorator(Decorator):
 class WorldDevice:
     """The device port to the simulated world in this process (hardware would replace it)."""
 
-    def __init__(self, world: Any, names: Collection[str], robot: str | None = None) -> None:
+    def __init__(self, world: World, names: Collection[str], robot: str | None = None) -> None:
         self.world = world
         self.names = frozenset(names)
-        self._lead: Any = None
+        self._lead: LeadThrough | None = None
         if robot is not None:
             from episodic_cli.sim.leadthrough import LeadThrough
 
             self._lead = LeadThrough(world, robot=robot)
 
     def element(self, name: str) -> Element:
-        return self.world.elements[name]  # type: ignore[no-any-return]
+        return self.world.elements[name]
 
     def carry_out(self, cmd: Command, command_id: str) -> str | None:
         # the bus carries the sentence (docs/formats.md, bus messages)
@@ -127,11 +130,12 @@ class WorldDevice:
             self._lead.arm(msg.element).stop("tutor")
             return None
         assert msg.point is not None  # the message checks it
-        return self._lead.jog_to(msg.element, msg.point, msg.speed)  # type: ignore[no-any-return]
+        return self._lead.jog_to(msg.element, msg.point, msg.speed)
 
 
 def world_driver(
-    bus: Bus, cell: str, world: Any, entry: Any, names: Collection[str], answer: Answer
+    bus: Bus, cell: str, world: World, entry: ElementEntry, names: Collection[str],
+    answer: Answer,
 ) -> Facade:
     """The driver of one cell entry of a world in this process: Façade(Decorator(WorldDevice))."""
     arms = [n for n in names if world.elements[n].machine.role == Role.ROBOT_ARM]

@@ -29,7 +29,7 @@ import json
 import logging
 from collections import OrderedDict
 from collections.abc import Collection, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli import __version__
 from episodic_cli.bus.base import Bus, Delivery, Subscription
@@ -71,6 +71,9 @@ from episodic_cli.remote.world_view import WorldView
 from episodic_cli.store.asm_read import asm_of
 from episodic_cli.store.yamlio import FileErrors
 
+if TYPE_CHECKING:
+    from episodic_cli.sim.world import World
+
 log = logging.getLogger("episodic.bus")
 ASMS_KEPT = 8  # ASMs read for run_ahead, remembered by content
 CARRIED = "(carried by a step)"
@@ -80,7 +83,7 @@ class DeviceSide:
     """The world's half of an element whose driver is elsewhere: it only carries out commands
     (the world still refuses what its own state machine does not allow, as a device would)."""
 
-    def __init__(self, world: Any) -> None:
+    def __init__(self, world: World) -> None:
         self.world = world
 
     def on_command(self, msg: CommandMsg, delivery: Delivery) -> str | None:

@@ -17,7 +17,7 @@ on it either.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.bus.messages import CommandMsg, StateChanged
 from episodic_cli.model.asm import Asm
@@ -30,6 +30,11 @@ from episodic_cli.remote.world_view import Client, WorldView, saw_poses
 from episodic_cli.run.executor import Executor
 from episodic_cli.run.run_ahead import decision_crc, decision_state, restore
 from episodic_cli.run.session import calm_ticks
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.bridge import MotionStatus
+    from episodic_cli.cell.geometry import Point
+    from episodic_cli.sim.world import World
 
 BUDGET = 400  # frames in one answer, all levels: well inside a message (MAX_FRAMES, MAX_BYTES)
 Key = tuple[Any, ...]  # ("arm", name) | ("contents",) | ("target", element, slot)
@@ -55,7 +60,7 @@ class _Tick:
 class StandInPort:
     """The world, as the stand-in executor's port: reads noted while a tick records."""
 
-    def __init__(self, world: Any, stand_in: StandIn) -> None:
+    def __init__(self, world: World, stand_in: StandIn) -> None:
         self.world, self.stand_in = world, stand_in
         self.elements, self.dt = world.elements, world.dt
         self.noting = False
@@ -64,7 +69,7 @@ class StandInPort:
 
     @property
     def tick(self) -> int:
-        return self.world.tick  # type: ignore[no-any-return]
+        return self.world.tick
 
     def subscribe(self, fn: Callable[[ChangeEvent], None]) -> None:
         self.listener = fn
@@ -74,21 +79,21 @@ class StandInPort:
         # run sees the same refusal (remote/cell.py's `command`)
         return as_refusal(self.stand_in.command(cmd))
 
-    def motion(self, arm: str) -> Any:
+    def motion(self, arm: str) -> MotionStatus:
         self._note(("arm", arm))
         return self.world.motion(arm)
 
     def tool_pose(self, arm: str) -> tuple[float, float, float]:
         self._note(("arm", arm))
-        return self.world.tool_pose(arm)  # type: ignore[no-any-return]
+        return self.world.tool_pose(arm)
 
-    def resolve(self, element: str, slot: str | None = None) -> Any:
+    def resolve(self, element: str, slot: str | None = None) -> Point | str:
         self._note(("target", element, slot))
         return self.world.resolve(element, slot)
 
     def container_contents(self) -> dict[str, dict[str, int]]:
         self._note(("contents",))
-        return self.world.container_contents()  # type: ignore[no-any-return]
+        return self.world.container_contents()
 
     def _note(self, key: Key) -> None:
         if self.noting:

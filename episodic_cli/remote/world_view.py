@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.bus.messages import StateChanged
 from episodic_cli.model.element import ChangeEvent
@@ -25,6 +25,9 @@ from episodic_cli.remote.messages import (
     sample_frame,
 )
 from episodic_cli.remote.stepping import is_quiet
+
+if TYPE_CHECKING:
+    from episodic_cli.sim.world import World
 
 FRAME_BUDGET = MAX_FRAMES - 100  # a batch stops early rather than outgrow one message
 MAX_CLIENTS = 64  # hello'd clients remembered; the oldest is forgotten beyond this
@@ -43,7 +46,7 @@ class Client:
 class WorldView:
     """Log, cursors, batched stepping and updates for one world (rebuilt with it on reset)."""
 
-    def __init__(self, world: Any) -> None:
+    def __init__(self, world: World) -> None:
         self.world = world
         self.base = 0  # log position of self.log[0] (the log is trimmed from the front)
         self.log: list[tuple[StateChanged, tuple[float, float, float] | None]] = []
