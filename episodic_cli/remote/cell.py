@@ -31,7 +31,7 @@ from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.model.roles import Refusal, RefusalCode, as_refusal
+from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.remote.heartbeat import Watch
 from episodic_cli.remote.lease import LeaseReply, LeaseRequest
 from episodic_cli.remote.messages import (
@@ -136,9 +136,10 @@ class RemoteCell(Mirror):
 
     # ---- the port surface (World's, for the executor, recorder and tutor)
     def command(self, cmd: Command) -> Refusal | None:
-        # the bus carries a refusal's sentence, not its code (docs/formats.md): one that came
-        # over it is OTHER; one decided here, from the mirrored state, keeps its code
-        return as_refusal(self._command(cmd))
+        # the bus carries a refusal's sentence (docs/formats.md): its code is the arm view's,
+        # for a goal an arm refused, else OTHER; one decided here keeps its own code
+        answer = self._command(cmd)
+        return self.refusal_of(cmd.element, answer) if isinstance(answer, str) else answer
 
     def _command(self, cmd: Command) -> Refusal | str | None:
         if self.replaying is not None:  # the world did it already: it must be the same

@@ -18,7 +18,7 @@ from episodic_cli.bus.messages import StateChanged
 from episodic_cli.cell.bridge import MotionStatus
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.model.roles import refusal_from
+from episodic_cli.model.roles import Refusal, RefusalCode, refusal_from
 from episodic_cli.remote.messages import CellInfo, CellUpdate
 
 log = logging.getLogger("episodic.bus")
@@ -61,6 +61,15 @@ class Mirror:
         self._settle()
         a = self._arm(arm)
         return MotionStatus(a[3], a[4], refusal_from(a[5], a[6] if len(a) > 6 else None))
+
+    def refusal_of(self, element: str, text: str) -> Refusal:
+        """A refusal that came over the bus as its sentence, as a value. A command an arm
+        refused is the goal it keeps refused, and its view carries that refusal's code
+        (docs/formats.md); any other is OTHER, as the bus carries no code for it."""
+        a = self._arms.get(element)
+        if a is not None and a[5] == text and len(a) > 6:
+            return refusal_from(text, a[6]) or Refusal(RefusalCode.OTHER, text)
+        return Refusal(RefusalCode.OTHER, text)
 
     def container_contents(self) -> dict[str, dict[str, int]]:
         self._settle()

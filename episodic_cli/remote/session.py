@@ -28,7 +28,7 @@ from episodic_cli.model.asm import CMD, GM, RM, Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
-from episodic_cli.model.roles import IN_MOTION, RefusalCode, robot_of
+from episodic_cli.model.roles import IN_MOTION, robot_of
 from episodic_cli.remote.ahead_messages import MAX_AHEAD_TICKS, RunAhead
 from episodic_cli.remote.ahead_replay import AheadReplay
 from episodic_cli.remote.cell import BUS_DOWN, CellDown, CellError, RemoteCell
@@ -274,7 +274,7 @@ class RemoteSession(Session):
         ex.protective_stop(ExceptionInfo(st.id, cmd.element, el.state if el else None,
                                          f"cannot {st.label}: {refusal}",
                                          kind=ExceptionKind.COMMAND,
-                                         code=RefusalCode.OTHER))  # the bus carried its text
+                                         code=port.refusal_of(cmd.element, refusal).code))
 
     # ---- internals
     def _tutor_advance(self, limit: int) -> int:

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 from episodic_cli.bus.messages import CommandMsg, StateChanged
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.element import ChangeEvent, Command
-from episodic_cli.model.roles import Refusal, as_refusal, code_of
+from episodic_cli.model.roles import Refusal, RefusalCode, code_of
 from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.messages import CellUpdate
@@ -75,9 +75,17 @@ class StandInPort:
         self.listener = fn
 
     def command(self, cmd: Command) -> Refusal | None:
-        # its driver answers with the sentence, as over the bus: the client's replay of this
-        # run sees the same refusal (remote/cell.py's `command`)
-        return as_refusal(self.stand_in.command(cmd))
+        # Its driver answers with the sentence, as over the bus. A goal an arm refused is the
+        # refusal its motion keeps, code and all: read here, that arm goes into the view the
+        # client replays, whose executor takes the same code from it (RemoteCell.command).
+        text = self.stand_in.command(cmd)
+        if text is None:
+            return None
+        if cmd.element in self.world.arms:
+            kept = self.motion(cmd.element).refused
+            if kept is not None and kept.text == text:
+                return kept
+        return Refusal(RefusalCode.OTHER, text)
 
     def motion(self, arm: str) -> MotionStatus:
         self._note(("arm", arm))
