@@ -3,7 +3,9 @@ command refused when issued stops the run with its code beside the sentence."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from teach_support import CELL, kinds
@@ -117,6 +119,19 @@ def test_a_move_refused_when_issued_stops_with_the_arms_code() -> None:
     e = issued(st)
     assert (e["kind"], e["code"]) == ("command", "out_of_reach")
     assert e["reason"].startswith(f"cannot move far: {arm}: out of reach: ")
+
+
+def test_the_episode_keeps_a_refused_commands_sentence(tmp_path: Path) -> None:
+    """A command refused while teaching is recorded with its sentence, as before the code."""
+    k = kinds()
+    session = Session(load_cell(str(CELL), k), k, seed=0)
+    session.start_recording(tmp_path / "e.jsonl")
+    said = session.lead.command("tester", "start_test")
+    path = session.stop_recording()
+    records = [json.loads(line) for line in path.read_text().splitlines()]
+    refused = [r["refused"] for r in records if r.get("ev") == "cmd"]
+    assert said is not None and refused == [said]
+    assert said == "tester: start_test is not valid in machine_empty (valid in: machine_full)"
 
 
 def test_verify_advises_a_clear_way_for_a_collision_by_its_code() -> None:
