@@ -14,7 +14,7 @@ that says where; with the same episodic on both ends it does not happen.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.bus.wire import plain
 from episodic_cli.model.element import Command
@@ -22,6 +22,11 @@ from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
 from episodic_cli.remote.messages import CellUpdate
 from episodic_cli.remote.mirror import CellError
 from episodic_cli.run.run_ahead import decision_crc, decision_state
+
+if TYPE_CHECKING:
+    from episodic_cli.bus.messages import CommandMsg
+    from episodic_cli.remote.cell import RemoteCell
+    from episodic_cli.run.executor import Executor
 
 Frames = Iterator[tuple[Any, Any]]
 
@@ -33,7 +38,7 @@ class Diverged(CellError):
 class AheadReplay:
     """Replays one run-ahead answer on `port` (a RemoteCell) through `executor`."""
 
-    def __init__(self, port: Any, executor: Any) -> None:
+    def __init__(self, port: RemoteCell, executor: Executor) -> None:
         self.port, self.ex = port, executor
         self._open: list[Frames] = []  # the frames being replayed, innermost last
 
@@ -107,10 +112,10 @@ class AheadReplay:
         self.port.take_view(view.arms, view.contents, view.targets)
 
 
-def _same(cmd: Command, msg: Any) -> bool:
+def _same(cmd: Command, msg: CommandMsg) -> bool:
     return (cmd.element, cmd.name, cmd.by) == (msg.element, msg.name, msg.by) and plain(
         dict(cmd.args), "command.args") == msg.args
 
 
-def _say(cmd: Any) -> str:
+def _say(cmd: Command | CommandMsg) -> str:
     return f"{cmd.element}: {cmd.name} {dict(cmd.args)}"

@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import contextlib
 import logging
+from collections import Counter
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.bus.base import Bus, BusDown, NoReply
 from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
@@ -45,6 +46,9 @@ from episodic_cli.remote.messages import (
 from episodic_cli.remote.mirror import CellError, Mirror
 from episodic_cli.remote.rebuild import Journal
 from episodic_cli.remote.request_line import CellDown, RequestLine
+
+if TYPE_CHECKING:
+    from episodic_cli.remote.ahead_replay import AheadReplay
 
 __all__ = ["BUS_DOWN", "CellDown", "CellError", "RemoteCell", "RequestLine"]
 
@@ -75,7 +79,7 @@ class RemoteCell(Mirror):
         self._carrying: list[tuple[CommandMsg, Command]] = []  # with the step being answered
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
-        self.replaying: Any = None  # an AheadReplay while a run-ahead is replayed
+        self.replaying: AheadReplay | None = None  # while a run-ahead is replayed
         self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
         self.leased = False
         if not watch:
@@ -143,7 +147,7 @@ class RemoteCell(Mirror):
 
     def _command(self, cmd: Command) -> Refusal | str | None:
         if self.replaying is not None:  # the world did it already: it must be the same
-            return self.replaying.command(cmd)  # type: ignore[no-any-return]
+            return self.replaying.command(cmd)
         if cmd.element not in self.elements:  # the world's own words for it
             return Refusal(RefusalCode.NO_ELEMENT, f"no element {cmd.element!r} in cell "
                            f"{self.cell!r} (elements: {', '.join(self.elements)})")
@@ -239,7 +243,7 @@ class RemoteCell(Mirror):
         return self.line.fault
 
     @property
-    def requests(self) -> Any:
+    def requests(self) -> Counter[str]:
         """Round trips so far, by op (step, query, command, lead, effects)."""
         return self.line.requests
 

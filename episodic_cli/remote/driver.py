@@ -22,7 +22,7 @@ import itertools
 import logging
 import uuid
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING
 
 from episodic_cli.bus.base import Bus, BusDown, NoReply
 from episodic_cli.bus.driver import Decorator
@@ -36,8 +36,11 @@ from episodic_cli.bus.topics import (
     device_topic,
 )
 from episodic_cli.model.element import ChangeEvent, Command, Element
-from episodic_cli.model.esm import ElementKind
+from episodic_cli.model.esm import ElementKind, StateMachine
 from episodic_cli.remote.messages import CellHello, CellInfo, CellUpdate, StepUntil
+
+if TYPE_CHECKING:
+    from episodic_cli.model.cell import Cell
 
 log = logging.getLogger("episodic.bus")
 
@@ -46,7 +49,7 @@ class RemoteDevice:
     """The device port of a driver whose element lives in a world served elsewhere."""
 
     def __init__(
-        self, bus: Bus, cell: str, name: str, machine: Any, timeout: float = 10.0
+        self, bus: Bus, cell: str, name: str, machine: StateMachine, timeout: float = 10.0
     ) -> None:
         self.bus = bus
         self.cell = check_word(cell)
@@ -109,7 +112,7 @@ class RemoteDevice:
 
 
 def serve_driver(
-    bus: Bus, cell: Any, kinds: Mapping[str, ElementKind], element: str
+    bus: Bus, cell: Cell, kinds: Mapping[str, ElementKind], element: str
 ) -> tuple[Facade, RemoteDevice]:
     """Subscribe ELEMENT's driver (Façade + Decorator + RemoteDevice); dispatch to run it."""
     entry = next((e for e in cell.elements if e.name == element), None)
