@@ -27,33 +27,94 @@ The simulation half (a kind's ``Bridge``, its ``Tool``s, ``Zone``s and ``Obstacl
 plugin's modules load fast, and a bridge to real hardware needs no pymunk.
 """
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from episodic_cli import hookimpl
-from episodic_cli.cell.bridge import (
-    Bridge,
-    GlidingBridge,
-    MotionStatus,
-    Obstacle,
-    RobotArm,
-    Tool,
-)
-from episodic_cli.cell.errors import SimError
-from episodic_cli.cell.geometry import Point, Rect, Zone
-from episodic_cli.cell.parts import PART_RADIUS, PartInfo
-from episodic_cli.cell.snapshot import FLOOR, LABEL, MACHINE, OUTLINE, PART, ROBOT, Canvas
-from episodic_cli.model.element import ChangeEvent, Command, Element
-from episodic_cli.model.esm import (
-    COMMON_STATES,
-    ArgSpec,
-    CommandSpec,
-    ElementKind,
-    Member,
-    OptionSpec,
-    StateMachine,
-    StateSpec,
-    TransitionSpec,
-)
-from episodic_cli.model.layout import Footprint, Reach, centred_box
-from episodic_cli.model.roles import Refusal, RefusalCode
+
+if TYPE_CHECKING:
+    from episodic_cli.cell.bridge import (
+        Bridge,
+        GlidingBridge,
+        MotionStatus,
+        Obstacle,
+        RobotArm,
+        Tool,
+    )
+    from episodic_cli.cell.errors import SimError
+    from episodic_cli.cell.geometry import Point, Rect, Zone
+    from episodic_cli.cell.parts import PART_RADIUS, PartInfo
+    from episodic_cli.cell.snapshot import FLOOR, LABEL, MACHINE, OUTLINE, PART, ROBOT, Canvas
+    from episodic_cli.model.element import ChangeEvent, Command, Element
+    from episodic_cli.model.esm import (
+        COMMON_STATES,
+        ArgSpec,
+        CommandSpec,
+        ElementKind,
+        Member,
+        OptionSpec,
+        StateMachine,
+        StateSpec,
+        TransitionSpec,
+    )
+    from episodic_cli.model.layout import Footprint, Reach, centred_box
+    from episodic_cli.model.roles import Refusal, RefusalCode
+
+# Each name is imported from its module when a plugin first asks for it (PEP 562): a plugin's
+# kinds.py takes only declarations, so `plugins list` and the CLI's start load no bridge,
+# canvas or parts module until a cell is simulated or drawn.
+_HOME: dict[str, str] = {
+    "Bridge": "episodic_cli.cell.bridge",
+    "GlidingBridge": "episodic_cli.cell.bridge",
+    "MotionStatus": "episodic_cli.cell.bridge",
+    "Obstacle": "episodic_cli.cell.bridge",
+    "RobotArm": "episodic_cli.cell.bridge",
+    "Tool": "episodic_cli.cell.bridge",
+    "SimError": "episodic_cli.cell.errors",
+    "Point": "episodic_cli.cell.geometry",
+    "Rect": "episodic_cli.cell.geometry",
+    "Zone": "episodic_cli.cell.geometry",
+    "PART_RADIUS": "episodic_cli.cell.parts",
+    "PartInfo": "episodic_cli.cell.parts",
+    "FLOOR": "episodic_cli.cell.snapshot",
+    "LABEL": "episodic_cli.cell.snapshot",
+    "MACHINE": "episodic_cli.cell.snapshot",
+    "OUTLINE": "episodic_cli.cell.snapshot",
+    "PART": "episodic_cli.cell.snapshot",
+    "ROBOT": "episodic_cli.cell.snapshot",
+    "Canvas": "episodic_cli.cell.snapshot",
+    "ChangeEvent": "episodic_cli.model.element",
+    "Command": "episodic_cli.model.element",
+    "Element": "episodic_cli.model.element",
+    "COMMON_STATES": "episodic_cli.model.esm",
+    "ArgSpec": "episodic_cli.model.esm",
+    "CommandSpec": "episodic_cli.model.esm",
+    "ElementKind": "episodic_cli.model.esm",
+    "Member": "episodic_cli.model.esm",
+    "OptionSpec": "episodic_cli.model.esm",
+    "StateMachine": "episodic_cli.model.esm",
+    "StateSpec": "episodic_cli.model.esm",
+    "TransitionSpec": "episodic_cli.model.esm",
+    "Footprint": "episodic_cli.model.layout",
+    "Reach": "episodic_cli.model.layout",
+    "centred_box": "episodic_cli.model.layout",
+    "Refusal": "episodic_cli.model.roles",
+    "RefusalCode": "episodic_cli.model.roles",
+}
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(home), name)
+    globals()[name] = value  # looked up once: later accesses are plain module attributes
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
 
 API_VERSION = 1
 

@@ -6,7 +6,6 @@ its error, an unknown one names the apps there are.
 
 from __future__ import annotations
 
-import json
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -72,6 +71,8 @@ def apps_list(
             "apps": rows,
             "unlearned": waiting,
         }
+        import json  # here, not at the top: `episodic --help` needs none
+
         typer.echo(json.dumps(doc, indent=2, ensure_ascii=False))
         return
     if not rows:
@@ -249,6 +250,8 @@ def apps_history(
     except (LibraryError, FileError, FileErrors) as err:
         fail_with(str(err))
     if as_json:
+        import json  # here, not at the top: `episodic --help` needs none
+
         typer.echo(json.dumps({"app": name, "path": str(lib.app_dir(name)),
                                "revisions": [r.to_json() for r in revs]}, indent=2,
                               ensure_ascii=False))

@@ -7,7 +7,6 @@ import a plugin, so they still work while an installed plugin is broken (llm iss
 
 from __future__ import annotations
 
-import json
 import re
 import sys
 from pathlib import Path
@@ -52,6 +51,8 @@ def plugins_list(
     rows = [asdict(p) for p in report.plugins]
     if as_json:
         doc = {"plugins": rows, "clashes": dict(report.withheld), "picks": dict(report.notes)}
+        import json  # here, not at the top: `episodic --help` needs none
+
         typer.echo(json.dumps(doc, indent=2))
         return
     if not rows:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -38,6 +37,8 @@ def runs_list(
     lib = _library(library)
     runs = list_runs(lib, app)
     if as_json:
+        import json  # here, not at the top: `episodic --help` needs none
+
         typer.echo(json.dumps({"library": str(lib.root), "runs": [r.to_json() for r in runs]},
                               indent=2, ensure_ascii=False))
         return
@@ -68,6 +69,8 @@ def runs_show(
         fail_with(str(err))
     if as_json:
         entries, _ = read_lines(path)
+        import json  # here, not at the top: `episodic --help` needs none
+
         typer.echo(json.dumps(entries, ensure_ascii=False))
         return
     typer.echo(f"run {run_id} ({path})")
@@ -92,6 +95,8 @@ def print_report(report: dict[str, Any], as_json: bool) -> None:
     from episodic_cli.run.report import summary_lines
 
     if as_json:
+        import json  # here, not at the top: `episodic --help` needs none
+
         typer.echo(json.dumps(report))
         if report.get("error"):
             typer.echo(f"episodic run: {report['error']}", err=True)

@@ -24,14 +24,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from episodic_cli.learn.recorder import new_episode_id
-from episodic_cli.learn.tutor import TutorError
-from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.run.executor import EXCEPTION
 from episodic_cli.run.session import FixRefused
 from episodic_cli.store.app_file import App
 from episodic_cli.store.library import LibraryError, SavedRevision
 
 if TYPE_CHECKING:
+    from episodic_cli.learn.tutor_script import TutorScript
     from episodic_cli.run.journal import Journal
     from episodic_cli.run.session import Session
     from episodic_cli.store.library import Library
@@ -142,6 +141,8 @@ class Operator:
         return self.learn_by(lambda: self.session.play(script))
 
     def learn_by(self, demonstrate: Callable[[], None]) -> Answered:
+        from episodic_cli.learn.tutor import TutorError  # a fix needs it; a plain run does not
+
         self.begin_learn()
         try:
             demonstrate()

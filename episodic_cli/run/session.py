@@ -9,11 +9,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from episodic_cli.learn.episode import Episode, read_episode
-from episodic_cli.learn.learner import learn
 from episodic_cli.learn.recorder import Recorder, element_infos, new_episode_id
-from episodic_cli.learn.tutor import Tutor
-from episodic_cli.learn.tutor_script import TutorScript
 from episodic_cli.model.asm import Asm
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
@@ -22,6 +18,11 @@ from episodic_cli.run.executor import EXCEPTION, RUNNING, ExceptionInfo, Executo
 
 if TYPE_CHECKING:
     from episodic_cli.cell.port import LeadThroughPort, SessionPort
+    from episodic_cli.learn.episode import Episode
+    from episodic_cli.learn.tutor_script import TutorScript
+
+# The learner and the tutor are imported where a fix or a lesson needs them: a run that stops
+# on nothing (most headless runs, each a whole process) uses neither.
 
 
 class Session:
@@ -131,6 +132,8 @@ class Session:
 
     def play(self, script: TutorScript) -> None:
         """Do what the script says through the lead-through API (records if recording)."""
+        from episodic_cli.learn.tutor import Tutor
+
         Tutor(self.world, self.lead, self.step, robot=self.robot).run(script)
 
     def teach(self, script: TutorScript, path: Path, episode_id: str | None = None) -> Path:
@@ -252,6 +255,9 @@ class Session:
 
     def finish_fix(self, episodes: list[Path]) -> tuple[Asm, Path]:
         """Stop recording, relearn with the fix, resume where the fix ends: (ASM, fix path)."""
+        from episodic_cli.learn.episode import read_episode
+        from episodic_cli.learn.learner import learn
+
         path = self.end_fix()
         ex = self.executor
         assert ex is not None

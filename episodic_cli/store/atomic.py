@@ -11,7 +11,6 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-import secrets
 import stat
 import time
 from pathlib import Path
@@ -32,7 +31,9 @@ def atomic_write_bytes(path: StrPath, data: bytes) -> None:
     """Replace a file's content with bytes, atomically."""
     target = Path(path)
     folder = target.parent
-    temp = folder / f".{target.name}.{secrets.token_hex(4)}.tmp"
+    # os.urandom is what secrets.token_hex reads; importing secrets (hmac, hashlib, random)
+    # would cost every command a few ms for these 8 hex digits.
+    temp = folder / f".{target.name}.{os.urandom(4).hex()}.tmp"
     # 0o666 lets the umask decide, as for any new file (mkstemp would force 0o600).
     fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
     try:

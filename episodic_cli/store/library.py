@@ -10,12 +10,10 @@ from __future__ import annotations
 import builtins
 import contextlib
 import os
-import secrets
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from episodic_cli.learn.episode import MAX_EPISODE_BYTES
 from episodic_cli.store.app_file import (
     APP_NAME,
     MAX_APP_NAME,
@@ -234,7 +232,7 @@ class Library:
                     )
                 deepest = folder
             if deepest is not None:
-                probe = deepest / f".write-check.{secrets.token_hex(4)}.tmp"  # a sweepable name
+                probe = deepest / f".write-check.{os.urandom(4).hex()}.tmp"  # a sweepable name
                 os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
                 os.unlink(probe)
             elif not root.parent.is_dir():
@@ -359,6 +357,8 @@ def _copy_atomic(source: Path, dest: Path) -> None:
     # Episodes are a few MB at most: reading one whole keeps the copy a single atomic write.
     # Read with the episode reader's limit, never blocking: a FIFO or a device is refused.
     try:
+        from episodic_cli.learn.episode import MAX_EPISODE_BYTES  # its checks cost a run
+
         data = read_limited(source, MAX_EPISODE_BYTES)
     except ReadRefused as err:
         raise LibraryError(f"{source}: {err}") from None
