@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import shutil
 import subprocess
 import tomllib
 from collections.abc import Callable
@@ -127,6 +128,34 @@ def test_the_help_path_imports_no_heavy_module(run_python: RunPython, argv: list
         "except SystemExit as exit:\n"
         "    code = exit.code\n"
         f"loaded = [m for m in {HEAVY!r} if m in sys.modules]\n"
+        "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
+    )
+    done = run_python(code)
+    assert json.loads(done.stderr.splitlines()[-1]) == {"code": 0, "loaded": []}
+
+
+# What a run that needs no fix never uses: the learner and the tutor.
+LEARNING = ("episodic_cli.learn.learner", "episodic_cli.learn.chain", "episodic_cli.learn.prune",
+            "episodic_cli.learn.segment", "episodic_cli.learn.tutor",
+            "episodic_cli.learn.tutor_script")
+
+
+def test_a_headless_run_imports_no_learner(run_python: RunPython, tmp_path: Path) -> None:
+    """`episodic run APP --headless` of the shipped app completes without importing the
+    learner or the tutor (startup: they are for a fix)."""
+    for folder in ("apps_library", "cells"):  # the app names its cell file beside the library
+        shutil.copytree(ROOT / folder, tmp_path / folder)
+    lib = str(tmp_path / "apps_library")
+    argv = ["run", "machine_tending", "--headless", "--json", "--library", lib]
+    code = (
+        "import json, sys\n"
+        f"sys.argv = ['episodic', *{argv!r}]\n"
+        "from episodic_cli.cli.main import main\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as exit:\n"
+        "    code = exit.code\n"
+        f"loaded = [m for m in {LEARNING!r} if m in sys.modules]\n"
         "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
     )
     done = run_python(code)
