@@ -119,19 +119,7 @@ def test_the_installed_console_script_is_pyproject_s() -> None:
 )
 def test_the_help_path_imports_no_heavy_module(run_python: RunPython, argv: list[str]) -> None:
     """Help and version never import pluggy, yaml, textual, pymunk or plugin code (startup)."""
-    code = (
-        "import json, sys\n"
-        f"sys.argv = ['episodic', *{argv!r}]\n"
-        "from episodic_cli.cli.main import main\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit as exit:\n"
-        "    code = exit.code\n"
-        f"loaded = [m for m in {HEAVY!r} if m in sys.modules]\n"
-        "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
-    )
-    done = run_python(code)
-    assert json.loads(done.stderr.splitlines()[-1]) == {"code": 0, "loaded": []}
+    assert _exit_and_loaded(run_python, argv, HEAVY) == {"code": 0, "loaded": []}
 
 
 # What a run that needs no fix never uses: the learner and the tutor.
@@ -147,6 +135,12 @@ def test_a_headless_run_imports_no_learner(run_python: RunPython, tmp_path: Path
         shutil.copytree(ROOT / folder, tmp_path / folder)
     lib = str(tmp_path / "apps_library")
     argv = ["run", "machine_tending", "--headless", "--json", "--library", lib]
+    assert _exit_and_loaded(run_python, argv, LEARNING) == {"code": 0, "loaded": []}
+
+
+def _exit_and_loaded(run_python: RunPython, argv: list[str], modules: tuple[str, ...]) -> dict:
+    """Run `episodic ARGV` in a fresh interpreter: its exit code and which of `modules` it
+    imported."""
     code = (
         "import json, sys\n"
         f"sys.argv = ['episodic', *{argv!r}]\n"
@@ -155,11 +149,11 @@ def test_a_headless_run_imports_no_learner(run_python: RunPython, tmp_path: Path
         "    main()\n"
         "except SystemExit as exit:\n"
         "    code = exit.code\n"
-        f"loaded = [m for m in {LEARNING!r} if m in sys.modules]\n"
+        f"loaded = [m for m in {modules!r} if m in sys.modules]\n"
         "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
     )
     done = run_python(code)
-    assert json.loads(done.stderr.splitlines()[-1]) == {"code": 0, "loaded": []}
+    return json.loads(done.stderr.splitlines()[-1])
 
 
 # ----------------------------------------------------------------------------- cells validate
