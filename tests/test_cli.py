@@ -86,6 +86,31 @@ def test_an_unknown_command_is_bad_input(run_cli: RunCli) -> None:
     assert (got, "Traceback" in done.stderr) == ((2, True), False)
 
 
+def test_a_misspelled_command_is_offered_the_nearest_ones(run_cli: RunCli) -> None:
+    """A word naming no command still meets the whole tree: click suggests `run` and `runs`."""
+    done = run_cli("rn", script=True)
+    assert (done.returncode, "Did you mean 'run', 'runs'?" in done.stderr) == (2, True)
+
+
+def test_one_named_command_leaves_the_root_app_whole() -> None:
+    """Building only `run` for a command line works on a copy: the root app keeps them all."""
+    from episodic_cli.cli.main import app, only_the_named_command
+
+    before = [c.name for c in app.registered_commands], [g.name for g in app.registered_groups]
+    trimmed = only_the_named_command(app, ["run", "machine_tending"])
+    after = [c.name for c in app.registered_commands], [g.name for g in app.registered_groups]
+    got = ([c.name for c in trimmed.registered_commands], trimmed.registered_groups)
+    assert (got, after) == ((["run"], []), before)
+
+
+def test_shell_completion_sees_every_command(monkeypatch: pytest.MonkeyPatch) -> None:
+    """While the shell asks for completions the tree is not trimmed (any word may be asked)."""
+    from episodic_cli.cli.main import app, only_the_named_command
+
+    monkeypatch.setenv("_EPISODIC_COMPLETE", "bash_complete")
+    assert only_the_named_command(app, ["run"]) is app
+
+
 def test_python_dash_m_runs_the_cli(run_cli: RunCli) -> None:
     """`python -m episodic_cli --version` works like the console script."""
     done = run_cli("--version")

@@ -4,7 +4,6 @@ Every failure is a message on stderr and exit 2, never a traceback: a damaged ap
 its error, an unknown one names the apps there are.
 """
 
-from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
@@ -34,7 +33,7 @@ class Format(StrEnum):
     png = "png"
 
 
-def open_library(option: Path | None) -> Library:
+def open_library(option: Path | None) -> "Library":
     """The library chosen by --library, $EPISODIC_LIBRARY or the default."""
     from episodic_cli.store.library import Library, resolve_root
 
@@ -89,7 +88,7 @@ def apps_list(
                    "[--cell CELL]")
 
 
-def recordings_waiting(lib: Any, entries: list[AppSummary]) -> dict[str, list[str]]:
+def recordings_waiting(lib: Any, entries: "list[AppSummary]") -> dict[str, list[str]]:
     """Per app folder, the recordings no app lists (cut short ones too): nothing is lost."""
     from episodic_cli.store.recordings import unlearned
 
@@ -105,7 +104,7 @@ def recordings_waiting(lib: Any, entries: list[AppSummary]) -> dict[str, list[st
     return out
 
 
-def row(entry: AppSummary, available: dict[str, str] | None) -> dict[str, Any]:
+def row(entry: "AppSummary", available: dict[str, str] | None) -> dict[str, Any]:
     """One app as a JSON-able row; `runs` is None when no cell was given."""
     out: dict[str, Any] = {"name": entry.name, "path": str(entry.path), "error": entry.error}
     app = entry.app
@@ -142,7 +141,7 @@ def line(r: dict[str, Any]) -> str:
     return f"can run     {about}" if r["runs"] else f"cannot run  {r['why_not']}"
 
 
-def load_cell(option: Path) -> Cell:
+def load_cell(option: Path) -> "Cell":
     """Load --cell: a path, or a name looked up as cells/<name>.yaml."""
     from episodic_cli.store.cell_file import load_cell as load
     from episodic_cli.store.yamlio import FileError, FileErrors
@@ -156,7 +155,7 @@ def load_cell(option: Path) -> Cell:
         fail_with(str(err))
 
 
-def cell_elements(cell: Cell) -> dict[str, str]:
+def cell_elements(cell: "Cell") -> dict[str, str]:
     """Every runtime element of a cell (a YuMi entry makes four) with its kind."""
     kinds = plugin_host().kinds
     return {

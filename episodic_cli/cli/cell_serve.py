@@ -17,7 +17,6 @@ answer on the broker, then serve until interrupted (Ctrl-C, SIGTERM) or, for `se
 `shutdown` message. Only typer is imported at module level: this is on the CLI's start path.
 """
 
-from __future__ import annotations
 
 import contextlib
 import os

@@ -1,6 +1,5 @@
 """`episodic episodes`: an app's recorded episodes, as the paper's state-trajectory table."""
 
-from __future__ import annotations
 
 import io
 import os
@@ -68,7 +67,7 @@ def episodes_show(
         show_table(app, table, output)
 
 
-def pick_episode(app: App, wanted: str | None) -> str:
+def pick_episode(app: "App", wanted: str | None) -> str:
     """The app's episode file named by id or file name; an unknown one lists the others."""
     from episodic_cli.store.library import LibraryError
 
@@ -83,7 +82,7 @@ def pick_episode(app: App, wanted: str | None) -> str:
     raise LibraryError(f"{app.name} has no episode {wanted!r} (episodes: {known})")
 
 
-def show_table(app: App, table: Trajectory, output: Path | None) -> None:
+def show_table(app: "App", table: "Trajectory", output: Path | None) -> None:
     """A Rich table as wide as it needs: paged when stdout is a terminal, else printed."""
     from rich.console import Console
     from rich.table import Table

@@ -1,6 +1,5 @@
 """`episodic apps export`: an app as a document another tool runs (W3C SCXML, docs/export.md)."""
 
-from __future__ import annotations
 
 from enum import StrEnum
 from typing import Annotated

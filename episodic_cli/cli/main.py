@@ -2,8 +2,9 @@
 console script's entry point. Heavy modules (sim, TUI, learner) are imported inside commands so
 that `--help` and light commands start fast."""
 
-from __future__ import annotations
 
+import copy
+import os
 import sys
 from pathlib import Path
 from typing import Annotated, NoReturn
@@ -112,6 +113,29 @@ def load_cell_or_exit(file: Path, host: object) -> object:
         fail_with(str(exc))
 
 
+def only_the_named_command(root: typer.Typer, args: list[str]) -> typer.Typer:
+    """``root`` with only the built-in command or group ``args`` starts with, when it names
+    one (a copy: ``root`` itself keeps them all); else ``root``.
+
+    Typer turns every command of the tree into its click object (reading each signature's
+    annotations) before it parses a word of argv; a command line names one of them, so the
+    rest is dropped first. What that command prints (its usage line, help, errors) does not
+    change. The whole tree stays for anything else: the root's help, a word that names no
+    command (click's "No such command" lists them), and shell completion, which may ask
+    about any of them.
+    """
+    if not args or any(k.startswith("_EPISODIC_COMPLETE") for k in os.environ):
+        return root
+    name = args[0]
+    commands = [c for c in root.registered_commands if c.name == name]
+    groups = [g for g in root.registered_groups if g.name == name]
+    if not (commands or groups):
+        return root
+    trimmed = copy.copy(root)
+    trimmed.registered_commands, trimmed.registered_groups = commands, groups
+    return trimmed
+
+
 def main() -> NoReturn:
     """Console-script entry point: plugins may add commands before Typer parses argv."""
     from episodic_cli.cli.help import add_plugin_commands, wants_plugin_commands
@@ -119,8 +143,11 @@ def main() -> NoReturn:
     builtin = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
     if wants_plugin_commands(sys.argv[1:], {n for n in builtin if n}):
         add_plugin_commands(app)
+        command = app
+    else:
+        command = only_the_named_command(app, sys.argv[1:])
     try:
-        app()
+        command()
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         sys.exit(130)

@@ -6,7 +6,6 @@ APP REV`; `apps revert` goes back). `--as NAME` saves it as an app of its own in
 the two side by side.
 """
 
-from __future__ import annotations
 
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -58,7 +57,7 @@ def apps_optimize(
         raise typer.Exit(code)
 
 
-def optimize_saved(lib: Library, app: App, cell: Cell, save_as: str | None = None) -> int:
+def optimize_saved(lib: "Library", app: "App", cell: "Cell", save_as: str | None = None) -> int:
     """Optimise a saved app, check it in the sim, print what changed and save it: as a
     revision of the app, not made current, or as the app `save_as`. Returns the exit code
     (1: refused, with the reasons on stderr). `learn --optimize` calls it too."""
@@ -121,7 +120,7 @@ def optimize_saved(lib: Library, app: App, cell: Cell, save_as: str | None = Non
     return 0
 
 
-def save_revision(lib: Library, optimized: App, what: str) -> SavedRevision:
+def save_revision(lib: "Library", optimized: "App", what: str) -> "SavedRevision":
     """The optimised app as the app's next revision, not made current (the default)."""
     from dataclasses import replace
 
@@ -129,7 +128,7 @@ def save_revision(lib: Library, optimized: App, what: str) -> SavedRevision:
                              make_current=False)
 
 
-def save_optimized(lib: Library, original: App, optimized: App, what: str) -> Path:
+def save_optimized(lib: "Library", original: "App", optimized: "App", what: str) -> Path:
     """The optimised app as an app of its own (`--as NAME`), with the original's episodes."""
     from dataclasses import replace
 

@@ -5,7 +5,6 @@ plugin lands where this episodic looks for it) and read entry-point metadata onl
 import a plugin, so they still work while an installed plugin is broken (llm issue #1280).
 """
 
-from __future__ import annotations
 
 import re
 import sys
@@ -82,7 +81,7 @@ def _import_time(seconds: float | None) -> str:
 
 
 def _table(
-    rows: list[dict[str, Any]], withheld: Mapping[str, str], notes: Mapping[str, str]
+    rows: list[dict[str, Any]], withheld: "Mapping[str, str]", notes: "Mapping[str, str]"
 ) -> list[str]:
     name_w = max(12, *(len(r["name"]) for r in rows))
     dist_w = max(len(r["distribution"]) for r in rows)
@@ -236,7 +235,7 @@ def plugin_distribution(name: str) -> tuple[str, str, list[str]]:
     return dist_name, dist.version, names
 
 
-def _same_dist(dist: metadata.Distribution, name: str) -> bool:
+def _same_dist(dist: "metadata.Distribution", name: str) -> bool:
     return canonical(dist.metadata["Name"] or "") == canonical(name)
 
 

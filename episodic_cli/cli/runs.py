@@ -1,6 +1,5 @@
 """`episodic runs`: the journals of the library's runs (run.journal), listed and shown."""
 
-from __future__ import annotations
 
 from pathlib import Path
 from typing import Annotated, Any

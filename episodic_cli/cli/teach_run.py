@@ -1,6 +1,5 @@
 """`episodic teach`, `episodic learn`, `episodic run`: the commands that use the sim."""
 
-from __future__ import annotations
 
 import os
 from dataclasses import replace
