@@ -17,11 +17,11 @@ one per interpreter (sys.prefix and executable); EPISODIC_NO_PLUGIN_CACHE=1 turn
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import json
 import os
 import sys
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -55,13 +55,19 @@ def cache_file() -> Path:
     if not base:
         xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
         base = str(Path(xdg) / "episodic")
-    who = hashlib.sha256(f"{sys.prefix}\0{sys.executable}".encode()).hexdigest()[:16]
+    who = _digest(f"{sys.prefix}\0{sys.executable}".encode())
     return Path(base) / f"plugins-{who}.json"
+
+
+def _digest(data: bytes) -> str:
+    """A 64-bit digest for noticing a change, not for security: zlib is already loaded, and
+    hashlib would load OpenSSL (a few ms on every command)."""
+    return f"{zlib.crc32(data):08x}{zlib.adler32(data):08x}"
 
 
 def fingerprint() -> str:
     """What installing, upgrading or removing a distribution changes, hashed."""
-    h = hashlib.sha256(repr(sys.path).encode())
+    parts = [repr(sys.path)]
     for folder in sys.path:
         try:
             with os.scandir(folder or ".") as entries:
@@ -69,8 +75,9 @@ def fingerprint() -> str:
                                if e.name.endswith(_SUFFIXES))
         except OSError:
             continue  # a zip file, a folder that is gone: nothing installs there
-        h.update(repr((folder, found)).encode())
-    return h.hexdigest()
+        parts.append(repr((folder, found)))
+    text = "\n".join(parts).encode()
+    return f"{_digest(text)}{len(text):x}"
 
 
 def _scan(group: str) -> list[FoundEntryPoint]:
