@@ -92,23 +92,32 @@ def test_a_misspelled_command_is_offered_the_nearest_ones(run_cli: RunCli) -> No
     assert (done.returncode, "Did you mean 'run', 'runs'?" in done.stderr) == (2, True)
 
 
-def test_one_named_command_leaves_the_root_app_whole() -> None:
-    """Building only `run` for a command line works on a copy: the root app keeps them all."""
+def test_a_command_line_builds_only_the_command_it_names() -> None:
+    """`episodic run ...` gets a root app holding `run` alone; the module's `app` keeps all."""
     from episodic_cli.cli.main import app, only_the_named_command
 
-    before = [c.name for c in app.registered_commands], [g.name for g in app.registered_groups]
-    trimmed = only_the_named_command(app, ["run", "machine_tending"])
-    after = [c.name for c in app.registered_commands], [g.name for g in app.registered_groups]
+    trimmed = only_the_named_command(["run", "machine_tending"])
     got = ([c.name for c in trimmed.registered_commands], trimmed.registered_groups)
-    assert (got, after) == ((["run"], []), before)
+    whole = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
+    assert (got, {"run", "plugins", "apps", "cell"} <= whole) == ((["run"], []), True)
+
+
+def test_the_whole_app_is_every_built_in_command() -> None:
+    """The tree the root's help shows is exactly the table the trimming picks from."""
+    from episodic_cli.cli.main import BUILTIN, app
+
+    whole = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
+    assert whole == set(BUILTIN)
 
 
 def test_shell_completion_sees_every_command(monkeypatch: pytest.MonkeyPatch) -> None:
     """While the shell asks for completions the tree is not trimmed (any word may be asked)."""
-    from episodic_cli.cli.main import app, only_the_named_command
+    from episodic_cli.cli.main import BUILTIN, only_the_named_command
 
     monkeypatch.setenv("_EPISODIC_COMPLETE", "bash_complete")
-    assert only_the_named_command(app, ["run"]) is app
+    top = only_the_named_command(["run"])
+    whole = {c.name for c in top.registered_commands} | {g.name for g in top.registered_groups}
+    assert whole == set(BUILTIN)
 
 
 def test_python_dash_m_runs_the_cli(run_cli: RunCli) -> None:

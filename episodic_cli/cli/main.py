@@ -3,47 +3,24 @@ console script's entry point. Heavy modules (sim, TUI, learner) are imported ins
 that `--help` and light commands start fast."""
 
 
-import copy
+import functools
 import os
 import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Annotated, NoReturn
 
 import typer
 
 from episodic_cli import __version__
-from episodic_cli.cli import cell_serve, coerce, export, optimize, teach_run
-from episodic_cli.cli.apps import apps_app
+from episodic_cli.cli import coerce
 from episodic_cli.cli.completion import cell_files
-from episodic_cli.cli.episodes import episodes_app
 from episodic_cli.cli.help import conventional_help, fail_with, plugin_host
-from episodic_cli.cli.plugins import plugins_app
-from episodic_cli.cli.runs import runs_app
 
 coerce.install()  # plain option values converted without importing pydantic
 
 conventional_help()
-app = typer.Typer(
-    name="episodic",
-    help="Teach a robot work cell a whole task from one demonstration, then run it.",
-    no_args_is_help=True,
-    # --install-completion / --show-completion: bash, zsh, fish (episodic_cli/cli/completion.py).
-    add_completion=True,
-    epilog="Plugins can add commands of their own: see `episodic plugins list`.",
-    pretty_exceptions_enable=False,
-    # Plain click help: rich's help formatter alone costs ~250 ms of startup on every --help.
-    rich_markup_mode=None,
-)
 cells_app = typer.Typer(help="Validate and inspect cell files.", no_args_is_help=True)
-app.add_typer(plugins_app, name="plugins")
-app.add_typer(cells_app, name="cells")
-app.add_typer(apps_app, name="apps")
-app.add_typer(episodes_app, name="episodes")
-app.add_typer(runs_app, name="runs")
-export.register(apps_app)
-optimize.register(apps_app)
-teach_run.register(app)
-cell_serve.register(app)
 
 
 def _version(value: bool) -> None:
@@ -52,13 +29,97 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
 def root(
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Show the version.")
     ] = False,
 ) -> None:
     """Teach a robot work cell a whole task from one demonstration, then run it."""
+
+
+# Each built-in command or group, and what adds it to a root app: its module is imported only
+# when the command line needs it (the root's help needs them all).
+def _add_plugins(to: typer.Typer) -> None:
+    from episodic_cli.cli.plugins import plugins_app
+
+    to.add_typer(plugins_app, name="plugins")
+
+
+def _add_cells(to: typer.Typer) -> None:
+    to.add_typer(cells_app, name="cells")
+
+
+@functools.cache
+def _apps_group() -> typer.Typer:
+    from episodic_cli.cli import export, optimize
+    from episodic_cli.cli.apps import apps_app
+
+    export.register(apps_app)  # once per process: the group is one object
+    optimize.register(apps_app)
+    return apps_app
+
+
+def _add_apps(to: typer.Typer) -> None:
+    to.add_typer(_apps_group(), name="apps")
+
+
+def _add_episodes(to: typer.Typer) -> None:
+    from episodic_cli.cli.episodes import episodes_app
+
+    to.add_typer(episodes_app, name="episodes")
+
+
+def _add_runs(to: typer.Typer) -> None:
+    from episodic_cli.cli.runs import runs_app
+
+    to.add_typer(runs_app, name="runs")
+
+
+def _add_teach_run(to: typer.Typer) -> None:
+    from episodic_cli.cli import teach_run
+
+    teach_run.register(to)
+
+
+def _add_cell(to: typer.Typer) -> None:
+    from episodic_cli.cli import cell_serve
+
+    cell_serve.register(to)
+
+
+BUILTIN: dict[str, Callable[[typer.Typer], None]] = {
+    "plugins": _add_plugins, "cells": _add_cells, "apps": _add_apps, "episodes": _add_episodes,
+    "runs": _add_runs, "teach": _add_teach_run, "learn": _add_teach_run, "run": _add_teach_run,
+    "cell": _add_cell,
+}
+
+
+def build(names: Iterable[str] | None = None) -> typer.Typer:
+    """A root app with the built-in commands and groups ``names`` (default: all of them)."""
+    top = typer.Typer(
+        name="episodic",
+        help="Teach a robot work cell a whole task from one demonstration, then run it.",
+        no_args_is_help=True,
+        # --install-completion / --show-completion: bash, zsh, fish (cli/completion.py).
+        add_completion=True,
+        epilog="Plugins can add commands of their own: see `episodic plugins list`.",
+        pretty_exceptions_enable=False,
+        # Plain click help: rich's help formatter alone costs ~250 ms on every --help.
+        rich_markup_mode=None,
+    )
+    top.callback()(root)
+    wanted = BUILTIN if names is None else [n for n in BUILTIN if n in set(names)]
+    for add in dict.fromkeys(BUILTIN[n] for n in wanted):  # teach, learn, run: one adder
+        add(top)
+    return top
+
+
+def __getattr__(name: str) -> typer.Typer:
+    """``app``: the whole tree (tests and tools import it), built on first use."""
+    if name == "app":
+        whole = globals()["app"] = build()
+        return whole
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @cells_app.command("validate")
@@ -113,39 +174,34 @@ def load_cell_or_exit(file: Path, host: object) -> object:
         fail_with(str(exc))
 
 
-def only_the_named_command(root: typer.Typer, args: list[str]) -> typer.Typer:
-    """``root`` with only the built-in command or group ``args`` starts with, when it names
-    one (a copy: ``root`` itself keeps them all); else ``root``.
+def only_the_named_command(args: list[str]) -> typer.Typer:
+    """A root app with only the built-in command or group ``args`` starts with, when it names
+    one; else with them all.
 
     Typer turns every command of the tree into its click object (reading each signature's
-    annotations) before it parses a word of argv; a command line names one of them, so the
-    rest is dropped first. What that command prints (its usage line, help, errors) does not
-    change. The whole tree stays for anything else: the root's help, a word that names no
-    command (click's "No such command" lists them), and shell completion, which may ask
-    about any of them.
+    annotations) before it parses a word of argv, and each group's module costs its import;
+    a command line names one of them, so only that one is built. What it prints (its usage
+    line, help, errors) does not change. The whole tree is built for anything else: the
+    root's help, a word that names no command (click's "No such command" lists them), and
+    shell completion, which may ask about any of them.
     """
-    if not args or any(k.startswith("_EPISODIC_COMPLETE") for k in os.environ):
-        return root
-    name = args[0]
-    commands = [c for c in root.registered_commands if c.name == name]
-    groups = [g for g in root.registered_groups if g.name == name]
-    if not (commands or groups):
-        return root
-    trimmed = copy.copy(root)
-    trimmed.registered_commands, trimmed.registered_groups = commands, groups
-    return trimmed
+    if not args or args[0] not in BUILTIN or any(
+            k.startswith("_EPISODIC_COMPLETE") for k in os.environ):
+        return build()
+    top = build([args[0]])
+    top.registered_commands = [c for c in top.registered_commands if c.name == args[0]]
+    return top
 
 
 def main() -> NoReturn:
     """Console-script entry point: plugins may add commands before Typer parses argv."""
     from episodic_cli.cli.help import add_plugin_commands, wants_plugin_commands
 
-    builtin = {c.name for c in app.registered_commands} | {g.name for g in app.registered_groups}
-    if wants_plugin_commands(sys.argv[1:], {n for n in builtin if n}):
-        add_plugin_commands(app)
-        command = app
+    if wants_plugin_commands(sys.argv[1:], set(BUILTIN)):
+        command = build()
+        add_plugin_commands(command)
     else:
-        command = only_the_named_command(app, sys.argv[1:])
+        command = only_the_named_command(sys.argv[1:])
     try:
         command()
     except KeyboardInterrupt:
