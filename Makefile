@@ -21,17 +21,21 @@ $(STAMP): pyproject.toml plugins/*/pyproject.toml
 run: $(STAMP)
 	@$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
 
-# Everything (CI runs this: .ci/run): ~1450 tests, ~7 min on 2 cores; prints the tests'
-# output and the time it took.
+# Everything (CI runs this: .ci/run): ~1800 tests in $(WORKERS) processes (pytest-xdist; a
+# test module stays in one process, so its fixtures start once), ~4 min on 2 cores, then the
+# benches in their quick mode; prints the time it took.
+WORKERS ?= 2
 test: $(STAMP)
 	@start=$$(date +%s); \
-	$(BIN)/ruff check -q . && $(BIN)/python -m pytest && $(BIN)/python bench/run_all.py --quick; \
+	$(BIN)/ruff check -q . && $(BIN)/python -m pytest -n $(WORKERS) --dist loadscope \
+	  && $(BIN)/python bench/run_all.py --quick; \
 	rc=$$?; echo "make test: $$(( $$(date +%s) - start )) s"; exit $$rc
 
 # The quick subset while working: no end-to-end runs, plugin installs or broker (-m).
 test-fast: $(STAMP)
 	@start=$$(date +%s); \
-	$(BIN)/ruff check -q . && $(BIN)/python -m pytest -m "not slow and not amqp"; rc=$$?; \
+	$(BIN)/ruff check -q . && $(BIN)/python -m pytest -n $(WORKERS) --dist loadscope \
+	  -m "not slow and not amqp"; rc=$$?; \
 	echo "make test-fast: $$(( $$(date +%s) - start )) s"; exit $$rc
 
 # The readers' slow fuzz tier: a few thousand mutated files per reader (~2 min).
