@@ -19,6 +19,7 @@ from collections import OrderedDict
 from collections.abc import Hashable
 from typing import TYPE_CHECKING
 
+from episodic_yumi import plan_cache
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_glide import (
     Glide,
@@ -67,6 +68,7 @@ def share_memos(arm: ArmSim) -> None:
     memos = _SHARED.get(key)
     if memos is None:
         memos = _SHARED[key] = (arm.plans, arm.sweeps, arm.zone_plans)
+        plan_cache.load(key, memos)  # what an earlier process of this setting worked out
         while len(_SHARED) > _SETTINGS:
             _SHARED.popitem(last=False)
     _SHARED.move_to_end(key)

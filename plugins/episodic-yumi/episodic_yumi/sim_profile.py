@@ -177,6 +177,13 @@ class Memo:
         if len(self._d) > self.size:
             self._d.popitem(last=False)
 
+    def keys(self) -> list[Hashable]:
+        return list(self._d)
+
+    def items(self) -> list[tuple[Hashable, Any]]:
+        """Every entry, the least recently used first (as put back in order, plan_cache)."""
+        return list(self._d.items())
+
 
 _MISS: Any = object()
 MISS = _MISS
