@@ -11,8 +11,9 @@ from tui_support import run_pilot, session
 
 from episodic_cli.cell.snapshot import Circle, Label, Polygon, Segment, Snapshot
 from episodic_cli.tui.app import EpisodicApp
-from episodic_cli.tui.cell_view import CellView, SegmentCache, frame_strips
+from episodic_cli.tui.cell_view import CellView
 from episodic_cli.tui.raster import BACKDROP, SELECTED, Background, Overlay, colour, rasterise
+from episodic_cli.tui.strips import SegmentCache, frame_strips
 
 GREY, RED = "#404040", "#ff0000"
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 from rich.color import ColorSystem
 
 from episodic_cli.cell.snapshot import Circle, Label, Polygon, Snapshot
-from episodic_cli.tui.cell_view import readable
 from episodic_cli.tui.labels import place_labels
 from episodic_cli.tui.raster import rasterise
+from episodic_cli.tui.strips import readable
 
 FLOOR = "#3a3a3a"
 

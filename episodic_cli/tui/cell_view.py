@@ -1,18 +1,16 @@
-"""The cell view: a top-down drawing of the world in "▀" half-block pixels, ~30 frames a second.
+"""The cell view: a top-down drawing of the world in "▀" half-block pixels.
 
 It draws only from the world's plain ``Snapshot`` (never from pymunk objects): every frame it
 asks its source for a fresh snapshot, rasterises it at the widget's size (aspect kept) and turns
 each pair of pixel rows into one ``Strip``. ``render_line`` only hands out the prepared strips,
-so Textual's repaints cost nothing beyond the frame itself.
+so Textual's repaints cost nothing beyond the frame itself, and only the lines that changed
+are repainted. The screens draw it once per sim pump; on its own it draws FPS times a second.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-from rich.color import Color, ColorSystem
-from rich.segment import Segment
-from rich.style import Style
 from textual import events
 from textual.message import Message
 from textual.strip import Strip
@@ -20,129 +18,12 @@ from textual.widget import Widget
 
 from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.tui.raster import Background, Frame, Overlay, View, rasterise
+from episodic_cli.tui.strips import SegmentCache, changed_regions, frame_strips
 
-HALF = "▀"  # foreground paints the top pixel, background the bottom one
+__all__ = ["FPS", "ZOOM", "CellView"]
+
 FPS = 30
 ZOOM = 4.0
-
-
-def _rgb(c: int) -> Color:
-    return Color.from_rgb((c >> 16) & 0xFF, (c >> 8) & 0xFF, c & 0xFF)
-
-
-def _luma(c: int) -> float:
-    return (0.299 * ((c >> 16) & 0xFF) + 0.587 * ((c >> 8) & 0xFF) + 0.114 * (c & 0xFF)) / 255
-
-
-def readable(fg: int, bg: int, colours: ColorSystem | None = None) -> int:
-    """`fg`, or white or black when text in `fg` would not stand out from `bg`: too close in
-    brightness (greys under NO_COLOR), or the same colour once the terminal's palette (16 or
-    256 colours) has rounded both."""
-    same = False
-    if colours is not None and colours != ColorSystem.TRUECOLOR:
-        same = _rgb(fg).downgrade(colours) == _rgb(bg).downgrade(colours)
-    if not same and abs(_luma(fg) - _luma(bg)) >= 0.3:
-        return fg
-    return 0x000000 if _luma(bg) > 0.5 else 0xFFFFFF
-
-
-class SegmentCache:
-    """Segments by (top, bottom) colour pair and run length: a frame reuses nearly all of them.
-
-    `colours` is the terminal's colour system: text colours are chosen to stay readable in it.
-    """
-
-    def __init__(self, colours: ColorSystem | None = None) -> None:
-        self.colours = colours
-        self._styles: dict[tuple[int, int], Style] = {}
-        self._segments: dict[tuple[int, int, int], Segment] = {}
-        self._text_styles: dict[tuple[int, int], Style] = {}
-
-    def style(self, top: int, bottom: int) -> Style:
-        key = (top, bottom)
-        s = self._styles.get(key)
-        if s is None:
-            s = self._styles[key] = Style(color=_rgb(top), bgcolor=_rgb(bottom))
-        return s
-
-    def run(self, top: int, bottom: int, n: int) -> Segment:
-        key = (top, bottom, n)
-        seg = self._segments.get(key)
-        if seg is None:
-            seg = self._segments[key] = Segment(HALF * n, self.style(top, bottom))
-        return seg
-
-    def text_style(self, fg: int, bg: int) -> Style:
-        key = (fg, bg)
-        s = self._text_styles.get(key)
-        if s is None:
-            fg = readable(fg, bg, self.colours)
-            s = self._text_styles[key] = Style(color=_rgb(fg), bgcolor=_rgb(bg), bold=True)
-        return s
-
-
-def frame_strips(frame: Frame, cache: SegmentCache) -> list[Strip]:
-    """One strip per terminal line: runs of equal pixel pairs, labels written over them."""
-    by_line: dict[int, list[tuple[int, str, int]]] = {}
-    for line, col, text, fg in frame.labels:
-        by_line.setdefault(line, []).append((col, text, fg))
-    strips = []
-    width = frame.width
-    for line in range(frame.height // 2):
-        top, bottom = frame.pixels[2 * line], frame.pixels[2 * line + 1]
-        labels = by_line.get(line)
-        segs = _label_line(top, bottom, labels, cache) if labels else _runs(top, bottom, cache)
-        # Runs are maximal already, so simplify() has nothing to join: it would cost a
-        # third of the frame. Strip.simplify() stays the tool for strips made cell by cell.
-        strips.append(Strip(segs, width))
-    return strips
-
-
-def _runs(top: list[int], bottom: list[int], cache: SegmentCache) -> list[Segment]:
-    segs = []
-    start = 0
-    t0, b0 = top[0], bottom[0]
-    for x in range(1, len(top)):
-        t, b = top[x], bottom[x]
-        if t != t0 or b != b0:
-            segs.append(cache.run(t0, b0, x - start))
-            start, t0, b0 = x, t, b
-    segs.append(cache.run(t0, b0, len(top) - start))
-    return segs
-
-
-def _label_line(
-    top: list[int], bottom: list[int], labels: list[tuple[int, str, int]], cache: SegmentCache
-) -> list[Segment]:
-    """Runs as in `_runs`, with label text in place of the half blocks it covers."""
-    width = len(top)
-    text_at: dict[int, tuple[str, int]] = {}
-    for col, text, fg in labels:
-        for i, ch in enumerate(text):
-            if 0 <= col + i < width:
-                text_at[col + i] = (ch, fg)
-    segs = []
-    x = 0
-    while x < width:
-        hit = text_at.get(x)
-        n = 1
-        if hit is None:
-            t, b = top[x], bottom[x]
-            while x + n < width and x + n not in text_at and top[x + n] == t and bottom[x + n] == b:
-                n += 1
-            segs.append(cache.run(t, b, n))
-        else:
-            fg, bg = hit[1], bottom[x]
-            chars = [hit[0]]
-            while x + n < width:
-                nxt = text_at.get(x + n)
-                if nxt is None or nxt[1] != fg or bottom[x + n] != bg:
-                    break
-                chars.append(nxt[0])
-                n += 1
-            segs.append(Segment("".join(chars), cache.text_style(fg, bg)))
-        x += n
-    return segs
 
 
 class CellView(Widget):
@@ -181,6 +62,7 @@ class CellView(Widget):
         self._strips: list[Strip] = []
         self._key: object = None  # what the current strips were drawn from
         self._frame: Frame | None = None
+        self._caption: str | None = None
 
     def on_mount(self) -> None:
         # Text on the drawing stays readable in the terminal's palette (16 colours: TERM=xterm).
@@ -227,14 +109,25 @@ class CellView(Widget):
             return
         self._key = key
         frame = rasterise(snap, width, lines * 2, overlay, self._background, view)
-        self._show_caption()
-        self._strips = frame_strips(frame, self._cache)
+        old, old_strips = self._frame, self._strips
+        if force or old is None or (old.width, old.height) != (frame.width, frame.height):
+            old = None
+        self._strips = frame_strips(frame, self._cache,
+                                    None if old is None else (old, old_strips))
         self._frame = frame
         self.frames += 1
-        self.refresh()
+        if self._show_caption() or old is None:
+            self.refresh()
+            return
+        # Only the cells that changed: Textual renders and sends just those (a whole 220×60
+        # view is ~25 kB of escape codes; a moving arm changes a tenth of it).
+        regions = changed_regions(old, frame, old_strips, self._strips)
+        if regions:
+            self.refresh(*regions)
 
-    def _show_caption(self) -> None:
-        """The selected arm, jog speed and zoom, in the border: never over the drawing."""
+    def _show_caption(self) -> bool:
+        """The selected arm, jog speed and zoom, in the border: never over the drawing.
+        True when it changed (the border, and so the whole widget, is repainted)."""
         parts = []
         if self.selected_arm:
             parts.append(f"◆ {self.selected_arm}")
@@ -242,7 +135,12 @@ class CellView(Widget):
             parts.append("jog " + "▮" * self.speed_level + "▯" * (3 - self.speed_level))
         if self.zoomed:
             parts.append(f"zoom ×{ZOOM:g}")
-        self.border_subtitle = "  ".join(parts) if parts else None
+        caption = "  ".join(parts) if parts else None
+        if caption == self._caption:
+            return False
+        self._caption = caption
+        self.border_subtitle = caption
+        return True
 
     @property
     def frame(self) -> Frame | None:

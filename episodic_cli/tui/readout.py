@@ -50,4 +50,7 @@ class ToolReadout(Static):
         text = readout_text(aim, level, zoomed) if aim is not None else Text("")
         if text.plain != self.text:
             self.text = text.plain
-            self.update(text)
+            # Its height is fixed (two lines, one when short) and its width is the column's:
+            # the text never changes its size, so no layout pass (a whole-screen reflow, at
+            # every frame while an arm moves) is needed, only these lines.
+            self.update(text, layout=False)

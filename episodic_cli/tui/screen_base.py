@@ -21,7 +21,7 @@ from episodic_cli.model.element import ChangeEvent, Command
 from episodic_cli.model.roles import CLOSED_EMPTY
 from episodic_cli.sim.aim import aim, miss_reason
 from episodic_cli.tui.asm_tree import AsmTree
-from episodic_cli.tui.cell_view import FPS, CellView
+from episodic_cli.tui.cell_view import CellView
 from episodic_cli.tui.clock import SimClock, speed_text
 from episodic_cli.tui.commands import PaletteEntry, valid_entries
 from episodic_cli.tui.panels import ElementPanel, EventLog, StatusBar, command_line, event_line
@@ -31,7 +31,10 @@ from episodic_cli.tui.readout import ToolReadout
 if TYPE_CHECKING:
     from episodic_cli.run.session import Session
 
-PUMP_S = 1 / 50  # how often the sim clock is pumped (each pump steps many ticks)
+# How often the sim clock is pumped (each pump steps many ticks); the cell view draws once per
+# pump, so every frame shows the world just stepped (a view timer of its own beat against the
+# pump: frames 2, 2, then 4 ticks apart, and a late timer tick was a frame lost).
+PUMP_S = 1 / 50
 
 TEACH_ACTIONS = {"select_arm", "jog", "grip", "speed", "stop_all", "home"}
 
@@ -95,9 +98,8 @@ class CellScreen(Screen[None]):
     def compose(self) -> ComposeResult:
         with Horizontal(id="main"):
             with Vertical(id="left"):
-                # Without autorun the view draws when sync() says so, not on a timer.
-                fps = FPS if self.autorun else None
-                yield CellView(self.session.world.snapshot, fps=fps, id="cell")
+                # No timer of its own: the pump (or, without autorun, sync) draws it.
+                yield CellView(self.session.world.snapshot, fps=None, id="cell")
                 yield ToolReadout(id="readout")
             with Vertical(id="right"):
                 yield AsmTree(id="tree")
@@ -142,7 +144,8 @@ class CellScreen(Screen[None]):
 
     # ---- the clock
     def pump(self) -> None:
-        """What the timer calls: step the sim by the wall time elapsed, then refresh panels.
+        """What the timer calls: step the sim by the wall time elapsed, refresh the panels,
+        then draw the cell view (it skips the frame when nothing it shows has changed).
 
         When the world did nothing meanwhile (same revision: the cell at rest, no event, no
         command) and no run is going, only the clock moved: the status bar shows it, and the
@@ -154,6 +157,8 @@ class CellScreen(Screen[None]):
                 self.status_bar.set(time_s=self.session.time)
             else:
                 self.sync()
+        # Also while paused: a key (zoom, another arm) changes what the view shows.
+        self.cell_view.redraw()
 
     def advance(self, ticks: int) -> int:
         """Step the session up to `ticks` ticks (fewer if something asks to halt)."""
