@@ -8,9 +8,10 @@ frame_ms        a cell-view frame of the shipped cell at 160×48 cells while the
 frame_vs_static that frame against rendering a plain `Static` of the same size holding 160×48
                 characters of text (content replaced, then `render_lines`), the two measured
                 alternately in the same run; target ≤ 3.
-realtime_at_1x  sim seconds per wall second on the real teach screen at 1×, its timers running
-                (sim pump 50 Hz, cell view 30 fps) while the arm is jogged back and forth so that
-                every frame has something new to draw; target ≥ 0.98.
+realtime_at_1x  sim seconds per wall second on the real teach screen at 1×, its timer running
+                (the sim pumped at 50 Hz, the cell view drawn after each pump) while the arm is
+                jogged back and forth so that every frame has something new to draw;
+                target ≥ 0.98.
 
 The terminal's side (the compositor, the bytes written to a real pty, idle CPU, frames per
 second at 220×60) is measured by bench/tui_pty.py.

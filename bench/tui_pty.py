@@ -15,6 +15,9 @@ synchronized output (mode 2026) as tmux and modern terminals do, so each frame a
                           jog speed (a held arrow key: ~30 presses/s; target >= 29)
     tui_frames_per_s      every frame sent meanwhile (the status bar and readout too)
     tui_bytes_per_frame   bytes per frame meanwhile (printed: the terminal's share of the work)
+    tui_jog_cpu           share of one core the app uses meanwhile (printed: what the frames
+                          cost; the view is drawn after every sim pump, 50 a second, and
+                          repaints only the cells that changed)
 
     python bench/tui_pty.py [--idle S] [--jog S] [--quick]
 """
@@ -110,10 +113,11 @@ def idle(term: Terminal, seconds: float) -> tuple[float, float]:
     return (term.cpu_s() - cpu0) / wall, len(sent) / wall
 
 
-def jog(term: Terminal, seconds: float) -> tuple[float, float, float]:
+def jog(term: Terminal, seconds: float) -> tuple[float, float, float, float]:
     os.write(term.fd, b"3")  # the maximum jog speed
     term.pump(0.3)
     frames = view_frames = bytes_ = 0
+    cpu0 = term.cpu_s()
     pending = b""
     t0 = time.perf_counter()
     k = 0
@@ -126,7 +130,8 @@ def jog(term: Terminal, seconds: float) -> tuple[float, float, float]:
         frames += len(done)
         view_frames += sum(1 for frame in done if HALF_BLOCK in frame)
     wall = time.perf_counter() - t0
-    return view_frames / wall, frames / wall, bytes_ / max(1, frames)
+    cpu = (term.cpu_s() - cpu0) / wall
+    return view_frames / wall, frames / wall, bytes_ / max(1, frames), cpu
 
 
 def main() -> None:
@@ -143,7 +148,7 @@ def main() -> None:
             term.until(b"TEACH", 60.0)
             term.pump(1.5)  # the first frames and the timers settle
             cpu, idle_rate = idle(term, args.idle)
-            fps, all_fps, per_frame = jog(term, args.jog)
+            fps, all_fps, per_frame, jog_cpu = jog(term, args.jog)
         finally:
             term.close()
     print(f"{COLS}x{ROWS} pty; idle {args.idle:g} s, jog {args.jog:g} s")
@@ -152,6 +157,7 @@ def main() -> None:
     print(f"tui_fps_220x60: {fps:.1f}")
     print(f"tui_frames_per_s: {all_fps:.1f}")
     print(f"tui_bytes_per_frame: {per_frame:.0f}")
+    print(f"tui_jog_cpu: {jog_cpu:.3f}")
 
 
 if __name__ == "__main__":

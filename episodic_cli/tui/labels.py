@@ -14,6 +14,7 @@ over whatever is drawn there: they are what tells a part from a slot without col
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import and_, eq
 
 Pixels = list[list[int]]
 Text = tuple[int, int, str, int]  # line, column, text, colour
@@ -33,7 +34,10 @@ def bare_cells(ground: Pixels, scene: Pixels, lines: int, width: int) -> list[li
     for line in range(lines):
         g0, g1 = ground[2 * line], ground[2 * line + 1]
         s0, s1 = scene[2 * line], scene[2 * line + 1]
-        out.append([g0[x] == s0[x] and g1[x] == s1[x] for x in range(width)])
+        if g0 == s0 and g1 == s1:
+            out.append([True] * width)
+        else:  # map() keeps the per-cell loop in C: this runs for every line of every frame
+            out.append(list(map(and_, map(eq, g0, s0), map(eq, g1, s1))))
     return out
 
 
