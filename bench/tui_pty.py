@@ -11,8 +11,10 @@ synchronized output (mode 2026) as tmux and modern terminals do, so each frame a
                           (10 s, after it has drawn; target <= 0.05)
     tui_idle_bytes_per_s  bytes written to the terminal per second meanwhile
     tui_fps_220x60        frames per second that repaint the cell view (they carry its half
-                          blocks, ▀) while the left arm is jogged back and forth at the maximum
-                          jog speed (a held arrow key: ~30 presses/s; target >= 29)
+                          blocks, ▀; the view sends only the cells whose pixels changed, so
+                          each such frame is a new picture of the moving arm) while the left
+                          arm is jogged back and forth at the maximum jog speed (a held arrow
+                          key: ~30 presses/s; target >= 29)
     tui_frames_per_s      every frame sent meanwhile (the status bar and readout too)
     tui_bytes_per_frame   bytes per frame meanwhile (printed: the terminal's share of the work)
     tui_jog_cpu           share of one core the app uses meanwhile (printed: what the frames
