@@ -3,8 +3,9 @@
 It draws only from the world's plain ``Snapshot`` (never from pymunk objects): every frame it
 asks its source for a fresh snapshot, rasterises it at the widget's size (aspect kept) and turns
 each pair of pixel rows into one ``Strip``. ``render_line`` only hands out the prepared strips,
-so Textual's repaints cost nothing beyond the frame itself, and only the lines that changed
-are repainted. The screens draw it once per sim pump; on its own it draws FPS times a second.
+so Textual's repaints cost nothing beyond the frame itself, and only the cells whose pixels
+changed are repainted (`tui/strips.py`). The screens draw it after each sim pump; on its own
+it draws FPS times a second.
 """
 
 from __future__ import annotations
@@ -19,8 +20,6 @@ from textual.widget import Widget
 from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.tui.raster import Background, Frame, Overlay, View, rasterise
 from episodic_cli.tui.strips import SegmentCache, changed_regions, frame_strips
-
-__all__ = ["FPS", "ZOOM", "CellView"]
 
 FPS = 30
 ZOOM = 4.0

@@ -83,19 +83,18 @@ def frame_strips(
     labels are unchanged keeps its old strip object: while an arm moves, most lines do, and
     the caller repaints only the lines whose strip is new."""
     labelled = _labels_by_line(frame)
+    old: Frame | None = None
+    old_strips: list[Strip] = []
     old_labels: Labels = {}
-    if before is not None:
+    if before is not None and (before[0].width, before[0].height) == (frame.width, frame.height):
         old, old_strips = before
-        if (old.width, old.height) != (frame.width, frame.height):
-            before = None
-        else:
-            old_labels = _labels_by_line(old)
+        old_labels = _labels_by_line(old)
     strips = []
     width = frame.width
     for line in range(frame.height // 2):
         top, bottom = frame.pixels[2 * line], frame.pixels[2 * line + 1]
         labels = labelled.get(line)
-        if (before is not None and labels == old_labels.get(line)
+        if (old is not None and labels == old_labels.get(line)
                 and top == old.pixels[2 * line] and bottom == old.pixels[2 * line + 1]):
             strips.append(old_strips[line])
             continue
