@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from importlib import metadata
 from pathlib import Path
@@ -25,6 +27,12 @@ from episodic_cli.plugins import DISABLE_ENV, PluginHost, list_entry_points, loa
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
+
+# The session's own cache folder (plugin discovery, the YuMi's plans), in this process and in
+# every CLI it starts: what a test finds there is what this session put there, and nothing the
+# tests plan ends up in the user's ~/.cache. Removed when the session ends.
+CACHE_DIR = tempfile.mkdtemp(prefix="episodic-test-cache-")
+os.environ["EPISODIC_CACHE_DIR"] = CACHE_DIR
 FIRST_PARTY = frozenset({"episodic-tending", "episodic-yumi"})
 
 RunCli = Callable[..., "subprocess.CompletedProcess[str]"]
@@ -111,6 +119,7 @@ def cli_env(pythonpath: Sequence[Path | str] = (), **extra: str) -> dict[str, st
             "COLUMNS": "100",
             "PYTHONIOENCODING": "utf-8",
             "PYTHONDONTWRITEBYTECODE": "1",
+            "EPISODIC_CACHE_DIR": CACHE_DIR,
         }
     )
     if pythonpath:
@@ -179,3 +188,10 @@ def run_python() -> RunPython:
 
 # Fixtures of the execution tests (a taught app in a temporary library).
 from run_support import library, taught  # noqa: E402, F401
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """The session's cache folder goes with it; this process's plans are not written back at
+    its exit (it would make the folder again)."""
+    os.environ["EPISODIC_NO_PLAN_CACHE"] = "1"
+    shutil.rmtree(CACHE_DIR, ignore_errors=True)

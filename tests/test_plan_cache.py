@@ -115,6 +115,38 @@ def test_an_unwritable_cache_folder_costs_nothing_but_time(
     assert (len(first) > 40, blocker.read_text()) == (True, "not a folder")
 
 
+def test_a_file_keeps_the_entries_used_last(
+        new_process: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With room for 5 entries a memo is written as its 5 most recently used."""
+    monkeypatch.setattr(plan_cache, "KEEP_ENTRIES", 5)
+    scripted_run()
+    plan_cache.save_all()
+    memos = next(iter(sim_glider._SHARED.values()))
+    want = [m.keys()[-5:] for m in memos]
+    (path,) = [p for p in new_process.glob("*.pickle") if p in plan_cache._WATCHED
+               and plan_cache._WATCHED[p][1] is memos]
+    got = plan_cache._read(path, next(iter(sim_glider._SHARED)))
+    assert [[k for k, _ in items] for items in got] == want
+
+
+def test_the_folder_keeps_the_files_used_last(
+        new_process: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Past KEEP_FILES settings the oldest files go; the one just written stays."""
+    monkeypatch.setattr(plan_cache, "KEEP_FILES", 3)
+    new_process.mkdir(mode=0o700, parents=True)
+    for n in range(5):
+        old = new_process / f"old{n}.pickle"
+        old.write_bytes(b"x")
+        os.utime(old, (1_000_000 + n, 1_000_000 + n))
+    scripted_run()
+    plan_cache.save_all()
+    written = [p.name for p in plan_cache._WATCHED if p.name not in {f"old{n}.pickle" for n in
+                                                                        range(5)} and p.exists()]
+    left = sorted(p.name for p in new_process.glob("*.pickle"))
+    newest_old = [f"old{n}.pickle" for n in (4, 3, 2)][:3 - len(written)]
+    assert left == sorted([*written, *newest_old])
+
+
 def test_two_cli_runs_report_the_same(run_cli, tmp_path: Path) -> None:  # noqa: ANN001
     """`episodic run` twice, the second from the cache the first wrote: the same report."""
     lib = tmp_path / "lib"

@@ -19,16 +19,20 @@ else can write to it or its folder (the trust the interpreter gives its own byte
 
 Folder: `$EPISODIC_CACHE_DIR`, else `$XDG_CACHE_HOME/episodic`, else `~/.cache/episodic` (where
 episodic keeps its plugin cache), subfolder `yumi-plans`. `EPISODIC_NO_PLAN_CACHE=1` turns it
-off. Each file holds at most the memos' own bounds (a few thousand entries).
+off. A file keeps the entries its process used last (KEEP_ENTRIES of each memo: a cell's
+working set, not everything ever planned there, since reading it back is what a run waits
+for), and the folder the KEEP_FILES settings used last; older files are removed.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import functools
 import os
 import pickle
 import sys
+import time
 import zlib
 from collections.abc import Hashable, Sequence
 from pathlib import Path
@@ -38,6 +42,8 @@ from episodic_yumi.sim_profile import Memo
 
 FORMAT = 1
 OFF_ENV = "EPISODIC_NO_PLAN_CACHE"
+KEEP_ENTRIES = 1024  # of each memo, the most recently used (the shipped cell uses about 300)
+KEEP_FILES = 32  # settings (cells, arms) kept in the folder, the most recently used
 _TAG = "episodic-yumi plans"
 
 # path → (the setting as text, its memos, the keys each held when read or last written): what
@@ -81,9 +87,13 @@ def load(setting: Hashable, memos: Sequence[Memo]) -> None:
         path = file_for(setting)
     except (OSError, RuntimeError):  # no home folder to find the cache in
         return
-    for memo, items in zip(memos, _read(path, setting), strict=False):
+    found = _read(path, setting)
+    for memo, items in zip(memos, found, strict=False):
         for key, value in items:
             memo.put(key, value)
+    if found:
+        with contextlib.suppress(OSError):
+            os.utime(path)  # used now: the folder keeps the files used last
     _WATCHED[path] = (repr(setting), memos, [frozenset(m.keys()) for m in memos])
     if not _hooked:
         _hooked = True
@@ -116,13 +126,32 @@ def _read(path: Path, setting: Hashable) -> list[list[tuple[Hashable, Any]]]:
 
 
 def save_all() -> None:
-    """Write each watched setting whose memos learned something since they were read."""
+    """Write each watched setting whose memos learned something since they were read (unless
+    the cache was turned off meanwhile)."""
+    if os.environ.get(OFF_ENV) == "1":
+        return
+    wrote = None
     for path, (made_for, memos, before) in list(_WATCHED.items()):
         now = [frozenset(m.keys()) for m in memos]
         if now == before:
             continue
-        _write(path, (_TAG, FORMAT, made_for, [m.items() for m in memos]))
+        _write(path, (_TAG, FORMAT, made_for, [m.items()[-KEEP_ENTRIES:] for m in memos]))
         _WATCHED[path] = (made_for, memos, now)
+        wrote = path.parent
+    if wrote is not None:
+        _prune(wrote)
+
+
+def _prune(where: Path) -> None:
+    """Remove all but the KEEP_FILES files used last (a cache, not an archive), and what a
+    process killed while writing left behind."""
+    try:
+        files = sorted(where.glob("*.pickle"), key=lambda p: p.stat().st_mtime_ns, reverse=True)
+        stale = [p for p in where.glob(".plans-*") if time.time() - p.stat().st_mtime > 3600]
+        for old in [*files[KEEP_FILES:], *stale]:
+            old.unlink()
+    except OSError:
+        pass  # one removed meanwhile by another process, a read-only folder: next time
 
 
 def _write(path: Path, doc: tuple[Any, ...]) -> None:
