@@ -21,7 +21,6 @@ import math
 from collections.abc import Sequence
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
-from episodic_yumi.sim_clearance import seg_distance
 
 Point = tuple[float, float]
 Shape = tuple[list[Point], float]  # a convex polygon (1 to 4 points, in order) and a radius
@@ -61,34 +60,81 @@ def box_gap(a: Box, b: Box) -> float:
     return max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3])
 
 
-def _inside(p: Point, poly: list[Point]) -> bool:
-    """Whether p is inside a counter-clockwise polygon of three or more points."""
-    n = len(poly)
-    for i in range(n):
-        a, b = poly[i], poly[(i + 1) % n]
-        if (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) < 0:
-            return False
-    return True
+def _ends(n: int) -> tuple[tuple[int, int], ...]:
+    """The edges of a polygon of n points, as index pairs: a point is one edge onto itself,
+    two points one edge, three or more the closed ring."""
+    if n == 1:
+        return ((0, 0),)
+    if n == 2:
+        return ((0, 1),)
+    return tuple((i, (i + 1) % n) for i in range(n))
 
 
-def _edges(poly: list[Point]) -> list[tuple[Point, Point]]:
-    if len(poly) == 1:
-        return [(poly[0], poly[0])]
-    if len(poly) == 2:
-        return [(poly[0], poly[1])]
-    return [(poly[i], poly[(i + 1) % len(poly)]) for i in range(len(poly))]
+_ENDS = {n: _ends(n) for n in range(1, 9)}
 
 
 def shape_gap(s: Shape, t: Shape) -> float:
-    """The gap between two grown convex polygons (<= 0: they touch)."""
+    """The gap between two grown convex polygons (<= 0: they touch).
+
+    That of the closest two edges (sim_clearance.seg_distance over every pair of edges),
+    worked out with each point's side of each edge and squared distance to it computed once:
+    a point inside the other polygon (on no edge's outer side), or two edges that cross,
+    is a touch; else the distance is the least from a corner of one to an edge of the other,
+    which is what the edge pairs' end-point distances come to (the same sums, so the same
+    floats)."""
     p, q = s[0], t[0]
     need = s[1] + t[1]
-    if (len(q) >= 3 and any(_inside(v, q) for v in p)) or (
-            len(p) >= 3 and any(_inside(v, p) for v in q)):
+    np_, nq = len(p), len(q)
+    ep = _ENDS[np_] if np_ <= 8 else _ends(np_)
+    eq = _ENDS[nq] if nq <= 8 else _ends(nq)
+    # side[v][e]: the cross product of edge e (of the other polygon) with point v from its start
+    # (> 0: to its left); d2[v][e]: v's squared distance to it (sim_clearance._pt_seg2).
+    sides_p, d2 = _sides(p, q, eq)
+    if nq >= 3 and any(min(row) >= 0.0 for row in sides_p):
         return -need
-    d = min(seg_distance(a[0], a[1], b[0], b[1], c[0], c[1], e[0], e[1])
-            for a, b in _edges(p) for c, e in _edges(q))
-    return d - need
+    sides_q, d2q = _sides(q, p, ep)
+    if np_ >= 3 and any(min(row) >= 0.0 for row in sides_q):
+        return -need
+    for i, (a, b) in enumerate(ep):
+        sa, sb = sides_p[a], sides_p[b]
+        for j, (c, e) in enumerate(eq):
+            d1, d2_ = sa[j], sb[j]
+            if (d1 > 0.0 > d2_) or (d1 < 0.0 < d2_):
+                d3, d4 = sides_q[c][i], sides_q[e][i]
+                if (d3 > 0.0 > d4) or (d3 < 0.0 < d4):
+                    return 0.0 - need  # two edges cross: distance 0 (as in seg_distance)
+    return math.sqrt(min(d2, d2q)) - need
+
+
+def _sides(pts: list[Point], poly: list[Point],
+           edges: tuple[tuple[int, int], ...]) -> tuple[list[list[float]], float]:
+    """For each point, its side of each edge of ``poly`` (cross product, > 0: left); and the
+    least squared distance from any of the points to any of the edges."""
+    rows = []
+    best = math.inf
+    for px, py in pts:
+        row = []
+        for c, e in edges:
+            ax, ay = poly[c]
+            abx, aby = poly[e][0] - ax, poly[e][1] - ay
+            apx, apy = px - ax, py - ay
+            row.append(abx * apy - aby * apx)
+            ab2 = abx * abx + aby * aby
+            t = (apx * abx + apy * aby) / ab2 if ab2 > 0.0 else 0.0
+            if t <= 0.0:
+                d = apx * apx + apy * apy
+            elif t >= 1.0:
+                apx -= abx
+                apy -= aby
+                d = apx * apx + apy * apy
+            else:
+                apx -= t * abx
+                apy -= t * aby
+                d = apx * apx + apy * apy
+            if d < best:
+                best = d
+        rows.append(row)
+    return rows, best
 
 
 def _elbows(shoulder: Point, l1: float, heading: float, q1_lo: float,
