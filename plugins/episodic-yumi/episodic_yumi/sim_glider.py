@@ -34,7 +34,7 @@ from episodic_yumi.sim_glide import (
     self_gap,
 )
 from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Memo, Q
-from episodic_yumi.sim_sweep import Group, Swept, glide_gaps, group_obstacles
+from episodic_yumi.sim_sweep import GlideGaps, Group, Swept, group_obstacles
 
 if TYPE_CHECKING:
     from episodic_yumi.sim import YumiBridge
@@ -182,10 +182,15 @@ class Glider:
         return False
 
     def _clear(self, glides: list[Glide], ends: list[Q | None]) -> bool:
-        """Measure every clearance pair of each moving arm against what the arms sweep over
+        """Measure the clearance pairs of each moving arm against what the arms sweep over
         the glide (remembered for a glide seen before); True when all stay apart, or at
         least all that the odometer says could close on the way. The gaps found are kept in
-        the glides, for the clearance to go on from when they end."""
+        the glides, for the clearance to go on from when they end: all of them when all
+        stay apart, else those that could close.
+
+        The pairs that could close are measured first, and the first that touches refuses
+        the glide (most refusals are the wrist against the arm's own upper arm, cheapest of
+        all); the others only then, to know whether all stay apart."""
         arms = self.bridge.arms
         world = self.world
         around = self._around()
@@ -204,27 +209,40 @@ class Glider:
                    (og.plan.key, og.ticks) if og.plan is not None else other.joints)
             found = arm.sweeps.get(key)
             if found is MISS:
-                swept = [_swept(a, g, e) for a, g, e in zip(arms, glides, ends, strict=True)]
-                pairs = [n for n, p in enumerate(clear.pairs) if p[0] != 2]
-                gaps = glide_gaps(swept[k], swept[1 - k], arm.body_box,
-                                  self._obstacle_groups(), clear.pairs, pairs)
-                found = (gaps, min(g for _, g in gaps), self_gap(arm, plan))
+                found = GlideGaps(clear.pairs, arm.body_box, self._obstacle_groups())
                 arm.sweeps.put(key, found)
-            gaps, least, own = found
-            if least > 0.0 and own > 0.0:
-                gl.swept, gl.self_swept = gaps, own
+            if not found.left and found.least > 0.0 and found.own is not None and (
+                    found.own > 0.0):
+                gl.swept, gl.self_swept = found.all, found.own
                 continue
-            # Something comes close: enough if it is not among what could close by now.
+            # Something may come close: enough if it is not among what could close by now.
             rate = plan.rate + (0.0 if og.plan is None else og.plan.rate)
             total = arm.travel + other.travel + world.obstacle_travel
             due, own_due = clear.due_within(total + gl.ticks * rate,
                                             2.0 * (arm.travel + gl.ticks * plan.rate))
-            wanted = set(due)
-            gl.swept = [(n, g) for n, g in gaps if n in wanted]
-            if any(g <= 0.0 for _, g in gl.swept) or (own_due and own <= 0.0):
+            if own_due and self._own(found, arm, plan) <= 0.0:
                 return False
-            gl.self_swept = own if own_due else None
+
+            def swept(arm: ArmSim = arm, k: int = k) -> tuple[Swept, Swept]:
+                return (_swept(arm, glides[k], ends[k]),
+                        _swept(arms[1 - k], glides[1 - k], ends[1 - k]))
+
+            for n in due:
+                if found.gap(n, swept) <= 0.0:
+                    return False
+            if all(found.gap(n, swept) > 0.0 for n in found.order) and self._own(
+                    found, arm, plan) > 0.0:
+                gl.swept, gl.self_swept = found.all, found.own
+            else:
+                gl.swept = [(n, found.gaps[n]) for n in due]
+                gl.self_swept = found.own if own_due else None
         return True
+
+    @staticmethod
+    def _own(found: GlideGaps, arm: ArmSim, plan: GlidePlan) -> float:
+        if found.own is None:
+            found.own = self_gap(arm, plan)
+        return found.own
 
     def _around(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
         """Where the obstacles are (a door may have moved), as part of a sweep's key."""

@@ -18,7 +18,7 @@ lower bounds of each pair's gap at the end, which is what the clearance odometer
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
 
@@ -249,31 +249,60 @@ def group_obstacles(obstacles: Sequence[Shape], near: float = 60.0) -> list[Grou
     return [Group(m) for m in groups.values()]
 
 
-def glide_gaps(own: Swept, other: Swept, body: tuple[Shape, Box], groups: Sequence[Group],
-               pairs: Sequence[tuple[int, int, int]],
-               due: Sequence[int]) -> list[tuple[int, float]]:
-    """A lower bound of the gap over the glide of each pair in ``due`` (indices into
-    ``pairs``, sim_clearance.Clearance.pairs: arm, body, self, obstacle); the wrist against
-    its own upper arm is not among them (sim_glide.self_gap). The other arm counts with its
-    whole glide's shapes, and is first tried as one shape, as is each group of obstacles."""
-    shapes, boxes = other.root()
-    whole: Shape = (hull([p for pts, _ in shapes for p in pts]), max(r for _, r in shapes))
-    whole_box = box_of(whole)
-    group_of = {i: g for g in groups for i, _, _ in g.members}
-    at_once: dict[tuple[int, int], float] = {}  # (capsule, group id or -1 for the arm)
-    out = []
-    for n in due:
-        kind, i, j = pairs[n]
+class GlideGaps:
+    """A lower bound of the gap over one glide of each clearance pair (indices into
+    sim_clearance.Clearance.pairs: arm, body, self, obstacle), worked out when first asked
+    for and kept: a glide is refused at its first pair that touches, and a later try of the
+    same glide asks for the rest. The wrist against its own upper arm is not among them
+    (sim_glide.self_gap, kept in ``own``). The other arm counts with its whole glide's
+    shapes, and is first tried as one shape, as is each group of obstacles."""
+
+    __slots__ = ("pairs", "body", "groups", "gaps", "own", "order", "left", "least", "all",
+                 "_swept",
+                 "_at_once", "_whole", "_group_of")
+
+    def __init__(self, pairs: Sequence[tuple[int, int, int]], body: tuple[Shape, Box],
+                 groups: Sequence[Group]) -> None:
+        self.pairs, self.body, self.groups = pairs, body, groups
+        self.gaps: dict[int, float] = {}
+        self.own: float | None = None
+        self.order = [n for n, p in enumerate(pairs) if p[0] != 2]
+        self.left = len(self.order)  # pairs not measured yet
+        self.least = math.inf  # once all are measured: the least gap, and all as a list
+        self.all: list[tuple[int, float]] = []
+        self._swept: tuple[Swept, Swept] | None = None
+        self._at_once: dict[tuple[int, int], float] = {}  # (capsule, group id or -1: the arm)
+        self._whole: tuple[Shape, Box] | None = None
+        self._group_of: dict[int, Group] = {}
+
+    def gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
+        """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once)."""
+        g = self.gaps.get(n)
+        if g is not None:
+            return g
+        if self._swept is None:
+            self._swept = swept()
+        own, other = self._swept
+        kind, i, j = self.pairs[n]
+        at_once = self._at_once
         if kind == 0:
+            if self._whole is None:
+                shapes = other.root()[0]
+                whole: Shape = (hull([p for pts, _ in shapes for p in pts]),
+                                max(r for _, r in shapes))
+                self._whole = (whole, box_of(whole))
             g = at_once.get((i, -1))
             if g is None:
-                g = at_once[(i, -1)] = own.gap(i, whole, whole_box)
+                g = at_once[(i, -1)] = own.gap(i, *self._whole)
             if g <= 0.0:
+                shapes, boxes = other.root()
                 g = own.gap(i, shapes[j], boxes[j])
         elif kind == 1:
-            g = own.gap(i, body[0], body[1])
+            g = own.gap(i, self.body[0], self.body[1])
         else:
-            grp = group_of[j]
+            if not self._group_of:
+                self._group_of = {k: grp for grp in self.groups for k, _, _ in grp.members}
+            grp = self._group_of[j]
             key = (i, id(grp))
             g = at_once.get(key)
             if g is None:
@@ -281,5 +310,11 @@ def glide_gaps(own: Swept, other: Swept, body: tuple[Shape, Box], groups: Sequen
             if g <= 0.0:
                 shape, box = next((sh, bx) for k, sh, bx in grp.members if k == j)
                 g = own.gap(i, shape, box)
-        out.append((n, g))
-    return out
+        self.gaps[n] = g
+        self.left -= 1
+        if not self.left:  # all measured: what the sweep was for is no longer needed
+            self.all = [(k, self.gaps[k]) for k in self.order]
+            self.least = min(g for _, g in self.all)
+            self._swept = self._whole = None
+            self._at_once, self._group_of = {}, {}
+        return g
