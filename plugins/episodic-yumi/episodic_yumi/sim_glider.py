@@ -208,20 +208,20 @@ class Glider:
             key = (plan.key, gl.ticks, around,
                    (og.plan.key, og.ticks) if og.plan is not None else other.joints)
             found = arm.sweeps.get(key)
-            if found is MISS:
-                found = GlideGaps(clear.pairs, arm.body_box, self._obstacle_groups())
-                arm.sweeps.put(key, found)
-            if not found.left and found.least > 0.0 and found.own is not None and (
-                    found.own > 0.0):
-                gl.swept, gl.self_swept = found.all, found.own
+            if found is not MISS and not found.left and found.least > 0.0 and (
+                    self._own(arm, plan) > 0.0):
+                gl.swept, gl.self_swept = found.all, plan.own
                 continue
             # Something may come close: enough if it is not among what could close by now.
             rate = plan.rate + (0.0 if og.plan is None else og.plan.rate)
             total = arm.travel + other.travel + world.obstacle_travel
             due, own_due = clear.due_within(total + gl.ticks * rate,
                                             2.0 * (arm.travel + gl.ticks * plan.rate))
-            if own_due and self._own(found, arm, plan) <= 0.0:
+            if own_due and self._own(arm, plan) <= 0.0:
                 return False
+            if found is MISS:
+                found = GlideGaps(clear.pairs, arm.body_box, self._obstacle_groups())
+                arm.sweeps.put(key, found)
 
             def swept(arm: ArmSim = arm, k: int = k) -> tuple[Swept, Swept]:
                 return (_swept(arm, glides[k], ends[k]),
@@ -231,18 +231,20 @@ class Glider:
                 if found.gap(n, swept) <= 0.0:
                     return False
             if all(found.gap(n, swept) > 0.0 for n in found.order) and self._own(
-                    found, arm, plan) > 0.0:
-                gl.swept, gl.self_swept = found.all, found.own
+                    arm, plan) > 0.0:
+                gl.swept, gl.self_swept = found.all, plan.own
             else:
                 gl.swept = [(n, found.gaps[n]) for n in due]
-                gl.self_swept = found.own if own_due else None
+                gl.self_swept = plan.own if own_due else None
         return True
 
     @staticmethod
-    def _own(found: GlideGaps, arm: ArmSim, plan: GlidePlan) -> float:
-        if found.own is None:
-            found.own = self_gap(arm, plan)
-        return found.own
+    def _own(arm: ArmSim, plan: GlidePlan) -> float:
+        """The wrist against the arm's own upper arm over the plan: the same for every
+        length of glide along it (sim_glide.self_gap), so worked out once."""
+        if plan.own is None:
+            plan.own = self_gap(arm, plan)
+        return plan.own
 
     def _around(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
         """Where the obstacles are (a door may have moved), as part of a sweep's key."""

@@ -39,7 +39,7 @@ class GlidePlan:
     profile of stretches (end time in ticks, end distance in mm, mm per tick)."""
 
     __slots__ = ("ticks", "tx", "ty", "ux", "uy", "times", "arcs", "speeds", "rate", "slack",
-                 "rel", "solved", "key", "ends")
+                 "rel", "solved", "key", "ends", "own")
 
     def __init__(self, ticks: int, tx: float, ty: float, ux: float, uy: float,
                  times: list[float], arcs: list[float], speeds: list[float], rate: float,
@@ -52,6 +52,7 @@ class GlidePlan:
         self.solved = solved  # the joints at the points solved, the start first
         self.key: tuple[float, ...] = ()  # what it was planned from (Memo)
         self.ends: dict[int, Q] = {}  # the joints after so many ticks of it, once solved
+        self.own: float | None = None  # sim_glide.self_gap of it, once worked out
 
     def arc(self, done: float) -> float:
         """How far along the line the tool is after ``done`` ticks."""

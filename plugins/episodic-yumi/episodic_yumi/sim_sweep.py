@@ -147,6 +147,40 @@ def _elbows(shoulder: Point, l1: float, heading: float, q1_lo: float,
             (sx + l1 * math.cos(b), sy + l1 * math.sin(b)), sag)
 
 
+class _Node:
+    """One run's three capsule shapes: their points and radii, their boxes, and the hulls
+    once a pair needs them (most pairs are cleared by the boxes alone; a box of the points
+    is that of their hull, whose corners are the extreme points)."""
+
+    __slots__ = ("pts", "radii", "boxes", "shapes")
+
+    def __init__(self, pts: list[list[Point]], radii: list[float]) -> None:
+        self.pts, self.radii = pts, radii
+        self.boxes = [_box(p, r) for p, r in zip(pts, radii, strict=True)]
+        self.shapes: list[Shape | None] = [None, None, None]
+
+    def shape(self, i: int) -> Shape:
+        got = self.shapes[i]
+        if got is None:
+            got = self.shapes[i] = (hull(self.pts[i]), self.radii[i])
+        return got
+
+
+def _box(pts: list[Point], r: float) -> Box:
+    x0 = x1 = pts[0][0]
+    y0 = y1 = pts[0][1]
+    for x, y in pts:
+        if x < x0:
+            x0 = x
+        elif x > x1:
+            x1 = x
+        if y < y0:
+            y0 = y
+        elif y > y1:
+            y1 = y
+    return x0 - r, y0 - r, x1 + r, y1 + r
+
+
 class Swept:
     """What one arm's capsules sweep over a glide, for any run of its points solved.
 
@@ -163,17 +197,18 @@ class Swept:
         self.g = (GRIPPER_LENGTH * math.cos(yaw * _RAD), GRIPPER_LENGTH * math.sin(yaw * _RAD))
         self.points, self.q1s, self.slack = points, q1s, slack
         self.last = len(points) - 1
-        self._nodes: dict[tuple[int, int], tuple[list[Shape], list[Box]]] = {}
+        self._nodes: dict[tuple[int, int], _Node] = {}
 
     @classmethod
     def at_rest(cls, capsules: Sequence[tuple[float, float, float, float, float, str]]) -> Swept:
         self = cls.__new__(cls)
-        shapes: list[Shape] = [([(c[0], c[1]), (c[2], c[3])], c[4]) for c in capsules]
+        node = _Node([[(c[0], c[1]), (c[2], c[3])] for c in capsules], [c[4] for c in capsules])
+        node.shapes = [(pts, r) for pts, r in zip(node.pts, node.radii, strict=True)]
         self.last = 1
-        self._nodes = {(0, 1): (shapes, [box_of(sh) for sh in shapes])}
+        self._nodes = {(0, 1): node}
         return self
 
-    def node(self, a: int, b: int) -> tuple[list[Shape], list[Box]]:
+    def node(self, a: int, b: int) -> _Node:
         key = (a, b)
         got = self._nodes.get(key)
         if got is not None:
@@ -183,16 +218,13 @@ class Swept:
                               max(q1s) + self.slack)
         wa, wb = self.points[a][2], self.points[b][2]
         gx, gy = self.g
-        shapes: list[Shape] = [
-            (hull([self.shoulder, e1, e2]), UPPER_ARM_RADIUS + sag),
-            (hull([e1, e2, wa, wb]), FOREARM_RADIUS + sag),
-            (hull([wa, (wa[0] + gx, wa[1] + gy), wb, (wb[0] + gx, wb[1] + gy)]), WRIST_RADIUS),
-        ]
-        got = (shapes, [box_of(sh) for sh in shapes])
-        self._nodes[key] = got
+        got = self._nodes[key] = _Node(
+            [[self.shoulder, e1, e2], [e1, e2, wa, wb],
+             [wa, (wa[0] + gx, wa[1] + gy), wb, (wb[0] + gx, wb[1] + gy)]],
+            [UPPER_ARM_RADIUS + sag, FOREARM_RADIUS + sag, WRIST_RADIUS])
         return got
 
-    def root(self) -> tuple[list[Shape], list[Box]]:
+    def root(self) -> _Node:
         return self.node(0, self.last)
 
     def gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
@@ -200,14 +232,15 @@ class Swept:
         first, split in halves while they touch, exact only for runs of a few points."""
         if b < 0:
             b = self.last
-        shapes, boxes = self.node(a, b)
-        g = box_gap(boxes[i], box)
+        node = self.node(a, b)
+        nb = node.boxes[i]
+        g = max(box[0] - nb[2], nb[0] - box[2], box[1] - nb[3], nb[1] - box[3])  # box_gap
         if g > 0.0:
             return g
         if b - a > EXACT_RUN:
             g = -math.inf
         else:
-            g = shape_gap(shapes[i], target)
+            g = shape_gap(node.shape(i), target)
             if g > 0.0 or b - a == 1:
                 return g
         mid = (a + b) // 2
@@ -254,10 +287,10 @@ class GlideGaps:
     sim_clearance.Clearance.pairs: arm, body, self, obstacle), worked out when first asked
     for and kept: a glide is refused at its first pair that touches, and a later try of the
     same glide asks for the rest. The wrist against its own upper arm is not among them
-    (sim_glide.self_gap, kept in ``own``). The other arm counts with its whole glide's
+    (sim_glide.self_gap). The other arm counts with its whole glide's
     shapes, and is first tried as one shape, as is each group of obstacles."""
 
-    __slots__ = ("pairs", "body", "groups", "gaps", "own", "order", "left", "least", "all",
+    __slots__ = ("pairs", "body", "groups", "gaps", "order", "left", "least", "all",
                  "_swept",
                  "_at_once", "_whole", "_group_of")
 
@@ -265,7 +298,6 @@ class GlideGaps:
                  groups: Sequence[Group]) -> None:
         self.pairs, self.body, self.groups = pairs, body, groups
         self.gaps: dict[int, float] = {}
-        self.own: float | None = None
         self.order = [n for n, p in enumerate(pairs) if p[0] != 2]
         self.left = len(self.order)  # pairs not measured yet
         self.least = math.inf  # once all are measured: the least gap, and all as a list
@@ -287,16 +319,16 @@ class GlideGaps:
         at_once = self._at_once
         if kind == 0:
             if self._whole is None:
-                shapes = other.root()[0]
-                whole: Shape = (hull([p for pts, _ in shapes for p in pts]),
-                                max(r for _, r in shapes))
+                root = other.root()
+                whole: Shape = (hull([p for k in range(3) for p in root.shape(k)[0]]),
+                                max(root.radii))
                 self._whole = (whole, box_of(whole))
             g = at_once.get((i, -1))
             if g is None:
                 g = at_once[(i, -1)] = own.gap(i, *self._whole)
             if g <= 0.0:
-                shapes, boxes = other.root()
-                g = own.gap(i, shapes[j], boxes[j])
+                root = other.root()
+                g = own.gap(i, root.shape(j), root.boxes[j])
         elif kind == 1:
             g = own.gap(i, self.body[0], self.body[1])
         else:
