@@ -110,9 +110,10 @@ class Clearance:
         self.self_due = -math.inf
         self._self_n = next(n for n, p in enumerate(self.pairs) if p[0] == _SELF)
 
-    def due_within(self, total: float, own: float) -> tuple[list[int], bool]:
-        """The pairs (and whether the wrist-on-upper-arm pair) due by these odometers."""
-        return sorted(n for t, n in self.heap if t <= total), own >= self.self_due
+    def due_by(self, total: float) -> list[int]:
+        """The pairs due by this odometer (in order; the wrist-on-upper-arm pair aside: it is
+        due once this arm's own odometer reaches ``self_due``)."""
+        return sorted([n for t, n in self.heap if t <= total])
 
     def restore(self, gaps: Sequence[tuple[int, float]], total: float,
                 own_gap: float | None, own: float) -> None:

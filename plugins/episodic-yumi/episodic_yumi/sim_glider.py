@@ -204,21 +204,23 @@ class Glider:
                 arm.check(arm.joints, arm.travel)  # builds the pairs
             clear = arm.clear
             assert clear is not None
+            # The wrist against the upper arm first: the same for the whole plan, and the
+            # reason for most halvings (it is due and touches: no sweep can help).
+            own = self._own(arm, plan)
+            own_due = 2.0 * (arm.travel + gl.ticks * plan.rate) >= clear.self_due
+            if own_due and own <= 0.0:
+                return False
             og = glides[1 - k]
             key = (plan.key, gl.ticks, around,
                    (og.plan.key, og.ticks) if og.plan is not None else other.joints)
             found = arm.sweeps.get(key)
-            if found is not MISS and not found.left and found.least > 0.0 and (
-                    self._own(arm, plan) > 0.0):
-                gl.swept, gl.self_swept = found.all, plan.own
+            if found is not MISS and not found.left and found.least > 0.0 and own > 0.0:
+                gl.swept, gl.self_swept = found.all, own
                 continue
             # Something may come close: enough if it is not among what could close by now.
             rate = plan.rate + (0.0 if og.plan is None else og.plan.rate)
             total = arm.travel + other.travel + world.obstacle_travel
-            due, own_due = clear.due_within(total + gl.ticks * rate,
-                                            2.0 * (arm.travel + gl.ticks * plan.rate))
-            if own_due and self._own(arm, plan) <= 0.0:
-                return False
+            due = clear.due_by(total + gl.ticks * rate)
             if found is MISS:
                 found = GlideGaps(clear.pairs, arm.body_box, self._obstacle_groups())
                 arm.sweeps.put(key, found)
@@ -230,12 +232,11 @@ class Glider:
             for n in due:
                 if found.gap(n, swept) <= 0.0:
                     return False
-            if all(found.gap(n, swept) > 0.0 for n in found.order) and self._own(
-                    arm, plan) > 0.0:
-                gl.swept, gl.self_swept = found.all, plan.own
+            if own > 0.0 and all(found.gap(n, swept) > 0.0 for n in found.order):
+                gl.swept, gl.self_swept = found.all, own
             else:
                 gl.swept = [(n, found.gaps[n]) for n in due]
-                gl.self_swept = plan.own if own_due else None
+                gl.self_swept = own if own_due else None
         return True
 
     @staticmethod
