@@ -110,16 +110,18 @@ def _sides(pts: list[Point], poly: list[Point],
            edges: tuple[tuple[int, int], ...]) -> tuple[list[list[float]], float]:
     """For each point, its side of each edge of ``poly`` (cross product, > 0: left); and the
     least squared distance from any of the points to any of the edges."""
+    segs = []
+    for c, e in edges:
+        ax, ay = poly[c]
+        abx, aby = poly[e][0] - ax, poly[e][1] - ay
+        segs.append((ax, ay, abx, aby, abx * abx + aby * aby))
     rows = []
     best = math.inf
     for px, py in pts:
         row = []
-        for c, e in edges:
-            ax, ay = poly[c]
-            abx, aby = poly[e][0] - ax, poly[e][1] - ay
+        for ax, ay, abx, aby, ab2 in segs:
             apx, apy = px - ax, py - ay
             row.append(abx * apy - aby * apx)
-            ab2 = abx * abx + aby * aby
             t = (apx * abx + apy * aby) / ab2 if ab2 > 0.0 else 0.0
             if t <= 0.0:
                 d = apx * apx + apy * apy
