@@ -101,19 +101,29 @@ class Glider:
             self._finish(self.end - self.start)
         if self.world.obstacles_moving:
             return False
+        arms = self.bridge.arms
+        ticks = LONG
         plans = []
-        for arm in self.bridge.arms:
-            plan = arm_plan(arm)
-            if plan is None:
+        for arm in arms:
+            got = arm_plan(arm)
+            if got is None:
                 return False
-            plans.append(plan)
-        ticks = min(min(p[0] for p in plans),
-                    min(g.glide_limit() for g in self.bridge.grippers))
+            if got[0] < ticks:
+                ticks = got[0]
+            plans.append(got[1])
+        for grip in self.bridge.grippers:
+            limit = grip.glide_limit()
+            if limit < ticks:
+                ticks = limit
         if ticks >= LONG:
             return self._rest(tick)
-        if ticks < 2 or not self._begin(tick, ticks, [p[1] for p in plans]):
+        if ticks < 2 or not self._begin(tick, ticks, plans):
             return False
-        first = min(arm_next(arm, 0) for arm in self.bridge.arms)
+        first = arm_next(arms[0], 0)
+        for arm in arms[1:]:
+            nxt = arm_next(arm, 0)
+            if nxt < first:
+                first = nxt
         if first == 1:
             return self._look(tick)
         self.world.wake_at(self.bridge, min(tick + first - 1, self.end))
@@ -277,16 +287,18 @@ class Glider:
 
     def _look(self, tick: int) -> bool:
         """The state changes due on ``tick`` of the glide; then the next look."""
-        assert self.start is not None
-        done = tick - self.start + 1
+        start = self.start
+        assert start is not None
+        done = tick - start + 1
         arms = self.bridge.arms
         states = []
         for arm in arms:
             gl = arm.glide
             assert gl is not None
-            landing = gl.lands and done == gl.ticks
+            plan = gl.plan
+            landing = plan is not None and gl.ticks == plan.ticks and done == gl.ticks
             state = landing or arm_state_due(arm, done)
-            if state and gl.plan is not None:
+            if state and plan is not None:
                 arm_show_tool(arm, done)
             states.append((landing, state))
         for arm, (landing, state) in zip(arms, states, strict=True):
@@ -303,8 +315,13 @@ class Glider:
                 arm.bookkeep(tick)
         if self.start is None:
             return True
-        nxt = min(arm_next(arm, done) for arm in arms)
-        self.world.wake_at(self.bridge, min(self.start + nxt - 1, self.end))
+        nxt = LONG
+        for arm in arms:
+            n = arm_next(arm, done)
+            if n < nxt:
+                nxt = n
+        end = start + nxt - 1
+        self.world.wake_at(self.bridge, end if end < self.end else self.end)
         return True
 
 
