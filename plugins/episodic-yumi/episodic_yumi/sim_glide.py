@@ -12,9 +12,12 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from episodic_yumi.collision import GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_clearance import capsule_gap
 from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Q, glide_plan
+
+_RAD = math.pi / 180.0
 
 if TYPE_CHECKING:
     from episodic_yumi.sim_arm import ArmSim
@@ -230,8 +233,20 @@ def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     g = capsule_gap(segs[2], segs[0]) - plan.rel * (len(plan.solved) - 1)
     if g > 0.0:
         return g  # far enough even if all the relative motion closes the gap
+    # At each point solved, the wrist capsule and the upper arm as LineStepper.segments
+    # gives them (the same sums), without the forearm and the names.
+    line = arm.line
+    sx, sy, l1, l2, heading = line.sx, line.sy, line.l1, line.l2, line.heading
+    cos, sin = math.cos, math.sin
     out = math.inf
-    for q in plan.solved:
-        s = arm.line.segments(Joints(*q))
-        out = min(out, capsule_gap(s[2], s[0]))
+    for q1, q2, q3 in plan.solved:
+        a1 = (heading + q1) * _RAD
+        a2 = a1 + q2 * _RAD
+        ex, ey = sx + l1 * cos(a1), sy + l1 * sin(a1)
+        wx, wy = ex + l2 * cos(a2), ey + l2 * sin(a2)
+        yaw = (heading + q1 + q2 + q3) * _RAD
+        g = capsule_gap((wx, wy, wx + GRIPPER_LENGTH * cos(yaw), wy + GRIPPER_LENGTH * sin(yaw),
+                         WRIST_RADIUS, ""), (sx, sy, ex, ey, UPPER_ARM_RADIUS, ""))
+        if g < out:
+            out = g
     return out - plan.rel / 2.0
