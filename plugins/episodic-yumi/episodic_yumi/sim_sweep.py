@@ -34,17 +34,16 @@ def hull(points: Sequence[Point]) -> list[Point]:
     pts = sorted(set(points))
     if len(pts) <= 2:
         return pts
-
-    def half(seq: list[Point]) -> list[Point]:
+    chains = []
+    for seq in (pts, pts[::-1]):
         out: list[Point] = []
         for p in seq:
             while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
                                      - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
                 out.pop()
             out.append(p)
-        return out
-
-    lower, upper = half(pts), half(pts[::-1])
+        chains.append(out)
+    lower, upper = chains
     return lower[:-1] + upper[:-1]
 
 
@@ -234,7 +233,7 @@ class Swept:
         first, split in halves while they touch, exact only for runs of a few points."""
         if b < 0:
             b = self.last
-        node = self.node(a, b)
+        node = self._nodes.get((a, b)) or self.node(a, b)
         nb = node.boxes[i]
         g = max(box[0] - nb[2], nb[0] - box[2], box[1] - nb[3], nb[1] - box[3])  # box_gap
         if g > 0.0:
