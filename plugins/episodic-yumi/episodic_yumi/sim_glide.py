@@ -228,7 +228,11 @@ def arm_state_due(arm: ArmSim, done: int) -> bool:
 def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     """A lower bound of the gap between the wrist capsule and the arm's own upper arm over
     the glide: it depends on the elbow and wrist angles alone, so the least gap at the
-    points solved, less how far the two can move relative to each other in between."""
+    points solved, less how far the two can move relative to each other in between.
+
+    When that comes to 0 or less, the first point found to bring it there gives the value:
+    a bound that may touch is used for its sign alone (sim_glider: the glide is refused, or
+    the pair stays on the watch), never as a gap."""
     segs = arm.segs()
     g = capsule_gap(segs[2], segs[0]) - plan.rel * (len(plan.solved) - 1)
     if g > 0.0:
@@ -239,6 +243,7 @@ def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     sx, sy, l1, l2, heading = line.sx, line.sy, line.l1, line.l2, line.heading
     cos, sin = math.cos, math.sin
     out = math.inf
+    half = plan.rel / 2.0
     for q1, q2, q3 in plan.solved:
         a1 = (heading + q1) * _RAD
         a2 = a1 + q2 * _RAD
@@ -249,4 +254,6 @@ def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
                          WRIST_RADIUS, ""), (sx, sy, ex, ey, UPPER_ARM_RADIUS, ""))
         if g < out:
             out = g
-    return out - plan.rel / 2.0
+            if g - half <= 0.0:
+                break  # the least is no more than this: it may touch
+    return out - half
