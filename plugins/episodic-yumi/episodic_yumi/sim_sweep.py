@@ -38,8 +38,10 @@ def hull(points: Sequence[Point]) -> list[Point]:
     for seq in (pts, pts[::-1]):
         out: list[Point] = []
         for p in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+            while len(out) >= 2:
+                o1, o2 = out[-1], out[-2]
+                if ((o1[0] - o2[0]) * (p[1] - o2[1]) - (o1[1] - o2[1]) * (p[0] - o2[0])) > 0:
+                    break
                 out.pop()
             out.append(p)
         chains.append(out)
@@ -89,11 +91,15 @@ def shape_gap(s: Shape, t: Shape) -> float:
     # side[v][e]: the cross product of edge e (of the other polygon) with point v from its start
     # (> 0: to its left); d2[v][e]: v's squared distance to it (sim_clearance._pt_seg2).
     sides_p, d2 = _sides(p, q, eq)
-    if nq >= 3 and any(min(row) >= 0.0 for row in sides_p):
-        return -need
+    if nq >= 3:
+        for row in sides_p:
+            if min(row) >= 0.0:
+                return -need
     sides_q, d2q = _sides(q, p, ep)
-    if np_ >= 3 and any(min(row) >= 0.0 for row in sides_q):
-        return -need
+    if np_ >= 3:
+        for row in sides_q:
+            if min(row) >= 0.0:
+                return -need
     for i, (a, b) in enumerate(ep):
         sa, sb = sides_p[a], sides_p[b]
         for j, (c, e) in enumerate(eq):
@@ -219,10 +225,23 @@ class Swept:
                               max(q1s) + self.slack)
         wa, wb = self.points[a][2], self.points[b][2]
         gx, gy = self.g
-        got = self._nodes[key] = _Node(
-            [[self.shoulder, e1, e2], [e1, e2, wa, wb],
-             [wa, (wa[0] + gx, wa[1] + gy), wb, (wb[0] + gx, wb[1] + gy)]],
-            [UPPER_ARM_RADIUS + sag, FOREARM_RADIUS + sag, WRIST_RADIUS])
+        ta, tb = (wa[0] + gx, wa[1] + gy), (wb[0] + gx, wb[1] + gy)
+        got = self._nodes[key] = _Node.__new__(_Node)
+        got.pts = [[self.shoulder, e1, e2], [e1, e2, wa, wb], [wa, ta, wb, tb]]
+        r1, r2 = UPPER_ARM_RADIUS + sag, FOREARM_RADIUS + sag
+        got.radii = [r1, r2, WRIST_RADIUS]
+        got.shapes = [None, None, None]
+        (sx, sy), (x1, y1), (x2, y2) = self.shoulder, e1, e2
+        (xa, ya), (xb, yb) = wa, wb
+        r3 = WRIST_RADIUS
+        got.boxes = [  # _box of each, the extremes picked directly
+            (min(sx, x1, x2) - r1, min(sy, y1, y2) - r1, max(sx, x1, x2) + r1,
+             max(sy, y1, y2) + r1),
+            (min(x1, x2, xa, xb) - r2, min(y1, y2, ya, yb) - r2, max(x1, x2, xa, xb) + r2,
+             max(y1, y2, ya, yb) + r2),
+            (min(xa, ta[0], xb, tb[0]) - r3, min(ya, ta[1], yb, tb[1]) - r3,
+             max(xa, ta[0], xb, tb[0]) + r3, max(ya, ta[1], yb, tb[1]) + r3),
+        ]
         return got
 
     def root(self) -> _Node:
