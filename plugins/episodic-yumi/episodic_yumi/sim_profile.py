@@ -107,7 +107,9 @@ def glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw:
     at = [_rates(line, wx + i * span * ux, wy + i * span * uy, ux, uy) for i in range(n + 1)]
     rates = []
     for i, (a, b) in enumerate(zip(solved, solved[1:], strict=False)):
-        r = [max(abs(b[k] - a[k]) / span, at[i][k], at[i + 1][k]) for k in range(3)]
+        s0, s1 = at[i], at[i + 1]
+        r = [max(abs(b[0] - a[0]) / span, s0[0], s1[0]), max(abs(b[1] - a[1]) / span, s0[1], s1[1]),
+             max(abs(b[2] - a[2]) / span, s0[2], s1[2])]
         if i * span < closest < (i + 1) * span:
             r = [max(v, w) for v, w in zip(r, _rates(line, wx + closest * ux,
                                                      wy + closest * uy, ux, uy), strict=True)]
