@@ -7,30 +7,25 @@ from __future__ import annotations
 import math
 import random
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 
+from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
-from episodic_cli.plugins import list_entry_points, load_plugins
 from episodic_cli.sim.world import World
-from episodic_cli.store.cell_file import load_cell
 from episodic_yumi import sim_glider
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_clearance import capsule_gap
 from episodic_yumi.sim_profile import Memo
 from episodic_yumi.sim_sweep import Swept, box_of, hull
+from tests import sim_support
 
-CELL = Path(__file__).resolve().parents[3] / "cells" / "machine_tending.yaml"
+sim_kinds, shipped_cell = sim_support.sim_kinds, sim_support.shipped_cell
 ARMS = ("yumi.left_arm", "yumi.right_arm")
 
 
-def _world(remember: bool) -> World:
-    eps = [ep for ep in list_entry_points()
-           if ep.dist is not None and ep.dist.metadata["Name"] in ("episodic-tending",
-                                                                   "episodic-yumi")]
-    kinds = load_plugins(entry_points=eps, report=False).kinds
-    world = World(load_cell(CELL, kinds), kinds, seed=0)
+def _world(cell: Cell, kinds: dict, remember: bool) -> World:
+    world = World(cell, kinds, seed=0)
     if not remember:  # every glide swept afresh, as the first run in a process
         for arm in world.arms.values():
             arm.plans, arm.sweeps, arm.zone_plans = Memo(0), Memo(0), Memo(0)
@@ -122,9 +117,10 @@ def _moves(seed: int, world: World) -> Iterator[None]:
 
 @pytest.mark.parametrize(("seed", "remember"), [(0, False), (1, False), (2, True)])
 def test_every_glide_is_decided_as_with_every_pair_measured(
-        seed: int, remember: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+        seed: int, remember: bool, monkeypatch: pytest.MonkeyPatch, shipped_cell: Cell,
+        sim_kinds: dict) -> None:
     """Random moves of both arms: each try's verdict and the gaps it keeps match the full rule."""
-    world = _world(remember)
+    world = _world(shipped_cell, sim_kinds, remember)
     sim_glider._SHARED.clear()
     tried = {"refused": 0, "glided": 0, "some pairs": 0}
     lazy = sim_glider.Glider._clear
