@@ -5,6 +5,7 @@ clearance odometer is, as when every pair is measured in full for every try."""
 from __future__ import annotations
 
 import math
+import pickle
 import random
 from collections.abc import Iterator
 
@@ -13,7 +14,7 @@ import pytest
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.sim.world import World
-from episodic_yumi import sim_glider
+from episodic_yumi import sim_glider, sim_sweep
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_clearance import capsule_gap
 from episodic_yumi.sim_profile import Memo
@@ -142,3 +143,27 @@ def test_every_glide_is_decided_as_with_every_pair_measured(
         pass
     # refusals, full glides and glides that keep only the pairs that could close, all tried
     assert tried["refused"] > 100 and tried["glided"] > 50 and tried["some pairs"] > 20
+
+
+def test_a_sweep_read_back_from_a_pickle_measures_the_rest_the_same(
+        monkeypatch: pytest.MonkeyPatch, shipped_cell: Cell, sim_kinds: dict) -> None:
+    """A sweep measured in part, pickled (plan_cache) and read back, finds the same gaps."""
+    world = _world(shipped_cell, sim_kinds, remember=False)
+    lazy = sim_sweep.GlideGaps.gap
+    compared = []
+
+    def checked(self, n, swept):  # noqa: ANN001, ANN202
+        got = lazy(self, n, swept)
+        if self.left and len(compared) < 40 and self.gaps and n == next(iter(self.gaps)):
+            back = pickle.loads(pickle.dumps(self))
+            fresh = sim_sweep.GlideGaps(self.pairs, self.body, self.groups)
+            assert back.gaps == self.gaps and back.left == self.left
+            assert [lazy(back, k, swept) for k in back.order] == [
+                lazy(fresh, k, swept) for k in fresh.order]
+            compared.append(n)
+        return got
+
+    monkeypatch.setattr(sim_sweep.GlideGaps, "gap", checked)
+    for _ in _moves(3, world):
+        pass
+    assert len(compared) >= 10

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
 
@@ -326,6 +327,19 @@ class GlideGaps:
         self._at_once: dict[tuple[int, int], float] = {}  # (capsule, group id or -1: the arm)
         self._whole: tuple[Shape, Box] | None = None
         self._group_of: dict[int, Group] = {}
+
+    _KEPT = ("pairs", "body", "groups", "gaps", "order", "left", "least", "all")
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What is kept between processes (plan_cache): the gaps found, not the shapes swept
+        on the way to them (made again if a pair is still to be measured)."""
+        return {k: getattr(self, k) for k in self._KEPT}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for k in self._KEPT:
+            setattr(self, k, state[k])
+        self._swept = self._whole = None
+        self._at_once, self._group_of = {}, {}
 
     def gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
         """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once)."""
