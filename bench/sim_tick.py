@@ -112,6 +112,10 @@ def main() -> int:
     run_world(cold, 500, cold_leg)
     cold_tick = statistics.median(run_world(cold, TICKS, cold_leg) for _ in range(REPEATS))
     cold_step = statistics.median(run_space(cold, TICKS) for _ in range(REPEATS))
+    cpu_cold = statistics.median(run_world(cold, TICKS, cold_leg, time.process_time)
+                                 for _ in range(REPEATS))
+    cpu_cold_step = statistics.median(run_space(cold, TICKS, time.process_time)
+                                      for _ in range(REPEATS))
     rest = make_world()
     rest.step(100)
     idle = statistics.median(_idle(rest, TICKS) for _ in range(REPEATS))
@@ -124,6 +128,8 @@ def main() -> int:
           f"(median of {REPEATS} x {TICKS} ticks)")
     print(f"cpu time: world tick {cpu_tick * 1e6:.1f} us, space.step {cpu_step * 1e6:.1f} us, "
           f"ratio {cpu_tick / cpu_step:.2f}, real-time factor {world.dt / cpu_tick:.0f}")
+    print(f"cpu time, nothing remembered: world tick {cpu_cold * 1e6:.1f} us, space.step "
+          f"{cpu_cold_step * 1e6:.1f} us, ratio {cpu_cold / cpu_cold_step:.2f}")
     print(f"tick_vs_step: {tick / step:.2f}")
     print(f"realtime_factor: {world.dt / tick:.0f}")
     print(f"cold_tick_vs_step: {cold_tick / cold_step:.2f}")
