@@ -13,9 +13,9 @@ Targets (issue 16):
                                   app on the shipped cell, whole process         <= 3
 
 The run, like every command, is timed after a warm-up run, so the YuMi's plans and sweeps come
-from its cache of earlier processes (episodic_yumi/plan_cache.py, in a cache folder of this
-bench's own), as they do for a user running an app again. What the first run of an app on a
-new cell costs, with every leg planned afresh, is printed too (no target):
+from its cache of earlier processes (plugins/episodic-yumi/episodic_yumi/plan_cache.py, in a
+cache folder of this bench's own), as they do for a user running an app again. What the first
+run of an app on a new cell costs, with every leg planned afresh, is printed too (no target):
 
     run_unplanned_vs_import_typer the same run with EPISODIC_NO_PLAN_CACHE=1
 
