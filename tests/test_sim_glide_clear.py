@@ -35,7 +35,7 @@ def _world(cell: Cell, kinds: dict, remember: bool) -> World:
 
 
 def _full_gaps(own: Swept, other: Swept, body, groups, pairs) -> list[tuple[int, float]]:  # noqa: ANN001
-    """Every pair's gap over the glide, as sim_sweep.glide_gaps measured them (all of them)."""
+    """Every pair's gap over the glide, all measured at once (the former sim_sweep.glide_gaps)."""
     root = other.root()
     shapes = [root.shape(k) for k in range(3)]
     whole_pts = [p for pts, _ in shapes for p in pts]

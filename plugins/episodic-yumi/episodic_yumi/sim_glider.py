@@ -322,7 +322,7 @@ class Glider:
             n = arm_next(arm, done)
             if n < nxt:
                 nxt = n
-        end = start + nxt - 1
+        end = self.start + nxt - 1
         self.world.wake_at(self.bridge, end if end < self.end else self.end)
         return True
 

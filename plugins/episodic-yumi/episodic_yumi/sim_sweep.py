@@ -9,10 +9,11 @@ shoulder angle stays within the range seen at the points glide_plan solved. So:
 - the forearm joins an elbow there to a wrist on wA-wB: within the hull of the two end
   elbows and wA, wB, grown by the sagitta.
 
-Each of these is a convex polygon grown by a radius. A pair is cleared for the whole glide
-when polygon and obstacle stay apart by more than their radii; boxes around whole groups (an
-obstacle, the other arm, the body) clear most pairs with one comparison. The gaps found are
-lower bounds of each pair's gap at the end, which is what the clearance odometer needs next.
+Each of these is a convex polygon grown by a radius (sim_shapes). A pair is cleared for the
+whole glide when polygon and obstacle stay apart by more than their radii; boxes around whole
+groups (an obstacle, the other arm, the body) clear most pairs with one comparison. The gaps
+found are lower bounds of each pair's gap at the end, which is what the clearance odometer
+needs next.
 """
 
 from __future__ import annotations
@@ -22,127 +23,13 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
+from episodic_yumi.sim_shapes import Box, Point, Shape, box_gap, box_of, hull, shape_gap
 
-Point = tuple[float, float]
-Shape = tuple[list[Point], float]  # a convex polygon (1 to 4 points, in order) and a radius
-Box = tuple[float, float, float, float]  # x0, y0, x1, y1
+__all__ = ["Box", "GlideGaps", "Group", "Point", "Shape", "Swept", "box_gap", "box_of",
+           "group_obstacles", "hull", "shape_gap"]
+
 _RAD = math.pi / 180.0
 EXACT_RUN = 4  # longer runs of points whose box touches the target are split, not measured
-
-
-def hull(points: Sequence[Point]) -> list[Point]:
-    """The convex hull of a few points, counter-clockwise (monotone chain)."""
-    pts = sorted(set(points))
-    if len(pts) <= 2:
-        return pts
-    chains = []
-    for seq in (pts, pts[::-1]):
-        out: list[Point] = []
-        for p in seq:
-            while len(out) >= 2:
-                o1, o2 = out[-1], out[-2]
-                if ((o1[0] - o2[0]) * (p[1] - o2[1]) - (o1[1] - o2[1]) * (p[0] - o2[0])) > 0:
-                    break
-                out.pop()
-            out.append(p)
-        chains.append(out)
-    lower, upper = chains
-    return lower[:-1] + upper[:-1]
-
-
-def box_of(shape: Shape) -> Box:
-    pts, r = shape
-    xs = [p[0] for p in pts]
-    ys = [p[1] for p in pts]
-    return min(xs) - r, min(ys) - r, max(xs) + r, max(ys) + r
-
-
-def box_gap(a: Box, b: Box) -> float:
-    """A lower bound of the distance between what two boxes hold (<= 0: they overlap)."""
-    return max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3])
-
-
-def _ends(n: int) -> tuple[tuple[int, int], ...]:
-    """The edges of a polygon of n points, as index pairs: a point is one edge onto itself,
-    two points one edge, three or more the closed ring."""
-    if n == 1:
-        return ((0, 0),)
-    if n == 2:
-        return ((0, 1),)
-    return tuple((i, (i + 1) % n) for i in range(n))
-
-
-_ENDS = {n: _ends(n) for n in range(1, 9)}
-
-
-def shape_gap(s: Shape, t: Shape) -> float:
-    """The gap between two grown convex polygons (<= 0: they touch).
-
-    That of the closest two edges (sim_clearance.seg_distance over every pair of edges),
-    worked out with each point's side of each edge and squared distance to it computed once:
-    a point inside the other polygon (on no edge's outer side), or two edges that cross,
-    is a touch; else the distance is the least from a corner of one to an edge of the other,
-    which is what the edge pairs' end-point distances come to (the same sums, so the same
-    floats)."""
-    p, q = s[0], t[0]
-    need = s[1] + t[1]
-    np_, nq = len(p), len(q)
-    ep = _ENDS[np_] if np_ <= 8 else _ends(np_)
-    eq = _ENDS[nq] if nq <= 8 else _ends(nq)
-    # side[v][e]: the cross product of edge e (of the other polygon) with point v from its start
-    # (> 0: to its left); d2[v][e]: v's squared distance to it (sim_clearance._pt_seg2).
-    sides_p, d2 = _sides(p, q, eq)
-    if nq >= 3:
-        for row in sides_p:
-            if min(row) >= 0.0:
-                return -need
-    sides_q, d2q = _sides(q, p, ep)
-    if np_ >= 3:
-        for row in sides_q:
-            if min(row) >= 0.0:
-                return -need
-    for i, (a, b) in enumerate(ep):
-        sa, sb = sides_p[a], sides_p[b]
-        for j, (c, e) in enumerate(eq):
-            d1, d2_ = sa[j], sb[j]
-            if (d1 > 0.0 > d2_) or (d1 < 0.0 < d2_):
-                d3, d4 = sides_q[c][i], sides_q[e][i]
-                if (d3 > 0.0 > d4) or (d3 < 0.0 < d4):
-                    return 0.0 - need  # two edges cross: distance 0 (as in seg_distance)
-    return math.sqrt(min(d2, d2q)) - need
-
-
-def _sides(pts: list[Point], poly: list[Point],
-           edges: tuple[tuple[int, int], ...]) -> tuple[list[list[float]], float]:
-    """For each point, its side of each edge of ``poly`` (cross product, > 0: left); and the
-    least squared distance from any of the points to any of the edges."""
-    segs = []
-    for c, e in edges:
-        ax, ay = poly[c]
-        abx, aby = poly[e][0] - ax, poly[e][1] - ay
-        segs.append((ax, ay, abx, aby, abx * abx + aby * aby))
-    rows = []
-    best = math.inf
-    for px, py in pts:
-        row = []
-        for ax, ay, abx, aby, ab2 in segs:
-            apx, apy = px - ax, py - ay
-            row.append(abx * apy - aby * apx)
-            t = (apx * abx + apy * aby) / ab2 if ab2 > 0.0 else 0.0
-            if t <= 0.0:
-                d = apx * apx + apy * apy
-            elif t >= 1.0:
-                apx -= abx
-                apy -= aby
-                d = apx * apx + apy * apy
-            else:
-                apx -= t * abx
-                apy -= t * aby
-                d = apx * apx + apy * apy
-            if d < best:
-                best = d
-        rows.append(row)
-    return rows, best
 
 
 def _elbows(shoulder: Point, l1: float, heading: float, q1_lo: float,

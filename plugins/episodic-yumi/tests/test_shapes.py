@@ -1,5 +1,5 @@
-"""What an arm sweeps over a glide: the shape gaps and the pairs' gaps are those of the plain
-edge-by-edge measure, to the last bit (the clearance odometer runs on them)."""
+"""The shapes an arm sweeps over a glide (sim_shapes): the gap of two is that of the plain
+edge-by-edge measure, to the last bit (the clearance odometer runs on it)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import random
 
 from episodic_yumi.sim_clearance import seg_distance
-from episodic_yumi.sim_sweep import Shape, hull, shape_gap
+from episodic_yumi.sim_shapes import Shape, hull, shape_gap
 
 
 def _inside(p: tuple[float, float], poly: list[tuple[float, float]]) -> bool:
