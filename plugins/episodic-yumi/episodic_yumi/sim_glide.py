@@ -12,9 +12,12 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from episodic_yumi.collision import GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_clearance import capsule_gap
 from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Q, glide_plan
+
+_RAD = math.pi / 180.0
 
 if TYPE_CHECKING:
     from episodic_yumi.sim_arm import ArmSim
@@ -225,13 +228,32 @@ def arm_state_due(arm: ArmSim, done: int) -> bool:
 def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     """A lower bound of the gap between the wrist capsule and the arm's own upper arm over
     the glide: it depends on the elbow and wrist angles alone, so the least gap at the
-    points solved, less how far the two can move relative to each other in between."""
+    points solved, less how far the two can move relative to each other in between.
+
+    When that comes to 0 or less, the first point found to bring it there gives the value:
+    a bound that may touch is used for its sign alone (sim_glider: the glide is refused, or
+    the pair stays on the watch), never as a gap."""
     segs = arm.segs()
     g = capsule_gap(segs[2], segs[0]) - plan.rel * (len(plan.solved) - 1)
     if g > 0.0:
         return g  # far enough even if all the relative motion closes the gap
+    # At each point solved, the wrist capsule and the upper arm as LineStepper.segments
+    # gives them (the same sums), without the forearm and the names.
+    line = arm.line
+    sx, sy, l1, l2, heading = line.sx, line.sy, line.l1, line.l2, line.heading
+    cos, sin = math.cos, math.sin
     out = math.inf
-    for q in plan.solved:
-        s = arm.line.segments(Joints(*q))
-        out = min(out, capsule_gap(s[2], s[0]))
-    return out - plan.rel / 2.0
+    half = plan.rel / 2.0
+    for q1, q2, q3 in plan.solved:
+        a1 = (heading + q1) * _RAD
+        a2 = a1 + q2 * _RAD
+        ex, ey = sx + l1 * cos(a1), sy + l1 * sin(a1)
+        wx, wy = ex + l2 * cos(a2), ey + l2 * sin(a2)
+        yaw = (heading + q1 + q2 + q3) * _RAD
+        g = capsule_gap((wx, wy, wx + GRIPPER_LENGTH * cos(yaw), wy + GRIPPER_LENGTH * sin(yaw),
+                         WRIST_RADIUS, ""), (sx, sy, ex, ey, UPPER_ARM_RADIUS, ""))
+        if g < out:
+            out = g
+            if g - half <= 0.0:
+                break  # the least is no more than this: it may touch
+    return out - half

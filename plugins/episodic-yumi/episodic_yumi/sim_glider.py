@@ -35,7 +35,7 @@ from episodic_yumi.sim_glide import (
     self_gap,
 )
 from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Memo, Q
-from episodic_yumi.sim_sweep import Group, Swept, glide_gaps, group_obstacles
+from episodic_yumi.sim_sweep import GlideGaps, Group, Swept, group_obstacles
 
 if TYPE_CHECKING:
     from episodic_yumi.sim import YumiBridge
@@ -103,19 +103,29 @@ class Glider:
             self._finish(self.end - self.start)
         if self.world.obstacles_moving:
             return False
+        arms = self.bridge.arms
+        ticks = LONG
         plans = []
-        for arm in self.bridge.arms:
-            plan = arm_plan(arm)
-            if plan is None:
+        for arm in arms:
+            got = arm_plan(arm)
+            if got is None:
                 return False
-            plans.append(plan)
-        ticks = min(min(p[0] for p in plans),
-                    min(g.glide_limit() for g in self.bridge.grippers))
+            if got[0] < ticks:
+                ticks = got[0]
+            plans.append(got[1])
+        for grip in self.bridge.grippers:
+            limit = grip.glide_limit()
+            if limit < ticks:
+                ticks = limit
         if ticks >= LONG:
             return self._rest(tick)
-        if ticks < 2 or not self._begin(tick, ticks, [p[1] for p in plans]):
+        if ticks < 2 or not self._begin(tick, ticks, plans):
             return False
-        first = min(arm_next(arm, 0) for arm in self.bridge.arms)
+        first = arm_next(arms[0], 0)
+        for arm in arms[1:]:
+            nxt = arm_next(arm, 0)
+            if nxt < first:
+                first = nxt
         if first == 1:
             return self._look(tick)
         self.world.wake_at(self.bridge, min(tick + first - 1, self.end))
@@ -184,10 +194,15 @@ class Glider:
         return False
 
     def _clear(self, glides: list[Glide], ends: list[Q | None]) -> bool:
-        """Measure every clearance pair of each moving arm against what the arms sweep over
+        """Measure the clearance pairs of each moving arm against what the arms sweep over
         the glide (remembered for a glide seen before); True when all stay apart, or at
         least all that the odometer says could close on the way. The gaps found are kept in
-        the glides, for the clearance to go on from when they end."""
+        the glides, for the clearance to go on from when they end: all of them when all
+        stay apart, else those that could close.
+
+        The pairs that could close are measured first, and the first that touches refuses
+        the glide (most refusals are the wrist against the arm's own upper arm, cheapest of
+        all); the others only then, to know whether all stay apart."""
         arms = self.bridge.arms
         world = self.world
         around = self._around()
@@ -201,32 +216,48 @@ class Glider:
                 arm.check(arm.joints, arm.travel)  # builds the pairs
             clear = arm.clear
             assert clear is not None
+            # The wrist against the upper arm first: the same for the whole plan, and the
+            # reason for most halvings (it is due and touches: no sweep can help).
+            own = self._own(arm, plan)
+            own_due = 2.0 * (arm.travel + gl.ticks * plan.rate) >= clear.self_due
+            if own_due and own <= 0.0:
+                return False
             og = glides[1 - k]
             key = (plan.key, gl.ticks, around,
                    (og.plan.key, og.ticks) if og.plan is not None else other.joints)
             found = arm.sweeps.get(key)
-            if found is MISS:
-                swept = [_swept(a, g, e) for a, g, e in zip(arms, glides, ends, strict=True)]
-                pairs = [n for n, p in enumerate(clear.pairs) if p[0] != 2]
-                gaps = glide_gaps(swept[k], swept[1 - k], arm.body_box,
-                                  self._obstacle_groups(), clear.pairs, pairs)
-                found = (gaps, min(g for _, g in gaps), self_gap(arm, plan))
-                arm.sweeps.put(key, found)
-            gaps, least, own = found
-            if least > 0.0 and own > 0.0:
-                gl.swept, gl.self_swept = gaps, own
+            if found is not MISS and not found.left and found.least > 0.0 and own > 0.0:
+                gl.swept, gl.self_swept = found.all, own
                 continue
-            # Something comes close: enough if it is not among what could close by now.
+            # Something may come close: enough if it is not among what could close by now.
             rate = plan.rate + (0.0 if og.plan is None else og.plan.rate)
             total = arm.travel + other.travel + world.obstacle_travel
-            due, own_due = clear.due_within(total + gl.ticks * rate,
-                                            2.0 * (arm.travel + gl.ticks * plan.rate))
-            wanted = set(due)
-            gl.swept = [(n, g) for n, g in gaps if n in wanted]
-            if any(g <= 0.0 for _, g in gl.swept) or (own_due and own <= 0.0):
-                return False
-            gl.self_swept = own if own_due else None
+            due = clear.due_by(total + gl.ticks * rate)
+            if found is MISS:
+                found = GlideGaps(clear.pairs, arm.body_box, self._obstacle_groups())
+                arm.sweeps.put(key, found)
+
+            def swept(arm: ArmSim = arm, k: int = k) -> tuple[Swept, Swept]:
+                return (_swept(arm, glides[k], ends[k]),
+                        _swept(arms[1 - k], glides[1 - k], ends[1 - k]))
+
+            for n in due:
+                if found.gap(n, swept) <= 0.0:
+                    return False
+            if own > 0.0 and all(found.gap(n, swept) > 0.0 for n in found.order):
+                gl.swept, gl.self_swept = found.all, own
+            else:
+                gl.swept = [(n, found.gaps[n]) for n in due]
+                gl.self_swept = own if own_due else None
         return True
+
+    @staticmethod
+    def _own(arm: ArmSim, plan: GlidePlan) -> float:
+        """The wrist against the arm's own upper arm over the plan: the same for every
+        length of glide along it (sim_glide.self_gap), so worked out once."""
+        if plan.own is None:
+            plan.own = self_gap(arm, plan)
+        return plan.own
 
     def _around(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
         """Where the obstacles are (a door may have moved), as part of a sweep's key."""
@@ -258,16 +289,18 @@ class Glider:
 
     def _look(self, tick: int) -> bool:
         """The state changes due on ``tick`` of the glide; then the next look."""
-        assert self.start is not None
-        done = tick - self.start + 1
+        start = self.start
+        assert start is not None
+        done = tick - start + 1
         arms = self.bridge.arms
         states = []
         for arm in arms:
             gl = arm.glide
             assert gl is not None
-            landing = gl.lands and done == gl.ticks
+            plan = gl.plan
+            landing = plan is not None and gl.ticks == plan.ticks and done == gl.ticks
             state = landing or arm_state_due(arm, done)
-            if state and gl.plan is not None:
+            if state and plan is not None:
                 arm_show_tool(arm, done)
             states.append((landing, state))
         for arm, (landing, state) in zip(arms, states, strict=True):
@@ -284,8 +317,13 @@ class Glider:
                 arm.bookkeep(tick)
         if self.start is None:
             return True
-        nxt = min(arm_next(arm, done) for arm in arms)
-        self.world.wake_at(self.bridge, min(self.start + nxt - 1, self.end))
+        nxt = LONG
+        for arm in arms:
+            n = arm_next(arm, done)
+            if n < nxt:
+                nxt = n
+        end = self.start + nxt - 1
+        self.world.wake_at(self.bridge, end if end < self.end else self.end)
         return True
 
 

@@ -39,7 +39,7 @@ class GlidePlan:
     profile of stretches (end time in ticks, end distance in mm, mm per tick)."""
 
     __slots__ = ("ticks", "tx", "ty", "ux", "uy", "times", "arcs", "speeds", "rate", "slack",
-                 "rel", "solved", "key", "ends")
+                 "rel", "solved", "key", "ends", "own")
 
     def __init__(self, ticks: int, tx: float, ty: float, ux: float, uy: float,
                  times: list[float], arcs: list[float], speeds: list[float], rate: float,
@@ -52,6 +52,7 @@ class GlidePlan:
         self.solved = solved  # the joints at the points solved, the start first
         self.key: tuple[float, ...] = ()  # what it was planned from (Memo)
         self.ends: dict[int, Q] = {}  # the joints after so many ticks of it, once solved
+        self.own: float | None = None  # sim_glide.self_gap of it, once worked out
 
     def arc(self, done: float) -> float:
         """How far along the line the tool is after ``done`` ticks."""
@@ -106,7 +107,9 @@ def glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw:
     at = [_rates(line, wx + i * span * ux, wy + i * span * uy, ux, uy) for i in range(n + 1)]
     rates = []
     for i, (a, b) in enumerate(zip(solved, solved[1:], strict=False)):
-        r = [max(abs(b[k] - a[k]) / span, at[i][k], at[i + 1][k]) for k in range(3)]
+        s0, s1 = at[i], at[i + 1]
+        r = [max(abs(b[0] - a[0]) / span, s0[0], s1[0]), max(abs(b[1] - a[1]) / span, s0[1], s1[1]),
+             max(abs(b[2] - a[2]) / span, s0[2], s1[2])]
         if i * span < closest < (i + 1) * span:
             r = [max(v, w) for v, w in zip(r, _rates(line, wx + closest * ux,
                                                      wy + closest * uy, ux, uy), strict=True)]

@@ -9,86 +9,27 @@ shoulder angle stays within the range seen at the points glide_plan solved. So:
 - the forearm joins an elbow there to a wrist on wA-wB: within the hull of the two end
   elbows and wA, wB, grown by the sagitta.
 
-Each of these is a convex polygon grown by a radius. A pair is cleared for the whole glide
-when polygon and obstacle stay apart by more than their radii; boxes around whole groups (an
-obstacle, the other arm, the body) clear most pairs with one comparison. The gaps found are
-lower bounds of each pair's gap at the end, which is what the clearance odometer needs next.
+Each of these is a convex polygon grown by a radius (sim_shapes). A pair is cleared for the
+whole glide when polygon and obstacle stay apart by more than their radii; boxes around whole
+groups (an obstacle, the other arm, the body) clear most pairs with one comparison. The gaps
+found are lower bounds of each pair's gap at the end, which is what the clearance odometer
+needs next.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
-from episodic_yumi.sim_clearance import seg_distance
+from episodic_yumi.sim_shapes import Box, Point, Shape, box_gap, box_of, hull, shape_gap
 
-Point = tuple[float, float]
-Shape = tuple[list[Point], float]  # a convex polygon (1 to 4 points, in order) and a radius
-Box = tuple[float, float, float, float]  # x0, y0, x1, y1
+__all__ = ["Box", "GlideGaps", "Group", "Point", "Shape", "Swept", "box_gap", "box_of",
+           "group_obstacles", "hull", "shape_gap"]
+
 _RAD = math.pi / 180.0
 EXACT_RUN = 4  # longer runs of points whose box touches the target are split, not measured
-
-
-def hull(points: Sequence[Point]) -> list[Point]:
-    """The convex hull of a few points, counter-clockwise (monotone chain)."""
-    pts = sorted(set(points))
-    if len(pts) <= 2:
-        return pts
-
-    def half(seq: list[Point]) -> list[Point]:
-        out: list[Point] = []
-        for p in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(pts[::-1])
-    return lower[:-1] + upper[:-1]
-
-
-def box_of(shape: Shape) -> Box:
-    pts, r = shape
-    xs = [p[0] for p in pts]
-    ys = [p[1] for p in pts]
-    return min(xs) - r, min(ys) - r, max(xs) + r, max(ys) + r
-
-
-def box_gap(a: Box, b: Box) -> float:
-    """A lower bound of the distance between what two boxes hold (<= 0: they overlap)."""
-    return max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3])
-
-
-def _inside(p: Point, poly: list[Point]) -> bool:
-    """Whether p is inside a counter-clockwise polygon of three or more points."""
-    n = len(poly)
-    for i in range(n):
-        a, b = poly[i], poly[(i + 1) % n]
-        if (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) < 0:
-            return False
-    return True
-
-
-def _edges(poly: list[Point]) -> list[tuple[Point, Point]]:
-    if len(poly) == 1:
-        return [(poly[0], poly[0])]
-    if len(poly) == 2:
-        return [(poly[0], poly[1])]
-    return [(poly[i], poly[(i + 1) % len(poly)]) for i in range(len(poly))]
-
-
-def shape_gap(s: Shape, t: Shape) -> float:
-    """The gap between two grown convex polygons (<= 0: they touch)."""
-    p, q = s[0], t[0]
-    need = s[1] + t[1]
-    if (len(q) >= 3 and any(_inside(v, q) for v in p)) or (
-            len(p) >= 3 and any(_inside(v, p) for v in q)):
-        return -need
-    d = min(seg_distance(a[0], a[1], b[0], b[1], c[0], c[1], e[0], e[1])
-            for a, b in _edges(p) for c, e in _edges(q))
-    return d - need
 
 
 def _elbows(shoulder: Point, l1: float, heading: float, q1_lo: float,
@@ -99,6 +40,40 @@ def _elbows(shoulder: Point, l1: float, heading: float, q1_lo: float,
     sag = l1 * (1.0 - math.cos((b - a) / 2.0))
     return ((sx + l1 * math.cos(a), sy + l1 * math.sin(a)),
             (sx + l1 * math.cos(b), sy + l1 * math.sin(b)), sag)
+
+
+class _Node:
+    """One run's three capsule shapes: their points and radii, their boxes, and the hulls
+    once a pair needs them (most pairs are cleared by the boxes alone; a box of the points
+    is that of their hull, whose corners are the extreme points)."""
+
+    __slots__ = ("pts", "radii", "boxes", "shapes")
+
+    def __init__(self, pts: list[list[Point]], radii: list[float]) -> None:
+        self.pts, self.radii = pts, radii
+        self.boxes = [_box(p, r) for p, r in zip(pts, radii, strict=True)]
+        self.shapes: list[Shape | None] = [None, None, None]
+
+    def shape(self, i: int) -> Shape:
+        got = self.shapes[i]
+        if got is None:
+            got = self.shapes[i] = (hull(self.pts[i]), self.radii[i])
+        return got
+
+
+def _box(pts: list[Point], r: float) -> Box:
+    x0 = x1 = pts[0][0]
+    y0 = y1 = pts[0][1]
+    for x, y in pts:
+        if x < x0:
+            x0 = x
+        elif x > x1:
+            x1 = x
+        if y < y0:
+            y0 = y
+        elif y > y1:
+            y1 = y
+    return x0 - r, y0 - r, x1 + r, y1 + r
 
 
 class Swept:
@@ -117,17 +92,18 @@ class Swept:
         self.g = (GRIPPER_LENGTH * math.cos(yaw * _RAD), GRIPPER_LENGTH * math.sin(yaw * _RAD))
         self.points, self.q1s, self.slack = points, q1s, slack
         self.last = len(points) - 1
-        self._nodes: dict[tuple[int, int], tuple[list[Shape], list[Box]]] = {}
+        self._nodes: dict[tuple[int, int], _Node] = {}
 
     @classmethod
     def at_rest(cls, capsules: Sequence[tuple[float, float, float, float, float, str]]) -> Swept:
         self = cls.__new__(cls)
-        shapes: list[Shape] = [([(c[0], c[1]), (c[2], c[3])], c[4]) for c in capsules]
+        node = _Node([[(c[0], c[1]), (c[2], c[3])] for c in capsules], [c[4] for c in capsules])
+        node.shapes = [(pts, r) for pts, r in zip(node.pts, node.radii, strict=True)]
         self.last = 1
-        self._nodes = {(0, 1): (shapes, [box_of(sh) for sh in shapes])}
+        self._nodes = {(0, 1): node}
         return self
 
-    def node(self, a: int, b: int) -> tuple[list[Shape], list[Box]]:
+    def node(self, a: int, b: int) -> _Node:
         key = (a, b)
         got = self._nodes.get(key)
         if got is not None:
@@ -137,16 +113,26 @@ class Swept:
                               max(q1s) + self.slack)
         wa, wb = self.points[a][2], self.points[b][2]
         gx, gy = self.g
-        shapes: list[Shape] = [
-            (hull([self.shoulder, e1, e2]), UPPER_ARM_RADIUS + sag),
-            (hull([e1, e2, wa, wb]), FOREARM_RADIUS + sag),
-            (hull([wa, (wa[0] + gx, wa[1] + gy), wb, (wb[0] + gx, wb[1] + gy)]), WRIST_RADIUS),
+        ta, tb = (wa[0] + gx, wa[1] + gy), (wb[0] + gx, wb[1] + gy)
+        got = self._nodes[key] = _Node.__new__(_Node)
+        got.pts = [[self.shoulder, e1, e2], [e1, e2, wa, wb], [wa, ta, wb, tb]]
+        r1, r2 = UPPER_ARM_RADIUS + sag, FOREARM_RADIUS + sag
+        got.radii = [r1, r2, WRIST_RADIUS]
+        got.shapes = [None, None, None]
+        (sx, sy), (x1, y1), (x2, y2) = self.shoulder, e1, e2
+        (xa, ya), (xb, yb) = wa, wb
+        r3 = WRIST_RADIUS
+        got.boxes = [  # _box of each, the extremes picked directly
+            (min(sx, x1, x2) - r1, min(sy, y1, y2) - r1, max(sx, x1, x2) + r1,
+             max(sy, y1, y2) + r1),
+            (min(x1, x2, xa, xb) - r2, min(y1, y2, ya, yb) - r2, max(x1, x2, xa, xb) + r2,
+             max(y1, y2, ya, yb) + r2),
+            (min(xa, ta[0], xb, tb[0]) - r3, min(ya, ta[1], yb, tb[1]) - r3,
+             max(xa, ta[0], xb, tb[0]) + r3, max(ya, ta[1], yb, tb[1]) + r3),
         ]
-        got = (shapes, [box_of(sh) for sh in shapes])
-        self._nodes[key] = got
         return got
 
-    def root(self) -> tuple[list[Shape], list[Box]]:
+    def root(self) -> _Node:
         return self.node(0, self.last)
 
     def gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
@@ -154,14 +140,15 @@ class Swept:
         first, split in halves while they touch, exact only for runs of a few points."""
         if b < 0:
             b = self.last
-        shapes, boxes = self.node(a, b)
-        g = box_gap(boxes[i], box)
+        node = self._nodes.get((a, b)) or self.node(a, b)
+        nb = node.boxes[i]
+        g = max(box[0] - nb[2], nb[0] - box[2], box[1] - nb[3], nb[1] - box[3])  # box_gap
         if g > 0.0:
             return g
         if b - a > EXACT_RUN:
             g = -math.inf
         else:
-            g = shape_gap(shapes[i], target)
+            g = shape_gap(node.shape(i), target)
             if g > 0.0 or b - a == 1:
                 return g
         mid = (a + b) // 2
@@ -203,31 +190,72 @@ def group_obstacles(obstacles: Sequence[Shape], near: float = 60.0) -> list[Grou
     return [Group(m) for m in groups.values()]
 
 
-def glide_gaps(own: Swept, other: Swept, body: tuple[Shape, Box], groups: Sequence[Group],
-               pairs: Sequence[tuple[int, int, int]],
-               due: Sequence[int]) -> list[tuple[int, float]]:
-    """A lower bound of the gap over the glide of each pair in ``due`` (indices into
-    ``pairs``, sim_clearance.Clearance.pairs: arm, body, self, obstacle); the wrist against
-    its own upper arm is not among them (sim_glide.self_gap). The other arm counts with its
-    whole glide's shapes, and is first tried as one shape, as is each group of obstacles."""
-    shapes, boxes = other.root()
-    whole: Shape = (hull([p for pts, _ in shapes for p in pts]), max(r for _, r in shapes))
-    whole_box = box_of(whole)
-    group_of = {i: g for g in groups for i, _, _ in g.members}
-    at_once: dict[tuple[int, int], float] = {}  # (capsule, group id or -1 for the arm)
-    out = []
-    for n in due:
-        kind, i, j = pairs[n]
+class GlideGaps:
+    """A lower bound of the gap over one glide of each clearance pair (indices into
+    sim_clearance.Clearance.pairs: arm, body, self, obstacle), worked out when first asked
+    for and kept: a glide is refused at its first pair that touches, and a later try of the
+    same glide asks for the rest. The wrist against its own upper arm is not among them
+    (sim_glide.self_gap). The other arm counts with its whole glide's
+    shapes, and is first tried as one shape, as is each group of obstacles."""
+
+    __slots__ = ("pairs", "body", "groups", "gaps", "order", "left", "least", "all",
+                 "_swept",
+                 "_at_once", "_whole", "_group_of")
+
+    def __init__(self, pairs: Sequence[tuple[int, int, int]], body: tuple[Shape, Box],
+                 groups: Sequence[Group]) -> None:
+        self.pairs, self.body, self.groups = pairs, body, groups
+        self.gaps: dict[int, float] = {}
+        self.order = [n for n, p in enumerate(pairs) if p[0] != 2]
+        self.left = len(self.order)  # pairs not measured yet
+        self.least = math.inf  # once all are measured: the least gap, and all as a list
+        self.all: list[tuple[int, float]] = []
+        self._swept: tuple[Swept, Swept] | None = None
+        self._at_once: dict[tuple[int, int], float] = {}  # (capsule, group id or -1: the arm)
+        self._whole: tuple[Shape, Box] | None = None
+        self._group_of: dict[int, Group] = {}
+
+    _KEPT = ("pairs", "body", "groups", "gaps", "order", "left", "least", "all")
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What is kept between processes (plan_cache): the gaps found, not the shapes swept
+        on the way to them (made again if a pair is still to be measured)."""
+        return {k: getattr(self, k) for k in self._KEPT}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for k in self._KEPT:
+            setattr(self, k, state[k])
+        self._swept = self._whole = None
+        self._at_once, self._group_of = {}, {}
+
+    def gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
+        """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once)."""
+        g = self.gaps.get(n)
+        if g is not None:
+            return g
+        if self._swept is None:
+            self._swept = swept()
+        own, other = self._swept
+        kind, i, j = self.pairs[n]
+        at_once = self._at_once
         if kind == 0:
+            if self._whole is None:
+                root = other.root()
+                whole: Shape = (hull([p for k in range(3) for p in root.shape(k)[0]]),
+                                max(root.radii))
+                self._whole = (whole, box_of(whole))
             g = at_once.get((i, -1))
             if g is None:
-                g = at_once[(i, -1)] = own.gap(i, whole, whole_box)
+                g = at_once[(i, -1)] = own.gap(i, *self._whole)
             if g <= 0.0:
-                g = own.gap(i, shapes[j], boxes[j])
+                root = other.root()
+                g = own.gap(i, root.shape(j), root.boxes[j])
         elif kind == 1:
-            g = own.gap(i, body[0], body[1])
+            g = own.gap(i, self.body[0], self.body[1])
         else:
-            grp = group_of[j]
+            if not self._group_of:
+                self._group_of = {k: grp for grp in self.groups for k, _, _ in grp.members}
+            grp = self._group_of[j]
             key = (i, id(grp))
             g = at_once.get(key)
             if g is None:
@@ -235,5 +263,11 @@ def glide_gaps(own: Swept, other: Swept, body: tuple[Shape, Box], groups: Sequen
             if g <= 0.0:
                 shape, box = next((sh, bx) for k, sh, bx in grp.members if k == j)
                 g = own.gap(i, shape, box)
-        out.append((n, g))
-    return out
+        self.gaps[n] = g
+        self.left -= 1
+        if not self.left:  # all measured: what the sweep was for is no longer needed
+            self.all = [(k, self.gaps[k]) for k in self.order]
+            self.least = min(g for _, g in self.all)
+            self._swept = self._whole = None
+            self._at_once, self._group_of = {}, {}
+        return g
