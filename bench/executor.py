@@ -2,7 +2,9 @@
 
 Prints, last, one per line:
 - cycle_vs_handcoded: the learned app's mean machine-tending cycle over the hand-written
-  program's (bench/handcoded_tending.py), same cell and outcomes (target ≤ 1.05);
+  program's (bench/handcoded_tending.py, tuned: the door opened while fetching, waiting at the
+  tester), same cell and outcomes (target ≤ 1.11 for the plain learned app; against the naive
+  program, which copies the tutor's steps, it is 1.0: bench/cycle.py prints both);
 - cycle_vs_demo: the learned app's mean cycle over the tutor's demonstrated cycle (≤ 0.5).
 
 The executor's own cost (executor_overhead, against a replay that steps as the run does) is
