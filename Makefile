@@ -22,7 +22,7 @@ run: $(STAMP)
 	@$(BIN)/episodic teach cells/machine_tending.yaml --app my_tending
 
 # Everything (CI runs this: .ci/run): ~1800 tests in $(WORKERS) processes (pytest-xdist; a
-# test module stays in one process, so its fixtures start once), ~4 min on 2 cores, then the
+# test module stays in one process, so its fixtures start once), ~3 min on 2 cores, then the
 # benches in their quick mode; prints the time it took.
 WORKERS ?= 2
 test: $(STAMP)
