@@ -42,7 +42,10 @@ from episodic_yumi.sim_profile import Memo
 
 FORMAT = 1
 OFF_ENV = "EPISODIC_NO_PLAN_CACHE"
-KEEP_ENTRIES = 1024  # of each memo, the most recently used (the shipped cell uses about 300)
+# Of each memo, the most recently used: reading an entry back costs 10-20 µs against 0.1-1 ms
+# to work it out, but an entry this run does not need is all cost (the shipped app uses
+# about 80 plans, 30 sweeps and 30 zone crossings; 512 of each is a file of about 0.7 MB).
+KEEP_ENTRIES = 512
 KEEP_FILES = 32  # settings (cells, arms) kept in the folder, the most recently used
 _TAG = "episodic-yumi plans"
 
