@@ -89,10 +89,17 @@ def place_waits(
     the event and that wait must allow (the cell may be faster or slower than the tutor)."""
     waits: dict[int, list[Observed]] = {}
     carried: dict[int, set[tuple[str, str]]] = {}
+    starts = [s.t0 for s in segs]
+    in_order = all(a <= b for a, b in zip(starts, starts[1:], strict=False))
     for ev in outside:
-        # a step given on the tick the event came is the tutor's answer to it
-        started = [i for i, s in enumerate(segs) if s.t0 < ev.tick]
-        j = (max(started) + 1) if started else 0
+        # a step given on the tick the event came is the tutor's answer to it: j is one past
+        # the last step started before the event (a bisection when the steps are in time
+        # order, as they are: a long demonstration has thousands of events and steps)
+        if in_order:
+            j = bisect_left(starts, ev.tick)
+        else:
+            started = [i for i, s in enumerate(segs) if s.t0 < ev.tick]
+            j = (max(started) + 1) if started else 0
         if j >= len(segs):
             continue  # after the last step: nothing waited for it
         m = next((k for k in range(j, len(segs)) if ev.element in touched.of(segs[k])), j)

@@ -242,10 +242,21 @@ class Touched:
         self.ticks = [e.tick for e in self.events]
         self.outside = [e for e in events if outside(e)]
         self.settle = settle_ticks
+        # each element's outside changes by tick: a window is then one bisection, not a look
+        # at every outside change of the recording (quadratic over an hour's demonstration)
+        self._outside_ticks: dict[str, list[int]] = {}
+        for e in self.outside:
+            self._outside_ticks.setdefault(e.element, []).append(e.tick)
+        for ticks in self._outside_ticks.values():
+            ticks.sort()
 
     def outside_between(self, element: str, t0: int, t1: int) -> bool:
         """Whether something outside the robot changed `element` between the two ticks."""
-        return any(e.element == element and t0 <= e.tick <= t1 for e in self.outside)
+        ticks = self._outside_ticks.get(element)
+        if not ticks:
+            return False
+        i = bisect_left(ticks, t0)
+        return i < len(ticks) and ticks[i] <= t1
 
     def of(self, seg: Segment) -> set[str]:
         if seg.type == CMD:
