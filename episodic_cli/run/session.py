@@ -79,14 +79,18 @@ class Session:
                     left -= calm
                     continue
             left -= 1
-            world.step()
-            if rec is not None:
-                rec.on_tick()
-            ex = self.executor
-            if ex is not None:
-                ex.tick()
-            for hook in self._tick_hooks:
-                hook()
+            self._tick()
+
+    def _tick(self) -> None:
+        """One tick that the executor, the recorder and the hooks all see."""
+        self.world.step()
+        if self.recorder is not None:
+            self.recorder.on_tick()
+        ex = self.executor
+        if ex is not None:
+            ex.tick()
+        for hook in self._tick_hooks:
+            hook()
 
     def _calm(self, limit: int) -> int:
         return calm_ticks(self.world, self.executor, limit)
@@ -197,11 +201,17 @@ class Session:
         ex = self.executor
         assert ex is not None
         end = self.world.tick + round(max_sim_time / self.world.dt)
-        while self.world.tick < end and ex.driving:
+        world = self.world
+        while world.tick < end and ex.driving:
             if ex.waiting_for_trigger:
                 break  # back in Init after a batch: the operator's turn
-            quiet = self.recorder is None and not self._tick_hooks
-            self.step(max(1, self._calm(end - self.world.tick)) if quiet else 1)
+            # what step() does, with the calm stretch worked out once, not again inside it
+            if self.recorder is None and not self._tick_hooks:
+                calm = self._calm(end - world.tick)
+                if calm > 0:
+                    world.step(calm)
+                    continue
+            self._tick()
         return ex.status
 
     def fix_header(self, info: ExceptionInfo) -> dict[str, str | None]:
