@@ -124,6 +124,10 @@ class RabbitNode:
                 stderr=subprocess.DEVNULL,
                 start_new_session=True,
             )
+        # A pid file left by the node before a restart names a process that is gone: `wait`
+        # could read it before the new node writes its own and give up at once. Without one,
+        # `wait` waits for the file to appear.
+        (self.root / "rabbit.pid").unlink(missing_ok=True)
         with open(self.root / "server.out", "ab") as out:
             # Its own session, so a Ctrl-C meant for pytest does not reach the broker first.
             self._server = subprocess.Popen(
@@ -142,7 +146,9 @@ class RabbitNode:
         )
         if wait.returncode != 0 or not self.running:
             self._kill_server()
-            raise NodeError(f"rabbitmq-server did not start:\n{self._tail()}")
+            why = (wait.stderr or wait.stdout or b"").decode(errors="replace")[-500:]
+            raise NodeError(f"rabbitmq-server did not start (rabbitmqctl wait: {why}):\n"
+                            f"{self._tail()}")
 
     def stop(self, timeout: float = 30.0) -> None:
         """Stop the node (its data stays, so durable queues survive a later `start()`)."""
