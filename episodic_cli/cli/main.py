@@ -108,7 +108,8 @@ def build(names: Iterable[str] | None = None) -> typer.Typer:
         rich_markup_mode=None,
     )
     top.callback()(root)
-    wanted = BUILTIN if names is None else [n for n in BUILTIN if n in set(names)]
+    asked = None if names is None else set(names)
+    wanted = BUILTIN if asked is None else [n for n in BUILTIN if n in asked]
     for add in dict.fromkeys(BUILTIN[n] for n in wanted):  # teach, learn, run: one adder
         add(top)
     return top

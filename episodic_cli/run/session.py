@@ -69,20 +69,18 @@ class Session:
 
     # ---- the clock
     def step(self, n: int = 1) -> None:
-        world, rec = self.world, self.recorder
         left = n
         while left > 0:
-            if rec is None and not self._tick_hooks:
-                calm = self._calm(left)
-                if calm > 0:
-                    world.step(calm)
-                    left -= calm
-                    continue
-            left -= 1
-            self._tick()
+            left -= self._step_stretch(left)
 
-    def _tick(self) -> None:
-        """One tick that the executor, the recorder and the hooks all see."""
+    def _step_stretch(self, limit: int) -> int:
+        """Step through the calm stretch ahead (at most ``limit`` ticks) at once, or else one
+        tick that the executor, the recorder and the hooks all see; the ticks stepped."""
+        if self.recorder is None and not self._tick_hooks:
+            calm = self._calm(limit)
+            if calm > 0:
+                self.world.step(calm)
+                return calm
         self.world.step()
         if self.recorder is not None:
             self.recorder.on_tick()
@@ -91,6 +89,7 @@ class Session:
             ex.tick()
         for hook in self._tick_hooks:
             hook()
+        return 1
 
     def _calm(self, limit: int) -> int:
         return calm_ticks(self.world, self.executor, limit)
@@ -200,18 +199,12 @@ class Session:
         """Step until the run completes, stops in an exception, or the sim time runs out."""
         ex = self.executor
         assert ex is not None
-        end = self.world.tick + round(max_sim_time / self.world.dt)
         world = self.world
+        end = world.tick + round(max_sim_time / world.dt)
         while world.tick < end and ex.driving:
             if ex.waiting_for_trigger:
                 break  # back in Init after a batch: the operator's turn
-            # what step() does, with the calm stretch worked out once, not again inside it
-            if self.recorder is None and not self._tick_hooks:
-                calm = self._calm(end - world.tick)
-                if calm > 0:
-                    world.step(calm)
-                    continue
-            self._tick()
+            self._step_stretch(end - world.tick)
         return ex.status
 
     def fix_header(self, info: ExceptionInfo) -> dict[str, str | None]:
