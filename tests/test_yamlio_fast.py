@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 from conftest import REPO
 
-from episodic_cli.store import yamlio
+from episodic_cli.store import yaml_parse, yamlio
 
-pytestmark = pytest.mark.skipif(yamlio._CLoader is None, reason="PyYAML built without libyaml")
+pytestmark = pytest.mark.skipif(yaml_parse._CLoader is None, reason="PyYAML built without libyaml")
 
 SHIPPED = sorted([*REPO.glob("cells/*.yaml"), *REPO.glob("apps_library/*/app.yaml"),
                   *REPO.glob("plugins/*/*/cells/*.yaml")])
@@ -18,7 +18,7 @@ SHIPPED = sorted([*REPO.glob("cells/*.yaml"), *REPO.glob("apps_library/*/app.yam
 def pure(text: str, path: str) -> yamlio.Parsed:
     """`parse_text` with the C loader switched off."""
     mp = pytest.MonkeyPatch()
-    mp.setattr(yamlio, "_CLoader", None)
+    mp.setattr(yaml_parse, "_CLoader", None)
     try:
         return yamlio.parse_text(text, path)
     finally:

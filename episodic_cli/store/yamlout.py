@@ -14,8 +14,6 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import yaml
-
 from episodic_cli.store.yamlio import resolve_plain
 
 DECIMALS = 6  # a micrometre, a microsecond: finer than anything we measure
@@ -69,7 +67,10 @@ def _plain_ok(text: str) -> bool:
     # `<<` is a merge key to YAML 1.1, and yamlio refuses it as a key.
     if text == "<<" or text.lower() in _YAML11_BOOLS or resolve_plain(text) != text:
         return False
-    # The 1.1 resolver also knows timestamps, sexagesimals and 1_000: ask it.
+    # The 1.1 resolver also knows timestamps, sexagesimals and 1_000: ask it. Imported here:
+    # reading an app (which imports this module's writer) must not cost PyYAML's import.
+    import yaml
+
     try:
         return bool(yaml.safe_load(text) == text)
     except yaml.YAMLError:
