@@ -224,3 +224,12 @@ def main() -> NoReturn:
             sys.exit(2)
         raise
     sys.exit(0)
+
+
+def console() -> NoReturn:
+    """The `episodic` console script: `main`, then the process ends without the interpreter's
+    teardown when nothing is left running (cli/leave.py); `main` itself raises SystemExit, as
+    tests and embedders expect."""
+    from episodic_cli.cli.leave import run_then_leave
+
+    run_then_leave(main)
