@@ -17,6 +17,8 @@ FLOOR, OUTLINE, MACHINE, PART, ROBOT, LABEL = range(6)
 
 @dataclass(frozen=True)
 class Circle:
+    """A disc (a part, a slot, a joint) at `centre`, filled or as an outline."""
+
     centre: Point
     radius: float
     colour: str
@@ -40,6 +42,8 @@ class Segment:
 
 @dataclass(frozen=True)
 class Polygon:
+    """A closed outline through `points` (a machine, a tray, a link of an arm)."""
+
     points: tuple[Point, ...]
     colour: str
     fill: bool = False
@@ -48,6 +52,8 @@ class Polygon:
 
 @dataclass(frozen=True)
 class Label:
+    """Text drawn at `at` (an element's name and state)."""
+
     at: Point
     text: str
     colour: str = "#d0d0d0"
@@ -70,6 +76,8 @@ class ElementView:
 
 @dataclass(frozen=True)
 class Snapshot:
+    """The world at one tick: its shapes to draw, each element's state, the arms' tools."""
+
     tick: int
     time: float
     size: Point

@@ -49,6 +49,8 @@ def install() -> bool:
 
     @dataclass(frozen=True)
     class LightParam(base):  # type: ignore[misc,valid-type]
+        """A parameter's type with its `convert` function (applied to each item if `many`)."""
+
         convert: Callable[[Any, Any, Any], Any] = str
         many: bool = False
 

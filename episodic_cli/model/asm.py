@@ -152,6 +152,8 @@ class Action:
 
 @dataclass(frozen=True)
 class AsmState:
+    """A learned state: what its `actions` do, by which arm, and the events it allows."""
+
     id: str
     type: StateType
     arm: str | None
@@ -167,6 +169,8 @@ class AsmState:
 
 @dataclass(frozen=True)
 class Transition:
+    """A learned transition from state `src` to `dst`, taken when `condition` holds."""
+
     src: str
     dst: str
     condition: Condition = field(default_factory=Condition)

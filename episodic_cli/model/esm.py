@@ -20,6 +20,8 @@ OPTION_TYPES = ("int", "float", "number", "str", "bool", "point", "size", "str_l
 
 @dataclass(frozen=True)
 class StateSpec:
+    """A state of an element kind; an `active` one means the element interacts with another."""
+
     id: str
     name: str
     active: bool = False
@@ -28,6 +30,8 @@ class StateSpec:
 
 @dataclass(frozen=True)
 class TransitionSpec:
+    """An element's move from `src` to `dst` on `condition`, started by `command` if any."""
+
     src: str
     dst: str
     condition: str
@@ -36,6 +40,8 @@ class TransitionSpec:
 
 @dataclass(frozen=True)
 class ArgSpec:
+    """An argument of a command: its name, type (an OPTION_TYPES name), whether required."""
+
     name: str
     type: str = "str"
     required: bool = True

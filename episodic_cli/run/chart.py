@@ -94,6 +94,8 @@ class Node:
 
 @dataclass(frozen=True)
 class Chart:
+    """An app as one statechart: its root node and the names the run's events refer to."""
+
     name: str
     root: Node
     asm_states: tuple[str, ...]  # the ASM region's states: fixed ones and learned ones

@@ -88,6 +88,8 @@ def described(info: ExceptionInfo, st: AsmState | None) -> ExceptionInfo:
 
 @dataclass
 class RunStats:
+    """What a run counted as it went: cycle starts, parts carried away, when it ended."""
+
     picks: list[float] = field(default_factory=list)  # sim times a cycle began
     # parts the operator took away between batches, by container and result
     carried: dict[str, dict[str, int]] = field(default_factory=dict)

@@ -38,6 +38,8 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Verdict:
+    """Whether replaying one episode did what the tutor showed, and if not, how it differed."""
+
     episode: str
     ok: bool
     status: str
