@@ -71,6 +71,17 @@ def test_another_name_is_parsed_afresh(cache: Path, monkeypatch) -> None:
     assert (through_cache(other).root.path, other.calls) == ("two.yaml", 1)
 
 
+def test_other_parser_code_means_a_fresh_parse(cache: Path, monkeypatch) -> None:
+    """A tree kept by other code (yamlio, PyYAML or Python changed since) is not used."""
+    parse = Counting("a: 1\n")
+    through_cache(parse)
+    fresh_process(monkeypatch)
+    stamp = parse_cache.code_stamp()
+    monkeypatch.setattr(parse_cache, "code_stamp", lambda: stamp + " upgraded")
+    through_cache(parse)
+    assert parse.calls == 2
+
+
 def test_a_damaged_cache_file_is_parsed_afresh_and_replaced(cache: Path, monkeypatch) -> None:
     """Garbage in the cache file: the text is parsed, and the file holds a good tree again."""
     parse = Counting("a: [1, 2]\n")

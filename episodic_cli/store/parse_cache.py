@@ -10,14 +10,14 @@ problem is never kept: it is parsed afresh each time, so it gives the same file:
 as without the cache, from the parser itself.
 
 A cache file repeats in full what it was made from (the file's name, its bytes, and a stamp of
-the code that parsed them: these modules and the installed distributions, plugin_cache's
-fingerprint), and is used only when all of it is equal, so a digest collision, an edit, or an
-upgraded PyYAML means a fresh parse. Files are pickles, so one is read only when it and its
-folder belong to the current user and nobody else can write to them (the trust the interpreter
-gives its own bytecode cache), and unpickling may build nothing but yamlio's node types. A
-cache file that is missing, damaged or foreign is ignored and replaced; one that cannot be
-written is not written: the cache can make a command faster, never change what it reports.
-Writes are atomic (store/atomic.py); the folder keeps the KEEP_FILES files used last.
+the code that parsed them: these modules' and PyYAML's files, and the interpreter), and is used
+only when all of it is equal, so a digest collision, an edit, or an upgraded PyYAML means a
+fresh parse. Files are pickles, so one is read only when it and its folder belong to the
+current user and nobody else can write to them (the trust the interpreter gives its own
+bytecode cache), and unpickling may build nothing but yamlio's node types. A cache file that
+is missing, damaged or foreign is ignored and replaced; one that cannot be written is not
+written: the cache can make a command faster, never change what it reports. Writes are atomic
+(store/atomic.py); the folder keeps the KEEP_FILES files used last.
 
 Folder: `$EPISODIC_CACHE_DIR`, else `$XDG_CACHE_HOME/episodic`, else `~/.cache/episodic`,
 subfolder `parsed`. `EPISODIC_NO_PARSE_CACHE=1` turns it off (every file is parsed).
@@ -71,16 +71,23 @@ def folder() -> Path:
 
 @functools.cache
 def code_stamp() -> str:
-    """What parsed the files: these modules as they are on disk (size, modification time),
-    the interpreter, and the installed distributions (PyYAML's version among them)."""
-    from episodic_cli.plugin_cache import fingerprint
+    """What parsed the files: these modules and PyYAML's (each file's name, size and
+    modification time: an upgrade rewrites them), and the interpreter."""
+    from importlib.util import find_spec
 
     here = Path(__file__).parent
-    files = []
-    for name in ("yamlio.py", "yaml_parse.py", "parse_cache.py"):
-        st = (here / name).stat()
-        files.append((name, st.st_size, st.st_mtime_ns))
-    return repr((FORMAT, sys.version, files, fingerprint()))
+    files = [_stat(here / name) for name in ("yamlio.py", "yaml_parse.py", "parse_cache.py")]
+    spec = find_spec("yaml")  # where PyYAML is, without importing it
+    if spec is None or spec.origin is None:
+        raise OSError("PyYAML not found")  # the parser will say so, with the cache off
+    with os.scandir(Path(spec.origin).parent) as entries:
+        files += sorted(_stat(Path(e.path)) for e in entries if e.is_file())
+    return repr((FORMAT, sys.version, files))
+
+
+def _stat(path: Path) -> tuple[str, int, int]:
+    st = path.stat()
+    return (path.name, st.st_size, st.st_mtime_ns)
 
 
 def file_for(name: str, data: bytes) -> Path:

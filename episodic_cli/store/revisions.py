@@ -16,7 +16,6 @@ kept has no index: its `app.yaml` is revision 1, made explicit at its next save.
 
 from __future__ import annotations
 
-import getpass
 import json
 import os
 from dataclasses import dataclass
@@ -57,6 +56,8 @@ def now() -> str:
 
 def default_who() -> str:
     """Who changes an app when the caller does not say: the user running episodic."""
+    import getpass  # here: it brings termios, and only a save asks who made it
+
     try:
         return getpass.getuser()
     except Exception:  # noqa: BLE001 - no user name in this environment (a container, say)
