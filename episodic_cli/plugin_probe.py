@@ -18,6 +18,7 @@ import threading
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from episodic_cli.plugin_cache import FoundEntryPoint
 from episodic_cli.plugins import PluginReport, discovered, load_plugins
 
 _BROKE = 70  # the child's own code failed (not a plugin): load in this process instead
@@ -27,10 +28,11 @@ def probe_plugins(use_fork: bool | None = None) -> PluginReport | None:
     """Every plugin's status as loaded in a child; None if the child could not report."""
     fork = hasattr(os, "fork") if use_fork is None else use_fork
     refused: dict[str, str] = {}
-    names = {ep.name for ep in discovered()}
+    found = discovered()
+    names = {ep.name for ep in found}
     shown: set[str] = set()  # the children's output lines already passed on to our stderr
     for _ in range(len(names) + 1):
-        events, code = _run_child(refused, fork, shown)
+        events, code = _run_child(refused, fork, shown, found)
         report = next((e["report"] for e in events if "report" in e), None)
         if report is not None:
             return PluginReport.from_json(report)
@@ -63,20 +65,23 @@ def _unfinished(events: list[dict[str, Any]]) -> tuple[str, str] | None:
 
 
 def _run_child(
-    refused: Mapping[str, str], fork: bool, shown: set[str]
+    refused: Mapping[str, str], fork: bool, shown: set[str],
+    found: list[FoundEntryPoint] | None = None,
 ) -> tuple[list[dict[str, Any]], int]:
     """Run one child; the events it sent and its exit code (negative: the killing signal).
 
     The child's stdout and stderr both come to our stderr, live, through a thread; a line an
     earlier child printed already (the same plugins load again after one ended the child) is
-    not repeated.
+    not repeated. A forked child loads the entry points `found` (what the parent discovered:
+    not looked up twice); a spawned one discovers them itself.
     """
     events_r, events_w = os.pipe()
     noise_r, noise_w = os.pipe()
     relay = threading.Thread(target=_relay, args=(noise_r, set(shown), shown), daemon=True)
     relay.start()
     try:
-        wait = (_forked if fork else _spawned)(events_w, noise_w, refused)
+        wait = (_forked(events_w, noise_w, refused, found) if fork
+                else _spawned(events_w, noise_w, refused))
         os.close(events_w)
         os.close(noise_w)
         events = _read_events(events_r)
@@ -86,7 +91,8 @@ def _run_child(
     return events, code
 
 
-def _forked(events_w: int, noise_w: int, refused: Mapping[str, str]) -> Callable[[], int]:
+def _forked(events_w: int, noise_w: int, refused: Mapping[str, str],
+            found: list[FoundEntryPoint] | None = None) -> Callable[[], int]:
     for stream in (sys.stdout, sys.stderr):  # else the child would print their buffers again
         stream.flush()
     pid = os.fork()
@@ -94,7 +100,7 @@ def _forked(events_w: int, noise_w: int, refused: Mapping[str, str]) -> Callable
         try:
             os.dup2(noise_w, 1)
             os.dup2(noise_w, 2)
-            child_main(events_w, refused)
+            child_main(events_w, refused, found)
             for stream in (sys.stdout, sys.stderr):
                 stream.flush()
         except BaseException:  # noqa: BLE001 - whatever happens, the parent decides
@@ -134,8 +140,10 @@ def _read_events(fd: int) -> list[dict[str, Any]]:
     return events
 
 
-def child_main(fd: int, refused: Mapping[str, str]) -> None:
-    """In the child: load the plugins, telling ``fd`` each step, then send the report."""
+def child_main(fd: int, refused: Mapping[str, str],
+               found: list[FoundEntryPoint] | None = None) -> None:
+    """In the child: load the plugins (``found``, else those discovered), telling ``fd`` each
+    step, then send the report."""
 
     def send(event: dict[str, object]) -> None:
         data = memoryview(json.dumps(event).encode() + b"\n")
@@ -143,6 +151,7 @@ def child_main(fd: int, refused: Mapping[str, str]) -> None:
             data = data[os.write(fd, data):]
 
     host = load_plugins(
+        list(found) if found is not None else None,
         report=False,
         refuse=refused,
         on_step=lambda name, step: send({"plugin": name, "step": step}),
