@@ -8,7 +8,9 @@ command's stdout holds only what episodic itself prints there: `--json` stays on
 
 from __future__ import annotations
 
+import _thread
 import contextlib
+import itertools
 import os
 import sys
 import threading
@@ -53,13 +55,60 @@ class Stopwatch:
     seconds: float = 0.0
 
 
-@contextlib.contextmanager
-def watch(what: str, budget_s: float = IMPORT_BUDGET_S) -> Iterator[Stopwatch]:
-    """Time a step; past ``budget_s`` say on stderr, once, that ``what`` is still running."""
-    clock = Stopwatch()
-    start = time.perf_counter()
+class _Watchdog:
+    """One thread for every watched step, asleep until the earliest budget runs out.
 
-    def still_running() -> None:
+    A `threading.Timer` per step would start a thread for each plugin's import and for each
+    registration (six a command), and `Thread.start` waits until the new thread has run: on a
+    busy machine that wait alone can take milliseconds each time. This thread is started once
+    per process, with `_thread`, which does not wait for it (nor keeps the process alive at
+    exit, as a daemon thread would not). A forked child has no thread of its parent: the
+    first step it watches starts its own.
+    """
+
+    def __init__(self) -> None:
+        self._pid = -1
+        self._cond = threading.Condition(threading.Lock())
+        self._steps: dict[int, tuple[str, float, float]] = {}  # id → what, budget, deadline
+
+    def arm(self, what: str, budget_s: float) -> int:
+        if self._pid != os.getpid():  # the first step of this process: a thread of its own
+            self._pid = os.getpid()
+            self._cond = threading.Condition(threading.Lock())
+            self._steps = {}
+            _thread.start_new_thread(self._run, (self._cond, self._steps))
+        token = _next_token()
+        with self._cond:
+            self._steps[token] = (what, budget_s, time.monotonic() + budget_s)
+            self._cond.notify()
+        return token
+
+    def disarm(self, token: int) -> None:
+        with self._cond:
+            self._steps.pop(token, None)
+
+    @staticmethod
+    def _run(cond: threading.Condition, steps: dict[int, tuple[str, float, float]]) -> None:
+        while True:
+            with cond:
+                due: tuple[str, float] | None = None
+                while due is None:
+                    if not steps:
+                        cond.wait()
+                        continue
+                    token, (what, budget_s, deadline) = min(steps.items(),
+                                                            key=lambda i: i[1][2])
+                    left = deadline - time.monotonic()
+                    if left > 0:
+                        cond.wait(left)
+                        continue
+                    del steps[token]  # said once; the step's end still says how long it took
+                    due = (what, budget_s)
+            _still_running(*due)  # not holding the lock: a full stderr must not stall a step
+
+
+def _still_running(what: str, budget_s: float) -> None:
+    with contextlib.suppress(Exception):  # a closed stderr must not kill the watchdog
         print(
             f"episodic: {what} is still running after {budget_s:g} s; every command that "
             "loads plugins waits for it (see docs/plugins.md)",
@@ -67,13 +116,21 @@ def watch(what: str, budget_s: float = IMPORT_BUDGET_S) -> Iterator[Stopwatch]:
             flush=True,
         )
 
-    timer = threading.Timer(budget_s, still_running)
-    timer.daemon = True  # a plugin that never returns must not also keep the process alive
-    timer.start()
+
+_next_token = itertools.count().__next__
+_WATCHDOG = _Watchdog()
+
+
+@contextlib.contextmanager
+def watch(what: str, budget_s: float = IMPORT_BUDGET_S) -> Iterator[Stopwatch]:
+    """Time a step; past ``budget_s`` say on stderr, once, that ``what`` is still running."""
+    clock = Stopwatch()
+    start = time.perf_counter()
+    token = _WATCHDOG.arm(what, budget_s)
     try:
         yield clock
     finally:
-        timer.cancel()
+        _WATCHDOG.disarm(token)
         clock.seconds = time.perf_counter() - start
         if clock.seconds > budget_s:
             print(
