@@ -151,6 +151,13 @@ def test_a_syntax_error_is_raised_each_time(cache: Path, monkeypatch) -> None:
     assert not cache.exists() or list(cache.glob("*.pickle")) == []
 
 
+def test_a_file_about_to_be_replaced_is_not_kept(cache: Path) -> None:
+    """keep=False (a save reading the file it replaces): parsed, and no cache file written."""
+    parse = Counting("a: 1\n")
+    parse_cache.parsed(parse.name, parse.text.encode(), parse, keep=False)
+    assert (parse.calls, cache.exists()) == (1, False)
+
+
 def test_turned_off_every_read_parses_and_nothing_is_written(cache: Path, monkeypatch) -> None:
     """EPISODIC_NO_PARSE_CACHE=1: each read parses the text, and no cache folder is made."""
     monkeypatch.setenv(parse_cache.OFF_ENV, "1")

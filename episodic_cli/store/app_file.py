@@ -131,10 +131,11 @@ class App:
 # ----------------------------------------------------------------------------- reading
 
 
-def load_app(path: str | PathLike[str]) -> App:
-    """Read and validate an app file, raising FileErrors with every problem found."""
+def load_app(path: str | PathLike[str], *, keep: bool = True) -> App:
+    """Read and validate an app file, raising FileErrors with every problem found. ``keep``
+    false: its tree is not kept in the parse cache (a file about to be replaced)."""
     try:
-        parsed = parse_file(path)
+        parsed = parse_file(path, keep=keep)
     except FileError as err:
         raise FileErrors([err]) from None
     return _read(parsed)

@@ -348,7 +348,7 @@ class Library:
 def _updated(path: Path) -> str:
     """When the app file at `path` says it was last updated ("" if it cannot tell)."""
     try:
-        return load_app(path).updated
+        return load_app(path, keep=False).updated  # replaced next: no cache file for it
     except (OSError, FileError, FileErrors):
         return ""
 

@@ -96,9 +96,10 @@ def file_for(name: str, data: bytes) -> Path:
     return folder() / f"{zlib.crc32(key):08x}{zlib.adler32(key):08x}{len(data):x}{_SUFFIX}"
 
 
-def parsed(name: str, data: bytes, parse: Callable[[], Parsed]) -> Parsed:
+def parsed(name: str, data: bytes, parse: Callable[[], Parsed], *, keep: bool = True) -> Parsed:
     """The tree of the file `name` holding `data`: from the cache when those very bytes were
-    parsed before without a problem, else ``parse()`` (kept when it found no problem)."""
+    parsed before without a problem, else ``parse()`` (kept when it found no problem, unless
+    ``keep`` is false)."""
     if not enabled():
         return parse()
     found = _MEMO.get((name, data))
@@ -111,7 +112,7 @@ def parsed(name: str, data: bytes, parse: Callable[[], Parsed]) -> Parsed:
     found = _read(path, name, data)
     if found is None:
         found = parse()  # a FileError goes to the caller; nothing is kept
-        if found.problems:
+        if found.problems or not keep:
             return found
         _write(path, (_TAG, FORMAT, code_stamp(), name, data, found))
     else:

@@ -163,9 +163,10 @@ def load_text(text: str, path: str = "<string>") -> Node:
     return _first_problem(parse_text(text, path))
 
 
-def parse_file(path: str | PathLike[str]) -> Parsed:
+def parse_file(path: str | PathLike[str], *, keep: bool = True) -> Parsed:
     """Read a YAML file; duplicate keys come back as problems, anything worse raises FileError.
-    A file whose very bytes parsed before without a problem comes from parse_cache."""
+    A file whose very bytes parsed before without a problem comes from parse_cache; one parsed
+    now is kept there unless ``keep`` is false (a file about to be replaced)."""
     name = str(path)
     try:
         data = read_limited(path, MAX_FILE_BYTES)
@@ -183,7 +184,7 @@ def parse_file(path: str | PathLike[str]) -> Parsed:
     from episodic_cli.store import parse_cache
 
     # The same bytes parsed before without a problem: their tree, without PyYAML.
-    return parse_cache.parsed(name, data, lambda: parse_text(text, name))
+    return parse_cache.parsed(name, data, lambda: parse_text(text, name), keep=keep)
 
 
 def parse_text(text: str, path: str = "<string>") -> Parsed:
