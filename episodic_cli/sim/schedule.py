@@ -7,7 +7,7 @@ step. Bridges due on the same tick advance in cell order, whatever way they were
 
 from __future__ import annotations
 
-import heapq
+from heapq import heappop, heappush
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -35,7 +35,7 @@ class Schedule:
         """The earliest tick a bridge asked for (NEVER if none)."""
         heap, at = self._heap, self._at
         while heap and at[heap[0][1]] != heap[0][0]:
-            heapq.heappop(heap)
+            heappop(heap)
         return heap[0][0] if heap else NEVER
 
     def set_awake(self, bridge: Bridge, on: bool) -> None:
@@ -50,19 +50,22 @@ class Schedule:
         """Advance ``bridge`` at ``tick`` (replacing an earlier request of it)."""
         i = self._index[id(bridge)]
         self._at[i] = tick
-        heapq.heappush(self._heap, (tick, i))
+        heappush(self._heap, (tick, i))
 
     def due(self, tick: int) -> list[Bridge]:
         """The bridges to advance on ``tick``, in cell order; their requests are used up."""
-        heap, at, bridges = self._heap, self._at, self.bridges
+        heap, at = self._heap, self._at
         timed = []
         while heap and heap[0][0] <= tick:
-            t, i = heapq.heappop(heap)
+            t, i = heappop(heap)
             if at[i] == t:
                 at[i] = NEVER
                 timed.append(i)
+        bridges = self.bridges
         if not self.awake:
-            if len(timed) <= 1:
-                return [bridges[i] for i in timed]
+            if len(timed) == 1:  # the usual case: one bridge asked for this tick
+                return [bridges[timed[0]]]
+            if not timed:
+                return []
             return [bridges[i] for i in sorted(set(timed))]
         return [bridges[i] for i in sorted(set(self.awake).union(timed))]

@@ -120,8 +120,7 @@ class Clearance:
         """Pairs a glide measured for its whole way, back on the watch with the gaps it
         found (lower bounds) at these odometers; the others keep their deadlines."""
         if len(gaps) >= len(self.pairs) - 1:  # all of them (the self pair aside)
-            ns, gs = zip(*gaps, strict=True)
-            heap = list(zip(map(total.__add__, gs), ns, strict=True))  # (total + g, n) each
+            heap = [(total + g, n) for n, g in gaps]
             heapq.heapify(heap)
             self.heap = heap
         elif gaps:
