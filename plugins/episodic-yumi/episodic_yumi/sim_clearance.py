@@ -92,6 +92,10 @@ class Clearance:
     obstacles'; the wrist against its own upper arm uses twice this arm's travel. A pair
     measured at ``total = T`` with gap ``g`` is due again at ``T + g``; a heap keeps the
     earliest deadline on top, so a tick with nothing due costs one comparison.
+
+    A glide that measured every pair hands them all back at its end (``restore``); the heap
+    of them is made only when next read, since the next glide along a move made before
+    hands them back again without reading it (its sweep is remembered).
     """
 
     def __init__(self, n_obstacles: int) -> None:
@@ -107,23 +111,37 @@ class Clearance:
         """Every pair due at once."""
         self.heap: list[tuple[float, int]] = [(-math.inf, n) for n in range(len(self.pairs))
                                               if self.pairs[n][0] != _SELF]
+        # Every pair's gap and the odometer they were measured at, not yet in the heap.
+        self._pending: tuple[Sequence[tuple[int, float]], float] | None = None
         self.self_due = -math.inf
         self._self_n = next(n for n, p in enumerate(self.pairs) if p[0] == _SELF)
 
     def due_by(self, total: float) -> list[int]:
         """The pairs due by this odometer (in order; the wrist-on-upper-arm pair aside: it is
         due once this arm's own odometer reaches ``self_due``)."""
+        if self._pending is not None:
+            self._settle()
         return sorted([n for t, n in self.heap if t <= total])
+
+    def _settle(self) -> None:
+        """Put the gaps handed back by the last restore into the heap."""
+        pending = self._pending
+        assert pending is not None
+        gaps, total = pending
+        heap = [(total + g, n) for n, g in gaps]
+        heapq.heapify(heap)
+        self.heap = heap
+        self._pending = None
 
     def restore(self, gaps: Sequence[tuple[int, float]], total: float,
                 own_gap: float | None, own: float) -> None:
         """Pairs a glide measured for its whole way, back on the watch with the gaps it
         found (lower bounds) at these odometers; the others keep their deadlines."""
         if len(gaps) >= len(self.pairs) - 1:  # all of them (the self pair aside)
-            heap = [(total + g, n) for n, g in gaps]
-            heapq.heapify(heap)
-            self.heap = heap
+            self._pending = (gaps, total)  # the heap is made when next read (_settle)
         elif gaps:
+            if self._pending is not None:
+                self._settle()
             new = {n: total + g for n, g in gaps}
             heap = [e for e in self.heap if e[1] not in new]
             heap.extend((t, n) for n, t in new.items())
@@ -134,12 +152,16 @@ class Clearance:
 
     def due(self, total: float, own: float) -> bool:
         """Whether any pair is due at these odometers."""
+        if self._pending is not None:
+            self._settle()
         return total >= self.heap[0][0] or own >= self.self_due
 
     def check(self, segs: Sequence[Seg], other: Sequence[Seg], body: Box,
               obstacles: Sequence[Any], total: float, own: float = 0.0) -> Refusal | None:
         """Measure the pairs due at ``total`` (``own``: this arm's travel, counted twice for
         the wrist against its own upper arm); the first collision, or None."""
+        if self._pending is not None:
+            self._settle()
         heap = self.heap
         due = []
         if own >= self.self_due:
