@@ -229,8 +229,13 @@ class ArmKinematics:
 
     def points(self, j: Joints) -> tuple[Point, Point, Point]:
         """Shoulder, elbow and wrist (tool) points."""
-        a1 = (self._heading + j.q1) * _RAD
-        a2 = a1 + j.q2 * _RAD
+        return self.points_of(j.q1, j.q2)
+
+    def points_of(self, q1: float, q2: float) -> tuple[Point, Point, Point]:
+        """``points`` of joints given as plain angles (q3 turns only the tool), for the many
+        joints of a planned glide (no Joints made for each)."""
+        a1 = (self._heading + q1) * _RAD
+        a2 = a1 + q2 * _RAD
         ex = self._sx + self._l1 * math.cos(a1)
         ey = self._sy + self._l1 * math.sin(a1)
         return (

@@ -20,7 +20,6 @@ from collections.abc import Hashable
 from typing import TYPE_CHECKING
 
 from episodic_yumi import plan_cache
-from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_glide import (
     Glide,
     arm_end,
@@ -337,4 +336,5 @@ def _swept(arm: ArmSim, gl: Glide, end: Q | None) -> Swept:
     before = min(math.ceil(plan.arc(gl.ticks) / span - 1e-9), len(plan.solved) - 1)
     joints = [*plan.solved[:max(before, 1)], end]
     return Swept(kin.shoulder_point(), kin.geometry.l1, kin.heading, arm.yaw,
-                 [kin.points(Joints(*q)) for q in joints], [q[0] for q in joints], plan.slack)
+                 [kin.points_of(q[0], q[1]) for q in joints], [q[0] for q in joints],
+                 plan.slack)
