@@ -16,7 +16,9 @@ left them), measured alternately in the same run: the least any simulation of th
 Both cases are reported because a cell repeats its moves (warm) but a new app or a new cell
 meets every move for the first time (cold). The world skips the physics on quiet stretches
 where nothing can move (a leg just ended, before the next is commanded); the baseline steps
-every tick, as pymunk alone would have to. Figures are medians over several repeats, printed
+every tick, as pymunk alone would have to. Also printed: the time beyond the physics step
+per leg (µs), remembered and afresh, the unit the world's own work comes in (at the targets,
+half a step per tick and one and a half). Figures are medians over several repeats, printed
 last as `name: value`:
 
     tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
@@ -45,7 +47,7 @@ CELL = Path(__file__).resolve().parents[1] / "cells" / "machine_tending.yaml"
 LEGS = ([275.0, 340.0], [800.0, 360.0])
 TICKS = 4000
 REPEATS = 7
-CHUNK = 10  # ticks between looks at the arm (a leg lasts about 55 ticks)
+CHUNK = 10  # ticks between looks at the arm (a leg glides for about 76 ticks)
 
 
 def make_world() -> World:
@@ -63,6 +65,7 @@ def run_world(world: World, ticks: int, leg: list[int], clock=time.perf_counter)
     while done < ticks:
         if not world.motion(arm).busy:
             leg[0] ^= 1
+            leg[1] += 1
             refusal = world.command(Command(arm, "move_to", {"target": LEGS[leg[0]]}, "bench"))
             if refusal:
                 raise SystemExit(f"bench: move refused: {refusal}")
@@ -90,8 +93,9 @@ def main() -> int:
     if "--quick" in sys.argv[1:]:
         TICKS, REPEATS = 400, 2
     world = make_world()
-    leg = [1]
+    leg = [1, 0]  # the next leg's end (an index of LEGS), legs started
     run_world(world, 500, leg)  # warm up
+    legs0 = leg[1]
     tick_times, step_times = [], []
     for _ in range(REPEATS):
         tick_times.append(run_world(world, TICKS, leg))
@@ -99,6 +103,7 @@ def main() -> int:
         step_times.append(run_space(world, TICKS))
     tick = statistics.median(tick_times)
     step = statistics.median(step_times)
+    ticks_per_leg = REPEATS * TICKS / (leg[1] - legs0)
     # The same on CPU time: less disturbed by other processes on a shared machine.
     cpu_tick = statistics.median(run_world(world, TICKS, leg, time.process_time)
                                  for _ in range(REPEATS))
@@ -108,9 +113,11 @@ def main() -> int:
     for arm in cold.arms.values():  # memos of its own that remember nothing, not the shared
         arm.plans, arm.sweeps, arm.zone_plans = Memo(0), Memo(0), Memo(0)
         arm.bridge.glider.shared = True
-    cold_leg = [1]
+    cold_leg = [1, 0]
     run_world(cold, 500, cold_leg)
+    cold0 = cold_leg[1]
     cold_tick = statistics.median(run_world(cold, TICKS, cold_leg) for _ in range(REPEATS))
+    cold_ticks_per_leg = REPEATS * TICKS / (cold_leg[1] - cold0)
     cold_step = statistics.median(run_space(cold, TICKS) for _ in range(REPEATS))
     cpu_cold = statistics.median(run_world(cold, TICKS, cold_leg, time.process_time)
                                  for _ in range(REPEATS))
@@ -130,6 +137,10 @@ def main() -> int:
           f"ratio {cpu_tick / cpu_step:.2f}, real-time factor {world.dt / cpu_tick:.0f}")
     print(f"cpu time, nothing remembered: world tick {cpu_cold * 1e6:.1f} us, space.step "
           f"{cpu_cold_step * 1e6:.1f} us, ratio {cpu_cold / cpu_cold_step:.2f}")
+    # Where a ratio above 1 comes from: what the world does beyond the physics, per leg.
+    print(f"beyond the physics step, per leg of {ticks_per_leg:.0f} ticks: "
+          f"{(tick - step) * ticks_per_leg * 1e6:.0f} us remembered, "
+          f"{(cold_tick - cold_step) * cold_ticks_per_leg * 1e6:.0f} us afresh")
     print(f"tick_vs_step: {tick / step:.2f}")
     print(f"realtime_factor: {world.dt / tick:.0f}")
     print(f"cold_tick_vs_step: {cold_tick / cold_step:.2f}")
