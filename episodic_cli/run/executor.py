@@ -200,6 +200,21 @@ class Executor:
         vector = self.states()
         return not succ or any(t.condition.holds(vector) for t in succ)
 
+    def idle_until_event(self) -> bool:
+        """Whether, up to `deadline_tick`, `tick()` does nothing at ticks on which no change
+        event came: a grip or an element command under way, whose end
+        is the element's own event, or a done state whose successors' conditions were read
+        and did not hold (they are on element states). An arm's move is not: its end is a
+        motion status, not an event."""
+        if self.status != RUNNING or self.current is None:
+            return False
+        if self.done:
+            return not self._dirty
+        st = self.by_id[self.current]
+        if st.type == GM:
+            return self.port.elements[st.actions[0].element].state not in GRIPPER_DONE
+        return st.type == CMD and not self._cmd_done
+
     # ---- the loop
     def tick(self) -> None:
         if self.status == INIT:

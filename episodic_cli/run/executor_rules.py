@@ -7,6 +7,8 @@ cell's stand-in, remote/stand_in.py) and `remote/stepping.py` (a remote cell ste
 The executor may be left alone while nothing it looks at changes:
 
 - `Executor.may_act_unchanged()` says whether it would act at the next tick anyway;
+- `Executor.idle_until_event()` says whether only a change event can make it act before
+  `deadline_tick` (run.session steps a busy cell up to the next event then);
 - `Executor.deadline_tick`: up to it a tick without a change does not look at the timeout;
 - `timeout_tick(ex)`: the first tick at which the timeout can fire (on any change, too);
 - `quiet_events(ex)`: the changes it takes without acting (`Executor.on_event`'s early

@@ -15,11 +15,13 @@ from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import IN_MOTION, Role, robot_of
 from episodic_cli.run.executor import EXCEPTION, RUNNING, ExceptionInfo, Executor
+from episodic_cli.run.executor_rules import DRIVING, INIT
 
 if TYPE_CHECKING:
     from episodic_cli.cell.port import LeadThroughPort, SessionPort
     from episodic_cli.learn.episode import Episode
     from episodic_cli.learn.tutor_script import TutorScript
+    from episodic_cli.sim.world import World
 
 # The learner and the tutor are imported where a fix or a lesson needs them: a run that stops
 # on nothing (most headless runs, each a whole process) uses neither.
@@ -48,6 +50,7 @@ class Session:
         world = World(cell, kinds, seed=seed)
         robot = robot or robot_of(cell, kinds)
         self._attach(world, LeadThrough(world, robot=robot), cell, kinds, seed, robot, pose_every)
+        self._sim = world
 
     def _attach(self, world: SessionPort, lead: LeadThroughPort, cell: Cell,
                 kinds: Mapping[str, ElementKind], seed: int, robot: str,
@@ -66,6 +69,7 @@ class Session:
         self.executor: Executor | None = None
         self._tick_hooks: list[Callable[[], None]] = []
         self._fixing: Executor | None = None  # the stopped run while a fix is shown
+        self._sim: World | None = None  # the world, when it is simulated in this process
 
     # ---- the clock
     def step(self, n: int = 1) -> None:
@@ -201,10 +205,43 @@ class Session:
         assert ex is not None
         world = self.world
         end = world.tick + round(max_sim_time / world.dt)
+        if self._sim is not None and self.recorder is None and not self._tick_hooks:
+            return self._run_unwatched(self._sim, ex, end)
         while world.tick < end and ex.driving:
             if ex.waiting_for_trigger:
                 break  # back in Init after a batch: the operator's turn
             self._step_stretch(end - world.tick)
+        return ex.status
+
+    def _run_unwatched(self, world: World, ex: Executor, end: int) -> str:
+        """`run_until_settled` in process with no recorder or hook to see the ticks: the
+        steps of `_step_stretch` in one loop, and one skip more. While a door moves or a
+        gripper closes, a bridge is due every tick, so no tick is calm, yet only the
+        element's event can make the executor act (`Executor.idle_until_event`): the world
+        steps to the tick that tells one, at most to the executor's deadline. The run is the
+        same, tick for tick (tests/test_run_event_wait.py); the executor's own cost is what
+        bench/executor_overhead.py measures."""
+        step, quiet, look = world.step, world.quiet_ticks, ex.tick
+        while world.tick < end and ex.status in DRIVING:
+            if ex.status == INIT and ex.waiting_for_trigger:
+                break  # back in Init after a batch: the operator's turn
+            if ex.idle_until_event():
+                # a door opening or a gripper closing: the world is busy every tick, the
+                # executor only once its event comes, or at its deadline
+                stop = min(end, ex.deadline_tick)
+                if world.tick < stop:
+                    told = world.events
+                    step(stop - world.tick, True)
+                    if world.events != told:
+                        look()  # at the tick the event came, as tick by tick
+                    continue
+            if quiet() > 0:
+                calm = calm_ticks(world, ex, end - world.tick)
+                if calm > 0:
+                    step(calm)
+                    continue
+            step()
+            look()
         return ex.status
 
     def fix_header(self, info: ExceptionInfo) -> dict[str, str | None]:

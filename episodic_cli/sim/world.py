@@ -96,6 +96,7 @@ class World:
         # Bumped on every tick that did anything and every command: equal revisions, equal
         # scene (a screen need not redraw); the ticks skipped at rest leave it alone.
         self.revision = 0
+        self.events = 0  # change events told so far (step's until_event watches it)
         self._next_look = 0
         self._drawn: tuple[int, Snapshot | None] = (-1, None)  # snapshot() of that revision
         self._build()
@@ -264,6 +265,7 @@ class World:
         if self._held_events is not None:
             self._held_events.append(event)
             return
+        self.events += 1
         for fn in self._listeners:
             fn(event)
 
@@ -286,9 +288,12 @@ class World:
             return 0
         return self.schedule.next_tick() - self.tick - 1
 
-    def step(self, n: int = 1) -> None:
-        """Advance the sim clock by ``n`` ticks."""
+    def step(self, n: int = 1, until_event: bool = False) -> None:
+        """Advance the sim clock by ``n`` ticks; with ``until_event``, stop sooner, after
+        the first tick on which a change event was told (an executor that waits for one
+        need not look at the ticks before it)."""
         space_step = self.space.step
+        events = self.events
         reg = self.part_registry
         schedule = self.schedule
         dt = self.dt
@@ -323,6 +328,8 @@ class World:
             if reg.settling or reg.moved:
                 reg.settle()
             space_step(dt)
+            if until_event and self.events != events:
+                return
 
     def command(self, cmd: Command) -> Refusal | None:
         """Validate a command (Element.refused), then the element's bridge carries it out.
