@@ -18,7 +18,10 @@ infeed (a few seconds; figures printed, no target asserted).
 
 Also printed: how long the arm stands per optimised cycle while a grip, a door or the test
 runs. No overlap of one arm's steps shortens that time, so it bounds what optimising can reach
-against the tutor.
+against the tutor. And, no target, the optimised app run with the arm at the YuMi's maximum
+tool speed (1500 mm/s, against the program's 1000): `cycle_vs_demo_at_max_jog (at max tool
+speed)`. The moves are short, so they are bound by acceleration more than by speed; that
+figure is what this cell allows one arm, whatever its schedule.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ from episodic_cli.store.cell_file import load_cell  # noqa: E402
 from episodic_cli.store.library import Library  # noqa: E402
 
 MAX_JOG = 250.0  # mm/s, the lead-through maximum (tutor_script)
+MAX_TOOL = 1500.0  # mm/s, the YuMi's tool speed limit (episodic_yumi.kinematics tcp_max)
 
 
 def demo_cycle(episode: Path) -> float:
@@ -90,7 +94,9 @@ def main() -> None:
         assert out.app is not None, out.problems
         plain = run_batch(plain_app.asm, {}, cell, k, parts=parts)
         opt = run_batch(out.app.asm, {}, cell, k, parts=parts)
-        assert plain.status == opt.status == "completed", (plain.reason, opt.reason)
+        flat_out = run_batch(out.app.asm, {}, cell, k, parts=parts, speed=MAX_TOOL)
+        assert plain.status == opt.status == flat_out.status == "completed", (
+            plain.reason, opt.reason, flat_out.reason)
         assert plain.placed == opt.placed, "the optimised app put a part elsewhere"
 
     world = World(cell, k)
@@ -99,18 +105,20 @@ def main() -> None:
     world = World(cell, k)
     naive = HandcodedTending(world, world.step, tuned=False)
     naive.run(parts)
-    assert plain.cycle_s is not None and opt.cycle_s is not None
+    assert plain.cycle_s is not None and opt.cycle_s is not None and flat_out.cycle_s is not None
     standing = standing_s(out.app.asm, cell, k, parts)
     for c in out.changes:
         print(f"optimised: {c.text}")
     print(f"cycles (s): plain app {plain.cycle_s:.2f}, optimised app {opt.cycle_s:.2f}, "
           f"tuned program {tuned.mean_cycle():.2f}, naive program {naive.mean_cycle():.2f}, "
+          f"optimised at {MAX_TOOL:g} mm/s {flat_out.cycle_s:.2f}, "
           f"tutor at {MAX_JOG:g} mm/s {demo:.2f}; in the optimised cycle the arm stands "
           f"{standing:.2f} s for grips, doors and the test")
     print(f"cycle_vs_naive_handcoded (plain): {plain.cycle_s / naive.mean_cycle():.3f}")
     print(f"cycle_vs_tuned_handcoded (plain): {plain.cycle_s / tuned.mean_cycle():.3f}")
     print(f"cycle_vs_tuned_handcoded (optimised): {opt.cycle_s / tuned.mean_cycle():.3f}")
     print(f"cycle_vs_demo_at_max_jog (optimised): {opt.cycle_s / demo:.3f}")
+    print(f"cycle_vs_demo_at_max_jog (at max tool speed): {flat_out.cycle_s / demo:.3f}")
 
 
 if __name__ == "__main__":

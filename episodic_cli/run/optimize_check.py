@@ -50,10 +50,12 @@ class Outcome:
 
 
 def run_batch(asm: Asm, extra: Mapping[str, Any], cell: Cell, kinds: Mapping[str, ElementKind],
-              seed: int = 0, parts: int | None = None) -> Batch:
-    """Run a whole infeed (or `parts`) in a fresh sim with `seed`."""
+              seed: int = 0, parts: int | None = None, speed: float | None = None) -> Batch:
+    """Run a whole infeed (or `parts`) in a fresh sim with `seed` (`speed`: the arms' tool
+    speed in mm/s, else the program's)."""
     session = Session(cell, kinds, seed=seed)
-    ex = session.start_run(asm, {k: set(v) for k, v in extra.items()}, parts=parts)
+    ex = session.start_run(asm, {k: set(v) for k, v in extra.items()}, parts=parts,
+                           speed=speed)
     status = session.run_until_settled(MAX_SIM_S)
     placed = tuple(sorted((p.id, p.where, p.result) for p in session.world.parts()))
     picks, end = ex.stats.picks, ex.stats.end_time
