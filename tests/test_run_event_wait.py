@@ -55,6 +55,26 @@ def test_a_run_that_skips_to_its_events_is_the_run_tick_by_tick(library, tmp_pat
     assert skipping == ticking
 
 
+def test_a_run_in_short_stretches_is_the_run_tick_by_tick(library) -> None:
+    """Run 7 ticks at a time (so that stretches end mid-wait and the next takes up there),
+    it enters each state at the tick a run ticked one by one does, and ends the same."""
+    runs = []
+    for every_tick in (False, True):
+        k = kinds()
+        app = library.load("machine_tending")
+        session = Session(load_cell(str(CELL), k), k, seed=0)
+        if every_tick:
+            session._tick_hooks.append(lambda: None)
+        ex = session.start_run(app.asm, {s: set(v) for s, v in app.allowed_extra.items()})
+        entered: list[tuple[int, str | None]] = []
+        ex.on_state_change(lambda e, s=session, to=entered: to.append((s.world.tick, e.current)))
+        stretches = 0
+        while session.run_until_settled(0.07) == "running":
+            stretches += 1
+        runs.append((ex.status, entered, session.world.tick, session.world.state_hash()))
+    assert stretches > 100 and runs[0] == runs[1]
+
+
 def test_a_door_too_slow_times_out_at_the_tick_it_does_tick_by_tick(library, monkeypatch):
     """While a door moves for longer than its command may take, the stop comes at the same tick
     (the executor is left alone up to its deadline, and looks there)."""
