@@ -449,3 +449,13 @@ def test_plan_step_rejects_non_positive_dt() -> None:
     k = kin("left")
     with pytest.raises(ValueError, match="dt"):
         k.plan_step(Joints(60.0, -90.0, 0.0), Pose(400.0, 400.0, 0.0), 0.0, 250.0)
+
+
+@pytest.mark.parametrize(("side", "placement"), [(s, p) for s in SIDES for p in PLACEMENTS])
+def test_points_of_plain_angles_are_the_points_of_the_joints(
+        side: Side, placement: tuple[tuple[float, float], float]) -> None:
+    """points_of(q1, q2) gives the very floats points(Joints) gives (a glide's sweep uses it)."""
+    k = kin(side, *placement)
+    for q1 in frange(-160.0, 160.0, 17):
+        for q2 in frange(-140.0, 140.0, 13):
+            assert k.points_of(q1, q2) == k.points(Joints(q1, q2, 33.3))
