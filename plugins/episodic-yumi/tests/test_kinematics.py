@@ -452,10 +452,13 @@ def test_plan_step_rejects_non_positive_dt() -> None:
 
 
 @pytest.mark.parametrize(("side", "placement"), [(s, p) for s in SIDES for p in PLACEMENTS])
-def test_points_of_plain_angles_are_the_points_of_the_joints(
+def test_points_of_plain_angles_ends_at_the_tool_point(
         side: Side, placement: tuple[tuple[float, float], float]) -> None:
-    """points_of(q1, q2) gives the very floats points(Joints) gives (a glide's sweep uses it)."""
+    """points_of(q1, q2): the shoulder, and a wrist that is fk's tool point to the last bit."""
     k = kin(side, *placement)
     for q1 in frange(-160.0, 160.0, 17):
         for q2 in frange(-140.0, 140.0, 13):
-            assert k.points_of(q1, q2) == k.points(Joints(q1, q2, 33.3))
+            shoulder, _, wrist = k.points_of(q1, q2)
+            pose = k.fk(Joints(q1, q2, 33.3))
+            assert shoulder == k.shoulder_point()
+            assert wrist == (pose.x, pose.y)
