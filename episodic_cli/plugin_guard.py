@@ -62,23 +62,27 @@ class _Watchdog:
     registration (six a command), and `Thread.start` waits until the new thread has run: on a
     busy machine that wait alone can take milliseconds each time. This thread is started once
     per process, with `_thread`, which does not wait for it (nor keeps the process alive at
-    exit, as a daemon thread would not). A forked child has no thread of its parent: the
-    first step it watches starts its own.
+    exit, as a daemon thread would not). A forked child has no thread of its parent: its state
+    is reset at the fork, and the first step it watches starts its own.
     """
 
     def __init__(self) -> None:
-        self._pid = -1
+        self._reset()
+        if hasattr(os, "register_at_fork"):
+            os.register_at_fork(after_in_child=self._reset)
+
+    def _reset(self) -> None:
+        """No thread yet (a forked child has none of its parent's), no step watched."""
         self._cond = threading.Condition(threading.Lock())
         self._steps: dict[int, tuple[str, float, float]] = {}  # id → what, budget, deadline
+        self._started = False
 
     def arm(self, what: str, budget_s: float) -> int:
-        if self._pid != os.getpid():  # the first step of this process: a thread of its own
-            self._pid = os.getpid()
-            self._cond = threading.Condition(threading.Lock())
-            self._steps = {}
-            _thread.start_new_thread(self._run, (self._cond, self._steps))
         token = _next_token()
         with self._cond:
+            if not self._started:  # the first step of this process: its thread
+                self._started = True
+                _thread.start_new_thread(self._run, (self._cond, self._steps))
             self._steps[token] = (what, budget_s, time.monotonic() + budget_s)
             self._cond.notify()
         return token
