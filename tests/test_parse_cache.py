@@ -158,6 +158,22 @@ def test_a_file_about_to_be_replaced_is_not_kept(cache: Path) -> None:
     assert (parse.calls, cache.exists()) == (1, False)
 
 
+def test_a_big_file_is_not_kept(cache: Path, monkeypatch) -> None:
+    """A file over MAX_KEPT_BYTES (lowered here) is parsed each time, and nothing is kept."""
+    monkeypatch.setattr(parse_cache, "MAX_KEPT_BYTES", 4)
+    parse = Counting("a: 12345\n")
+    through_cache(parse)
+    assert (parse.calls, cache.exists()) == (1, False)
+
+
+def test_a_process_remembers_the_last_few_files_only(cache: Path) -> None:
+    """The in-process memo holds at most MEMO_SIZE trees, the ones read last."""
+    for n in range(parse_cache.MEMO_SIZE + 3):
+        through_cache(Counting(f"a: {n}\n"))
+    assert [data for _, data in parse_cache._MEMO] == [
+        f"a: {n}\n".encode() for n in range(3, parse_cache.MEMO_SIZE + 3)]
+
+
 def test_turned_off_every_read_parses_and_nothing_is_written(cache: Path, monkeypatch) -> None:
     """EPISODIC_NO_PARSE_CACHE=1: each read parses the text, and no cache folder is made."""
     monkeypatch.setenv(parse_cache.OFF_ENV, "1")

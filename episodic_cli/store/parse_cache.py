@@ -17,7 +17,8 @@ current user and nobody else can write to them (the trust the interpreter gives 
 bytecode cache), and unpickling may build nothing but yamlio's node types. A cache file that
 is missing, damaged or foreign is ignored and replaced; one that cannot be written is not
 written: the cache can make a command faster, never change what it reports. Writes are atomic
-(store/atomic.py); the folder keeps the KEEP_FILES files used last.
+(store/atomic.py); the folder keeps the KEEP_FILES files used last, and a file over
+MAX_KEPT_BYTES is not kept.
 
 Folder: `$EPISODIC_CACHE_DIR`, else `$XDG_CACHE_HOME/episodic`, else `~/.cache/episodic`,
 subfolder `parsed`. `EPISODIC_NO_PARSE_CACHE=1` turns it off (every file is parsed).
@@ -40,7 +41,10 @@ from episodic_cli.store.yamlio import Map, Parsed, Scalar, Seq
 
 FORMAT = 1
 OFF_ENV = "EPISODIC_NO_PARSE_CACHE"
-KEEP_FILES = 64  # a user's apps and cells: the working set, not every file ever parsed
+KEEP_FILES = 32  # a user's apps and cells: the working set, not every file ever parsed
+# A file bigger than this is parsed each time: its tree would be a cache file of ~6× its size
+# (the shipped app.yaml is 11 kB), and the folder is to stay small next to the library.
+MAX_KEPT_BYTES = 1 << 20
 _TAG = "episodic parsed yaml"
 _SUFFIX = ".pickle"
 # What a cache file may build: the tree's node types, and the builtins its keys are typed by
@@ -53,8 +57,9 @@ _ALLOWED = {
     **{("builtins", t.__name__): t for t in (str, int, float, bool, type)},
 }
 # Within one process a file read twice (a run's app.yaml: once to load, once to place its
-# commands' errors) is not unpickled twice.
+# commands' errors) is not unpickled twice; the last few only (a long session saves often).
 _MEMO: dict[tuple[str, bytes], Parsed] = {}
+MEMO_SIZE = 8
 
 
 def enabled() -> bool:
@@ -112,13 +117,16 @@ def parsed(name: str, data: bytes, parse: Callable[[], Parsed], *, keep: bool = 
     found = _read(path, name, data)
     if found is None:
         found = parse()  # a FileError goes to the caller; nothing is kept
-        if found.problems or not keep:
+        if found.problems:
             return found
-        _write(path, (_TAG, FORMAT, code_stamp(), name, data, found))
+        if keep and len(data) <= MAX_KEPT_BYTES:
+            _write(path, (_TAG, FORMAT, code_stamp(), name, data, found))
     else:
         with contextlib.suppress(OSError):
             os.utime(path)  # used now: the folder keeps the files used last
     _MEMO[(name, data)] = found
+    while len(_MEMO) > MEMO_SIZE:
+        del _MEMO[next(iter(_MEMO))]  # the oldest
     return found
 
 
