@@ -19,6 +19,14 @@ run of an app on a new cell costs, with every leg planned afresh, is printed too
 
     run_unplanned_vs_import_typer the same run with EPISODIC_NO_PLAN_CACHE=1
 
+A command, once done, ends its process without the interpreter's teardown (cli/leave.py: the
+atexit handlers and a flush, then os._exit), which the baseline `python -c "import typer"`
+does not skip. What the commands cost with the ordinary exit is printed too (no target), so
+that the share of that saving is in plain view:
+
+    plugins_list_full_exit_vs_import_typer, run_process_full_exit_vs_import_typer
+                                  the same commands with EPISODIC_SLOW_EXIT=1
+
 Usage: python bench/cli_startup.py [--runs N] [--quick]
 Prints its figures last, one per line, as `name: value`.
 """
@@ -73,10 +81,14 @@ def main() -> None:
         "plugins_list": [str(script), "plugins", "list"],
         "run_process": run,
         "run_unplanned": run,
+        "plugins_list_full_exit": [str(script), "plugins", "list"],
+        "run_process_full_exit": run,
     }
     with tempfile.TemporaryDirectory(prefix="episodic-bench-cache-") as cache:
         envs = {name: {"EPISODIC_CACHE_DIR": cache} for name in commands}
         envs["run_unplanned"]["EPISODIC_NO_PLAN_CACHE"] = "1"
+        for name in ("plugins_list_full_exit", "run_process_full_exit"):
+            envs[name]["EPISODIC_SLOW_EXIT"] = "1"
         for name, argv in commands.items():  # warm the file cache, the bytecode, the caches
             wall_ms(argv, envs[name])
         times: dict[str, list[float]] = {name: [] for name in commands}
@@ -93,7 +105,7 @@ def main() -> None:
     print(f"runs: {runs}")
     for name in commands:
         print(f"{name}_ms: {med[name]:.1f}")
-    for name in (*TARGETS, "run_unplanned"):
+    for name in (*TARGETS, "run_unplanned", "plugins_list_full_exit", "run_process_full_exit"):
         print(f"{name}_vs_import_typer: {med[name] / base:.2f}")
 
 
