@@ -3,7 +3,9 @@
 PyYAML's `safe_load` keeps the last of duplicate keys and reads `no`/`on` as booleans (YAML 1.1).
 Our files are contracts, so we compose nodes ourselves, reject duplicates and resolve plain
 scalars like the YAML 1.2 core schema. Every problem is a FileError that the CLI prints as
-`path:line:col: message`; lines and columns are 1-based.
+`path:line:col: message`; lines and columns are 1-based. The composing is store/yaml_parse's
+(PyYAML is imported only when a text is parsed); store/parse_cache keeps the trees of files
+that parsed before without a problem.
 """
 
 from __future__ import annotations
