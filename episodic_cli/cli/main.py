@@ -227,9 +227,12 @@ def main() -> NoReturn:
 
 
 def console() -> NoReturn:
-    """The `episodic` console script: `main`, then the process ends without the interpreter's
+    """The `episodic` console script: `main`, with the garbage collector held off while the
+    command starts (cli/gc_window.py), then the process ends without the interpreter's
     teardown when nothing is left running (cli/leave.py); `main` itself raises SystemExit, as
     tests and embedders expect."""
+    from episodic_cli.cli.gc_window import hold_off
     from episodic_cli.cli.leave import run_then_leave
 
+    hold_off()  # no garbage collection over what a command builds at its start (gc_window)
     run_then_leave(main)
