@@ -21,9 +21,9 @@ run of an app on a new cell costs, with every leg planned afresh, is printed too
 
 A command, once done, ends its process without the interpreter's teardown (cli/leave.py: the
 atexit handlers and a flush, then os._exit), which the baseline `python -c "import typer"`
-does not skip (nor its garbage collections, which the console script holds off for its first
-0.25 s: cli/gc_window.py). What the commands cost with the ordinary exit is printed too (no
-target), so that the share of that saving is in plain view:
+does not skip (nor its garbage collections, which the console script puts off until 200 000
+new objects: cli/gc_window.py). What the commands cost with the ordinary exit is printed too
+(no target), so that the share of that saving is in plain view:
 
     plugins_list_full_exit_vs_import_typer, run_process_full_exit_vs_import_typer
                                   the same commands with EPISODIC_SLOW_EXIT=1

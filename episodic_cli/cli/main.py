@@ -227,7 +227,7 @@ def main() -> NoReturn:
 
 
 def console() -> NoReturn:
-    """The `episodic` console script: `main`, with the garbage collector held off while the
+    """The `episodic` console script: `main`, its first garbage collection put off while the
     command starts (cli/gc_window.py), then the process ends without the interpreter's
     teardown when nothing is left running (cli/leave.py); `main` itself raises SystemExit, as
     tests and embedders expect."""
