@@ -18,7 +18,7 @@ from episodic_cli.bus.messages import (
     message_types,
 )
 from episodic_cli.remote.ahead_frames import CheckMark, CmdMark, ExecMark, View
-from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.ahead_messages import RunAhead, asm_digest
 from episodic_cli.remote.heartbeat import Alive
 from episodic_cli.remote.lease import LeaseReply, LeaseRequest
 from episodic_cli.remote.messages import (
@@ -82,8 +82,16 @@ SAMPLES: list[Message] = [
          "last_target": [310.5, 120.0], "allowed_extra": {"s2": [["infeed", "empty"]]},
          "speed": None, "parts_goal": 6},
         {"trigger": ["infeed=full"], "first": "s1", "states": [], "transitions": []},
+        asm_digest({"trigger": ["infeed=full"], "first": "s1", "states": [], "transitions": []}),
         {"yumi.left_arm": "robot_arm", "tester": "test_machine"}, "0.1.0",
         [["good", "next_free"]],
+    ),
+    RunAhead(  # a later stretch: the ASM named by its digest only
+        "run-2", 1000,
+        {"status": "running", "current": "s2", "done": False, "entered_tick": 400,
+         "deadline": 1500, "dirty": True, "cmd_done": False, "detoured": False,
+         "last_target": None, "allowed_extra": {}, "speed": 100.0, "parts_goal": None},
+        None, "sha256:" + "0" * 64, {}, "0.1.0",
     ),
     CellUpdate(  # a run-ahead answer: ticks and commands among the changes
         "run-1", True, None, 905,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import random
 from typing import Any
@@ -11,6 +12,8 @@ from bus_fuzz import fuzz_inputs
 
 from episodic_cli.bus import Delivery, Facade, InProcessBus
 from episodic_cli.bus.messages import (
+    VERSION,
+    BadVersion,
     CommandMsg,
     CommandReply,
     OperatorAnswer,
@@ -85,10 +88,42 @@ def test_malformed_message_is_logged_with_its_reason_and_dropped(
     """A body that is not a message is counted, logged on episodic.bus with why, and dropped."""
     facade = Facade(FakeTester(), "tester-driver")
     with caplog.at_level(logging.WARNING, logger="episodic.bus"):
-        assert facade(request(b'{"v": 1, "type": "command"}')) is None
+        assert facade(request(b'{"v": %d, "type": "command"}' % VERSION)) is None
     assert facade.stats.rejected == 1 and facade.stats.accepted == 0
     assert [r.name for r in caplog.records] == ["episodic.bus"]
     assert "tester-driver" in caplog.text and "missing field" in caplog.text
+
+
+def test_a_request_of_another_version_is_answered_so_its_sender_fails_at_once() -> None:
+    """The Façade answers another version's request with a line of its own version, which a
+    peer of that other version refuses as BadVersion naming both (not a silent drop)."""
+    older = {**json.loads(CommandMsg("c9", "tester", "close_door").encode()), "v": VERSION - 1}
+    facade = Facade(FakeTester(), "tester-driver")
+    reply = facade(request(json.dumps(older).encode()))
+    assert isinstance(reply, bytes) and facade.stats.rejected == 1
+    assert json.loads(reply)["v"] == VERSION
+    with pytest.raises(BadVersion, match=f"unsupported version {VERSION}"):
+        older_parse(reply)
+
+
+def older_parse(raw: bytes) -> object:
+    """What a peer one version older does with a reply: parse it as its own version."""
+    import episodic_cli.bus.messages as messages
+
+    old = messages.VERSION
+    messages.VERSION = VERSION - 1
+    try:
+        return parse(raw)
+    finally:
+        messages.VERSION = old
+
+
+def test_a_message_of_another_version_without_reply_address_is_dropped() -> None:
+    """An event (no reply address) of another version is dropped, as any bad message is."""
+    older = {**json.loads(EV.encode()), "v": VERSION + 1}
+    facade = Facade(FakeTester(), "tester-driver")
+    assert facade(Delivery("cell.c.state.tester", json.dumps(older).encode())) is None
+    assert facade.stats.rejected == 1
 
 
 def test_a_type_the_handler_does_not_take_is_dropped() -> None:

@@ -11,7 +11,9 @@ from bus_fuzz import SAMPLES, fuzz_inputs, valid_wire
 
 from episodic_cli.bus.messages import (
     MAX_BYTES,
+    VERSION,
     BadMessage,
+    BadVersion,
     CommandMsg,
     Message,
     StateChanged,
@@ -42,7 +44,7 @@ def test_parse_takes_bytes_text_and_dicts_alike() -> None:
 def test_wire_form_is_versioned_and_typed() -> None:
     """Every encoded message starts with its version and type."""
     wire = valid_wire(SAMPLES[0])
-    assert (wire["v"], wire["type"]) == (1, "state_changed")
+    assert (wire["v"], wire["type"]) == (VERSION, "state_changed")
 
 
 def test_change_event_converts_both_ways() -> None:
@@ -91,13 +93,15 @@ REJECTIONS: list[tuple[str, Any, str]] = [
     ("a list", b"[1, 2]", "JSON object"),
     ("no version", {"type": "step_done", "id": "a", "tick": 1}, "version"),
     ("version as bool", {"v": True, "type": "step_done", "id": "a", "tick": 1}, "version"),
-    ("future version", {"v": 2, "type": "step_done", "id": "a", "tick": 1}, "unsupported"),
-    ("unknown type", {"v": 1, "type": "tick", "tick": 1}, "unknown message type"),
-    ("extra field", {"v": 1, "type": "step_done", "id": "a", "tick": 1, "x": 0}, "unknown field"),
-    ("missing field", {"v": 1, "type": "step_done", "id": "a"}, "missing field"),
-    ("bool tick", {"v": 1, "type": "step_done", "id": "a", "tick": True}, "tick"),
-    ("negative tick", {"v": 1, "type": "step_done", "id": "a", "tick": -1}, "tick"),
-    ("float tick", {"v": 1, "type": "step_done", "id": "a", "tick": 1.0}, "tick"),
+    ("future version", {"v": VERSION + 1, "type": "step_done", "id": "a", "tick": 1},
+     "unsupported"),
+    ("unknown type", {"v": VERSION, "type": "tick", "tick": 1}, "unknown message type"),
+    ("extra field", {"v": VERSION, "type": "step_done", "id": "a", "tick": 1, "x": 0},
+     "unknown field"),
+    ("missing field", {"v": VERSION, "type": "step_done", "id": "a"}, "missing field"),
+    ("bool tick", {"v": VERSION, "type": "step_done", "id": "a", "tick": True}, "tick"),
+    ("negative tick", {"v": VERSION, "type": "step_done", "id": "a", "tick": -1}, "tick"),
+    ("float tick", {"v": VERSION, "type": "step_done", "id": "a", "tick": 1.0}, "tick"),
     ("NaN", b'{"v":1,"type":"step_done","id":"a","tick":NaN}', "NaN"),
     ("duplicate key", b'{"v":1,"v":1,"type":"step_done","id":"a","tick":1}', "duplicate"),
     ("deep nesting", b"[" * MAX_BYTES + b"]" * MAX_BYTES, "larger than"),
@@ -154,6 +158,16 @@ def test_malformed_input_is_rejected_with_its_reason(raw: Any, why: str) -> None
     assert why in info.value.reason
 
 
+@pytest.mark.parametrize("other", [VERSION - 1, VERSION + 1])
+def test_a_message_of_another_version_is_refused_naming_both(other: int) -> None:
+    """Another protocol version is a BadVersion that says which version came and which is ours."""
+    wire = {**valid_wire(SAMPLES[0]), "v": other}
+    with pytest.raises(BadVersion, match=f"unsupported version {other} .this is version "
+                       f"{VERSION}.") as got:
+        parse(wire)
+    assert got.value.version == other
+
+
 def test_invalid_message_cannot_be_built() -> None:
     """Constructing a message with a bad field raises BadMessage, as parsing it would."""
     with pytest.raises(BadMessage):
@@ -199,9 +213,9 @@ def test_importing_the_bus_messages_loads_no_protocol_built_on_them() -> None:
 
 def test_parse_knows_a_protocol_type_whose_module_nobody_imported() -> None:
     """A `cell_alive` parses in an interpreter that imported the bus's messages alone."""
-    code = "from episodic_cli.bus.messages import parse; " \
-           "m = parse({'v': 1, 'type': 'cell_alive', 'cell': 'c', 'server': 's', 'seq': 3}); " \
-           "print(type(m).__module__, m.seq)"
+    code = ("from episodic_cli.bus.messages import parse; "
+            f"m = parse({{'v': {VERSION}, 'type': 'cell_alive', 'cell': 'c', 'server': 's', "
+            "'seq': 3}); print(type(m).__module__, m.seq)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.stdout.split() == ["episodic_cli.remote.heartbeat", "3"], done.stderr
 

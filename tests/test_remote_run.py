@@ -114,6 +114,7 @@ def runs_ahead(topic, msg) -> bool:
         (steps, 40, True),  # a step it ran, whose answer was lost
         (carrying, 9, False),  # a step carrying a command, lost on the way
         (carrying, 17, True),  # one that ran, command and all, its answer lost
+        (runs_ahead, 1, False),  # the first, which carries the ASM, never got there
         (runs_ahead, 3, False),  # a run-ahead the cell never got
         (runs_ahead, 3, True),  # one it ran, whose answer was lost
     ],

@@ -12,7 +12,7 @@ from episodic_cli import __version__
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.bus.topics import ctl_topic
 from episodic_cli.remote import stand_in
-from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.ahead_messages import RunAhead, asm_digest
 from episodic_cli.remote.ahead_replay import Diverged
 from episodic_cli.remote.apps import run_headless_remote
 from episodic_cli.remote.messages import CellHello, CellUpdate
@@ -20,6 +20,7 @@ from episodic_cli.remote.server import CellServer
 from episodic_cli.store.app_write import asm_data
 from episodic_cli.store.cell_file import load_cell
 
+NOWHERE = "sha256:" + "0" * 64  # the digest of no ASM a cell was sent
 SNAPSHOT = {"status": "init", "current": None, "done": False, "entered_tick": 0,
             "deadline": 0, "dirty": True, "cmd_done": False, "detoured": False,
             "last_target": None, "allowed_extra": {}, "speed": None, "parts_goal": None}
@@ -34,8 +35,9 @@ def serve(**kw):
 def ask_ahead(bus, cell, library, **fields) -> CellUpdate:
     ids = leased(bus, cell.name)
     bus.request(ctl_topic(cell.name, "hello"), CellHello(next(ids)))
-    msg = {"id": next(ids), "ticks": 100, "executor": SNAPSHOT, "roles": {},
-           "asm": asm_data(library.load("machine_tending").asm), "version": __version__,
+    asm = fields.pop("asm", asm_data(library.load("machine_tending").asm))
+    msg = {"id": next(ids), "ticks": 100, "executor": SNAPSHOT, "roles": {}, "asm": asm,
+           "asm_id": NOWHERE if asm is None else asm_digest(asm), "version": __version__,
            **fields}
     reply = bus.request(ctl_topic(cell.name, "run"), RunAhead(**msg))
     assert isinstance(reply, CellUpdate)
@@ -156,3 +158,42 @@ def test_a_stretch_cut_short_by_the_answers_size_goes_on_exactly(library, monkey
     report, session = run_remote(library, bus, cell)
     assert session.port.requests["run"] > 50
     assert same_run(report, run(library)[0]) == {}
+
+
+class Spy(InProcessBus):
+    """An in-process bus that keeps every run_ahead request it carries."""
+
+    def __init__(self) -> None:
+        super().__init__("spy")
+        self.aheads: list[RunAhead] = []
+
+    def request(self, topic, message, timeout=5.0):
+        if isinstance(message, RunAhead):
+            self.aheads.append(message)
+        return super().request(topic, message, timeout)
+
+
+def test_a_run_sends_its_asm_with_the_first_stretch_and_names_it_after(library):
+    """Protocol 2: the ASM goes once, with its digest; later stretches carry the digest only."""
+    bus = Spy()
+    cell = load_cell(str(CELL), kinds())
+    CellServer(bus, cell, kinds())
+    report, _ = run_remote(library, bus, cell)
+    first, *later = bus.aheads
+    assert later and first.asm is not None and first.asm_id == asm_digest(first.asm)
+    assert all(m.asm is None and m.asm_id == first.asm_id for m in later)
+    assert same_run(report, run(library)[0]) == {}
+
+
+def test_a_run_ahead_naming_an_asm_the_cell_was_not_sent_is_refused(library):
+    """An ASM named by a digest the cell has no ASM for: refused, saying so, nothing run."""
+    server, bus, cell = serve()
+    reply = ask_ahead(bus, cell, library, asm=None)
+    assert not reply.ok and f"no ASM {NOWHERE}" in reply.refusal and server.world.tick == 0
+
+
+def test_an_asm_that_is_not_the_one_it_is_named_is_refused(library):
+    """The digest named must be the ASM's: another is refused with both digests."""
+    server, bus, cell = serve()
+    reply = ask_ahead(bus, cell, library, asm_id=NOWHERE)
+    assert not reply.ok and f"not {NOWHERE} as named" in reply.refusal

@@ -4,8 +4,10 @@ It takes raw deliveries, validates them (`messages.parse`), and hands valid ones
 logic — the Decorator — by type: a `state_changed` goes to `handler.on_state_changed(msg)`, a
 `command` to `handler.on_command(msg)`, and so on. What it cannot accept — malformed, unknown
 type, no handler for the type, an element this driver does not serve — is logged on the
-"episodic.bus" logger with the reason and dropped. No input, and no exception in the handler,
-gets out of it: a driver that crashed on a bad message would be a cell stopped by one sender.
+"episodic.bus" logger with the reason and dropped; a request of another protocol version is
+answered with `messages.version_reply()`, so its sender learns at once why nothing else
+comes. No input, and no exception in the handler, gets out of it: a driver that crashed on a
+bad message would be a cell stopped by one sender.
 
 Commands — and every other type marked `ONCE` (a step, a lead-through move: whatever changes
 the world) — are de-duplicated by id. One seen before is not run again; its first reply is sent
@@ -26,7 +28,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from episodic_cli.bus.base import Delivery
-from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, Message, parse
+from episodic_cli.bus.messages import (
+    BadMessage,
+    BadVersion,
+    CommandMsg,
+    CommandReply,
+    Message,
+    parse,
+    version_reply,
+)
 
 log = logging.getLogger("episodic.bus")
 
@@ -80,7 +90,7 @@ class Facade:
     def stats(self) -> FacadeStats:
         return FacadeStats(**self._counts)
 
-    def __call__(self, delivery: Delivery) -> Message | None:
+    def __call__(self, delivery: Delivery) -> Message | bytes | None:
         try:
             return self._handle(delivery)
         except Exception as e:  # the last line of defence; _handle should never get here
@@ -90,9 +100,12 @@ class Facade:
             return None
 
     # ---- internals
-    def _handle(self, delivery: Delivery) -> Message | None:
+    def _handle(self, delivery: Delivery) -> Message | bytes | None:
         try:
             msg = parse(delivery.body)
+        except BadVersion as e:
+            self._reject(delivery, e.reason)
+            return version_reply() if delivery.is_request else None
         except BadMessage as e:
             return self._reject(delivery, e.reason)
         element = getattr(msg, "element", None)

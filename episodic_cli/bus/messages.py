@@ -1,10 +1,17 @@
 """The bus's JSON messages: versioned, frozen, and checked both when built and when parsed.
 
-On the wire a message is one JSON object, `{"v": 1, "type": "<type>", <fields>}`, with every
+On the wire a message is one JSON object, `{"v": 2, "type": "<type>", <fields>}`, with every
 field present (null where a field is optional) and no others. `parse` accepts bytes, text or an
 already-decoded dict and either returns a valid message or raises `BadMessage(reason)` — never
 anything else, whatever the input: a driver turns that reason into a log line and carries on.
 A message can only be constructed valid, so what a sender builds is what a receiver accepts.
+
+`VERSION` is the protocol's: a change an older peer would misread bumps it (docs/formats.md).
+A message of another version is refused as `BadVersion`, which names both, and a Façade
+answers a request of another version with one line of its own version (`version_reply`), so
+the asker fails at once with the same words instead of waiting for a reply that never comes.
+Version 2: a `run_ahead` names its ASM by digest and carries it only when the served cell may
+not have it yet (remote/ahead_messages.py).
 
 There is deliberately no per-tick message: elements publish state *changes*; lock-step driving
 of a remote world uses a `step_request`/`step_done` pair, or the cell protocol's `step_until`
@@ -33,6 +40,7 @@ from typing import Any, ClassVar, TypeVar
 from episodic_cli.bus.wire import (
     ENCODER,
     BadMessage,
+    BadVersion,
     check_bool,
     check_element,
     check_int,
@@ -47,7 +55,9 @@ from episodic_cli.model.element import ChangeEvent, Command
 
 __all__ = [
     "PROTOCOLS",
+    "VERSION",
     "BadMessage",
+    "BadVersion",
     "CommandMsg",
     "CommandReply",
     "Message",
@@ -58,9 +68,10 @@ __all__ = [
     "message_types",
     "parse",
     "register",
+    "version_reply",
 ]
 
-VERSION = 1
+VERSION = 2
 # above any real message (a run-ahead answer is the largest); bounds a hostile input's work
 MAX_BYTES = 256 * 1024
 ANSWERS = ("continue", "learn", "abort")
@@ -278,7 +289,8 @@ def _parse(raw: Any) -> Message:
     if type(version) is not int:
         raise BadMessage("no version: a message needs an integer 'v'")
     if version != VERSION:
-        raise BadMessage(f"unsupported version {version} (this is version {VERSION})")
+        raise BadVersion(f"unsupported version {version} (this is version {VERSION}): the "
+                         "other end runs another episodic", version)
     type_ = obj.get("type")
     cls = _TYPES.get(type_) if isinstance(type_, str) else None
     if cls is None and isinstance(type_, str) and _load_protocols():
@@ -295,6 +307,12 @@ def _parse(raw: Any) -> Message:
     if missing:
         raise BadMessage(f"{type_}: missing field(s) {', '.join(missing)}")
     return cls(**body)
+
+
+def version_reply() -> bytes:
+    """The answer to a request of another version: a line of this version, which the asker
+    refuses as BadVersion at once (naming both versions), whichever version it speaks."""
+    return ENCODER.encode({"v": VERSION, "type": "unsupported_version"}).encode()
 
 
 @cache

@@ -27,6 +27,15 @@ class BadMessage(ValueError):
         self.reason = reason
 
 
+class BadVersion(BadMessage):
+    """A message of another protocol version (`version`, an int): its sender runs another
+    episodic, whose messages this one may misread."""
+
+    def __init__(self, reason: str, version: int) -> None:
+        super().__init__(reason)
+        self.version = version
+
+
 def _no_constant(name: str) -> Any:
     raise BadMessage(f"not JSON: {name} is not a number JSON allows")
 

@@ -10,10 +10,18 @@ through its own executor: it must give exactly the commands the stand-in gave.
 
 `version` is the client's episodic version: a cell serving another version refuses (the client
 then drives in lock-step), because the stand-in must be the same executor as the client's.
+
+The ASM goes once (bus protocol version 2): every request names it by `asm_id`, its digest
+(`asm_digest`), and carries it in `asm` only when the served cell may not have it yet — the
+first stretch a client runs on a world, and the first after the ASM changed (a fix learnt at an
+exception). The served cell checks that the ASM it is sent has that digest, and refuses a
+request naming an ASM it does not have, saying so.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -35,6 +43,7 @@ from episodic_cli.remote.messages import MAX_TICKS
 MAX_AHEAD_TICKS = MAX_TICKS  # a run-ahead stretch is bounded as a step_until is
 STATUSES = ("init", "running")  # only a running (or waiting) executor is run ahead
 _FLAGS = ("done", "dirty", "cmd_done", "detoured")
+DIGEST = "sha256:"  # how an asm_id starts
 _STATE_KEYS = sorted(("status", "current", "entered_tick", "deadline", "last_target",
                       "allowed_extra", "speed", "parts_goal", *_FLAGS))
 
@@ -43,16 +52,17 @@ _STATE_KEYS = sorted(("status", "current", "entered_tick", "deadline", "last_tar
 @dataclass(frozen=True)
 class RunAhead(Message):
     """See the module docstring. `executor` is `run.run_ahead.snapshot(executor)`; `asm` the
-    ASM as an app file has it (store/app_write.asm_data); `roles` element → role, as the
-    executor takes them; `targets` ([element, slot]) as in step_until: resolved into this and
-    later updates."""
+    ASM as an app file has it (store/app_write.asm_data), or null when the cell has it
+    already; `asm_id` its `asm_digest`; `roles` element → role, as the executor takes them;
+    `targets` ([element, slot]) as in step_until: resolved into this and later updates."""
 
     TYPE: ClassVar[str] = "run_ahead"
     ONCE: ClassVar[bool] = True
     id: str
     ticks: int
     executor: Mapping[str, Any]
-    asm: Mapping[str, Any]
+    asm: Mapping[str, Any] | None
+    asm_id: str
     roles: Mapping[str, Any]
     version: str
     targets: list[Any] = ()  # type: ignore[assignment]
@@ -64,7 +74,11 @@ class RunAhead(Message):
             raise fail(self, "ticks", f"at most {MAX_AHEAD_TICKS}")
         check_text(self, "version", limit=64)
         keep(self, "executor", _snapshot(self, obj(self, "executor")))
-        keep(self, "asm", obj(self, "asm"))
+        if self.asm is not None:
+            keep(self, "asm", obj(self, "asm"))
+        check_name(self, "asm_id")
+        if not self.asm_id.startswith(DIGEST):
+            raise fail(self, "asm_id", f"an ASM digest, {DIGEST}<hex>")
         roles = obj(self, "roles")
         if not all(is_element(k) and is_name(v) for k, v in roles.items()):
             raise fail(self, "roles", "element → role")
@@ -73,6 +87,13 @@ class RunAhead(Message):
         if None in targets:
             raise fail(self, "targets", "a list of [element, slot or null]")
         keep(self, "targets", targets)
+
+
+def asm_digest(data: Mapping[str, Any]) -> str:
+    """The name of an ASM on the wire: a digest of its JSON, keys sorted (both ends compute
+    it alike, whatever order the keys came in)."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return DIGEST + hashlib.sha256(text.encode()).hexdigest()
 
 
 def _snapshot(msg: Any, ex: dict[str, Any]) -> dict[str, Any]:

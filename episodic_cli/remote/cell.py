@@ -28,7 +28,7 @@ from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
 from episodic_cli.bus.base import Bus, BusDown, NoReply
-from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
+from episodic_cli.bus.messages import BadVersion, CommandMsg, CommandReply, Message
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
@@ -80,6 +80,7 @@ class RemoteCell(Mirror):
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
         self.replaying: AheadReplay | None = None  # while a run-ahead is replayed
+        self.asms_sent: set[str] = set()  # digests of the ASMs run_ahead sent this world
         self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
         self.leased = False
         if not watch:
@@ -91,10 +92,24 @@ class RemoteCell(Mirror):
             self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
         self.sync()
 
+    def _first(self, topic: str, msg: Message) -> Message:
+        """A request before the cell is known to speak this bus protocol: a reply of another
+        version, or a heartbeat of one while it waits (an older cell drops the request), is a
+        CellError that names both versions, at once rather than after the timeout."""
+        try:
+            return self.bus.begin(topic, msg).result(self.line.timeout, self.alive.mismatch)
+        except BadVersion as e:
+            raise CellError(f"cell {self.line.cell!r} answered in another bus protocol: "
+                            f"{e.reason}") from None
+        except NoReply:
+            other = self.alive.mismatch()
+            if other is not None:
+                raise CellError(other) from None
+            raise
+
     def _hello(self, reset: bool, seed: int | None) -> CellInfo:
         cell = self.line.cell
-        info = self.bus.request(ctl_topic(cell, "hello"),
-                                CellHello(self.line.new_id(), reset, seed), self.line.timeout)
+        info = self._first(ctl_topic(cell, "hello"), CellHello(self.line.new_id(), reset, seed))
         if isinstance(info, CellUpdate) and not info.ok:
             raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
         if not isinstance(info, CellInfo):
@@ -115,8 +130,7 @@ class RemoteCell(Mirror):
         """Take the cell's lease (CellError when another client holds it)."""
         who = holder or default_holder(getattr(self.bus, "client", None))
         cell = self.line.cell  # the Mirror's name comes with the hello, after this
-        reply = self.bus.request(ctl_topic(cell, "lease"),
-                                 LeaseRequest(self.line.new_id(), "take", who), self.line.timeout)
+        reply = self._first(ctl_topic(cell, "lease"), LeaseRequest(self.line.new_id(), "take", who))
         if not isinstance(reply, LeaseReply):
             raise CellError(f"cell {cell!r} answered a lease request with a {reply.TYPE}")
         if not reply.ok:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from episodic_cli.bus.base import Bus, BusError, Delivery
-from episodic_cli.bus.messages import BadMessage, Message, parse, register
+from episodic_cli.bus.messages import VERSION, BadMessage, BadVersion, Message, parse, register
 from episodic_cli.bus.topics import check_topic, check_word
 from episodic_cli.bus.wire import check_int, check_name
 
@@ -98,17 +98,30 @@ class Watch:
         self.first: str | None = None  # the instance this client first drove
         self.expected = False  # the cell said it beats (LeaseReply.heartbeat)
         self.last = 0.0
+        self.other_version: int | None = None  # a beat came in this bus protocol version
         self._sub = bus.subscribe(alive_topic(cell), self._on_beat)
 
     def _on_beat(self, delivery: Delivery) -> None:
         try:
             msg = parse(delivery.body)
+        except BadVersion as e:  # a `cell serve` of another episodic: nothing it says reads
+            self.other_version = e.version
+            return
         except BadMessage:
             return
         if isinstance(msg, Alive) and msg.cell == self.cell:
             self.last = time.monotonic()
             self.server = msg.server
             self.first = self.first or msg.server
+
+    def mismatch(self) -> str | None:
+        """Why nothing this cell answers can be read — it beats in another bus protocol
+        version (an older `cell serve` drops our requests unanswered) — or None."""
+        if self.other_version is None:
+            return None
+        return (f"the served cell {self.cell!r} speaks bus protocol version "
+                f"{self.other_version}, this episodic version {VERSION}: run the same "
+                "episodic on both ends")
 
     @property
     def heard(self) -> bool:

@@ -24,8 +24,6 @@ the view); a client that never said hello gets plain `command_reply`s.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 from collections import OrderedDict
 from collections.abc import Collection, Mapping
@@ -55,7 +53,7 @@ from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import ChangeEvent
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import text_of
-from episodic_cli.remote.ahead_messages import RunAhead
+from episodic_cli.remote.ahead_messages import RunAhead, asm_digest
 from episodic_cli.remote.lease import CellLease, LeaseReply, LeaseRequest
 from episodic_cli.remote.messages import (
     MAX_TICKS,
@@ -75,7 +73,7 @@ if TYPE_CHECKING:
     from episodic_cli.sim.world import World
 
 log = logging.getLogger("episodic.bus")
-ASMS_KEPT = 8  # ASMs read for run_ahead, remembered by content
+ASMS_KEPT = 16  # ASMs read for run_ahead, remembered by digest (a run names its own by it)
 CARRIED = "(carried by a step)"
 
 
@@ -275,9 +273,11 @@ class CellServer:
             return CellUpdate(msg.id, False, f"this cell runs ahead the executor of episodic "
                               f"{__version__}, not {msg.version}", self.world.tick)
         try:
-            asm = self._asm(msg.asm)
+            asm = self._asm(msg)
         except FileErrors as e:
             return CellUpdate(msg.id, False, f"not an ASM: {e}"[:2000], self.world.tick)
+        except LookupError as e:
+            return CellUpdate(msg.id, False, str(e.args[0])[:2000], self.world.tick)
         try:
             return self.stand_in.run(msg, client, asm)
         except ValueError as e:  # the snapshot is not of this ASM (Executor.restore)
@@ -286,11 +286,21 @@ class CellServer:
             log.exception("%s: run_ahead %s failed", self.name, msg.id)
             return CellUpdate(msg.id, False, f"the world failed: {e}"[:2000], self.world.tick)
 
-    def _asm(self, data: Mapping[str, Any]) -> Asm:
-        """The ASM of a run_ahead, read once per ASM (a run sends it with every stretch)."""
-        key = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
-        asm = self._asms.pop(key, None) or asm_of(data, "run_ahead asm")
-        self._asms[key] = asm
+    def _asm(self, msg: RunAhead) -> Asm:
+        """The ASM a run_ahead names: read once per ASM, when it is first sent (a run sends
+        it with its first stretch, and names it by digest after that); LookupError when it
+        names one this cell does not have, or sends one that is not what it names."""
+        asm = self._asms.pop(msg.asm_id, None)
+        if asm is None and msg.asm is None:
+            raise LookupError(f"this cell has no ASM {msg.asm_id}: a run sends its ASM with "
+                              "its first run_ahead")
+        if msg.asm is not None and asm is None:
+            digest = asm_digest(msg.asm)
+            if digest != msg.asm_id:
+                raise LookupError(f"the ASM sent is {digest}, not {msg.asm_id} as named")
+            asm = asm_of(msg.asm, "run_ahead asm")
+        assert asm is not None
+        self._asms[msg.asm_id] = asm
         while len(self._asms) > ASMS_KEPT:
             self._asms.popitem(last=False)
         return asm

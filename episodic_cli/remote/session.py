@@ -29,7 +29,7 @@ from episodic_cli.model.cell import Cell
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import IN_MOTION, robot_of
-from episodic_cli.remote.ahead_messages import MAX_AHEAD_TICKS, RunAhead
+from episodic_cli.remote.ahead_messages import MAX_AHEAD_TICKS, RunAhead, asm_digest
 from episodic_cli.remote.ahead_replay import AheadReplay
 from episodic_cli.remote.cell import BUS_DOWN, CellDown, CellError, RemoteCell
 from episodic_cli.remote.lead import RemoteLead, RemoteTutor
@@ -84,7 +84,7 @@ class RemoteSession(Session):
         self.held: Held | None = None
         self.bus_stops: list[str] = []  # every time the bus went, in words
         self.run_ahead = run_ahead  # let the served cell run the executor ahead (headless)
-        self._asm_sent: tuple[Asm | None, dict[str, Any]] = (None, {})
+        self._asm_sent: tuple[Asm | None, dict[str, Any], str] = (None, {}, "")
 
     @property
     def port(self) -> RemoteCell:
@@ -168,8 +168,13 @@ class RemoteSession(Session):
         ex, port = self.executor, self.port
         assert ex is not None
         snapshot = run_ahead.snapshot(ex)
+        data, digest = self._asm_data(ex.asm)
+        # the ASM goes with the first stretch on this world; later ones name it by digest
+        first = digest not in port.asms_sent
+        port.asms_sent.add(digest)
         msg = RunAhead(port.line.new_id(), min(ticks, MAX_AHEAD_TICKS), snapshot,
-                       self._asm_data(ex.asm), dict(ex.roles), __version__, port.watch_news())
+                       data if first else None, digest, dict(ex.roles), __version__,
+                       port.watch_news())
         try:
             reply = port.line.ask(ctl_topic(port.cell, "run"), msg, "run")
         except CellDown as e:
@@ -187,10 +192,12 @@ class RemoteSession(Session):
         AheadReplay(port, self.executor).play(reply)
         port.watch_sent()
 
-    def _asm_data(self, asm: Asm) -> dict[str, Any]:
+    def _asm_data(self, asm: Asm) -> tuple[dict[str, Any], str]:
+        """The ASM as the wire has it, and its digest (worked out once per ASM)."""
         if self._asm_sent[0] is not asm:
-            self._asm_sent = (asm, asm_data(asm))
-        return self._asm_sent[1]
+            data = asm_data(asm)
+            self._asm_sent = (asm, data, asm_digest(data))
+        return self._asm_sent[1], self._asm_sent[2]
 
     def play(self, script: TutorScript) -> None:
         tutor = RemoteTutor(self.port, self.lead, self.step, self.robot, self._tutor_advance)
