@@ -28,9 +28,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
+from episodic_cli.bus.messages import (
+    CommandMsg,
+    StateChanged,
+    parse,
+    read_command,
+    read_state_changed,
+)
 from episodic_cli.bus.wire import BadMessage, is_element
 from episodic_cli.remote import checks
+from episodic_cli.remote.checks import is_map, keyed
 
 MAX_DEPTH = 4  # commands given on changes a command caused, and so on: a hostile bound
 MAX_NESTED = 2000  # frames inside one frame, all levels
@@ -70,11 +77,15 @@ class CheckMark:
 
 
 Mark = ExecMark | CmdMark | CheckMark
-MARK_KEYS = {"exec": ["after", "cmds", "exec", "view"],
-             "cmd": ["cmd", "frames", "refusal", "view"], "check": ["check"]}
+MARK_KEYS = {"exec": ("after", "cmds", "exec", "view"),
+             "cmd": ("cmd", "frames", "refusal", "view"), "check": ("check",)}
+EV_KEYS = ("ev", "pose")
+VIEW_KEYS = ("arms", "contents", "targets")
 
 
 def is_mark(frame: Any) -> bool:
+    if type(frame) is dict:  # a frame off the wire: its keys, looked up once
+        return "exec" in frame or "cmd" in frame or "check" in frame
     return isinstance(frame, ExecMark | CmdMark | CheckMark) or (
         isinstance(frame, Mapping) and any(k in frame for k in MARK_KEYS))
 
@@ -84,14 +95,13 @@ def mark_of(frame: Any) -> Mark:
     if isinstance(frame, ExecMark | CmdMark | CheckMark):
         return frame
     budget = [MAX_NESTED]
-    if isinstance(frame, Mapping) and sorted(frame) == MARK_KEYS["exec"]:
+    if keyed(frame, MARK_KEYS["exec"]):
         tick, after, cmds = frame["exec"], frame["after"], frame["cmds"]
         if _count(tick) and _count(after) and isinstance(cmds, list):
             return ExecMark(tick, _view(frame["view"]), [_cmd(c, 1, budget) for c in cmds], after)
-    elif isinstance(frame, Mapping) and sorted(frame) == MARK_KEYS["cmd"]:
+    elif keyed(frame, MARK_KEYS["cmd"]):
         return _cmd(frame, 0, budget)
-    elif (isinstance(frame, Mapping) and sorted(frame) == MARK_KEYS["check"]
-          and _count(frame["check"])):
+    elif keyed(frame, MARK_KEYS["check"]) and _count(frame["check"]):
         return CheckMark(frame["check"])
     raise _bad("exec, cmd and check frames as ahead_frames.py has them")
 
@@ -114,10 +124,10 @@ def plain_mark(mark: Mark) -> dict[str, Any]:
 def _cmd(frame: Any, depth: int, budget: list[int]) -> CmdMark:
     if depth > MAX_DEPTH:
         raise _bad(f"commands nested at most {MAX_DEPTH} deep")
-    if not (isinstance(frame, Mapping) and sorted(frame) == MARK_KEYS["cmd"]):
+    if not keyed(frame, MARK_KEYS["cmd"]):
         raise _bad("a cmd frame")
     try:
-        msg = parse(frame["cmd"])
+        msg = read_command(frame["cmd"]) or parse(frame["cmd"])
     except BadMessage as e:
         raise _bad(f"a cmd frame's command: {e.reason}") from None
     refusal, frames = frame["refusal"], frame["frames"]
@@ -129,7 +139,7 @@ def _cmd(frame: Any, depth: int, budget: list[int]) -> CmdMark:
     budget[0] -= len(frames)
     out: list[tuple[StateChanged | None, Any]] = []
     for f in frames:
-        if isinstance(f, Mapping) and "cmd" in f:
+        if is_map(f) and "cmd" in f:
             out.append((None, _cmd(f, depth + 1, budget)))
         else:
             out.append(_change(f))
@@ -137,9 +147,9 @@ def _cmd(frame: Any, depth: int, budget: list[int]) -> CmdMark:
 
 
 def _change(frame: Any) -> tuple[StateChanged, Any]:
-    if isinstance(frame, Mapping) and sorted(frame) == ["ev", "pose"]:
+    if keyed(frame, EV_KEYS):
         try:
-            ev = parse(frame["ev"])
+            ev = read_state_changed(frame["ev"]) or parse(frame["ev"])
         except BadMessage as e:
             raise _bad(f"a change in a cmd frame: {e.reason}") from None
         at = None if frame["pose"] is None else checks.pose(frame["pose"])
@@ -149,10 +159,10 @@ def _change(frame: Any) -> tuple[StateChanged, Any]:
 
 
 def _view(value: Any) -> View:
-    if not (isinstance(value, Mapping) and sorted(value) == ["arms", "contents", "targets"]):
+    if not keyed(value, VIEW_KEYS):
         raise _bad("a view: {arms, contents, targets}")
     arms, contents, targets = value["arms"], value["contents"], value["targets"]
-    if not (isinstance(arms, Mapping) and isinstance(targets, list) and len(targets) <= 512
+    if not (is_map(arms) and isinstance(targets, list) and len(targets) <= 512
             and len(arms) <= 64):
         raise _bad("a view: arms an object, targets a list")
     checked = {a: checks.arm_view(v) for a, v in arms.items() if is_element(a)}

@@ -11,11 +11,35 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
+from episodic_cli.bus.messages import (
+    CommandMsg,
+    StateChanged,
+    parse,
+    read_command,
+    read_state_changed,
+)
 from episodic_cli.bus.wire import BadMessage, fail, is_element, is_name, is_number
 
 MAX_ITEMS = 512  # entries in a list or map field
 ANY = "*"
+_KEY_SETS: dict[tuple[str, ...], frozenset[str]] = {}
+
+
+def is_map(value: Any) -> bool:
+    """`isinstance(value, Mapping)`, a JSON object (a dict) answered without the ABC's look-up."""
+    return type(value) is dict or isinstance(value, Mapping)
+
+
+def keyed(value: Any, keys: tuple[str, ...]) -> bool:
+    """`isinstance(value, Mapping) and sorted(value) == list(keys)` (`keys` sorted): a dict
+    with exactly those keys is answered by one set comparison, anything else as before."""
+    if type(value) is dict:
+        want = _KEY_SETS.get(keys)
+        if want is None:
+            want = _KEY_SETS[keys] = frozenset(keys)
+        if value.keys() == want:
+            return True
+    return isinstance(value, Mapping) and sorted(value) == list(keys)
 
 
 
@@ -93,11 +117,11 @@ def arm_view(a: Any) -> list[Any] | None:
 
 def counts_view(value: Any) -> dict[str, dict[str, int]] | None:
     """container → {result: count}, checked; None when it is not that."""
-    if not isinstance(value, Mapping) or len(value) > MAX_ITEMS:
+    if not is_map(value) or len(value) > MAX_ITEMS:
         return None
     out = {}
     for el, counts in value.items():
-        ok = is_element(el) and isinstance(counts, Mapping) and all(
+        ok = is_element(el) and is_map(counts) and all(
             is_name(k) and type(n) is int and 0 <= n <= 2**53 for k, n in counts.items())
         if not ok:
             return None
@@ -107,17 +131,17 @@ def counts_view(value: Any) -> dict[str, dict[str, int]] | None:
 
 def frame_of(msg: Any, frame: Any) -> tuple[StateChanged | None, Any]:
     """The checked (change, pose) or (None, (tick, poses)) of one frame of a cell_update."""
-    if isinstance(frame, Mapping) and sorted(frame) == ["ev", "pose"]:
+    if keyed(frame, ("ev", "pose")):
         ev = frame["ev"]
         if not isinstance(ev, StateChanged):  # a StateChanged is valid: it was built so
             try:
-                ev = parse(ev)
+                ev = read_state_changed(ev) or parse(ev)
             except BadMessage as e:
                 raise BadMessage(f"cell_update: a frame's change: {e.reason}") from None
         at = None if frame["pose"] is None else pose(frame["pose"])
         if isinstance(ev, StateChanged) and (at is not None or frame["pose"] is None):
             return ev, at
-    elif isinstance(frame, Mapping) and sorted(frame) == ["poses", "tick"]:
+    elif keyed(frame, ("poses", "tick")):
         tick, poses = frame["tick"], frame["poses"]
         if type(tick) is int and 0 <= tick <= 2**53 and isinstance(poses, Mapping):
             copy = {a: pose(p) for a, p in poses.items()}
@@ -140,7 +164,7 @@ def carried_command(value: Any) -> CommandMsg | None:
     if isinstance(value, CommandMsg):
         return value
     try:
-        msg = parse(value)
+        msg = read_command(value) or parse(value)
     except BadMessage:
         return None
     return msg if isinstance(msg, CommandMsg) else None

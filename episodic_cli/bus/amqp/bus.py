@@ -46,6 +46,7 @@ from episodic_cli.bus.base import (
     Pending,
     Registration,
     StatusHandler,
+    body_of,
     settled,
 )
 from episodic_cli.bus.messages import Message, parse
@@ -116,9 +117,11 @@ class AmqpBus(Inbox, Keeper):
         self._io(f"publish on {topic}", lambda link: link.publish(topic, body, message_id, kind))
 
     def post(self, topic: str, message: Message | bytes) -> None:
-        body, kind = body_and_type(message)
-        self._posts.append((check_topic(topic), body, self._id(), kind))
-        if not self._handling:  # posts made by a handler go out after its reply
+        # a message is encoded when it goes out: a handler's posts go after its reply, so
+        # their cost is not the asker's wait (inbox.py)
+        kept = message if isinstance(message, Message) else body_of(message)
+        self._posts.append((check_topic(topic), kept, self._id()))
+        if not self._handling:
             self._flush_posts()
 
     def subscribe(self, pattern: str, handler: Handler, *, durable: bool = False) -> Registration:

@@ -4,8 +4,9 @@ A Link (link.py) only puts plain values into the inbox, from whichever thread po
 `AmqpBus` takes them out when its owner calls `dispatch` or waits in a request, and this mixin
 handles each: deliveries go to the local subscriptions (and a request's answer back out),
 replies are kept for the request waiting on them, returned requests and status changes are
-noted. Posts made by a handler go out after its reply, in the same write: the reply is what
-somebody is waiting for, and one write costs the broker one wake-up.
+noted. Posts made by a handler go out after its reply: the reply is what somebody is waiting
+for. The reply (and its ack) is written first, on its own; the posts are encoded and written
+after it, while the asker reads the reply (a served cell's stretch posts dozens of changes).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from episodic_cli.bus.topics import matches
 log = logging.getLogger("episodic.bus")
 
 SEEN_IDS = 8192  # durable message ids remembered against redelivery
-Post = tuple[str, bytes, str, "str | None"]  # topic, body, message id, type
+Post = tuple[str, "Message | bytes", str]  # topic, message (encoded as it goes out), id
 Out = Callable[[Link], None]  # something to send on the link
 
 
@@ -88,7 +89,7 @@ class Inbox:
         return 0
 
     def _flush_posts(self, then: list[Out] | None = None) -> None:
-        """Send `then` (a reply and an ack), and the posts waiting, in one write."""
+        """Send `then` (a reply and an ack) in one write, then the posts waiting in another."""
         out = then or []
         posts, self._posts = self._posts, []
         if self._closed or not self.up:
@@ -97,18 +98,19 @@ class Inbox:
             if out:
                 log.info("%s: a reply was lost, the broker is away", self.client)
             return
-        out.extend(_post(*p) for p in posts)
-        if not out:
-            return
+        for batch in (out, [_post(*p) for p in posts]):
+            if not batch:
+                continue
 
-        def send_all(link: Link) -> None:
-            for send in out:
-                send(link)
+            def send_all(link: Link, batch: list[Out] = batch) -> None:
+                for send in batch:
+                    send(link)
 
-        try:
-            self._io("sending", send_all)
-        except BusDown as e:  # an asker sees the loss too, and asks again once it is back
-            log.info("%s: replies or posts were lost: %s", self.client, e)
+            try:
+                self._io("sending", send_all)
+            except BusDown as e:  # an asker sees the loss too, and asks again once it is back
+                log.info("%s: replies or posts were lost: %s", self.client, e)
+                return
 
     def _deliver(self, item: Incoming) -> None:
         self._handling += 1
@@ -163,7 +165,8 @@ class Inbox:
         return lambda link: link.send(reply_to, body, message_id, cid=cid, persistent=False)
 
 
-def _post(topic: str, body: bytes, message_id: str, kind: str | None) -> Out:
+def _post(topic: str, message: Message | bytes, message_id: str) -> Out:
+    body, kind = body_and_type(message)
     return lambda link: link.send(topic, body, message_id, kind=kind, persistent=False)
 
 
