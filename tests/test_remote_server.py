@@ -8,7 +8,7 @@ from bus_support import leased
 from teach_support import CELL, kinds
 
 from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.messages import CommandMsg, CommandReply, StateChanged
+from episodic_cli.bus.messages import BadMessage, CommandMsg, CommandReply, StateChanged
 from episodic_cli.bus.topics import cmd_topic, ctl_topic
 from episodic_cli.remote.messages import CellHello, CellInfo, CellUpdate, Shutdown, StepUntil
 from episodic_cli.remote.server import CellServer
@@ -197,8 +197,10 @@ def test_fuzzed_traffic_on_every_served_topic_never_stops_it(cell):
         bus.publish(topic, body)
         try:
             bus.request(topic, body)
-        except Exception as e:  # no reply to junk is the expected answer
-            assert type(e).__name__ == "NoReply"
+        except Exception as e:  # no reply to junk is the expected answer, but for a request
+            # of another version: the line of ours (version_reply) its sender cannot read
+            assert type(e).__name__ == "NoReply" or (
+                isinstance(e, BadMessage) and "unsupported_version" in e.reason), e
     rejected = server.control.stats.rejected + server.drivers["tester"].stats.rejected
     assert rejected > 500
     assert hello(bus, name).cell == name and step(bus, name, 1).ok

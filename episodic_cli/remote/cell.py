@@ -27,7 +27,7 @@ from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from episodic_cli.bus.base import Bus, BusDown, NoReply
+from episodic_cli.bus.base import Bus, BusDown, NoReply, Pending
 from episodic_cli.bus.messages import BadVersion, CommandMsg, CommandReply, Message
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
@@ -45,7 +45,7 @@ from episodic_cli.remote.messages import (
 )
 from episodic_cli.remote.mirror import CellError, Mirror
 from episodic_cli.remote.rebuild import Journal
-from episodic_cli.remote.request_line import CellDown, RequestLine
+from episodic_cli.remote.request_line import Asked, CellDown, RequestLine
 
 if TYPE_CHECKING:
     from episodic_cli.remote.ahead_replay import AheadReplay
@@ -85,19 +85,27 @@ class RemoteCell(Mirror):
         self.leased = False
         if not watch:
             self.take_lease(holder)
-        info = self._hello(reset, seed)
+        hello = self._send_hello(reset, seed)
+        # the first look at the world goes right behind the hello, which the cell answers
+        # first: one round trip for both
+        look = self._send_step(0, [], 0, True, "query", [])
+        info = self._hello_answer(hello)
         super().__init__(name, info, kinds)
         if reset and not watch and not info.external:
             # a world rebuilt from its seed can be rebuilt again, by a new `cell serve` too
             self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
-        self.sync()
+        self._take_step(look, "query", None)
 
     def _first(self, topic: str, msg: Message) -> Message:
-        """A request before the cell is known to speak this bus protocol: a reply of another
-        version, or a heartbeat of one while it waits (an older cell drops the request), is a
-        CellError that names both versions, at once rather than after the timeout."""
+        return self._first_answer(self.bus.begin(topic, msg))
+
+    def _first_answer(self, pending: Pending) -> Message:
+        """The answer to a request sent before the cell is known to speak this bus protocol:
+        a reply of another version, or a heartbeat of one while it waits (an older cell drops
+        the request), is a CellError that names both versions, at once, not after the
+        timeout."""
         try:
-            return self.bus.begin(topic, msg).result(self.line.timeout, self.alive.mismatch)
+            return pending.result(self.line.timeout, self.alive.mismatch)
         except BadVersion as e:
             raise CellError(f"cell {self.line.cell!r} answered in another bus protocol: "
                             f"{e.reason}") from None
@@ -108,8 +116,15 @@ class RemoteCell(Mirror):
             raise
 
     def _hello(self, reset: bool, seed: int | None) -> CellInfo:
+        return self._hello_answer(self._send_hello(reset, seed))
+
+    def _send_hello(self, reset: bool, seed: int | None) -> Pending:
+        msg = CellHello(self.line.new_id(), reset, seed)
+        return self.bus.begin(ctl_topic(self.line.cell, "hello"), msg)
+
+    def _hello_answer(self, pending: Pending) -> CellInfo:
         cell = self.line.cell
-        info = self._first(ctl_topic(cell, "hello"), CellHello(self.line.new_id(), reset, seed))
+        info = self._first_answer(pending)
         if isinstance(info, CellUpdate) and not info.ok:
             raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
         if not isinstance(info, CellInfo):
@@ -226,14 +241,24 @@ class RemoteCell(Mirror):
         if self.fault is not None:  # what it would carry stays for after the retry
             raise CellDown(self.fault)
         before = self.tick
+        self._take_step(self._send_step(ticks, quiet, sample_every, until_change, op, first),
+                        op, on_sample)
+        return self.tick - before
+
+    def _send_step(self, ticks: int, quiet: list[list[str]], sample_every: int,
+                   until_change: bool, op: str, first: list[list[str]]) -> Asked:
+        """The step_until of `advance`, sent (with the commands waiting to be carried)."""
         self._carrying, self._carry = self._carry, []
         carried = [m for m, _ in self._carrying]
         msg = StepUntil(self.line.new_id(), ticks, until_change, quiet, self.watch_news(),
                         sample_every, carried, first if carried else [])
-        reply = self.line.ask(ctl_topic(self.cell, "step"), msg, op)
+        return self.line.send(ctl_topic(self.line.cell, "step"), msg, op)
+
+    def _take_step(self, asked: Asked, op: str, on_sample: Callable[[], None] | None) -> None:
+        """Its answer, taken in."""
+        reply = self.line.answer(asked)
         self._sent_watch = len(self.watch)
         self.complete(op, reply, None, on_sample)
-        return self.tick - before
 
     def watch_news(self) -> list[list[Any]]:
         """The watched targets for a request: the whole list once it grew, else none."""

@@ -14,8 +14,9 @@ import itertools
 import logging
 import time
 from collections import Counter
+from dataclasses import dataclass
 
-from episodic_cli.bus.base import Bus, BusDown, NoReply
+from episodic_cli.bus.base import Bus, BusDown, NoReply, Pending, settled
 from episodic_cli.bus.messages import BadMessage, Message
 from episodic_cli.model.element import Command
 from episodic_cli.remote.heartbeat import BOUND_S, Watch
@@ -25,6 +26,15 @@ from episodic_cli.remote.rebuild import Journal, Unreplayable
 
 log = logging.getLogger("episodic.bus")
 Request = tuple[str, Message, str, "Command | None"]  # topic, message, op, the command if any
+
+
+@dataclass(frozen=True)
+class Asked:
+    """A request on its way (`RequestLine.send`): what was sent, when, and its reply's handle."""
+
+    request: Request
+    started: float
+    handle: Pending
 
 
 class CellDown(Exception):
@@ -59,14 +69,26 @@ class RequestLine:
 
     def ask(self, topic: str, msg: Message, op: str, cmd: Command | None = None) -> Message:
         """Send a request and wait for its answer (CellDown when the bus fails)."""
+        return self.answer(self.send(topic, msg, op, cmd))
+
+    def send(self, topic: str, msg: Message, op: str, cmd: Command | None = None) -> Asked:
+        """Send a request without waiting: `answer(asked)` waits for it. Another request may
+        be sent meanwhile (the cell answers in order): one round trip for both."""
         if self.fault is not None:
             raise CellDown(self.fault)
-        request = (topic, msg, op, cmd)
-        started, watch = time.monotonic(), self.watch
-        alive = None if watch is None else (lambda: watch.silent(started))
         try:
             handle = self.bus.begin(topic, msg)
-            reply = handle.result(self.timeout, alive)
+        except (BusDown, NoReply) as e:  # answer() turns it into the line's fault
+            handle = settled(error=e)
+        return Asked((topic, msg, op, cmd), time.monotonic(), handle)
+
+    def answer(self, asked: Asked) -> Message:
+        """The answer to a request `send` sent (CellDown when the bus fails)."""
+        request, started, watch = asked.request, asked.started, self.watch
+        topic, msg, op, _ = request
+        alive = None if watch is None else (lambda: watch.silent(started))
+        try:
+            reply = asked.handle.result(self.timeout, alive)
         except (BusDown, NoReply) as e:
             self.fault, self.pending = str(e), [request]
             self.gone, self.fault_at = isinstance(e, NoReply), time.monotonic()
