@@ -159,12 +159,21 @@ class StateChanged(Message):
 
     @classmethod
     def from_event(cls, ev: ChangeEvent) -> StateChanged:
-        return cls(ev.element, ev.src, ev.dst, ev.active, ev.tick, ev.cause, ev.command)
+        global _from_last
+        last = _from_last  # a served world's log and its element's driver both make one of
+        if last[0] is ev:  # the same event in a row: it is checked once (both are frozen)
+            return last[1]
+        msg = cls(ev.element, ev.src, ev.dst, ev.active, ev.tick, ev.cause, ev.command)
+        _from_last = (ev, msg)
+        return msg
 
     def to_event(self) -> ChangeEvent:
         return ChangeEvent(
             self.tick, self.element, self.src, self.dst, self.active, self.cause, self.command
         )
+
+
+_from_last: tuple[ChangeEvent | None, StateChanged | None] = (None, None)
 
 
 @register

@@ -172,15 +172,18 @@ class StandIn:
         return rec.refusal
 
     def _tick(self, ex: Executor) -> None:
-        before, port = ex.decision_key(), self.port
+        # every executor tick of the stretch comes here (most do nothing): kept lean
+        before, port, streams = ex.decision_key(), self.port, self._streams
         rec = self._spare  # a tick left out leaves its record for the next one
         rec.tick = self.world.tick
-        self._owner, port.noting, port.reads = rec, True, {}
-        self._streams.append(rec.cmds)
+        self._owner, port.noting = rec, True
+        if port.reads:
+            port.reads = {}
+        streams.append(rec.cmds)
         try:
             ex.tick()
         finally:
-            self._streams.pop()
+            streams.pop()
             port.noting = False
         if rec.cmds or ex.decision_key() != before:  # else: a tick that did nothing, left out
             self._close()  # the world has not moved since the tick's last reads
@@ -216,15 +219,15 @@ class StandIn:
     def _on_change(self, event: ChangeEvent) -> None:
         if self._streams:
             ev, pose = self.view.log[-1]
-            self._change(ev, pose)
+            self._change(ev, pose, event)
 
-    def _change(self, ev: StateChanged, pose: Any) -> None:
+    def _change(self, ev: StateChanged, pose: Any, event: ChangeEvent | None = None) -> None:
         self._streams[-1].append((ev, pose))
         self.size += 1
         if len(self._streams) == 1:
             self._saw_pose(ev.element, pose)
         if self.port.listener is not None:
-            self.port.listener(ev.to_event())
+            self.port.listener(event or ev.to_event())
 
     # ---- what the client has seen (so that the final update's view is exact)
     def _saw(self, view: View) -> None:
