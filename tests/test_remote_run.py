@@ -10,6 +10,7 @@ from bus_support import FlakyBus, same_run
 from run_support import run
 from teach_support import CELL, SCRIPT, cell_variant, kinds, script_variant
 
+from episodic_cli.bus.base import Pending
 from episodic_cli.bus.inprocess import InProcessBus
 from episodic_cli.learn.tutor_script import load_script
 from episodic_cli.remote.ahead_messages import RunAhead
@@ -233,3 +234,28 @@ def test_in_lock_step_a_change_a_carried_command_causes_stops_the_run_at_its_tic
         bus, cell = served()
         report, _ = run_remote(library, bus, cell, lock_step)
         assert same_run(report, direct) == {}
+
+
+class Order(InProcessBus):
+    """An in-process bus noting when requests go out and when their answers are waited on."""
+
+    def __init__(self) -> None:
+        super().__init__("order")
+        self.log: list[str] = []
+
+    def begin(self, topic, message):
+        pending = super().begin(topic, message)
+        self.log.append(f"send {message.TYPE}")
+
+        def wait(timeout, alive=None):
+            self.log.append(f"wait {message.TYPE}")
+            return pending.result(timeout, alive)
+
+        return Pending(wait)
+
+
+def test_a_session_sends_its_lease_hello_and_first_look_before_waiting_for_any(library):
+    """Starting on a served cell is one round trip: the three requests go out together."""
+    bus, cell = served(Order())
+    run_remote(library, bus, cell)
+    assert bus.log[:4] == ["send lease", "send cell_hello", "send step_until", "wait lease"]

@@ -83,21 +83,20 @@ class RemoteCell(Mirror):
         self.asms_sent: set[str] = set()  # digests of the ASMs run_ahead sent this world
         self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
         self.leased = False
-        if not watch:
-            self.take_lease(holder)
+        # the lease, the hello and a first look at the world go out together, and the cell
+        # answers them in order: one round trip for the three (if the lease is refused, so
+        # is a reset, and that refusal is what the caller hears)
+        lease = None if watch else self._send_lease(holder)
         hello = self._send_hello(reset, seed)
-        # the first look at the world goes right behind the hello, which the cell answers
-        # first: one round trip for both
         look = self._send_step(0, [], 0, True, "query", [])
+        if lease is not None:
+            self._lease_answer(lease)
         info = self._hello_answer(hello)
         super().__init__(name, info, kinds)
         if reset and not watch and not info.external:
             # a world rebuilt from its seed can be rebuilt again, by a new `cell serve` too
             self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
         self._take_step(look, "query", None)
-
-    def _first(self, topic: str, msg: Message) -> Message:
-        return self._first_answer(self.bus.begin(topic, msg))
 
     def _first_answer(self, pending: Pending) -> Message:
         """The answer to a request sent before the cell is known to speak this bus protocol:
@@ -143,9 +142,16 @@ class RemoteCell(Mirror):
     # ---- the lease (lease.py): the right to command the cell
     def take_lease(self, holder: str | None = None) -> None:
         """Take the cell's lease (CellError when another client holds it)."""
+        self._lease_answer(self._send_lease(holder))
+
+    def _send_lease(self, holder: str | None) -> Pending:
         who = holder or default_holder(getattr(self.bus, "client", None))
+        msg = LeaseRequest(self.line.new_id(), "take", who)
+        return self.bus.begin(ctl_topic(self.line.cell, "lease"), msg)
+
+    def _lease_answer(self, pending: Pending) -> None:
         cell = self.line.cell  # the Mirror's name comes with the hello, after this
-        reply = self._first(ctl_topic(cell, "lease"), LeaseRequest(self.line.new_id(), "take", who))
+        reply = self._first_answer(pending)
         if not isinstance(reply, LeaseReply):
             raise CellError(f"cell {cell!r} answered a lease request with a {reply.TYPE}")
         if not reply.ok:
