@@ -12,10 +12,15 @@ printed as `broker_erl_args`.
 Run: the shipped app (taught here from the shipped script) run headless on the shipped cell,
 in process (`run_headless`), against the same run on a cell served by `cell serve` in another
 process over the broker (`run_headless_remote`: the served cell runs the executor ahead a
-stretch at a time, run_ahead), runs interleaved so all see the same machine load; medians.
-`amqp_vs_inprocess_run` is their ratio (target: <= 3). For reference: the same remote run over
-the in-process bus (the protocol's own cost), the round trips a run takes, and the run over
-the broker in lock-step (one round trip per executor decision, as teaching and the TUI step).
+stretch at a time, run_ahead, the ASM sent with the first stretch only; it posts every state
+change on its element's topic, as any served cell does, after each answer), runs interleaved
+so all see the same machine load; medians. The baseline is fair because it is the same app on
+the same cell with the same seed and the same report (the tests check that), minus the bus:
+the in-process run does the same world steps and executor ticks. `amqp_vs_inprocess_run` is
+their ratio (target: <= 3). For reference: the same remote run over the in-process bus (the
+protocol's own cost), the round trips a run takes (the lease, hello and first look go out
+together, counted as the one look), and the run over the broker in lock-step (one round trip
+per executor decision, as teaching and the TUI step).
 
 Usage: python bench/bus.py [--quick] [--requests N] [--runs N]  (--quick: 300 round trips, 3
 runs of each kind — a minute or two instead of several; without rabbitmq-server
