@@ -1,8 +1,8 @@
 """The fast readers of a run-ahead answer's changes and commands: exactly parse's strictness.
 
-`messages.read_state_changed` and `read_command` read the hundreds of messages nested in a
-`cell_update` without the generic parse; they must accept nothing parse refuses and build what
-parse builds, so a malformed frame is refused with the same reason as before.
+The readers of `bus/fast_read.py` read the hundreds of messages nested in a `cell_update`
+without the generic parse; they must accept nothing parse refuses and build what parse builds,
+so a malformed frame is refused with the same reason as before.
 """
 
 from __future__ import annotations
@@ -16,15 +16,9 @@ import pytest
 from bus_fuzz import SAMPLES, fuzz_inputs, random_json, valid_wire
 from teach_support import CELL, kinds
 
+from episodic_cli.bus.fast_read import read_command, read_state_changed
 from episodic_cli.bus.inprocess import InProcessBus
-from episodic_cli.bus.messages import (
-    BadMessage,
-    CommandMsg,
-    StateChanged,
-    parse,
-    read_command,
-    read_state_changed,
-)
+from episodic_cli.bus.messages import BadMessage, CommandMsg, StateChanged, parse
 from episodic_cli.remote import ahead_frames, checks
 from episodic_cli.remote.ahead_messages import RunAhead
 from episodic_cli.remote.apps import run_headless_remote

@@ -39,7 +39,6 @@ from typing import Any, ClassVar, TypeVar
 
 from episodic_cli.bus.wire import (
     ENCODER,
-    MAX_INT,
     BadMessage,
     BadVersion,
     check_bool,
@@ -47,8 +46,6 @@ from episodic_cli.bus.wire import (
     check_int,
     check_name,
     check_text,
-    is_element,
-    is_name,
     kind,
     loads,
     plain,
@@ -311,7 +308,7 @@ def _parse(raw: Any) -> Message:
         known = ", ".join(message_types())
         raise BadMessage(f"unknown message type {short(type_)} (known: {known})")
     names = _field_names(cls)
-    if obj.keys() == _wire_keys(cls):  # every field, no other: nothing to name as wrong
+    if obj.keys() == wire_keys(cls):  # every field, no other: nothing to name as wrong
         body = obj.copy()
         del body["v"], body["type"]
         return cls(**body)
@@ -337,53 +334,6 @@ def _field_names(cls: type[Message]) -> tuple[str, ...]:
 
 
 @cache
-def _wire_keys(cls: type[Message]) -> frozenset[str]:
+def wire_keys(cls: type[Message]) -> frozenset[str]:
+    """Every key of a message of type `cls` on the wire."""
     return frozenset(("v", "type", *_field_names(cls)))
-
-
-# ---- the hot nested messages read fast: a run-ahead answer holds hundreds of changes and
-# commands, each hostile input. Each reader accepts only a wire dict that `parse` accepts as
-# it is (exactly its keys, every field of the type and bounds its checks demand, names the
-# name checks accepted), and builds the equal message without the generic steps; for anything
-# else it answers None, and `parse` then accepts it or refuses it with its own reason.
-
-
-def _built(cls: type[M], values: dict[str, Any]) -> M:
-    """A message of values checked already (its __post_init__ would check them again)."""
-    msg = object.__new__(cls)
-    msg.__dict__.update(values)
-    return msg
-
-
-def read_state_changed(d: Any) -> StateChanged | None:
-    """`parse(d)` for a certainly valid state_changed wire dict, else None (see above)."""
-    if type(d) is not dict or d.keys() != _wire_keys(StateChanged):
-        return None
-    v, tick, cause, command = d["v"], d["tick"], d["cause"], d["command"]
-    if (type(v) is int and v == VERSION and d["type"] == "state_changed"
-            and is_element(d["element"]) and is_name(d["src"]) and is_name(d["dst"])
-            and type(d["active"]) is bool and type(tick) is int and 0 <= tick <= MAX_INT
-            and type(cause) is str and len(cause) <= 200
-            and (command is None or is_name(command))):
-        return _built(StateChanged, {"element": d["element"], "src": d["src"], "dst": d["dst"],
-                                     "active": d["active"], "tick": tick, "cause": cause,
-                                     "command": command})
-    return None
-
-
-def read_command(d: Any) -> CommandMsg | None:
-    """`parse(d)` for a certainly valid command wire dict, else None (see above)."""
-    if type(d) is not dict or d.keys() != _wire_keys(CommandMsg):
-        return None
-    v, args = d["v"], d["args"]
-    if not (type(v) is int and v == VERSION and d["type"] == "command" and is_name(d["id"])
-            and is_element(d["element"]) and is_name(d["name"]) and is_name(d["by"])
-            and type(args) is dict):
-        return None
-    try:
-        args = plain(args, "command.args")
-    except BadMessage:
-        return None
-    return _built(CommandMsg, {"id": d["id"], "element": d["element"], "name": d["name"],
-                               "args": args, "by": d["by"]})
-

@@ -28,13 +28,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from episodic_cli.bus.messages import (
-    CommandMsg,
-    StateChanged,
-    parse,
-    read_command,
-    read_state_changed,
-)
+from episodic_cli.bus.fast_read import read_command, read_state_changed
+from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
 from episodic_cli.bus.wire import BadMessage, is_element
 from episodic_cli.remote import checks
 from episodic_cli.remote.checks import is_map, keyed

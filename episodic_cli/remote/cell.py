@@ -34,7 +34,7 @@ from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.remote.heartbeat import Watch
-from episodic_cli.remote.lease import LeaseReply, LeaseRequest
+from episodic_cli.remote.lease import LeaseReply, LeaseRequest, default_holder
 from episodic_cli.remote.messages import (
     MAX_TICKS,
     CellHello,
@@ -357,17 +357,3 @@ class RemoteCell(Mirror):
         if self._carry and self.fault is None:
             with contextlib.suppress(CellDown):  # the session sees the fault after the tick
                 self._flush()
-
-
-def default_holder(client: str | None) -> str:
-    """Who holds a lease, in the words others see: user, host, process (and bus client)."""
-    import getpass
-    import os
-    import socket
-
-    try:
-        user = getpass.getuser()
-    except Exception:  # no user name in this environment: the rest still says who
-        user = "?"
-    tail = f", client {client}" if client else ""
-    return f"{user}@{socket.gethostname()} pid {os.getpid()}{tail}"[:200]

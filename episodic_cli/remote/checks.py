@@ -11,13 +11,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from episodic_cli.bus.messages import (
-    CommandMsg,
-    StateChanged,
-    parse,
-    read_command,
-    read_state_changed,
-)
+from episodic_cli.bus.fast_read import read_command, read_state_changed
+from episodic_cli.bus.messages import CommandMsg, StateChanged, parse
 from episodic_cli.bus.wire import BadMessage, fail, is_element, is_name, is_number
 
 MAX_ITEMS = 512  # entries in a list or map field

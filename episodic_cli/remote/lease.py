@@ -161,3 +161,17 @@ class CellLease:
     def _reply(self, msg: LeaseRequest, refusal: str | None) -> LeaseReply:
         return LeaseReply(msg.id, refusal is None, refusal, self.holder if self.live else None,
                           self.ttl, self.heartbeat, self.server)
+
+
+def default_holder(client: str | None) -> str:
+    """Who holds a lease, in the words others see: user, host, process (and bus client)."""
+    import getpass
+    import os
+    import socket
+
+    try:
+        user = getpass.getuser()
+    except Exception:  # no user name in this environment: the rest still says who
+        user = "?"
+    tail = f", client {client}" if client else ""
+    return f"{user}@{socket.gethostname()} pid {os.getpid()}{tail}"[:200]
