@@ -16,7 +16,10 @@ stretch at a time, run_ahead, the ASM sent with the first stretch only; it posts
 change on its element's topic, as any served cell does, after each answer), runs interleaved
 so all see the same machine load; medians. The baseline is fair because it is the same app on
 the same cell with the same seed and the same report (the tests check that), minus the bus:
-the in-process run does the same world steps and executor ticks. `amqp_vs_inprocess_run` is
+the in-process run does the same world steps and executor ticks. Each run starts with the
+garbage of the runs before it collected, so that none pays for another's (a full collection
+that frees a few dead worlds took 0.1-0.25 s here, and lands in whichever run allocates most,
+a served one more often). `amqp_vs_inprocess_run` is
 their ratio (target: <= 3). For reference: the same remote run over the in-process bus (the
 protocol's own cost), the round trips a run takes (the lease, hello and first look go out
 together, counted as the one look), and the run over the broker in lock-step (one round trip
@@ -31,6 +34,7 @@ Prints its figures last, one per line, as `name: value`.
 from __future__ import annotations
 
 import argparse
+import gc
 import statistics
 import subprocess
 import sys
@@ -220,6 +224,7 @@ def run_walls(url: str, runs: int) -> dict[str, float]:
                 }
                 for i in range(WARMUP_RUNS + runs):
                     for name, go in runs_of.items():
+                        gc.collect()  # the runs before leave garbage (dead worlds): not ours
                         start = time.perf_counter()
                         report, _ = go()
                         if report["status"] != "completed":
