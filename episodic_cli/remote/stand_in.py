@@ -4,8 +4,10 @@ executor, run on the world for one stretch, and the record of what it did.
 The stand-in is the client's executor rebuilt from its snapshot, on a port that is the world
 itself, except that every read is noted and every command goes through its element's driver
 (the Façade and Decorator a command on the bus goes through). It is stepped as a run in process
-is (`run.session.calm_ticks`: ticks on which nothing can change are stepped at once, the
-executor ticks after every other one), so a stretch is exactly the in-process run.
+is (`run.session.calm_ticks`: ticks on which nothing can change are stepped at once, and while
+only an element's event can make the executor act, `Executor.idle_until_event`, the world
+steps to the tick that tells one; the executor ticks after every other one), so a stretch is
+exactly the in-process run.
 
 The record is a list of frames (ahead_frames.py), in the world's order: every change, every
 executor tick that did something, and every command, with the changes it caused inside it and,
@@ -140,6 +142,14 @@ class StandIn:
             client.cursor = view.end
             until = world.tick + msg.ticks
             while world.tick < until and ex.driving and self.size < BUDGET:
+                if ex.idle_until_event():  # as a run in process (Session._run_unwatched)
+                    stop = min(until, ex.deadline_tick)
+                    if world.tick < stop:
+                        told = world.events
+                        world.step(stop - world.tick, True)
+                        if world.events != told:
+                            self._tick(ex)  # at the tick the event came
+                        continue
                 calm = calm_ticks(world, ex, until - world.tick)
                 if calm > 0:
                     world.step(calm)
