@@ -21,8 +21,6 @@ from episodic_cli.bus.wire import MAX_INT, BadMessage, is_element, is_name, plai
 M = TypeVar("M", bound=Message)
 
 
-
-
 def _built(cls: type[M], values: dict[str, Any]) -> M:
     """A message of values checked already (its __post_init__ would check them again)."""
     msg = object.__new__(cls)
@@ -61,4 +59,3 @@ def read_command(d: Any) -> CommandMsg | None:
         return None
     return _built(CommandMsg, {"id": d["id"], "element": d["element"], "name": d["name"],
                                "args": args, "by": d["by"]})
-
