@@ -84,6 +84,7 @@ PROTOCOLS = (
 )
 
 M = TypeVar("M", bound="Message")
+_SCALARS = frozenset((str, int, float, bool, type(None), list))  # never a Mapping
 _TYPES: dict[str, type[Message]] = {}  # type on the wire -> class (`register`)
 _loaded = False  # PROTOCOLS imported
 
@@ -124,7 +125,12 @@ class Message:
         out: dict[str, Any] = {"v": VERSION, "type": self.TYPE}
         for name in _field_names(type(self)):
             value = getattr(self, name)
-            out[name] = dict(value) if isinstance(value, Mapping) else value
+            kind_ = type(value)
+            # JSON's own types answered at once: the Mapping ABC's check is the slow part of
+            # encoding a run-ahead answer's hundreds of nested messages
+            if kind_ is dict or (kind_ not in _SCALARS and isinstance(value, Mapping)):
+                value = dict(value)
+            out[name] = value
         return out
 
     def encode(self) -> bytes:
