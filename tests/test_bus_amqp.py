@@ -304,6 +304,28 @@ def test_posts_made_by_a_handler_reach_their_subscribers(buses: Callable[..., Am
     assert [d.body for d in got] == [b'{"n": 0}', b'{"n": 1}', b'{"n": 2}']
 
 
+def test_messages_a_handler_posts_arrive_as_posted_and_in_order(
+    buses: Callable[..., AmqpBus],
+) -> None:
+    """Posts of messages (encoded only as they go out, after the reply) arrive equal, in order."""
+    c, got = cell(), []
+    client, server = buses(), buses()
+    client.subscribe(f"cell.{c}.state.#", got.append)
+    sent = [StateChanged("door", "open", "closing", False, tick) for tick in range(40)]
+
+    def answer(d: Delivery) -> bytes:
+        for ev in sent:
+            server.post(f"cell.{c}.state.door", ev)
+        return CommandReply("k2", True).encode()
+
+    server.subscribe(f"cell.{c}.cmd.#", answer)
+    with serving(server):
+        reply = client.request(f"cell.{c}.cmd.door", CommandMsg("k2", "door", "close_door"))
+        wait_for(client, lambda: len(got) == len(sent), "the posts")
+    assert reply == CommandReply("k2", True)
+    assert [parse(d.body) for d in got] == sent
+
+
 def test_fuzzed_messages_through_the_broker_do_not_stop_the_facade(
     buses: Callable[..., AmqpBus],
     caplog: pytest.LogCaptureFixture,
