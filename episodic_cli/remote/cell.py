@@ -27,14 +27,14 @@ from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from episodic_cli.bus.base import Bus, BusDown, NoReply
-from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
+from episodic_cli.bus.base import Bus, BusDown, NoReply, Pending
+from episodic_cli.bus.messages import BadVersion, CommandMsg, CommandReply, Message
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.remote.heartbeat import Watch
-from episodic_cli.remote.lease import LeaseReply, LeaseRequest
+from episodic_cli.remote.lease import LeaseReply, LeaseRequest, default_holder
 from episodic_cli.remote.messages import (
     MAX_TICKS,
     CellHello,
@@ -45,7 +45,7 @@ from episodic_cli.remote.messages import (
 )
 from episodic_cli.remote.mirror import CellError, Mirror
 from episodic_cli.remote.rebuild import Journal
-from episodic_cli.remote.request_line import CellDown, RequestLine
+from episodic_cli.remote.request_line import Asked, CellDown, RequestLine
 
 if TYPE_CHECKING:
     from episodic_cli.remote.ahead_replay import AheadReplay
@@ -80,21 +80,50 @@ class RemoteCell(Mirror):
         self.watch: list[list[Any]] = []  # targets resolved into every update
         self._sent_watch = 0
         self.replaying: AheadReplay | None = None  # while a run-ahead is replayed
+        self.asms_sent: set[str] = set()  # digests of the ASMs run_ahead sent this world
         self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
         self.leased = False
-        if not watch:
-            self.take_lease(holder)
-        info = self._hello(reset, seed)
+        # the lease, the hello and a first look at the world go out together, and the cell
+        # answers them in order: one round trip for the three (if the lease is refused, so
+        # is a reset, and that refusal is what the caller hears)
+        lease = None if watch else self._send_lease(holder)
+        hello = self._send_hello(reset, seed)
+        look = self._send_step(0, [], 0, True, "query", [])
+        if lease is not None:
+            self._lease_answer(lease)
+        info = self._hello_answer(hello)
         super().__init__(name, info, kinds)
         if reset and not watch and not info.external:
             # a world rebuilt from its seed can be rebuilt again, by a new `cell serve` too
             self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
-        self.sync()
+        self._take_step(look, "query", None)
+
+    def _first_answer(self, pending: Pending) -> Message:
+        """The answer to a request sent before the cell is known to speak this bus protocol:
+        a reply of another version, or a heartbeat of one while it waits (an older cell drops
+        the request), is a CellError that names both versions, at once, not after the
+        timeout."""
+        try:
+            return pending.result(self.line.timeout, self.alive.mismatch)
+        except BadVersion as e:
+            raise CellError(f"cell {self.line.cell!r} answered in another bus protocol: "
+                            f"{e.reason}") from None
+        except NoReply:
+            other = self.alive.mismatch()
+            if other is not None:
+                raise CellError(other) from None
+            raise
 
     def _hello(self, reset: bool, seed: int | None) -> CellInfo:
+        return self._hello_answer(self._send_hello(reset, seed))
+
+    def _send_hello(self, reset: bool, seed: int | None) -> Pending:
+        msg = CellHello(self.line.new_id(), reset, seed)
+        return self.bus.begin(ctl_topic(self.line.cell, "hello"), msg)
+
+    def _hello_answer(self, pending: Pending) -> CellInfo:
         cell = self.line.cell
-        info = self.bus.request(ctl_topic(cell, "hello"),
-                                CellHello(self.line.new_id(), reset, seed), self.line.timeout)
+        info = self._first_answer(pending)
         if isinstance(info, CellUpdate) and not info.ok:
             raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
         if not isinstance(info, CellInfo):
@@ -113,10 +142,16 @@ class RemoteCell(Mirror):
     # ---- the lease (lease.py): the right to command the cell
     def take_lease(self, holder: str | None = None) -> None:
         """Take the cell's lease (CellError when another client holds it)."""
+        self._lease_answer(self._send_lease(holder))
+
+    def _send_lease(self, holder: str | None) -> Pending:
         who = holder or default_holder(getattr(self.bus, "client", None))
+        msg = LeaseRequest(self.line.new_id(), "take", who)
+        return self.bus.begin(ctl_topic(self.line.cell, "lease"), msg)
+
+    def _lease_answer(self, pending: Pending) -> None:
         cell = self.line.cell  # the Mirror's name comes with the hello, after this
-        reply = self.bus.request(ctl_topic(cell, "lease"),
-                                 LeaseRequest(self.line.new_id(), "take", who), self.line.timeout)
+        reply = self._first_answer(pending)
         if not isinstance(reply, LeaseReply):
             raise CellError(f"cell {cell!r} answered a lease request with a {reply.TYPE}")
         if not reply.ok:
@@ -212,14 +247,24 @@ class RemoteCell(Mirror):
         if self.fault is not None:  # what it would carry stays for after the retry
             raise CellDown(self.fault)
         before = self.tick
+        self._take_step(self._send_step(ticks, quiet, sample_every, until_change, op, first),
+                        op, on_sample)
+        return self.tick - before
+
+    def _send_step(self, ticks: int, quiet: list[list[str]], sample_every: int,
+                   until_change: bool, op: str, first: list[list[str]]) -> Asked:
+        """The step_until of `advance`, sent (with the commands waiting to be carried)."""
         self._carrying, self._carry = self._carry, []
         carried = [m for m, _ in self._carrying]
         msg = StepUntil(self.line.new_id(), ticks, until_change, quiet, self.watch_news(),
                         sample_every, carried, first if carried else [])
-        reply = self.line.ask(ctl_topic(self.cell, "step"), msg, op)
+        return self.line.send(ctl_topic(self.line.cell, "step"), msg, op)
+
+    def _take_step(self, asked: Asked, op: str, on_sample: Callable[[], None] | None) -> None:
+        """Its answer, taken in."""
+        reply = self.line.answer(asked)
         self._sent_watch = len(self.watch)
         self.complete(op, reply, None, on_sample)
-        return self.tick - before
 
     def watch_news(self) -> list[list[Any]]:
         """The watched targets for a request: the whole list once it grew, else none."""
@@ -312,17 +357,3 @@ class RemoteCell(Mirror):
         if self._carry and self.fault is None:
             with contextlib.suppress(CellDown):  # the session sees the fault after the tick
                 self._flush()
-
-
-def default_holder(client: str | None) -> str:
-    """Who holds a lease, in the words others see: user, host, process (and bus client)."""
-    import getpass
-    import os
-    import socket
-
-    try:
-        user = getpass.getuser()
-    except Exception:  # no user name in this environment: the rest still says who
-        user = "?"
-    tail = f", client {client}" if client else ""
-    return f"{user}@{socket.gethostname()} pid {os.getpid()}{tail}"[:200]

@@ -4,8 +4,10 @@ executor, run on the world for one stretch, and the record of what it did.
 The stand-in is the client's executor rebuilt from its snapshot, on a port that is the world
 itself, except that every read is noted and every command goes through its element's driver
 (the Façade and Decorator a command on the bus goes through). It is stepped as a run in process
-is (`run.session.calm_ticks`: ticks on which nothing can change are stepped at once, the
-executor ticks after every other one), so a stretch is exactly the in-process run.
+is (`run.session.calm_ticks`: ticks on which nothing can change are stepped at once, and while
+only an element's event can make the executor act, `Executor.idle_until_event`, the world
+steps to the tick that tells one; the executor ticks after every other one), so a stretch is
+exactly the in-process run.
 
 The record is a list of frames (ahead_frames.py), in the world's order: every change, every
 executor tick that did something, and every command, with the changes it caused inside it and,
@@ -140,6 +142,14 @@ class StandIn:
             client.cursor = view.end
             until = world.tick + msg.ticks
             while world.tick < until and ex.driving and self.size < BUDGET:
+                if ex.idle_until_event():  # as a run in process (Session._run_unwatched)
+                    stop = min(until, ex.deadline_tick)
+                    if world.tick < stop:
+                        told = world.events
+                        world.step(stop - world.tick, True)
+                        if world.events != told:
+                            self._tick(ex)  # at the tick the event came
+                        continue
                 calm = calm_ticks(world, ex, until - world.tick)
                 if calm > 0:
                     world.step(calm)
@@ -172,15 +182,18 @@ class StandIn:
         return rec.refusal
 
     def _tick(self, ex: Executor) -> None:
-        before, port = ex.decision_key(), self.port
+        # every executor tick of the stretch comes here (most do nothing): kept lean
+        before, port, streams = ex.decision_key(), self.port, self._streams
         rec = self._spare  # a tick left out leaves its record for the next one
         rec.tick = self.world.tick
-        self._owner, port.noting, port.reads = rec, True, {}
-        self._streams.append(rec.cmds)
+        self._owner, port.noting = rec, True
+        if port.reads:
+            port.reads = {}
+        streams.append(rec.cmds)
         try:
             ex.tick()
         finally:
-            self._streams.pop()
+            streams.pop()
             port.noting = False
         if rec.cmds or ex.decision_key() != before:  # else: a tick that did nothing, left out
             self._close()  # the world has not moved since the tick's last reads
@@ -216,15 +229,15 @@ class StandIn:
     def _on_change(self, event: ChangeEvent) -> None:
         if self._streams:
             ev, pose = self.view.log[-1]
-            self._change(ev, pose)
+            self._change(ev, pose, event)
 
-    def _change(self, ev: StateChanged, pose: Any) -> None:
+    def _change(self, ev: StateChanged, pose: Any, event: ChangeEvent | None = None) -> None:
         self._streams[-1].append((ev, pose))
         self.size += 1
         if len(self._streams) == 1:
             self._saw_pose(ev.element, pose)
         if self.port.listener is not None:
-            self.port.listener(ev.to_event())
+            self.port.listener(event or ev.to_event())
 
     # ---- what the client has seen (so that the final update's view is exact)
     def _saw(self, view: View) -> None:
