@@ -51,6 +51,8 @@ class Retry(Exception):
 
 @dataclass(frozen=True)
 class FacadeStats:
+    """What a Façade did with the messages it was given, counted."""
+
     accepted: int = 0
     rejected: int = 0
     duplicates: int = 0

@@ -20,6 +20,8 @@ from episodic_cli.model.roles import NOT_PROCESS_ROLES
 
 @dataclass(frozen=True)
 class Step:
+    """One step of an episode's chain: what was done, when it could start, what it allowed."""
+
     type: str
     arm: str | None
     action: Action

@@ -20,6 +20,8 @@ from episodic_cli.model.asm import Asm, AsmState, Provenance
 
 @dataclass(frozen=True)
 class Trace:
+    """Whether an app follows one episode step by step, and where it leaves it if not."""
+
     episode: str
     ok: bool
     at_s: float | None = None  # where in the episode the trace left the tutor's way

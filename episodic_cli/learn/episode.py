@@ -30,6 +30,8 @@ class EpisodeError(Exception):
 
 @dataclass(frozen=True)
 class ElementInfo:
+    """An element as an episode's header describes it: its kind, state machine and role."""
+
     kind: str
     machine: str
     role: str

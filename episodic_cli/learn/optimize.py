@@ -51,6 +51,8 @@ class Kept:
 
 @dataclass(frozen=True)
 class Optimized:
+    """An optimised ASM, with the changes made and those considered and not made."""
+
     asm: Asm
     changes: tuple[Change, ...]
     kept: tuple[Kept, ...]

@@ -30,6 +30,8 @@ class Chain:
 
 @dataclass
 class Graph:
+    """The steps of every chain, and the edges, merges and fix chains the pruning works on."""
+
     steps: list[Step] = field(default_factory=list)
     chain_of: list[int] = field(default_factory=list)  # chain number of each step
     fix_chain: set[int] = field(default_factory=set)

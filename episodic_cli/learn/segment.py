@@ -32,6 +32,8 @@ FLICKER_S = 0.25  # an element back in its old state within this time never left
 
 @dataclass
 class Segment:
+    """One action found in a recording: a motion, a grip or an element command, and its span."""
+
     type: str
     element: str  # the arm (RM), the gripper (GM) or the commanded element (CMD)
     arm: str | None

@@ -31,6 +31,8 @@ START_LABEL = "(recording starts)"
 
 @dataclass(frozen=True)
 class Row:
+    """One row of an episode's trajectory table: a step, its span and the states after it."""
+
     index: str  # SS0, RM0, GM0, CMD0, SS1, …
     type: str
     t_start: float
@@ -42,6 +44,8 @@ class Row:
 
 @dataclass(frozen=True)
 class Trajectory:
+    """An episode as a table of its steps and every element's state (trajectory CSV)."""
+
     episode: str
     elements: tuple[str, ...]
     rows: tuple[Row, ...]

@@ -53,6 +53,8 @@ class Target:
 
 @dataclass(frozen=True)
 class Jog:
+    """A script step: jog an arm's tool to a target by lead-through."""
+
     arm: str
     to: Target
     line: int = 0
@@ -60,6 +62,8 @@ class Jog:
 
 @dataclass(frozen=True)
 class Grip:
+    """A script step: open or close an arm's gripper."""
+
     arm: str
     do: str
     line: int = 0
@@ -67,6 +71,8 @@ class Grip:
 
 @dataclass(frozen=True)
 class ElementCommand:
+    """A script step: give an element one of its commands."""
+
     element: str
     do: str
     args: tuple[tuple[str, Any], ...] = ()
@@ -75,6 +81,8 @@ class ElementCommand:
 
 @dataclass(frozen=True)
 class Operator:
+    """A script step: an operator's hand action on an element (fill, unload)."""
+
     element: str
     do: str
     line: int = 0
@@ -82,6 +90,8 @@ class Operator:
 
 @dataclass(frozen=True)
 class Wait:
+    """A script step: wait some seconds, or until an element is in one of some states."""
+
     seconds: float | None = None
     element: str | None = None
     states: tuple[str, ...] = ()
@@ -94,6 +104,8 @@ ScriptStep = Jog | Grip | ElementCommand | Operator | Wait
 
 @dataclass(frozen=True)
 class TutorScript:
+    """A tutor script as read from its file: the steps and how the tutor moves."""
+
     path: str
     steps: tuple[ScriptStep, ...]
     jog_speed: float = 100.0

@@ -52,6 +52,8 @@ class View:
 
 @dataclass(frozen=True)
 class CmdMark:
+    """A command the stand-in gave: its refusal, the changes it caused, the view after it."""
+
     msg: CommandMsg
     refusal: str | None
     frames: list[tuple[StateChanged | None, Any]]  # (change, pose) or (None, CmdMark)
@@ -60,6 +62,8 @@ class CmdMark:
 
 @dataclass(frozen=True)
 class ExecMark:
+    """An executor tick of the stand-in that did something: its commands and the view after."""
+
     tick: int
     view: View
     cmds: list[CmdMark]
@@ -68,6 +72,8 @@ class ExecMark:
 
 @dataclass(frozen=True)
 class CheckMark:
+    """The checksum of the stand-in's decision state at the end of a stretch."""
+
     crc: int
 
 

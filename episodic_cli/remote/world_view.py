@@ -36,6 +36,8 @@ KEEP_LOG = 20_000  # log entries kept behind the slowest cursor before trimming
 
 @dataclass
 class Client:
+    """One client of a served world: what it has seen of the log and of the view."""
+
     cursor: int  # the log position of the next change this client has not seen
     targets: list[list[Any]] = field(default_factory=list)
     # the view as last sent to it: an update carries only what changed since

@@ -42,6 +42,8 @@ class Offset:
 
 @dataclass(frozen=True)
 class Aim:
+    """Where an arm's tool is, and the target and part nearest it (the teach screen's aim)."""
+
     arm: str
     x: float
     y: float

@@ -22,6 +22,8 @@ from episodic_cli.model.element import Element
 
 @dataclass(frozen=True)
 class PaletteEntry:
+    """An entry of the command palette: an element's command or an operator action."""
+
     element: str
     name: str
     operator: bool  # a person's hand action rather than a machine command

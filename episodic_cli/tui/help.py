@@ -22,6 +22,8 @@ from textual.widgets import Static
 
 @dataclass(frozen=True)
 class KeyHelp:
+    """A line of the key help: the keys, what they do, whether they do it now."""
+
     keys: str  # as shown: "←→↑↓", "s", "ctrl+q"
     what: str  # what it does
     now: bool  # False: bound, but not available at the moment

@@ -159,6 +159,8 @@ class EventLog(Log):
 
 @dataclass(frozen=True)
 class Status:
+    """What the status bar shows."""
+
     mode: str = "teach"
     time_s: float = 0.0
     speed: str = "1×"

@@ -24,6 +24,8 @@ SLACK_CELLS = 3.0  # and at least this many terminal cells, whatever the zoom
 
 @dataclass(frozen=True)
 class Hit:
+    """What a click on the cell view picked: an element, and the arm when one was hit."""
+
     element: str  # the element to show in the element panel
     arm: str | None = None  # the arm to select (its element name), when an arm was hit
 

@@ -48,6 +48,8 @@ LinkError = (pika.exceptions.AMQPError, OSError)
 
 @dataclass(frozen=True)
 class Incoming:
+    """A message the link took from the broker, with what acknowledges it."""
+
     delivery: Delivery
     durable: bool
     ack: tuple[int, int] | None = None  # (link generation, delivery tag): durable queue only
@@ -55,6 +57,8 @@ class Incoming:
 
 @dataclass(frozen=True)
 class Reply:
+    """The answer to a request, by the request's correlation id."""
+
     cid: str
     body: bytes
 

@@ -16,6 +16,8 @@ AT_END = 1e-9  # mm: the first part is at the end (floats: a step lands on it ex
 
 @dataclass
 class Belt:
+    """The belt's parts and their distances along it, and the parts still to come."""
+
     length: float
     spacing: float
     to_come: int  # parts not on the belt yet

@@ -105,6 +105,8 @@ class ArmGeometry:
 
 @dataclass(frozen=True, slots=True)
 class Joints:
+    """An arm's three joint angles in degrees: shoulder, elbow, wrist."""
+
     q1: float
     q2: float
     q3: float
@@ -121,6 +123,8 @@ class Pose:
 
 @dataclass(frozen=True, slots=True)
 class StepResult:
+    """One kinematic step: the joints and pose reached, and the refusal if it stopped."""
+
     joints: Joints
     pose: Pose
     reached: bool
