@@ -259,3 +259,15 @@ def test_a_session_sends_its_lease_hello_and_first_look_before_waiting_for_any(l
     bus, cell = served(Order())
     run_remote(library, bus, cell)
     assert bus.log[:4] == ["send lease", "send cell_hello", "send step_until", "wait lease"]
+
+
+def test_runs_one_after_another_on_one_bus_leave_no_handler_behind(library):
+    """A finished remote run cancels what it subscribed (its cell's heartbeat): the third run
+    on a reused bus has as many handlers as the first."""
+    bus, cell = served()
+    counts = []
+    for _ in range(3):
+        report, _ = run_remote(library, bus, cell)
+        assert report["status"] == "completed"
+        counts.append(len(bus._subs))
+    assert counts[0] == counts[1] == counts[2]

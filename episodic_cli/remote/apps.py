@@ -68,7 +68,7 @@ def teach_headless_remote(
         try:
             return library_ops.teach_on(session, library, name, cell, script, add, force)
         finally:
-            session.port.release_lease()
+            session.port.close()
 
 
 def run_headless_remote(
@@ -108,5 +108,5 @@ def run_headless_remote(
             report, app = library_ops.drive_run(library, app, cell, session, parts, max_sim_time,
                                          on_exception, progress, on_held)
         finally:
-            session.port.release_lease()
+            session.port.close()
     return report, app

@@ -16,7 +16,8 @@ the tick it was given.
 A RemoteCell takes the cell's lease before it says hello (lease.py; `watch=True` only looks),
 listens to the cell's heartbeat (heartbeat.py), and, when it reset the world, journals its
 requests so that a restarted `cell serve` can be brought back to the same world (rebuild.py).
-Give the lease back with `release_lease()`.
+Give the lease back with `release_lease()`; `close()` does that and stops listening to the
+heartbeat (a session on the same bus after it starts afresh).
 """
 
 from __future__ import annotations
@@ -159,6 +160,14 @@ class RemoteCell(Mirror):
         self.leased = True
         self.alive.expected = reply.heartbeat is not None
         self.alive.first = reply.server or self.alive.first  # the `cell serve` it drives
+
+    def close(self) -> None:
+        """Done with the cell: the lease given back, and its heartbeat no longer listened
+        to, so that a bus used for the next session holds nothing of this one."""
+        try:
+            self.release_lease()
+        finally:
+            self.alive.close()
 
     def release_lease(self) -> None:
         """Give the lease back, if held; a bus that is down leaves it to expire."""

@@ -169,6 +169,7 @@ class Watch:
         return True
 
     def close(self) -> None:
+        """Stop listening (the client is done with the cell: RemoteCell.close)."""
         self._sub.cancel()
 
 
