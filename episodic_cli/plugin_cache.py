@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from episodic_cli.cache_folder import cache_root
+
 FORMAT = 1
 KEEP = 8  # fingerprints remembered per interpreter
 _SUFFIXES = (".dist-info", ".egg-info", ".egg-link", ".pth")
@@ -51,12 +53,8 @@ class FoundEntryPoint:
 
 
 def cache_file() -> Path:
-    base = os.environ.get("EPISODIC_CACHE_DIR")
-    if not base:
-        xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-        base = str(Path(xdg) / "episodic")
     who = _digest(f"{sys.prefix}\0{sys.executable}".encode())
-    return Path(base) / f"plugins-{who}.json"
+    return cache_root() / f"plugins-{who}.json"
 
 
 def _digest(data: bytes) -> str:

@@ -37,6 +37,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from episodic_cli.cache_folder import cache_root, private
 from episodic_cli.store.yamlio import Map, Parsed, Scalar, Seq
 
 FORMAT = 1
@@ -67,11 +68,7 @@ def enabled() -> bool:
 
 
 def folder() -> Path:
-    base = os.environ.get("EPISODIC_CACHE_DIR")
-    if not base:
-        xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-        base = str(Path(xdg) / "episodic")
-    return Path(base) / "parsed"
+    return cache_root() / "parsed"
 
 
 @functools.cache
@@ -130,17 +127,6 @@ def parsed(name: str, data: bytes, parse: Callable[[], Parsed], *, keep: bool = 
     return found
 
 
-def _trusted(path: Path) -> bool:
-    """Whether the file and its folder are the current user's and writable by nobody else."""
-    if not hasattr(os, "getuid"):
-        return False
-    for p in (path.parent, path):
-        st = p.stat()
-        if st.st_uid != os.getuid() or st.st_mode & 0o022:
-            return False
-    return True
-
-
 class _Unpickler(pickle.Unpickler):
     def find_class(self, module: str, name: str) -> Any:
         try:
@@ -151,7 +137,7 @@ class _Unpickler(pickle.Unpickler):
 
 def _read(path: Path, name: str, data: bytes) -> Parsed | None:
     try:
-        if not _trusted(path):
+        if not private(path):
             return None
         doc = _Unpickler(io.BytesIO(path.read_bytes())).load()
         tag, fmt, stamp, made_from, source, tree = doc

@@ -56,6 +56,7 @@ _hooked = False
 
 
 def folder() -> Path:
+    # episodic_cli/cache_folder.py's rule, restated: a plugin imports only episodic_cli.api
     base = os.environ.get("EPISODIC_CACHE_DIR")
     if not base:
         xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
