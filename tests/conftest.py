@@ -8,6 +8,7 @@ distribution that was installed when the session started.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -17,6 +18,7 @@ import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner, Result
@@ -172,18 +174,39 @@ def run_python() -> RunPython:
     Call as ``run_python(code, pythonpath=[...])``.
     """
 
-    def run(code: str, pythonpath: Sequence[Path | str] = ()) -> subprocess.CompletedProcess[str]:
+    def run(code: str, pythonpath: Sequence[Path | str] = (), timeout: float = 60,
+            **env: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
             [sys.executable, "-c", code],
             cwd=REPO,
-            env=cli_env(pythonpath),
+            env=cli_env(pythonpath, **env),
             capture_output=True,
             text=True,
-            timeout=60,
+            timeout=timeout,
             check=False,
         )
 
     return run
+
+
+def episodic_main(run_python: RunPython, argv: list[str], modules: tuple[str, ...],
+                  **kw: Any) -> tuple[dict[str, Any], subprocess.CompletedProcess[str]]:
+    """Run `episodic ARGV` (its `main`) in a fresh interpreter through `run_python` (`kw`: its
+    timeout and environment): {"code": its exit code, "loaded": which of `modules` it
+    imported}, and the finished process (its stdout is the command's)."""
+    code = (
+        "import json, sys\n"
+        f"sys.argv = ['episodic', *{argv!r}]\n"
+        "from episodic_cli.cli.main import main\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as exit:\n"
+        "    code = exit.code\n"
+        f"loaded = [m for m in {modules!r} if m in sys.modules]\n"
+        "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
+    )
+    done = run_python(code, **kw)
+    return json.loads(done.stderr.splitlines()[-1]), done
 
 
 # Fixtures of the execution tests (a taught app in a temporary library).

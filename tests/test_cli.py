@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib
-import json
 import shutil
 import subprocess
 import tomllib
@@ -12,12 +11,12 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
+from conftest import RunPython, episodic_main
 from typer.testing import Result
 
 from episodic_cli import __version__
 
 RunCli = Callable[..., "subprocess.CompletedProcess[str]"]
-RunPython = Callable[..., "subprocess.CompletedProcess[str]"]
 InvokeCli = Callable[..., Result]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -175,19 +174,7 @@ def test_a_headless_run_imports_no_learner(run_python: RunPython, tmp_path: Path
 def _exit_and_loaded(run_python: RunPython, argv: list[str], modules: tuple[str, ...]) -> dict:
     """Run `episodic ARGV` in a fresh interpreter: its exit code and which of `modules` it
     imported."""
-    code = (
-        "import json, sys\n"
-        f"sys.argv = ['episodic', *{argv!r}]\n"
-        "from episodic_cli.cli.main import main\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit as exit:\n"
-        "    code = exit.code\n"
-        f"loaded = [m for m in {modules!r} if m in sys.modules]\n"
-        "print(json.dumps({'code': code, 'loaded': loaded}), file=sys.stderr)\n"
-    )
-    done = run_python(code)
-    return json.loads(done.stderr.splitlines()[-1])
+    return episodic_main(run_python, argv, modules)[0]
 
 
 # ----------------------------------------------------------------------------- cells validate

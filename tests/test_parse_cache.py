@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import REPO, cli_env
+from conftest import REPO, cli_env, episodic_main
 
 from episodic_cli.store import parse_cache, yamlio
 
@@ -206,29 +206,19 @@ def test_a_later_command_reads_an_app_without_pyyaml(tmp_path: Path) -> None:
     assert seen == ["True\n", "False\n"]
 
 
-def test_a_second_headless_run_imports_no_pyyaml(tmp_path: Path) -> None:
+def test_a_second_headless_run_imports_no_pyyaml(run_python, tmp_path: Path) -> None:
     """`episodic run APP --headless` of the shipped app, run again in a new process, reads its
     app and cell without importing PyYAML, and reports the same."""
     for folder in ("apps_library", "cells"):  # the app names its cell file beside the library
         shutil.copytree(REPO / folder, tmp_path / folder)
     argv = ["run", "machine_tending", "--headless", "--json", "--library",
             str(tmp_path / "apps_library")]
-    code = (
-        "import json, sys\n"
-        f"sys.argv = ['episodic', *{argv!r}]\n"
-        "from episodic_cli.cli.main import main\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit as exit:\n"
-        "    print(json.dumps({'code': exit.code, 'yaml': 'yaml' in sys.modules}),\n"
-        "          file=sys.stderr)\n"
-    )
-    env = cli_env(EPISODIC_CACHE_DIR=str(tmp_path / "cache"))
-    done = [subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True,
-                           text=True, timeout=120, check=False) for _ in range(2)]
+    runs = [episodic_main(run_python, argv, ("yaml",), timeout=120,
+                          EPISODIC_CACHE_DIR=str(tmp_path / "cache")) for _ in range(2)]
+    done = [d for _, d in runs]
     reports = [json.loads(d.stdout) for d in done]
     for report in reports:
         report.pop("wall_time_s"), report.pop("run")
-    assert [json.loads(d.stderr.splitlines()[-1]) for d in done] == [
+    assert [{"code": r["code"], "yaml": "yaml" in r["loaded"]} for r, _ in runs] == [
         {"code": 0, "yaml": True}, {"code": 0, "yaml": False}]
     assert reports[0] == reports[1]
