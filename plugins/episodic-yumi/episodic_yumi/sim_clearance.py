@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from episodic_cli.api import Refusal, RefusalCode
 from episodic_yumi.collision import Box
+from episodic_yumi.kernel import KERNEL
 
 Seg = tuple[float, float, float, float, float, str]  # ax, ay, bx, by, radius, name
 EXACT_WITHIN = 30.0  # mm: pairs whose boxes are farther apart get the box gap as a bound
@@ -55,7 +56,7 @@ def seg_distance(ax: float, ay: float, bx: float, by: float,
                          _pt_seg2(dx, dy, ax, ay, abx, aby, ab2)))
 
 
-def capsule_gap(s: Seg, t: Seg) -> float:
+def py_capsule_gap(s: Seg, t: Seg) -> float:
     """The gap between two capsules, or a lower bound of it when their boxes are far apart."""
     need = s[4] + t[4]
     lb = max(min(t[0], t[2]) - max(s[0], s[2]), min(s[0], s[2]) - max(t[0], t[2]),
@@ -63,6 +64,12 @@ def capsule_gap(s: Seg, t: Seg) -> float:
     if lb > EXACT_WITHIN:
         return lb
     return seg_distance(s[0], s[1], s[2], s[3], t[0], t[1], t[2], t[3]) - need
+
+
+capsule_gap: Callable[[Seg, Seg], float] = py_capsule_gap
+if KERNEL is not None:  # the compiled kernel's: the same floats (episodic_yumi.kernel)
+    KERNEL.setup(capsule_gap=py_capsule_gap, exact_within=EXACT_WITHIN)
+    capsule_gap = KERNEL.capsule_gap
 
 
 def box_gap(s: Seg, box: Box) -> float:

@@ -13,6 +13,7 @@ import math
 from typing import TYPE_CHECKING
 
 from episodic_yumi.collision import GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
+from episodic_yumi.kernel import KERNEL
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_clearance import capsule_gap
 from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Q, glide_plan
@@ -241,9 +242,15 @@ def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     # gives them (the same sums), without the forearm and the names.
     line = arm.line
     sx, sy, l1, l2, heading = line.sx, line.sy, line.l1, line.l2, line.heading
+    half = plan.rel / 2.0
+    if KERNEL is not None:  # the same loop compiled (episodic_yumi.kernel): the same floats
+        got = KERNEL.self_points(plan.solved, float(sx), float(sy), float(l1), float(l2),
+                                 float(heading), float(half), _RAD, GRIPPER_LENGTH,
+                                 WRIST_RADIUS, UPPER_ARM_RADIUS)
+        if got is not None:
+            return got
     cos, sin = math.cos, math.sin
     out = math.inf
-    half = plan.rel / 2.0
     for q1, q2, q3 in plan.solved:
         a1 = (heading + q1) * _RAD
         a2 = a1 + q2 * _RAD

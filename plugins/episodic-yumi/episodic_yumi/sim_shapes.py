@@ -1,18 +1,23 @@
 """Convex polygons grown by a radius (what an arm's capsules sweep over a glide): their hull,
 box, and the gap between two of them, to the bit what measuring every pair of edges with
-sim_clearance.seg_distance gives (the clearance odometer runs on these floats)."""
+sim_clearance.seg_distance gives (the clearance odometer runs on these floats).
+
+``hull`` and ``shape_gap`` are the compiled kernel's where it is built (episodic_yumi.kernel:
+the same floats); ``py_hull`` and ``py_shape_gap`` are the Python reference either way."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+
+from episodic_yumi.kernel import KERNEL
 
 Point = tuple[float, float]
 Shape = tuple[list[Point], float]  # a convex polygon (1 to 4 points, in order) and a radius
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1
 
 
-def hull(points: Sequence[Point]) -> list[Point]:
+def py_hull(points: Sequence[Point]) -> list[Point]:
     """The convex hull of a few points, counter-clockwise (monotone chain)."""
     pts = sorted(set(points))
     if len(pts) <= 2:
@@ -57,7 +62,7 @@ def _ends(n: int) -> tuple[tuple[int, int], ...]:
 _ENDS = {n: _ends(n) for n in range(1, 9)}
 
 
-def shape_gap(s: Shape, t: Shape) -> float:
+def py_shape_gap(s: Shape, t: Shape) -> float:
     """The gap between two grown convex polygons (<= 0: they touch).
 
     That of the closest two edges (sim_clearance.seg_distance over every pair of edges),
@@ -126,3 +131,10 @@ def _sides(pts: list[Point], poly: list[Point],
                 best = d
         rows.append(row)
     return rows, best
+
+
+hull: Callable[[Sequence[Point]], list[Point]] = py_hull
+shape_gap: Callable[[Shape, Shape], float] = py_shape_gap
+if KERNEL is not None:
+    KERNEL.setup(hull=py_hull, shape_gap=py_shape_gap)
+    hull, shape_gap = KERNEL.hull, KERNEL.shape_gap

@@ -23,7 +23,16 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
-from episodic_yumi.sim_shapes import Box, Point, Shape, box_gap, box_of, hull, shape_gap
+from episodic_yumi.kernel import KERNEL
+from episodic_yumi.sim_shapes import (
+    Box,
+    Point,
+    Shape,
+    box_gap,
+    box_of,
+    hull,
+    shape_gap,
+)
 
 __all__ = ["Box", "GlideGaps", "Group", "Point", "Shape", "Swept", "box_gap", "box_of",
            "group_obstacles", "hull", "shape_gap"]
@@ -137,7 +146,14 @@ class Swept:
 
     def gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
         """A lower bound of the gap between capsule i and ``target`` over points a..b: boxes
-        first, split in halves while they touch, exact only for runs of a few points."""
+        first, split in halves while they touch, exact only for runs of a few points (the
+        compiled kernel's where it is built, else ``py_gap``: the same floats)."""
+        if _swept_gap is not None:
+            return _swept_gap(self, i, target, box, a, b)
+        return self.py_gap(i, target, box, a, b)
+
+    def py_gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
+        """Swept.gap in Python: the reference."""
         if b < 0:
             b = self.last
         node = self._nodes.get((a, b)) or self.node(a, b)
@@ -152,10 +168,16 @@ class Swept:
             if g > 0.0 or b - a == 1:
                 return g
         mid = (a + b) // 2
-        left = self.gap(i, target, box, a, mid)
+        left = self.py_gap(i, target, box, a, mid)
         if left <= 0.0:
             return left
-        return min(left, self.gap(i, target, box, mid, b))
+        return min(left, self.py_gap(i, target, box, mid, b))
+
+
+_swept_gap: Callable[[Swept, int, Shape, Box, int, int], float] | None = None
+if KERNEL is not None:
+    KERNEL.setup(swept_gap=Swept.py_gap, exact_run=EXACT_RUN)
+    _swept_gap = KERNEL.swept_gap
 
 
 class Group:

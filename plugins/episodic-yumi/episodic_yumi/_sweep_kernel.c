@@ -1,0 +1,665 @@
+/* The optional compiled accelerator of the YuMi's sweep clearance (episodic_yumi.kernel).
+ *
+ * Each function here does the very float operations of its Python reference, in the same
+ * order (sim_shapes.hull, sim_shapes.shape_gap, sim_sweep.Swept.gap, sim_clearance.capsule_gap,
+ * the loop of sim_glide.self_gap), so every result is the same double, to the bit: the
+ * clearance odometer and the state hash run on them. Built with -O2 -ffp-contract=off and
+ * no fast-math (no fused multiply-add, no reassociation), and sin/cos called one by one (no
+ * sincos). Python's min(a, b) keeps a unless b < a, max(a, b) keeps a unless b > a; the
+ * code below spells that out wherever the reference calls them.
+ *
+ * Anything the fast path does not take as it is (a coordinate or radius that is not a
+ * float, a point that is not a pair, too many points, NaN in a hull) goes to the Python
+ * reference, registered by the module that has it (setup), so the answer is always the reference's. */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+#define MAXPTS 32  /* more points: the reference */
+
+static PyObject *py_hull;       /* sim_shapes.py_hull */
+static PyObject *py_shape_gap;  /* sim_shapes.py_shape_gap */
+static PyObject *py_swept_gap;  /* sim_sweep.Swept.py_gap */
+static PyObject *py_capsule_gap;  /* sim_clearance.py_capsule_gap */
+static double exact_within = 30.0;  /* sim_clearance.EXACT_WITHIN */
+static long exact_run = 4;          /* sim_sweep.EXACT_RUN */
+static PyObject *s_nodes, *s_node, *s_boxes, *s_shapes, *s_pts, *s_radii, *s_last;
+
+typedef struct {
+    int n;
+    double x[MAXPTS], y[MAXPTS];
+    double r;
+} Poly;
+
+/* A float's value; 0 when it is not exactly a float (the caller falls back). */
+static inline int as_double(PyObject *o, double *out) {
+    if (!PyFloat_CheckExact(o))
+        return 0;
+    *out = PyFloat_AS_DOUBLE(o);
+    return 1;
+}
+
+/* The point pair (x, y) of a 2-tuple of floats; 0 when it is something else. */
+static inline int as_point(PyObject *p, double *x, double *y) {
+    if (!PyTuple_CheckExact(p) || PyTuple_GET_SIZE(p) != 2)
+        return 0;
+    return as_double(PyTuple_GET_ITEM(p, 0), x) && as_double(PyTuple_GET_ITEM(p, 1), y);
+}
+
+/* A shape (points, radius) into a Poly; 0 when the fast path cannot take it. */
+static int as_poly(PyObject *shape, Poly *out) {
+    if (!PyTuple_CheckExact(shape) || PyTuple_GET_SIZE(shape) != 2)
+        return 0;
+    PyObject *pts = PyTuple_GET_ITEM(shape, 0);
+    if (!as_double(PyTuple_GET_ITEM(shape, 1), &out->r))
+        return 0;
+    if (!PyList_CheckExact(pts) && !PyTuple_CheckExact(pts))
+        return 0;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(pts);
+    if (n < 1 || n > MAXPTS)
+        return 0;
+    PyObject **items = PySequence_Fast_ITEMS(pts);
+    for (Py_ssize_t k = 0; k < n; k++)
+        if (!as_point(items[k], &out->x[k], &out->y[k]))
+            return 0;
+    out->n = (int)n;
+    return 1;
+}
+
+/* The reference f on these arguments (RuntimeError before setup). */
+static PyObject *reference(PyObject *f, PyObject *const *args, Py_ssize_t nargs) {
+    if (f == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "_sweep_kernel: setup() not called");
+        return NULL;
+    }
+    return PyObject_Vectorcall(f, args, nargs, NULL);
+}
+
+/* ---- shape_gap ------------------------------------------------------------------------ */
+
+/* sim_shapes._ends: edge e of an n-gon runs from point ec(e) to point ee(e). */
+static inline int ecount(int n) { return n <= 2 ? 1 : n; }
+static inline int ec(int n, int e) { (void)n; return e; }
+static inline int ee(int n, int e) { return n == 1 ? 0 : (e + 1) % n; }
+
+/* sim_shapes._sides: side[v * ne + e] of point v of p against edge e of q; the least
+ * squared distance of a point of p to an edge of q. */
+static double sides(const Poly *p, const Poly *q, double *side) {
+    int ne = ecount(q->n);
+    double sax[MAXPTS], say[MAXPTS], sbx[MAXPTS], sby[MAXPTS], sab2[MAXPTS];
+    for (int e = 0; e < ne; e++) {
+        int c = ec(q->n, e), d = ee(q->n, e);
+        double ax = q->x[c], ay = q->y[c];
+        double abx = q->x[d] - ax, aby = q->y[d] - ay;
+        sax[e] = ax; say[e] = ay; sbx[e] = abx; sby[e] = aby;
+        sab2[e] = abx * abx + aby * aby;
+    }
+    double best = INFINITY;
+    for (int v = 0; v < p->n; v++) {
+        double px = p->x[v], py = p->y[v];
+        for (int e = 0; e < ne; e++) {
+            double ax = sax[e], ay = say[e], abx = sbx[e], aby = sby[e], ab2 = sab2[e];
+            double apx = px - ax, apy = py - ay;
+            side[v * ne + e] = abx * apy - aby * apx;
+            double t = ab2 > 0.0 ? (apx * abx + apy * aby) / ab2 : 0.0;
+            double d;
+            if (t <= 0.0) {
+                d = apx * apx + apy * apy;
+            } else if (t >= 1.0) {
+                apx -= abx;
+                apy -= aby;
+                d = apx * apx + apy * apy;
+            } else {
+                apx -= t * abx;
+                apy -= t * aby;
+                d = apx * apx + apy * apy;
+            }
+            if (d < best)
+                best = d;
+        }
+    }
+    return best;
+}
+
+/* Python's min(row) >= 0.0 over one row of sides. */
+static inline int row_inside(const double *row, int n) {
+    double m = row[0];
+    for (int k = 1; k < n; k++)
+        if (row[k] < m)
+            m = row[k];
+    return m >= 0.0;
+}
+
+static double gap_of(const Poly *p, const Poly *q) {
+    double need = p->r + q->r;
+    int nep = ecount(p->n), neq = ecount(q->n);
+    double sp[MAXPTS * MAXPTS], sq[MAXPTS * MAXPTS];
+    double d2 = sides(p, q, sp);
+    if (q->n >= 3)
+        for (int v = 0; v < p->n; v++)
+            if (row_inside(sp + v * neq, neq))
+                return -need;
+    double d2q = sides(q, p, sq);
+    if (p->n >= 3)
+        for (int v = 0; v < q->n; v++)
+            if (row_inside(sq + v * nep, nep))
+                return -need;
+    for (int i = 0; i < nep; i++) {
+        const double *sa = sp + ec(p->n, i) * neq, *sb = sp + ee(p->n, i) * neq;
+        for (int j = 0; j < neq; j++) {
+            double d1 = sa[j], dd = sb[j];
+            if ((d1 > 0.0 && 0.0 > dd) || (d1 < 0.0 && 0.0 < dd)) {
+                double d3 = sq[ec(q->n, j) * nep + i], d4 = sq[ee(q->n, j) * nep + i];
+                if ((d3 > 0.0 && 0.0 > d4) || (d3 < 0.0 && 0.0 < d4))
+                    return 0.0 - need;
+            }
+        }
+    }
+    return sqrt(d2q < d2 ? d2q : d2) - need;
+}
+
+static PyObject *k_shape_gap(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    Poly p, q;
+    if (nargs != 2 || !as_poly(args[0], &p) || !as_poly(args[1], &q))
+        return reference(py_shape_gap, args, nargs);
+    return PyFloat_FromDouble(gap_of(&p, &q));
+}
+
+/* ---- hull ------------------------------------------------------------------------------ */
+
+/* sim_shapes.hull on n points (their objects and values): the hull's objects, in order. */
+static PyObject *hull_of(PyObject **objs, const double *x0, const double *y0, Py_ssize_t n) {
+    /* sorted(set(points)): a stable sort, then of each run of equal points the first given
+     * (set keeps the first of equal members; tuples compare by ==, then <). */
+    int idx[MAXPTS];
+    for (int k = 0; k < n; k++) {
+        int j = k;
+        while (j > 0) {
+            int o = idx[j - 1];
+            if (x0[k] < x0[o] || (x0[k] == x0[o] && y0[k] < y0[o])) {
+                idx[j] = o;
+                j--;
+            } else {
+                break;
+            }
+        }
+        idx[j] = k;
+    }
+    int m = 0;
+    int pts[MAXPTS];
+    for (int k = 0; k < n; k++) {
+        int v = idx[k];
+        if (m && x0[pts[m - 1]] == x0[v] && y0[pts[m - 1]] == y0[v])
+            continue;
+        pts[m++] = v;
+    }
+    PyObject *res;
+    if (m <= 2) {
+        res = PyList_New(m);
+        if (res == NULL)
+            return NULL;
+        for (int k = 0; k < m; k++) {
+            Py_INCREF(objs[pts[k]]);
+            PyList_SET_ITEM(res, k, objs[pts[k]]);
+        }
+        return res;
+    }
+    int lower[MAXPTS], upper[MAXPTS];
+    int nl = 0, nu = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        int *out = pass ? upper : lower;
+        int no = 0;
+        for (int s = 0; s < m; s++) {
+            int p = pts[pass ? m - 1 - s : s];
+            while (no >= 2) {
+                int o1 = out[no - 1], o2 = out[no - 2];
+                if (((x0[o1] - x0[o2]) * (y0[p] - y0[o2]) - (y0[o1] - y0[o2]) * (x0[p] - x0[o2]))
+                        > 0)
+                    break;
+                no--;
+            }
+            out[no++] = p;
+        }
+        if (pass)
+            nu = no;
+        else
+            nl = no;
+    }
+    res = PyList_New(nl - 1 + nu - 1);
+    if (res == NULL)
+        return NULL;
+    int k = 0;
+    for (int s = 0; s < nl - 1; s++, k++) {
+        Py_INCREF(objs[lower[s]]);
+        PyList_SET_ITEM(res, k, objs[lower[s]]);
+    }
+    for (int s = 0; s < nu - 1; s++, k++) {
+        Py_INCREF(objs[upper[s]]);
+        PyList_SET_ITEM(res, k, objs[upper[s]]);
+    }
+    return res;
+}
+
+/* The hull of a sequence of points, or NULL with *fallback set when the fast path cannot
+ * take it (the caller asks the reference). */
+static PyObject *try_hull(PyObject *points, int *fallback) {
+    double x[MAXPTS], y[MAXPTS];
+    *fallback = 1;
+    if (!PyList_CheckExact(points) && !PyTuple_CheckExact(points))
+        return NULL;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(points);
+    if (n > MAXPTS)
+        return NULL;
+    PyObject **items = PySequence_Fast_ITEMS(points);
+    for (Py_ssize_t k = 0; k < n; k++) {
+        if (!as_point(items[k], &x[k], &y[k]) || isnan(x[k]) || isnan(y[k]))
+            return NULL;
+    }
+    *fallback = 0;
+    return hull_of(items, x, y, n);
+}
+
+static PyObject *k_hull(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs == 1) {
+        int fallback;
+        PyObject *res = try_hull(args[0], &fallback);
+        if (!fallback)
+            return res;
+    }
+    return reference(py_hull, args, nargs);
+}
+
+/* ---- Swept.gap ------------------------------------------------------------------------- */
+
+typedef struct {
+    PyObject *swept, *nodes, *target, *box_obj, *i_obj;
+    Py_ssize_t i;
+    Poly t;
+    double box[4];
+} Sweep;
+
+/* The node of run (a, b), a new reference (Swept.node makes it when missing). */
+static PyObject *node_of(Sweep *s, long a, long b) {
+    PyObject *key = Py_BuildValue("(ll)", a, b);
+    if (key == NULL)
+        return NULL;
+    PyObject *node = PyDict_GetItemWithError(s->nodes, key);
+    if (node != NULL && node != Py_None) {
+        Py_DECREF(key);
+        Py_INCREF(node);
+        return node;
+    }
+    Py_DECREF(key);
+    if (PyErr_Occurred())
+        return NULL;
+    return PyObject_CallMethod(s->swept, "node", "ll", a, b);
+}
+
+/* Node.shape(i): the hull of the capsule's points, made once and kept in the node. A
+ * borrowed reference (the node's list holds it). */
+static PyObject *shape_of(PyObject *node, Py_ssize_t i) {
+    PyObject *shapes = PyObject_GetAttr(node, s_shapes);
+    if (shapes == NULL)
+        return NULL;
+    if (!PyList_CheckExact(shapes) || PyList_GET_SIZE(shapes) <= i) {
+        Py_DECREF(shapes);
+        PyErr_SetString(PyExc_TypeError, "_Node.shapes: a list of three expected");
+        return NULL;
+    }
+    PyObject *got = PyList_GET_ITEM(shapes, i);
+    if (got == Py_None) {
+        PyObject *pts = PyObject_GetAttr(node, s_pts), *radii = NULL, *h = NULL;
+        if (pts != NULL)
+            radii = PyObject_GetAttr(node, s_radii);
+        if (radii != NULL) {
+            PyObject *p = PySequence_GetItem(pts, i);
+            if (p != NULL) {
+                int fallback;
+                h = try_hull(p, &fallback);
+                if (fallback)
+                    h = reference(py_hull, &p, 1);
+                Py_DECREF(p);
+            }
+        }
+        if (h != NULL) {
+            PyObject *r = PySequence_GetItem(radii, i);
+            if (r != NULL) {
+                got = PyTuple_Pack(2, h, r);
+                Py_DECREF(r);
+            } else {
+                got = NULL;
+            }
+            Py_DECREF(h);
+        } else {
+            got = NULL;
+        }
+        Py_XDECREF(pts);
+        Py_XDECREF(radii);
+        if (got == NULL || PyList_SetItem(shapes, i, got) < 0) {  /* steals got */
+            Py_DECREF(shapes);
+            return NULL;
+        }
+    }
+    Py_DECREF(shapes);
+    return got;
+}
+
+/* The reference on run (a, b), for a node the fast path cannot take. */
+static int gap_py(Sweep *s, long a, long b, double *out) {
+    if (py_swept_gap == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "_sweep_kernel: setup() not called");
+        return -1;
+    }
+    PyObject *res = PyObject_CallFunction(py_swept_gap, "OOOOll", s->swept, s->i_obj, s->target,
+                                          s->box_obj, a, b);
+    if (res == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(res);
+    Py_DECREF(res);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* Swept.gap over points a..b: 0, or -1 with an exception set. */
+static int gap_rec(Sweep *s, long a, long b, double *out) {
+    PyObject *node = node_of(s, a, b);
+    if (node == NULL)
+        return -1;
+    PyObject *boxes = PyObject_GetAttr(node, s_boxes);
+    if (boxes == NULL) {
+        Py_DECREF(node);
+        return -1;
+    }
+    double nb[4];
+    PyObject *bx = (PyList_CheckExact(boxes) && PyList_GET_SIZE(boxes) > s->i)
+                       ? PyList_GET_ITEM(boxes, s->i) : NULL;
+    int ok = bx != NULL && PyTuple_CheckExact(bx) && PyTuple_GET_SIZE(bx) == 4;
+    for (int k = 0; ok && k < 4; k++)
+        ok = as_double(PyTuple_GET_ITEM(bx, k), &nb[k]);
+    Py_DECREF(boxes);
+    if (!ok) {
+        Py_DECREF(node);
+        return gap_py(s, a, b, out);
+    }
+    const double *box = s->box;
+    double g = box[0] - nb[2], v;  /* box_gap: max of the four, in order */
+    if ((v = nb[0] - box[2]) > g) g = v;
+    if ((v = box[1] - nb[3]) > g) g = v;
+    if ((v = nb[1] - box[3]) > g) g = v;
+    if (g > 0.0) {
+        Py_DECREF(node);
+        *out = g;
+        return 0;
+    }
+    if (b - a > exact_run) {
+        g = -INFINITY;
+    } else {
+        PyObject *shape = shape_of(node, s->i);
+        if (shape == NULL) {
+            Py_DECREF(node);
+            return -1;
+        }
+        Poly p;
+        if (!as_poly(shape, &p)) {
+            Py_DECREF(node);
+            return gap_py(s, a, b, out);
+        }
+        g = gap_of(&p, &s->t);
+        if (g > 0.0 || b - a == 1) {
+            Py_DECREF(node);
+            *out = g;
+            return 0;
+        }
+    }
+    Py_DECREF(node);
+    long mid = (a + b) / 2;
+    double left, right;
+    if (gap_rec(s, a, mid, &left) < 0)
+        return -1;
+    if (left <= 0.0) {
+        *out = left;
+        return 0;
+    }
+    if (gap_rec(s, mid, b, &right) < 0)
+        return -1;
+    *out = right < left ? right : left;
+    return 0;
+}
+
+/* swept_gap(swept, i, target, box, a, b): Swept.gap. */
+static PyObject *k_swept_gap(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6)
+        return reference(py_swept_gap, args, nargs);
+    Sweep s;
+    s.swept = args[0];
+    s.i_obj = args[1];
+    s.target = args[2];
+    s.box_obj = args[3];
+    int ok = PyLong_CheckExact(args[1]) && PyLong_CheckExact(args[4])
+             && PyLong_CheckExact(args[5]) && as_poly(args[2], &s.t)
+             && PyTuple_CheckExact(args[3]) && PyTuple_GET_SIZE(args[3]) == 4;
+    for (int k = 0; ok && k < 4; k++)
+        ok = as_double(PyTuple_GET_ITEM(args[3], k), &s.box[k]);
+    if (!ok)
+        return reference(py_swept_gap, args, nargs);
+    s.i = PyLong_AsSsize_t(args[1]);
+    long a = PyLong_AsLong(args[4]), b = PyLong_AsLong(args[5]);
+    if (PyErr_Occurred())
+        return NULL;
+    if (s.i < 0 || s.i > 2 || a < 0)
+        return reference(py_swept_gap, args, nargs);
+    if (b < 0) {
+        PyObject *last = PyObject_GetAttr(s.swept, s_last);
+        if (last == NULL)
+            return NULL;
+        b = PyLong_AsLong(last);
+        Py_DECREF(last);
+        if (b == -1 && PyErr_Occurred())
+            return NULL;
+    }
+    s.nodes = PyObject_GetAttr(s.swept, s_nodes);
+    if (s.nodes == NULL)
+        return NULL;
+    if (!PyDict_CheckExact(s.nodes)) {
+        Py_DECREF(s.nodes);
+        return reference(py_swept_gap, args, nargs);
+    }
+    double g;
+    int rc = gap_rec(&s, a, b, &g);
+    Py_DECREF(s.nodes);
+    return rc < 0 ? NULL : PyFloat_FromDouble(g);
+}
+
+/* ---- capsules -------------------------------------------------------------------------- */
+
+static inline double pt_seg2(double px, double py, double ax, double ay, double abx,
+                             double aby, double ab2) {
+    double apx = px - ax, apy = py - ay;
+    double t = ab2 > 0.0 ? (apx * abx + apy * aby) / ab2 : 0.0;
+    if (t <= 0.0)
+        return apx * apx + apy * apy;
+    if (t >= 1.0) {
+        apx -= abx;
+        apy -= aby;
+        return apx * apx + apy * apy;
+    }
+    apx -= t * abx;
+    apy -= t * aby;
+    return apx * apx + apy * apy;
+}
+
+/* sim_clearance.seg_distance */
+static double seg_distance(double ax, double ay, double bx, double by, double cx, double cy,
+                           double dx, double dy) {
+    double abx = bx - ax, aby = by - ay, cdx = dx - cx, cdy = dy - cy;
+    double d1 = cdx * (ay - cy) - cdy * (ax - cx);
+    double d2 = cdx * (by - cy) - cdy * (bx - cx);
+    double d3 = abx * (cy - ay) - aby * (cx - ax);
+    double d4 = abx * (dy - ay) - aby * (dx - ax);
+    if (((d1 > 0.0 && 0.0 > d2) || (d1 < 0.0 && 0.0 < d2))
+            && ((d3 > 0.0 && 0.0 > d4) || (d3 < 0.0 && 0.0 < d4)))
+        return 0.0;
+    double ab2 = abx * abx + aby * aby, cd2 = cdx * cdx + cdy * cdy;
+    double m = pt_seg2(ax, ay, cx, cy, cdx, cdy, cd2), v;
+    if ((v = pt_seg2(bx, by, cx, cy, cdx, cdy, cd2)) < m) m = v;
+    if ((v = pt_seg2(cx, cy, ax, ay, abx, aby, ab2)) < m) m = v;
+    if ((v = pt_seg2(dx, dy, ax, ay, abx, aby, ab2)) < m) m = v;
+    return sqrt(m);
+}
+
+static inline double mn(double a, double b) { return b < a ? b : a; }
+static inline double mx(double a, double b) { return b > a ? b : a; }
+
+/* sim_clearance.capsule_gap on (ax, ay, bx, by, r) of each. */
+static double capsule(const double *s, const double *t) {
+    double need = s[4] + t[4];
+    double lb = mn(t[0], t[2]) - mx(s[0], s[2]), v;
+    if ((v = mn(s[0], s[2]) - mx(t[0], t[2])) > lb) lb = v;
+    if ((v = mn(t[1], t[3]) - mx(s[1], s[3])) > lb) lb = v;
+    if ((v = mn(s[1], s[3]) - mx(t[1], t[3])) > lb) lb = v;
+    lb = lb - need;
+    if (lb > exact_within)
+        return lb;
+    return seg_distance(s[0], s[1], s[2], s[3], t[0], t[1], t[2], t[3]) - need;
+}
+
+static int as_seg(PyObject *o, double *out) {
+    if (!PyTuple_CheckExact(o) || PyTuple_GET_SIZE(o) < 5)
+        return 0;
+    for (int k = 0; k < 5; k++)
+        if (!as_double(PyTuple_GET_ITEM(o, k), &out[k]))
+            return 0;
+    return 1;
+}
+
+static PyObject *k_capsule_gap(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    double s[5], t[5];
+    if (nargs != 2 || !as_seg(args[0], s) || !as_seg(args[1], t))
+        return reference(py_capsule_gap, args, nargs);
+    return PyFloat_FromDouble(capsule(s, t));
+}
+
+/* self_points(solved, sx, sy, l1, l2, heading, half, rad, grip, wrist_r, upper_r): the loop
+ * of sim_glide.self_gap over the points solved, or None when the fast path cannot take
+ * them (the caller runs the loop itself). */
+static PyObject *k_self_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    double v[10];
+    if (nargs != 11 || !PyList_CheckExact(args[0]))
+        Py_RETURN_NONE;
+    for (int k = 0; k < 10; k++)
+        if (!as_double(args[k + 1], &v[k]))
+            Py_RETURN_NONE;
+    double sx = v[0], sy = v[1], l1 = v[2], l2 = v[3], heading = v[4], half = v[5];
+    double rad = v[6], grip = v[7], wrist_r = v[8], upper_r = v[9];
+    PyObject *solved = args[0];
+    Py_ssize_t n = PyList_GET_SIZE(solved);
+    double out = INFINITY;
+    for (Py_ssize_t k = 0; k < n; k++) {
+        PyObject *q = PyList_GET_ITEM(solved, k);
+        double q1, q2, q3;
+        if (!PyTuple_CheckExact(q) || PyTuple_GET_SIZE(q) != 3
+                || !as_double(PyTuple_GET_ITEM(q, 0), &q1)
+                || !as_double(PyTuple_GET_ITEM(q, 1), &q2)
+                || !as_double(PyTuple_GET_ITEM(q, 2), &q3))
+            Py_RETURN_NONE;
+        if (!isfinite(q1) || !isfinite(q2) || !isfinite(q3))
+            Py_RETURN_NONE;  /* math.cos raises on inf: the reference says how */
+        double a1 = (heading + q1) * rad;
+        double a2 = a1 + q2 * rad;
+        double ex = sx + l1 * cos(a1), ey = sy + l1 * sin(a1);
+        double wx = ex + l2 * cos(a2), wy = ey + l2 * sin(a2);
+        double yaw = (heading + q1 + q2 + q3) * rad;
+        double w[5] = {wx, wy, wx + grip * cos(yaw), wy + grip * sin(yaw), wrist_r};
+        double u[5] = {sx, sy, ex, ey, upper_r};
+        double g = capsule(w, u);
+        if (g < out) {
+            out = g;
+            if (g - half <= 0.0)
+                break;
+        }
+    }
+    return PyFloat_FromDouble(out - half);
+}
+
+/* ---- setup ----------------------------------------------------------------------------- */
+
+/* setup(hull=..., shape_gap=..., swept_gap=..., capsule_gap=..., exact_within=...,
+ * exact_run=...): each module gives its references and constants when it is imported. */
+static PyObject *k_setup(PyObject *self, PyObject *args, PyObject *kw) {
+    (void)self;
+    if (PyTuple_GET_SIZE(args) != 0) {
+        PyErr_SetString(PyExc_TypeError, "setup() takes keyword arguments only");
+        return NULL;
+    }
+    if (kw == NULL)
+        Py_RETURN_NONE;
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    while (PyDict_Next(kw, &pos, &key, &value)) {
+        const char *name = PyUnicode_AsUTF8(key);
+        if (name == NULL)
+            return NULL;
+        PyObject **ref = !strcmp(name, "hull") ? &py_hull
+                         : !strcmp(name, "shape_gap") ? &py_shape_gap
+                         : !strcmp(name, "swept_gap") ? &py_swept_gap
+                         : !strcmp(name, "capsule_gap") ? &py_capsule_gap : NULL;
+        if (ref != NULL) {
+            Py_XSETREF(*ref, Py_NewRef(value));
+        } else if (!strcmp(name, "exact_within")) {
+            double v = PyFloat_AsDouble(value);
+            if (v == -1.0 && PyErr_Occurred())
+                return NULL;
+            exact_within = v;
+        } else if (!strcmp(name, "exact_run")) {
+            long v = PyLong_AsLong(value);
+            if (v == -1 && PyErr_Occurred())
+                return NULL;
+            exact_run = v;
+        } else {
+            PyErr_Format(PyExc_TypeError, "setup(): unknown argument %s", name);
+            return NULL;
+        }
+    }
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef methods[] = {
+    {"setup", (PyCFunction)(void (*)(void))k_setup, METH_VARARGS | METH_KEYWORDS,
+     "setup(hull=, shape_gap=, swept_gap=, capsule_gap=, exact_within=, exact_run=): the "
+     "Python references (for what the fast path does not take) and the constants."},
+    {"hull", (PyCFunction)(void (*)(void))k_hull, METH_FASTCALL, "sim_shapes.hull"},
+    {"shape_gap", (PyCFunction)(void (*)(void))k_shape_gap, METH_FASTCALL,
+     "sim_shapes.shape_gap"},
+    {"swept_gap", (PyCFunction)(void (*)(void))k_swept_gap, METH_FASTCALL,
+     "swept_gap(swept, i, target, box, a, b): sim_sweep.Swept.gap"},
+    {"capsule_gap", (PyCFunction)(void (*)(void))k_capsule_gap, METH_FASTCALL,
+     "sim_clearance.capsule_gap"},
+    {"self_points", (PyCFunction)(void (*)(void))k_self_points, METH_FASTCALL,
+     "the loop of sim_glide.self_gap over the points solved (None: not taken)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_sweep_kernel",
+    "The compiled accelerator of the YuMi's sweep clearance: bit-identical to the Python code.",
+    -1, methods, NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC PyInit__sweep_kernel(void) {
+    s_nodes = PyUnicode_InternFromString("_nodes");
+    s_node = PyUnicode_InternFromString("node");
+    s_boxes = PyUnicode_InternFromString("boxes");
+    s_shapes = PyUnicode_InternFromString("shapes");
+    s_pts = PyUnicode_InternFromString("pts");
+    s_radii = PyUnicode_InternFromString("radii");
+    s_last = PyUnicode_InternFromString("last");
+    if (!s_nodes || !s_node || !s_boxes || !s_shapes || !s_pts || !s_radii || !s_last)
+        return NULL;
+    return PyModule_Create(&module);
+}
