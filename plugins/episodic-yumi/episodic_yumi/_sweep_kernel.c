@@ -282,7 +282,170 @@ typedef struct {
     double box[4];
 } Sweep;
 
-/* The node of run (a, b), a new reference (Swept.node makes it when missing). */
+/* A number as the reference computes with it: a float, or an int a double holds exactly
+ * (int + float converts the int first); 0 for anything else. */
+static inline int as_number(PyObject *o, double *out) {
+    if (PyFloat_CheckExact(o)) {
+        *out = PyFloat_AS_DOUBLE(o);
+        return 1;
+    }
+    if (!PyLong_CheckExact(o))
+        return 0;
+    int overflow;
+    long long v = PyLong_AsLongLongAndOverflow(o, &overflow);
+    if (overflow || v > (1LL << 53) || v < -(1LL << 53))
+        return 0;
+    *out = (double)v;
+    return 1;
+}
+
+static inline int attr_number(PyObject *obj, PyObject *name, double *out) {
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL)
+        return -1;
+    int ok = as_number(v, out);
+    Py_DECREF(v);
+    return ok;
+}
+
+static inline int pair_numbers(PyObject *p, double *x, double *y) {
+    return PyTuple_CheckExact(p) && PyTuple_GET_SIZE(p) == 2
+           && as_number(PyTuple_GET_ITEM(p, 0), x) && as_number(PyTuple_GET_ITEM(p, 1), y);
+}
+
+static inline double min3(double a, double b, double c) {
+    if (b < a) a = b;
+    if (c < a) a = c;
+    return a;
+}
+static inline double max3(double a, double b, double c) {
+    if (b > a) a = b;
+    if (c > a) a = c;
+    return a;
+}
+static inline double min4(double a, double b, double c, double d) {
+    return min3(a, b, c) > d ? d : min3(a, b, c);
+}
+static inline double max4(double a, double b, double c, double d) {
+    return max3(a, b, c) < d ? d : max3(a, b, c);
+}
+
+static PyObject *node_type;  /* sim_sweep._Node */
+static double upper_r = 65.0, fore_r = 60.0, wrist_r = 45.0, rad = 0.017453292519943295;
+static PyObject *s_q1s, *s_slack, *s_shoulder, *s_l1, *s_heading, *s_points, *s_g;
+
+/* Swept.node(a, b) made here: the same floats, in a _Node of the same lists and tuples.
+ * A new reference; Py_None (a new reference) when the fast path cannot take the swept's
+ * values (the caller asks Swept.node). */
+static PyObject *make_node(Sweep *s, long a, long b, PyObject *key) {
+    PyObject *sw = s->swept, *q1s = NULL, *points = NULL, *shoulder = NULL, *g = NULL;
+    PyObject *node = NULL, *res = Py_None;
+    double slack, l1, heading, sx, sy, gx, gy, xa, ya, xb, yb;
+    int ok;
+    if ((ok = attr_number(sw, s_slack, &slack)) == 1 && (ok = attr_number(sw, s_l1, &l1)) == 1)
+        ok = attr_number(sw, s_heading, &heading);
+    if (ok < 0)
+        return NULL;
+    if (!ok || node_type == NULL)
+        return Py_NewRef(Py_None);
+    q1s = PyObject_GetAttr(sw, s_q1s);
+    if (q1s != NULL)
+        points = PyObject_GetAttr(sw, s_points);
+    if (points != NULL)
+        shoulder = PyObject_GetAttr(sw, s_shoulder);
+    if (shoulder != NULL)
+        g = PyObject_GetAttr(sw, s_g);
+    if (g == NULL) {
+        res = NULL;
+        goto done;
+    }
+    if (!PyList_CheckExact(q1s) || !PyList_CheckExact(points) || b >= PyList_GET_SIZE(q1s)
+            || b >= PyList_GET_SIZE(points) || a >= b || !pair_numbers(shoulder, &sx, &sy)
+            || !pair_numbers(g, &gx, &gy))
+        goto done;
+    double lo, hi;
+    if (!as_number(PyList_GET_ITEM(q1s, a), &lo))
+        goto done;
+    hi = lo;
+    for (long k = a + 1; k <= b; k++) {  /* min(q1s[a:b + 1]), max(...) */
+        double v;
+        if (!as_number(PyList_GET_ITEM(q1s, k), &v))
+            goto done;
+        if (v < lo) lo = v;
+        if (v > hi) hi = v;
+    }
+    PyObject *pa = PyList_GET_ITEM(points, a), *pb = PyList_GET_ITEM(points, b);
+    if (!PyTuple_CheckExact(pa) || PyTuple_GET_SIZE(pa) < 3 || !PyTuple_CheckExact(pb)
+            || PyTuple_GET_SIZE(pb) < 3)
+        goto done;
+    PyObject *wa = PyTuple_GET_ITEM(pa, 2), *wb = PyTuple_GET_ITEM(pb, 2);
+    if (!pair_numbers(wa, &xa, &ya) || !pair_numbers(wb, &xb, &yb))
+        goto done;
+    /* _elbows */
+    double an = (heading + (lo - slack)) * rad, bn = (heading + (hi + slack)) * rad;
+    if (!isfinite(an) || !isfinite(bn))
+        goto done;  /* math.cos raises on inf: the reference says how */
+    double sag = l1 * (1.0 - cos((bn - an) / 2.0));
+    double x1 = sx + l1 * cos(an), y1 = sy + l1 * sin(an);
+    double x2 = sx + l1 * cos(bn), y2 = sy + l1 * sin(bn);
+    double tax = xa + gx, tay = ya + gy, tbx = xb + gx, tby = yb + gy;
+    double r1 = upper_r + sag, r2 = fore_r + sag, r3 = wrist_r;
+    res = NULL;
+    PyObject *e1 = Py_BuildValue("(dd)", x1, y1), *e2 = Py_BuildValue("(dd)", x2, y2);
+    PyObject *ta = Py_BuildValue("(dd)", tax, tay), *tb = Py_BuildValue("(dd)", tbx, tby);
+    PyObject *pts = NULL, *radii = NULL, *boxes = NULL, *shapes = NULL;
+    if (e1 && e2 && ta && tb)
+        pts = Py_BuildValue("[[OOO][OOOO][OOOO]]", shoulder, e1, e2, e1, e2, wa, wb, wa, ta,
+                            wb, tb);
+    if (pts)
+        radii = Py_BuildValue("[ddd]", r1, r2, r3);
+    if (radii)
+        boxes = Py_BuildValue(
+            "[(dddd)(dddd)(dddd)]",
+            min3(sx, x1, x2) - r1, min3(sy, y1, y2) - r1, max3(sx, x1, x2) + r1,
+            max3(sy, y1, y2) + r1,
+            min4(x1, x2, xa, xb) - r2, min4(y1, y2, ya, yb) - r2, max4(x1, x2, xa, xb) + r2,
+            max4(y1, y2, ya, yb) + r2,
+            min4(xa, tax, xb, tbx) - r3, min4(ya, tay, yb, tby) - r3,
+            max4(xa, tax, xb, tbx) + r3, max4(ya, tay, yb, tby) + r3);
+    if (boxes)
+        shapes = Py_BuildValue("[OOO]", Py_None, Py_None, Py_None);
+    if (shapes) {
+        PyTypeObject *tp = (PyTypeObject *)node_type;
+        PyObject *empty = PyTuple_New(0);
+        node = empty ? tp->tp_new(tp, empty, NULL) : NULL;
+        Py_XDECREF(empty);
+    }
+    if (node && PyObject_SetAttr(node, s_pts, pts) == 0
+            && PyObject_SetAttr(node, s_radii, radii) == 0
+            && PyObject_SetAttr(node, s_boxes, boxes) == 0
+            && PyObject_SetAttr(node, s_shapes, shapes) == 0
+            && PyDict_SetItem(s->nodes, key, node) == 0)
+        res = Py_NewRef(node);
+    Py_XDECREF(node);
+    Py_XDECREF(e1);
+    Py_XDECREF(e2);
+    Py_XDECREF(ta);
+    Py_XDECREF(tb);
+    Py_XDECREF(pts);
+    Py_XDECREF(radii);
+    Py_XDECREF(boxes);
+    Py_XDECREF(shapes);
+    Py_XDECREF(q1s);
+    Py_XDECREF(points);
+    Py_XDECREF(shoulder);
+    Py_XDECREF(g);
+    return res;
+done:
+    Py_XDECREF(q1s);
+    Py_XDECREF(points);
+    Py_XDECREF(shoulder);
+    Py_XDECREF(g);
+    return res == NULL ? NULL : Py_NewRef(res);
+}
+
+/* The node of run (a, b), a new reference (made here, or by Swept.node when the fast path
+ * cannot take the swept's values). */
 static PyObject *node_of(Sweep *s, long a, long b) {
     PyObject *key = Py_BuildValue("(ll)", a, b);
     if (key == NULL)
@@ -293,9 +456,15 @@ static PyObject *node_of(Sweep *s, long a, long b) {
         Py_INCREF(node);
         return node;
     }
-    Py_DECREF(key);
-    if (PyErr_Occurred())
+    if (PyErr_Occurred()) {
+        Py_DECREF(key);
         return NULL;
+    }
+    node = make_node(s, a, b, key);
+    Py_DECREF(key);
+    if (node != Py_None)
+        return node;
+    Py_DECREF(node);
     return PyObject_CallMethod(s->swept, "node", "ll", a, b);
 }
 
@@ -609,7 +778,21 @@ static PyObject *k_setup(PyObject *self, PyObject *args, PyObject *kw) {
                          : !strcmp(name, "shape_gap") ? &py_shape_gap
                          : !strcmp(name, "swept_gap") ? &py_swept_gap
                          : !strcmp(name, "capsule_gap") ? &py_capsule_gap : NULL;
-        if (ref != NULL) {
+        double *num = !strcmp(name, "upper_r") ? &upper_r : !strcmp(name, "fore_r") ? &fore_r
+                      : !strcmp(name, "wrist_r") ? &wrist_r : !strcmp(name, "rad") ? &rad
+                      : NULL;
+        if (!strcmp(name, "node_type")) {
+            if (!PyType_Check(value)) {
+                PyErr_SetString(PyExc_TypeError, "setup(): node_type must be a class");
+                return NULL;
+            }
+            Py_XSETREF(node_type, Py_NewRef(value));
+        } else if (num != NULL) {
+            double v = PyFloat_AsDouble(value);
+            if (v == -1.0 && PyErr_Occurred())
+                return NULL;
+            *num = v;
+        } else if (ref != NULL) {
             Py_XSETREF(*ref, Py_NewRef(value));
         } else if (!strcmp(name, "exact_within")) {
             double v = PyFloat_AsDouble(value);
@@ -659,6 +842,15 @@ PyMODINIT_FUNC PyInit__sweep_kernel(void) {
     s_pts = PyUnicode_InternFromString("pts");
     s_radii = PyUnicode_InternFromString("radii");
     s_last = PyUnicode_InternFromString("last");
+    s_q1s = PyUnicode_InternFromString("q1s");
+    s_slack = PyUnicode_InternFromString("slack");
+    s_shoulder = PyUnicode_InternFromString("shoulder");
+    s_l1 = PyUnicode_InternFromString("l1");
+    s_heading = PyUnicode_InternFromString("heading");
+    s_points = PyUnicode_InternFromString("points");
+    s_g = PyUnicode_InternFromString("g");
+    if (!s_q1s || !s_slack || !s_shoulder || !s_l1 || !s_heading || !s_points || !s_g)
+        return NULL;
     if (!s_nodes || !s_node || !s_boxes || !s_shapes || !s_pts || !s_radii || !s_last)
         return NULL;
     return PyModule_Create(&module);

@@ -243,7 +243,10 @@ class Glider:
             for n in due:
                 if found.gap(n, swept) <= 0.0:
                     return False
-            if own > 0.0 and all(found.gap(n, swept) > 0.0 for n in found.order):
+            # All measured (a glide never made before measures them all): the least says
+            # whether all stay apart, as asking each again would.
+            if own > 0.0 and (found.least > 0.0 if not found.left else
+                              all(found.gap(n, swept) > 0.0 for n in found.order)):
                 gl.swept, gl.self_swept = found.all, own
             else:
                 gl.swept = [(n, found.gaps[n]) for n in due]

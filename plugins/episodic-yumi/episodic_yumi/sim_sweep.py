@@ -176,7 +176,8 @@ class Swept:
 
 _swept_gap: Callable[[Swept, int, Shape, Box, int, int], float] | None = None
 if KERNEL is not None:
-    KERNEL.setup(swept_gap=Swept.py_gap, exact_run=EXACT_RUN)
+    KERNEL.setup(swept_gap=Swept.py_gap, exact_run=EXACT_RUN, node_type=_Node,
+                 upper_r=UPPER_ARM_RADIUS, fore_r=FOREARM_RADIUS, wrist_r=WRIST_RADIUS, rad=_RAD)
     _swept_gap = KERNEL.swept_gap
 
 

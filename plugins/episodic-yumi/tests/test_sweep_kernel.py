@@ -3,6 +3,7 @@ bit, on random and degenerate shapes and on those of real glides, and can be tur
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import random
@@ -196,6 +197,49 @@ def test_real_sweeps_give_the_reference_gaps(monkeypatch: pytest.MonkeyPatch) ->
     for swept, i, target, box, a, b in calls["swept"]:
         want = sim_sweep.Swept.py_gap(swept, i, target, box, a, b)
         assert _same(K.swept_gap(swept, i, target, box, a, b), want)
+
+
+def _fresh(swept: sim_sweep.Swept) -> sim_sweep.Swept:
+    """The same sweep with no node made yet."""
+    twin = copy.copy(swept)
+    twin._nodes = {}
+    return twin
+
+
+@needs_kernel
+def test_real_sweeps_from_scratch_give_the_reference_gaps(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every Swept.gap the shipped cell's glides ask, on a sweep whose nodes the kernel makes
+    itself: the same float as the reference on a sweep of its own."""
+    assert K is not None
+    calls = _record(monkeypatch)
+    _tend(12)
+    for swept, i, target, box, a, b in calls["swept"]:
+        want = sim_sweep.Swept.py_gap(_fresh(swept), i, target, box, a, b)
+        assert _same(K.swept_gap(_fresh(swept), i, target, box, a, b), want)
+
+
+@needs_kernel
+def test_nodes_the_kernel_makes_are_the_reference_nodes(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The points, radii, boxes and hulls of each node the kernel makes on a real sweep: those
+    Swept.node and _Node.shape give, float for float."""
+    assert K is not None
+    calls = _record(monkeypatch)
+    _tend(12)
+    made = 0
+    for swept, i, target, box, a, b in calls["swept"]:
+        fast = _fresh(swept)
+        K.swept_gap(fast, i, target, box, a, b)
+        ref = _fresh(swept)
+        for (lo, hi), node in fast._nodes.items():
+            want = ref.node(lo, hi)
+            assert repr((node.pts, node.radii, node.boxes)) == repr((want.pts, want.radii,
+                                                                     want.boxes))
+            assert [s if s is None else want.shape(k) for k, s in enumerate(node.shapes)] == \
+                node.shapes
+            made += 1
+    assert made > 20
 
 
 @needs_kernel
