@@ -2,7 +2,7 @@
  *
  * Each function here does the very float operations of its Python reference, in the same
  * order (sim_shapes.hull, sim_shapes.shape_gap, sim_sweep.Swept.gap, sim_clearance.capsule_gap,
- * the loop of sim_glide.self_gap), so every result is the same double, to the bit: the
+ * the loop of sim_glide.self_gap, the points of sim_profile.glide_plan), so every result is the same double, to the bit: the
  * clearance odometer and the state hash run on them. Built with -O2 -ffp-contract=off and
  * no fast-math (no fused multiply-add, no reassociation), and sin/cos called one by one (no
  * sincos). Python's min(a, b) keeps a unless b < a, max(a, b) keeps a unless b > a; the
@@ -756,6 +756,207 @@ static PyObject *k_self_points(PyObject *self, PyObject *const *args, Py_ssize_t
     return PyFloat_FromDouble(out - half);
 }
 
+
+/* ---- the points of a glide plan (sim_profile.py_solve_points) ---------------------------- */
+
+static PyObject *py_solve_points;  /* sim_profile.py_solve_points */
+static double deg = 57.29577951308232;  /* sim_line._DEG */
+static PyObject *s_sx, *s_sy, *s_l2, *s_sign, *s_r2_lo, *s_r2_hi, *s_q1_lo, *s_q1_hi,
+    *s_q3_lo, *s_q3_hi;
+
+/* CPython's math.remainder (m_remainder), for finite x and y != 0. */
+static double py_remainder(double x, double y) {
+    double absx = fabs(x), absy = fabs(y);
+    double m = fmod(absx, absy);
+    double c = absy - m, r;
+    if (m < c)
+        r = m;
+    else if (m > c)
+        r = -c;
+    else
+        r = m - 2.0 * fmod(0.5 * (absx - m), absy);
+    return copysign(1.0, x) * r;
+}
+
+typedef struct {
+    double sx, sy, l1, l2, sign, heading, r2_lo, r2_hi, q1_lo, q1_hi, q3_lo, q3_hi;
+} Line;
+
+/* A number of a LineStepper: 1, 0 when the fast path cannot take it (an int a product of
+ * two does not keep exact), -1 on an error. */
+static int line_number(PyObject *line, PyObject *name, double *out) {
+    int ok = attr_number(line, name, out);
+    return ok == 1 && fabs(*out) >= 67108864.0 ? 0 : ok;  /* 2**26 */
+}
+
+static int as_line(PyObject *line, Line *l) {
+    PyObject *names[12] = {s_sx, s_sy, s_l1, s_l2, s_sign, s_heading, s_r2_lo, s_r2_hi,
+                           s_q1_lo, s_q1_hi, s_q3_lo, s_q3_hi};
+    double *slots[12] = {&l->sx, &l->sy, &l->l1, &l->l2, &l->sign, &l->heading, &l->r2_lo,
+                         &l->r2_hi, &l->q1_lo, &l->q1_hi, &l->q3_lo, &l->q3_hi};
+    for (int k = 0; k < 12; k++) {
+        int ok = line_number(line, names[k], slots[k]);
+        if (ok != 1)
+            return ok;
+    }
+    return 1;
+}
+
+/* LineStepper.solve: 1 with q, 0 for None, -1 when the reference must answer (it raises, or
+ * a value the fast path does not take). */
+static int line_solve(const Line *l, double c1, double c3, double nx, double ny, double yaw,
+                      double *q) {
+    double wx = nx - l->sx, wy = ny - l->sy;
+    double r2 = wx * wx + wy * wy;
+    if (!(l->r2_lo < r2 && r2 < l->r2_hi))
+        return 0;
+    double l1 = l->l1, l2 = l->l2;
+    double k2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+    double under = 1.0 - k2 * k2;
+    if (!(under >= 0.0))
+        return -1;  /* math.sqrt raises */
+    double s2 = l->sign * sqrt(under);
+    double y2 = l2 * s2, x2 = l1 + l2 * k2;
+    if (!isfinite(s2) || !isfinite(k2) || !isfinite(wx) || !isfinite(wy) || !isfinite(y2)
+            || !isfinite(x2) || !isfinite(c1) || !isfinite(c3) || !isfinite(yaw))
+        return -1;
+    double q2 = atan2(s2, k2) * deg;
+    double raw = (atan2(wy, wx) - atan2(y2, x2)) * deg - l->heading;
+    double q1 = c1 + py_remainder(raw - c1, 360.0);
+    if (!(l->q1_lo < q1 && q1 < l->q1_hi))
+        return 0;
+    double v = yaw - l->heading - q1 - q2 - c3;
+    if (!isfinite(v))
+        return -1;
+    double q3 = c3 + py_remainder(v, 360.0);
+    if (!(l->q3_lo < q3 && q3 < l->q3_hi))
+        return 0;
+    q[0] = q1;
+    q[1] = q2;
+    q[2] = q3;
+    return 1;
+}
+
+/* sim_profile._rates: 0, or -1 when the reference must answer (a division by zero). */
+static int line_rates(const Line *l, double wx, double wy, double ux, double uy, double *out) {
+    double l1 = l->l1, l2 = l->l2;
+    double r2 = wx * wx + wy * wy;
+    double r = sqrt(r2);
+    if (r == 0.0 || r2 == 0.0)
+        return -1;
+    double dr = (wx * ux + wy * uy) / r;
+    double polar = (wx * uy - wy * ux) / r2;
+    double c = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+    double u = 1.0 - c * c;
+    double sin2 = sqrt(1e-12 > u ? 1e-12 : u);
+    double den = l1 * l2 * sin2, den1 = 2.0 * l1 * l2 * r * sin2;
+    if (den == 0.0 || den1 == 0.0)
+        return -1;
+    double q2 = -l->sign * r * dr / den;
+    double q1 = polar + l->sign * (r2 - l1 * l1 + l2 * l2) / den1 * dr;
+    out[0] = fabs(q1) / rad;
+    out[1] = fabs(q2) / rad;
+    out[2] = fabs(q1 + q2) / rad;
+    return 0;
+}
+
+#define MOST 64  /* points of a plan; more: the reference */
+
+static PyObject *solve_points(PyObject *const *args) {
+    /* args: line, q1, q3, x, y, yaw, n, span, ux, uy */
+    Line l;
+    int ok = as_line(args[0], &l);
+    if (ok < 0)
+        return NULL;
+    double v[9];
+    for (int k = 1; ok && k < 10; k++)
+        if (k != 6)
+            ok = as_double(args[k], &v[k - 1]);
+    if (!ok || !PyLong_CheckExact(args[6]))
+        return Py_NewRef(Py_NotImplemented);
+    long n = PyLong_AsLong(args[6]);
+    if (n == -1 && PyErr_Occurred())
+        return NULL;
+    if (n < 1 || n >= MOST)
+        return Py_NewRef(Py_NotImplemented);
+    double q1 = v[0], q3 = v[1], x = v[2], y = v[3], yaw = v[4], span = v[6], ux = v[7],
+           uy = v[8];
+    double sq[MOST][3], at[MOST][3];
+    int rc = line_solve(&l, q1, q3, x, y, yaw, sq[0]);
+    if (rc <= 0)
+        return rc < 0 ? Py_NewRef(Py_NotImplemented) : Py_NewRef(Py_None);
+    for (long i = 1; i <= n; i++) {
+        double d = (double)i * span;
+        rc = line_solve(&l, sq[i - 1][0], sq[i - 1][2], x + d * ux, y + d * uy, yaw, sq[i]);
+        if (rc <= 0)
+            return rc < 0 ? Py_NewRef(Py_NotImplemented) : Py_NewRef(Py_None);
+    }
+    double wx = x - l.sx, wy = y - l.sy;
+    double closest = -(wx * ux + wy * uy);
+    for (long i = 0; i <= n; i++) {
+        double d = (double)i * span;
+        if (line_rates(&l, wx + d * ux, wy + d * uy, ux, uy, at[i]) < 0)
+            return Py_NewRef(Py_NotImplemented);
+    }
+    double extra[3];
+    int have_extra = 0;
+    PyObject *solved = PyList_New(n + 1), *rates = PyList_New(n);
+    if (solved == NULL || rates == NULL)
+        goto fail;
+    for (long i = 0; i <= n; i++) {
+        PyObject *t = Py_BuildValue("(ddd)", sq[i][0], sq[i][1], sq[i][2]);
+        if (t == NULL)
+            goto fail;
+        PyList_SET_ITEM(solved, i, t);
+    }
+    for (long i = 0; i < n; i++) {
+        double r[3];
+        for (int k = 0; k < 3; k++) {
+            double m = fabs(sq[i + 1][k] - sq[i][k]) / span;
+            if (at[i][k] > m) m = at[i][k];
+            if (at[i + 1][k] > m) m = at[i + 1][k];
+            r[k] = m;
+        }
+        if ((double)i * span < closest && closest < (double)(i + 1) * span) {
+            if (!have_extra) {
+                if (line_rates(&l, wx + closest * ux, wy + closest * uy, ux, uy, extra) < 0) {
+                    Py_DECREF(solved);
+                    Py_DECREF(rates);
+                    return Py_NewRef(Py_NotImplemented);
+                }
+                have_extra = 1;
+            }
+            for (int k = 0; k < 3; k++)
+                if (extra[k] > r[k])
+                    r[k] = extra[k];
+        }
+        PyObject *t = Py_BuildValue("[ddd]", r[0], r[1], r[2]);
+        if (t == NULL)
+            goto fail;
+        PyList_SET_ITEM(rates, i, t);
+    }
+    PyObject *res = PyTuple_Pack(2, solved, rates);
+    Py_DECREF(solved);
+    Py_DECREF(rates);
+    return res;
+fail:
+    Py_XDECREF(solved);
+    Py_XDECREF(rates);
+    return NULL;
+}
+
+/* solve_points(line, q1, q3, x, y, yaw, n, span, ux, uy): sim_profile.py_solve_points. */
+static PyObject *k_solve_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs == 10) {
+        PyObject *res = solve_points(args);
+        if (res != Py_NotImplemented)
+            return res;
+        Py_DECREF(res);
+    }
+    return reference(py_solve_points, args, nargs);
+}
+
 /* ---- setup ----------------------------------------------------------------------------- */
 
 /* setup(hull=..., shape_gap=..., swept_gap=..., capsule_gap=..., exact_within=...,
@@ -777,10 +978,11 @@ static PyObject *k_setup(PyObject *self, PyObject *args, PyObject *kw) {
         PyObject **ref = !strcmp(name, "hull") ? &py_hull
                          : !strcmp(name, "shape_gap") ? &py_shape_gap
                          : !strcmp(name, "swept_gap") ? &py_swept_gap
-                         : !strcmp(name, "capsule_gap") ? &py_capsule_gap : NULL;
+                         : !strcmp(name, "capsule_gap") ? &py_capsule_gap
+                         : !strcmp(name, "solve_points") ? &py_solve_points : NULL;
         double *num = !strcmp(name, "upper_r") ? &upper_r : !strcmp(name, "fore_r") ? &fore_r
                       : !strcmp(name, "wrist_r") ? &wrist_r : !strcmp(name, "rad") ? &rad
-                      : NULL;
+                      : !strcmp(name, "deg") ? &deg : NULL;
         if (!strcmp(name, "node_type")) {
             if (!PyType_Check(value)) {
                 PyErr_SetString(PyExc_TypeError, "setup(): node_type must be a class");
@@ -825,6 +1027,8 @@ static PyMethodDef methods[] = {
      "sim_clearance.capsule_gap"},
     {"self_points", (PyCFunction)(void (*)(void))k_self_points, METH_FASTCALL,
      "the loop of sim_glide.self_gap over the points solved (None: not taken)"},
+    {"solve_points", (PyCFunction)(void (*)(void))k_solve_points, METH_FASTCALL,
+     "solve_points(line, q1, q3, x, y, yaw, n, span, ux, uy): sim_profile.py_solve_points"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -849,6 +1053,19 @@ PyMODINIT_FUNC PyInit__sweep_kernel(void) {
     s_heading = PyUnicode_InternFromString("heading");
     s_points = PyUnicode_InternFromString("points");
     s_g = PyUnicode_InternFromString("g");
+    s_sx = PyUnicode_InternFromString("sx");
+    s_sy = PyUnicode_InternFromString("sy");
+    s_l2 = PyUnicode_InternFromString("l2");
+    s_sign = PyUnicode_InternFromString("sign");
+    s_r2_lo = PyUnicode_InternFromString("r2_lo");
+    s_r2_hi = PyUnicode_InternFromString("r2_hi");
+    s_q1_lo = PyUnicode_InternFromString("q1_lo");
+    s_q1_hi = PyUnicode_InternFromString("q1_hi");
+    s_q3_lo = PyUnicode_InternFromString("q3_lo");
+    s_q3_hi = PyUnicode_InternFromString("q3_hi");
+    if (!s_sx || !s_sy || !s_l2 || !s_sign || !s_r2_lo || !s_r2_hi || !s_q1_lo || !s_q1_hi
+            || !s_q3_lo || !s_q3_hi)
+        return NULL;
     if (!s_q1s || !s_slack || !s_shoulder || !s_l1 || !s_heading || !s_points || !s_g)
         return NULL;
     if (!s_nodes || !s_node || !s_boxes || !s_shapes || !s_pts || !s_radii || !s_last)

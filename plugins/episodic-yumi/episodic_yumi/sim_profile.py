@@ -17,12 +17,13 @@ from __future__ import annotations
 import math
 from bisect import bisect_left
 from collections import OrderedDict
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 from episodic_yumi.collision import GRIPPER_LENGTH
+from episodic_yumi.kernel import KERNEL
 from episodic_yumi.kinematics import POS_TOL_MM
-from episodic_yumi.sim_line import LineStepper
+from episodic_yumi.sim_line import _DEG, LineStepper
 
 SPEED_THRESHOLD = 2.0  # mm/s: above it the tool is moving
 MARGIN = 0.95  # of each joint's per-tick limit (itself 0.99 of the joint speed)
@@ -90,30 +91,10 @@ def glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw:
     ux, uy = dx / dist, dy / dist
     n = min(max(math.ceil(dist / INTERVAL), 2), MOST_POINTS)
     span = dist / n
-    prev = line.solve(q1, q3, x, y, yaw)
-    if prev is None:
+    got = solve_points(line, q1, q3, x, y, yaw, n, span, ux, uy)
+    if got is None:
         return None
-    solved = [prev]
-    for i in range(1, n + 1):
-        q = line.solve(prev[0], prev[2], x + i * span * ux, y + i * span * uy, yaw)
-        if q is None:
-            return None
-        solved.append(q)
-        prev = q
-    # Per stretch, degrees per mm of each joint: the mean between the points solved, and
-    # the exact rates at both ends and where the line passes the shoulder closest.
-    wx, wy = x - line.sx, y - line.sy
-    closest = -(wx * ux + wy * uy)
-    at = [_rates(line, wx + i * span * ux, wy + i * span * uy, ux, uy) for i in range(n + 1)]
-    rates = []
-    for i, (a, b) in enumerate(zip(solved, solved[1:], strict=False)):
-        s0, s1 = at[i], at[i + 1]
-        r = [max(abs(b[0] - a[0]) / span, s0[0], s1[0]), max(abs(b[1] - a[1]) / span, s0[1], s1[1]),
-             max(abs(b[2] - a[2]) / span, s0[2], s1[2])]
-        if i * span < closest < (i + 1) * span:
-            r = [max(v, w) for v, w in zip(r, _rates(line, wx + closest * ux,
-                                                     wy + closest * uy, ux, uy), strict=True)]
-        rates.append(r)
+    solved, rates = got
     lim1, lim2, lim3 = (lim * MARGIN for lim in line.lim)
     speeds, worst_r1, rel = [], 0.0, 0.0
     for i in range(n):
@@ -139,6 +120,45 @@ def glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw:
     rate = max(line.l1 * worst_r1 * _RAD, step) * 1.05
     slack = max(r[0] for r in rates) * span / 4.0  # an angle may bulge between two points
     return GlidePlan(ticks, tx, ty, ux, uy, times, arcs, speeds, rate, slack, rel, solved)
+
+
+def py_solve_points(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw: float,
+                  n: int, span: float, ux: float,
+                  uy: float) -> tuple[list[Q], list[list[float]]] | None:
+    """The joints at the n + 1 points ``span`` mm apart from (x, y) along (ux, uy), and per
+    stretch between them the degrees per mm of each joint; None when a point is near a
+    limit."""
+    prev = line.solve(q1, q3, x, y, yaw)
+    if prev is None:
+        return None
+    solved = [prev]
+    for i in range(1, n + 1):
+        q = line.solve(prev[0], prev[2], x + i * span * ux, y + i * span * uy, yaw)
+        if q is None:
+            return None
+        solved.append(q)
+        prev = q
+    # Per stretch, degrees per mm of each joint: the mean between the points solved, and
+    # the exact rates at both ends and where the line passes the shoulder closest.
+    wx, wy = x - line.sx, y - line.sy
+    closest = -(wx * ux + wy * uy)
+    at = [_rates(line, wx + i * span * ux, wy + i * span * uy, ux, uy) for i in range(n + 1)]
+    rates = []
+    for i, (a, b) in enumerate(zip(solved, solved[1:], strict=False)):
+        s0, s1 = at[i], at[i + 1]
+        r = [max(abs(b[0] - a[0]) / span, s0[0], s1[0]), max(abs(b[1] - a[1]) / span, s0[1], s1[1]),
+             max(abs(b[2] - a[2]) / span, s0[2], s1[2])]
+        if i * span < closest < (i + 1) * span:
+            r = [max(v, w) for v, w in zip(r, _rates(line, wx + closest * ux,
+                                                     wy + closest * uy, ux, uy), strict=True)]
+        rates.append(r)
+    return solved, rates
+
+
+solve_points: Callable[..., tuple[list[Q], list[list[float]]] | None] = py_solve_points
+if KERNEL is not None:  # the same, compiled (episodic_yumi.kernel): the same floats
+    KERNEL.setup(solve_points=py_solve_points, rad=_RAD, deg=_DEG)
+    solve_points = KERNEL.solve_points
 
 
 def _rates(line: LineStepper, wx: float, wy: float, ux: float,

@@ -17,6 +17,7 @@ import pytest
 
 from episodic_yumi import kernel, sim_glide, sim_sweep
 from episodic_yumi.sim_clearance import py_capsule_gap
+from episodic_yumi.sim_profile import py_solve_points
 from episodic_yumi.sim_shapes import Point, Shape, py_hull, py_shape_gap
 
 K = kernel.KERNEL
@@ -259,6 +260,32 @@ def test_self_gap_is_the_reference_loop(monkeypatch: pytest.MonkeyPatch) -> None
     _tend(12)
     assert len(got) >= 10
     assert all(_same(a, b) for a, b in got)
+
+
+@needs_kernel
+def test_the_points_of_a_plan_are_the_reference_points() -> None:
+    """Random straight lines across both arms' reach (near limits, across the shoulder,
+    refused): the joints and rates solved along them, the same floats or the same None."""
+    assert K is not None
+    sys.path.insert(0, str(REPO / "bench"))
+    try:
+        import sim_tick
+    finally:
+        sys.path.remove(str(REPO / "bench"))
+    world = sim_tick.make_world()
+    rnd = random.Random(165)
+    planned = 0
+    for _ in range(3000):
+        arm = rnd.choice(list(world.arms.values()))
+        x, y = rnd.uniform(-100.0, 700.0), rnd.uniform(-500.0, 500.0)
+        a = rnd.uniform(-math.pi, math.pi)
+        args = (arm.line, rnd.uniform(-100.0, 160.0), rnd.uniform(-200.0, 200.0), x, y,
+                rnd.uniform(-180.0, 180.0), rnd.randint(2, 16), rnd.uniform(1.0, 45.0),
+                math.cos(a), math.sin(a))
+        want = py_solve_points(*args)
+        assert repr(K.solve_points(*args)) == repr(want), args
+        planned += want is not None
+    assert planned > 100  # lines solved all along, not only refusals
 
 
 def _hash_of_run(no_kernel: bool, tmp_path: Path) -> str:
