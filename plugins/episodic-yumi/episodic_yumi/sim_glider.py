@@ -222,8 +222,11 @@ class Glider:
             if own_due and own <= 0.0:
                 return False
             og = glides[1 - k]
+            # The other arm's joints as plain floats: a Joints (a dataclass) hashes and
+            # compares in Python code, on every look-up.
+            oj = other.joints
             key = (plan.key, gl.ticks, around,
-                   (og.plan.key, og.ticks) if og.plan is not None else other.joints)
+                   (og.plan.key, og.ticks) if og.plan is not None else (oj.q1, oj.q2, oj.q3))
             found = arm.sweeps.get(key)
             if found is not MISS and not found.left and found.least > 0.0 and own > 0.0:
                 gl.swept, gl.self_swept = found.all, own
