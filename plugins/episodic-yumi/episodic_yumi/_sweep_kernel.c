@@ -957,6 +957,54 @@ static PyObject *k_solve_points(PyObject *self, PyObject *const *args, Py_ssize_
     return reference(py_solve_points, args, nargs);
 }
 
+
+/* points_of(sx, sy, l1, l2, heading, rad, joints): ArmKinematics.points_of of each (q1, q2,
+ * ...) of joints, a list of (shoulder, elbow, wrist); None when the fast path cannot take
+ * them (the caller asks points_of). */
+static PyObject *k_points_of(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    double v[6];
+    if (nargs != 7 || !PyList_CheckExact(args[6]))
+        Py_RETURN_NONE;
+    for (int k = 0; k < 6; k++)
+        if (!as_number(args[k], &v[k]))
+            Py_RETURN_NONE;
+    double sx = v[0], sy = v[1], l1 = v[2], l2 = v[3], heading = v[4], r = v[5];
+    PyObject *joints = args[6];
+    Py_ssize_t n = PyList_GET_SIZE(joints);
+    double q[MAXPTS][2];
+    if (n > MAXPTS)
+        Py_RETURN_NONE;
+    for (Py_ssize_t k = 0; k < n; k++) {
+        PyObject *j = PyList_GET_ITEM(joints, k);
+        if (!PyTuple_CheckExact(j) || PyTuple_GET_SIZE(j) < 2
+                || !as_double(PyTuple_GET_ITEM(j, 0), &q[k][0])
+                || !as_double(PyTuple_GET_ITEM(j, 1), &q[k][1]))
+            Py_RETURN_NONE;
+    }
+    PyObject *out = PyList_New(n);
+    if (out == NULL)
+        return NULL;
+    for (Py_ssize_t k = 0; k < n; k++) {
+        double a1 = (heading + q[k][0]) * r;
+        double a2 = a1 + q[k][1] * r;
+        if (!isfinite(a1) || !isfinite(a2)) {  /* math.cos raises on inf */
+            Py_DECREF(out);
+            Py_RETURN_NONE;
+        }
+        double ex = sx + l1 * cos(a1);
+        double ey = sy + l1 * sin(a1);
+        PyObject *t = Py_BuildValue("((OO)(dd)(dd))", args[0], args[1], ex, ey,
+                                    ex + l2 * cos(a2), ey + l2 * sin(a2));
+        if (t == NULL) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, k, t);
+    }
+    return out;
+}
+
 /* ---- setup ----------------------------------------------------------------------------- */
 
 /* setup(hull=..., shape_gap=..., swept_gap=..., capsule_gap=..., exact_within=...,
@@ -1029,6 +1077,8 @@ static PyMethodDef methods[] = {
      "the loop of sim_glide.self_gap over the points solved (None: not taken)"},
     {"solve_points", (PyCFunction)(void (*)(void))k_solve_points, METH_FASTCALL,
      "solve_points(line, q1, q3, x, y, yaw, n, span, ux, uy): sim_profile.py_solve_points"},
+    {"points_of", (PyCFunction)(void (*)(void))k_points_of, METH_FASTCALL,
+     "points_of(sx, sy, l1, l2, heading, rad, joints): ArmKinematics.points_of of each"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -20,6 +20,8 @@ from collections.abc import Hashable
 from typing import TYPE_CHECKING
 
 from episodic_yumi import plan_cache
+from episodic_yumi.kernel import KERNEL
+from episodic_yumi.kinematics import _RAD
 from episodic_yumi.sim_glide import (
     Glide,
     arm_end,
@@ -341,6 +343,12 @@ def _swept(arm: ArmSim, gl: Glide, end: Q | None) -> Swept:
     span = plan.arcs[-1] / (len(plan.solved) - 1)
     before = min(math.ceil(plan.arc(gl.ticks) / span - 1e-9), len(plan.solved) - 1)
     joints = [*plan.solved[:max(before, 1)], end]
-    return Swept(kin.shoulder_point(), kin.geometry.l1, kin.heading, arm.yaw,
-                 [kin.points_of(q[0], q[1]) for q in joints], [q[0] for q in joints],
-                 plan.slack)
+    shoulder = kin.shoulder_point()
+    points = None
+    if KERNEL is not None:  # the same points, compiled (episodic_yumi.kernel)
+        points = KERNEL.points_of(shoulder[0], shoulder[1], kin.geometry.l1, kin.geometry.l2,
+                                  kin.heading, _RAD, joints)
+    if points is None:
+        points = [kin.points_of(q[0], q[1]) for q in joints]
+    return Swept(shoulder, kin.geometry.l1, kin.heading, arm.yaw, points,
+                 [q[0] for q in joints], plan.slack)

@@ -159,14 +159,20 @@ def _record(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[tuple[Any, ...]]]
     return calls
 
 
-def _tend(legs: int) -> None:
-    """The left arm of the shipped cell back and forth between the tester and the bad tray,
-    nothing remembered (every leg swept afresh)."""
+def _bench() -> Any:
+    """bench/sim_tick.py as a module (the shipped cell's world, the legs it runs)."""
     sys.path.insert(0, str(REPO / "bench"))
     try:
         import sim_tick
     finally:
         sys.path.remove(str(REPO / "bench"))
+    return sim_tick
+
+
+def _tend(legs: int) -> None:
+    """The left arm of the shipped cell back and forth between the tester and the bad tray,
+    nothing remembered (every leg swept afresh)."""
+    sim_tick = _bench()
     from episodic_yumi.sim_profile import Memo
     world = sim_tick.make_world()
     for arm in world.arms.values():
@@ -267,12 +273,7 @@ def test_the_points_of_a_plan_are_the_reference_points() -> None:
     """Random straight lines across both arms' reach (near limits, across the shoulder,
     refused): the joints and rates solved along them, the same floats or the same None."""
     assert K is not None
-    sys.path.insert(0, str(REPO / "bench"))
-    try:
-        import sim_tick
-    finally:
-        sys.path.remove(str(REPO / "bench"))
-    world = sim_tick.make_world()
+    world = _bench().make_world()
     rnd = random.Random(165)
     planned = 0
     for _ in range(3000):
@@ -286,6 +287,24 @@ def test_the_points_of_a_plan_are_the_reference_points() -> None:
         assert repr(K.solve_points(*args)) == repr(want), args
         planned += want is not None
     assert planned > 100  # lines solved all along, not only refusals
+
+
+@needs_kernel
+def test_the_points_of_many_joints_are_the_reference_points() -> None:
+    """Random joints of both arms of the shipped cell: ArmKinematics.points_of of each."""
+    assert K is not None
+    from episodic_yumi.kinematics import _RAD
+    world = _bench().make_world()
+    rnd = random.Random(166)
+    for arm in world.arms.values():
+        kin = arm.kin
+        sx, sy = kin.shoulder_point()
+        for _ in range(200):
+            joints = [(rnd.uniform(-180, 180), rnd.uniform(-180, 180), rnd.uniform(-9, 9))
+                      for _ in range(rnd.randint(1, 17))]
+            got = K.points_of(sx, sy, kin.geometry.l1, kin.geometry.l2, kin.heading, _RAD,
+                              joints)
+            assert repr(got) == repr([kin.points_of(q[0], q[1]) for q in joints])
 
 
 def _hash_of_run(no_kernel: bool, tmp_path: Path) -> str:
