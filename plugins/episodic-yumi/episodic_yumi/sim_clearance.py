@@ -101,8 +101,10 @@ class Clearance:
     earliest deadline on top, so a tick with nothing due costs one comparison.
 
     A glide that measured every pair hands them all back at its end (``restore``); the heap
-    of them is made only when next read, since the next glide along a move made before
-    hands them back again without reading it (its sweep is remembered).
+    of them is made only when next needed (``due``, ``check``, a partial restore), since
+    the next glide along a move made before hands them back again without reading it (its
+    sweep is remembered), and one along a new move only asks which pairs are due
+    (``due_by``, read off the gaps handed back).
     """
 
     def __init__(self, n_obstacles: int) -> None:
@@ -126,8 +128,10 @@ class Clearance:
     def due_by(self, total: float) -> list[int]:
         """The pairs due by this odometer (in order; the wrist-on-upper-arm pair aside: it is
         due once this arm's own odometer reaches ``self_due``)."""
-        if self._pending is not None:
-            self._settle()
+        pending = self._pending
+        if pending is not None:  # read from the gaps handed back: the heap can wait more
+            gaps, at = pending
+            return sorted([n for n, g in gaps if at + g <= total])
         return sorted([n for t, n in self.heap if t <= total])
 
     def _settle(self) -> None:

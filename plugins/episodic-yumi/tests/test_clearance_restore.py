@@ -77,7 +77,7 @@ def test_a_restore_read_later_answers_as_the_heap_made_at_once() -> None:
             want = twin.check(segs, other, _Body(), obstacles, total, 2.0 * total)
             assert got == want
         reads += 1
-        assert sorted(lazy.heap) == sorted(twin.heap)
+        assert sorted(_eager(lazy).heap) == sorted(_eager(twin).heap)  # as if made now
         assert lazy.self_due == twin.self_due or (math.isinf(lazy.self_due)
                                                   and math.isinf(twin.self_due))
     assert reads > 200
