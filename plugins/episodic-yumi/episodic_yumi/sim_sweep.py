@@ -252,7 +252,14 @@ class GlideGaps:
         self._at_once, self._group_of = {}, {}
 
     def gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
-        """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once)."""
+        """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once). The
+        compiled kernel's where it is built, else ``py_gap``: the same values kept alike."""
+        if _glide_gap is not None:
+            return _glide_gap(self, n, swept)
+        return self.py_gap(n, swept)
+
+    def py_gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
+        """GlideGaps.gap in Python: the reference."""
         g = self.gaps.get(n)
         if g is not None:
             return g
@@ -294,3 +301,9 @@ class GlideGaps:
             self._swept = self._whole = None
             self._at_once, self._group_of = {}, {}
         return g
+
+
+_glide_gap: Callable[[GlideGaps, int, Callable[[], tuple[Swept, Swept]]], float] | None = None
+if KERNEL is not None:
+    KERNEL.setup(box_of=box_of)
+    _glide_gap = KERNEL.glide_gap

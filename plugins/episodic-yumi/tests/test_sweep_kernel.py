@@ -139,9 +139,10 @@ def test_a_hull_with_nan_is_the_reference_hull() -> None:
 
 
 def _record(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[tuple[Any, ...]]]:
-    """Run the Python path of the sweep and keep the arguments of each shape_gap, hull and
-    Swept.gap call it makes."""
-    calls: dict[str, list[tuple[Any, ...]]] = {"gap": [], "hull": [], "swept": []}
+    """Run the Python path of the sweep and keep the arguments of each shape_gap, hull,
+    Swept.gap and GlideGaps.gap call it makes (and the sweeps a GlideGaps was given)."""
+    calls: dict[str, list[tuple[Any, ...]]] = {"gap": [], "hull": [], "swept": [],
+                                                "glide": []}
 
     def keep(name: str, f: Callable[..., Any]) -> Callable[..., Any]:
         def wrapped(*args: Any) -> Any:
@@ -152,7 +153,19 @@ def _record(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[tuple[Any, ...]]]
     monkeypatch.setattr(sim_sweep, "shape_gap", keep("gap", py_shape_gap))
     monkeypatch.setattr(sim_sweep, "hull", keep("hull", py_hull))
     monkeypatch.setattr(sim_sweep, "_swept_gap", None)
+    monkeypatch.setattr(sim_sweep, "_glide_gap", None)
     swept_gap = keep("swept", sim_sweep.Swept.py_gap)
+    glide_gap = sim_sweep.GlideGaps.py_gap
+
+    def kept_glide_gap(found: sim_sweep.GlideGaps, n: int, swept: Callable[[], Any]) -> float:
+        def once() -> Any:
+            got = swept()
+            calls["glide"].append((found, n, got))
+            return got
+        calls["glide"].append((found, n, None))
+        return glide_gap(found, n, once)
+
+    monkeypatch.setattr(sim_sweep.GlideGaps, "gap", kept_glide_gap)
     monkeypatch.setattr(sim_sweep.Swept, "gap",
                         lambda self, i, target, box, a=0, b=-1: swept_gap(self, i, target,
                                                                           box, a, b))
@@ -207,9 +220,9 @@ def test_real_sweeps_give_the_reference_gaps(monkeypatch: pytest.MonkeyPatch) ->
 
 
 def _fresh(swept: sim_sweep.Swept) -> sim_sweep.Swept:
-    """The same sweep with no node made yet."""
+    """The same sweep with no node made yet (an arm at rest keeps its one node)."""
     twin = copy.copy(swept)
-    twin._nodes = {}
+    twin._nodes = {} if hasattr(swept, "q1s") else dict(swept._nodes)
     return twin
 
 
@@ -247,6 +260,41 @@ def test_nodes_the_kernel_makes_are_the_reference_nodes(
                 node.shapes
             made += 1
     assert made > 20
+
+
+@needs_kernel
+def test_glide_gaps_of_real_glides_are_the_reference_gaps(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The pairs each glide of the shipped cell asked for, in its order, asked of a fresh
+    GlideGaps through the kernel and through the reference: the same gaps, the same state
+    (gaps, pairs left, all, least) after each."""
+    assert K is not None
+    calls = _record(monkeypatch)
+    _tend(12)
+    asked: dict[int, tuple[sim_sweep.GlideGaps, list[int], list[Any]]] = {}
+    for found, n, got in calls["glide"]:
+        entry = asked.setdefault(id(found), (found, [], []))
+        if got is None:
+            entry[1].append(n)
+        else:
+            entry[2].append(got)
+    compared = 0
+    for found, ns, sweeps in asked.values():
+        if not sweeps:
+            continue
+        def fresh(pair: tuple[sim_sweep.Swept, sim_sweep.Swept] = sweeps[0]) -> Any:
+            return _fresh(pair[0]), _fresh(pair[1])
+
+        fast = sim_sweep.GlideGaps(found.pairs, found.body, found.groups)
+        ref = sim_sweep.GlideGaps(found.pairs, found.body, found.groups)
+        for n in ns:
+            got = K.glide_gap(fast, n, fresh)
+            want = sim_sweep.GlideGaps.py_gap(ref, n, fresh)
+            assert _same(got, want)
+            assert repr((fast.gaps, fast.left, fast.all, fast.least)) == repr(
+                (ref.gaps, ref.left, ref.all, ref.least))
+            compared += 1
+    assert compared > 100
 
 
 @needs_kernel
