@@ -239,27 +239,47 @@ def test_real_sweeps_from_scratch_give_the_reference_gaps(
         assert _same(K.swept_gap(_fresh(swept), i, target, box, a, b), want)
 
 
+def _random_swept(rnd: random.Random, kin: Any) -> sim_sweep.Swept:
+    """A sweep of the shipped cell's arm over random joints (2 to 17 points solved)."""
+    q = [rnd.uniform(-100.0, 160.0), rnd.uniform(-150.0, 150.0), rnd.uniform(-90.0, 90.0)]
+    joints = []
+    for _ in range(rnd.randint(2, 17)):
+        q = [v + rnd.uniform(-4.0, 4.0) for v in q]
+        joints.append(tuple(q))
+    points = [kin.points_of(j[0], j[1]) for j in joints]
+    return sim_sweep.Swept(kin.shoulder_point(), kin.geometry.l1, kin.heading,
+                           rnd.uniform(-180.0, 180.0),
+                           points, [j[0] for j in joints], rnd.uniform(0.0, 2.0))
+
+
 @needs_kernel
-def test_nodes_the_kernel_makes_are_the_reference_nodes(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """The points, radii, boxes and hulls of each node the kernel makes on a real sweep: those
-    Swept.node and _Node.shape give, float for float."""
+def test_random_sweeps_give_the_reference_gaps_and_nodes() -> None:
+    """Random sweeps of the shipped cell's arms against random shapes: the kernel's gap and
+    every node it makes (points, radii, boxes, hulls) are the reference's, float for float."""
     assert K is not None
-    calls = _record(monkeypatch)
-    _tend(12)
+    world = _bench().make_world()
+    rnd = random.Random(167)
     made = 0
-    for swept, i, target, box, a, b in calls["swept"]:
-        fast = _fresh(swept)
-        K.swept_gap(fast, i, target, box, a, b)
-        ref = _fresh(swept)
+    for _ in range(1500):
+        kin = rnd.choice(list(world.arms.values())).kin
+        swept = _random_swept(rnd, kin)
+        sx, sy = kin.shoulder_point()
+        pts = [(sx + rnd.uniform(-500.0, 500.0), sy + rnd.uniform(-500.0, 500.0))
+               for _ in range(rnd.randint(1, 4))]
+        target = (py_hull(pts) if len(pts) > 2 else pts, rnd.choice((0.0, 10.0, 30.0)))
+        box = sim_sweep.box_of(target)
+        fast, ref = _fresh(swept), _fresh(swept)
+        i = rnd.randrange(3)
+        want = sim_sweep.Swept.py_gap(ref, i, target, box)
+        assert _same(K.swept_gap(fast, i, target, box, 0, -1), want)
         for (lo, hi), node in fast._nodes.items():
-            want = ref.node(lo, hi)
-            assert repr((node.pts, node.radii, node.boxes)) == repr((want.pts, want.radii,
-                                                                     want.boxes))
-            assert [s if s is None else want.shape(k) for k, s in enumerate(node.shapes)] == \
+            other = ref.node(lo, hi)
+            assert repr((node.pts, node.radii, node.boxes)) == repr(
+                (other.pts, other.radii, other.boxes))
+            assert [s if s is None else other.shape(k) for k, s in enumerate(node.shapes)] == \
                 node.shapes
             made += 1
-    assert made > 20
+    assert made > 1000
 
 
 @needs_kernel
