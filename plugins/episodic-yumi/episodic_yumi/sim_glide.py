@@ -238,20 +238,32 @@ def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     g = capsule_gap(segs[2], segs[0]) - plan.rel * (len(plan.solved) - 1)
     if g > 0.0:
         return g  # far enough even if all the relative motion closes the gap
-    # At each point solved, the wrist capsule and the upper arm as LineStepper.segments
-    # gives them (the same sums), without the forearm and the names.
     line = arm.line
-    sx, sy, l1, l2, heading = line.sx, line.sy, line.l1, line.l2, line.heading
-    half = plan.rel / 2.0
-    if KERNEL is not None:  # the same loop compiled (episodic_yumi.kernel): the same floats
-        got = KERNEL.self_points(plan.solved, float(sx), float(sy), float(l1), float(l2),
+    return self_points(plan.solved, line.sx, line.sy, line.l1, line.l2, line.heading,
+                       plan.rel / 2.0)
+
+
+def self_points(solved: list[Q], sx: float, sy: float, l1: float, l2: float, heading: float,
+                half: float) -> float:
+    """The loop of self_gap over the points solved (the compiled kernel's where it is
+    built, episodic_yumi.kernel; else py_self_points: the same floats)."""
+    if KERNEL is not None:
+        got = KERNEL.self_points(solved, float(sx), float(sy), float(l1), float(l2),
                                  float(heading), float(half), _RAD, GRIPPER_LENGTH,
                                  WRIST_RADIUS, UPPER_ARM_RADIUS)
         if got is not None:
             return got
+    return py_self_points(solved, sx, sy, l1, l2, heading, half)
+
+
+def py_self_points(solved: list[Q], sx: float, sy: float, l1: float, l2: float,
+                   heading: float, half: float) -> float:
+    """The least gap of the wrist capsule to the upper arm at the points solved (as
+    LineStepper.segments gives them: the same sums, without the forearm and the names),
+    less ``half``; the first that may touch (within ``half``) ends the search."""
     cos, sin = math.cos, math.sin
     out = math.inf
-    for q1, q2, q3 in plan.solved:
+    for q1, q2, q3 in solved:
         a1 = (heading + q1) * _RAD
         a2 = a1 + q2 * _RAD
         ex, ey = sx + l1 * cos(a1), sy + l1 * sin(a1)

@@ -318,22 +318,23 @@ def test_glide_gaps_of_real_glides_are_the_reference_gaps(
 
 
 @needs_kernel
-def test_self_gap_is_the_reference_loop(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The wrist against its upper arm over real plans: the compiled loop, the same float."""
-    got: list[tuple[float, float]] = []
-    real = sim_glide.self_gap
-
-    def both(arm: Any, plan: Any) -> float:
-        fast = real(arm, plan)
-        with monkeypatch.context() as m:
-            m.setattr(sim_glide, "KERNEL", None)
-            got.append((fast, real(arm, plan)))
-        return fast
-
-    monkeypatch.setattr("episodic_yumi.sim_glider.self_gap", both)
-    _tend(12)
-    assert len(got) >= 10
-    assert all(_same(a, b) for a, b in got)
+def test_self_points_are_the_reference_loop() -> None:
+    """Random runs of joints (folded, stretched, wrist onto the upper arm) of both shipped
+    arms: the least wrist-to-upper-arm gap, the same float, stopping at the same point."""
+    assert K is not None
+    from episodic_yumi.collision import GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
+    from episodic_yumi.kinematics import _RAD
+    world = _bench().make_world()
+    rnd = random.Random(168)
+    for _ in range(3000):
+        line = rnd.choice(list(world.arms.values())).line
+        solved = [(rnd.uniform(-100.0, 160.0), rnd.uniform(-160.0, 160.0),
+                   rnd.uniform(-229.0, 229.0)) for _ in range(rnd.randint(1, 17))]
+        half = rnd.choice((0.0, rnd.uniform(0.0, 40.0)))
+        args = (line.sx, line.sy, line.l1, line.l2, line.heading, half)
+        got = K.self_points(solved, *args, _RAD, GRIPPER_LENGTH, WRIST_RADIUS,
+                            UPPER_ARM_RADIUS)
+        assert _same(got, sim_glide.py_self_points(solved, *args))
 
 
 @needs_kernel
