@@ -77,6 +77,59 @@ static PyObject *reference(PyObject *f, PyObject *const *args, Py_ssize_t nargs)
     return PyObject_Vectorcall(f, args, nargs, NULL);
 }
 
+
+/* Tuples and lists made directly (Py_BuildValue parses its format on every call). A new
+ * reference, NULL on an error; the items given are borrowed. */
+static PyObject *floats(int list, int n, const double *v) {
+    PyObject *o = list ? PyList_New(n) : PyTuple_New(n);
+    if (o == NULL)
+        return NULL;
+    for (int k = 0; k < n; k++) {
+        PyObject *f = PyFloat_FromDouble(v[k]);
+        if (f == NULL) {
+            Py_DECREF(o);
+            return NULL;
+        }
+        if (list)
+            PyList_SET_ITEM(o, k, f);
+        else
+            PyTuple_SET_ITEM(o, k, f);
+    }
+    return o;
+}
+
+static inline PyObject *float_pair(double x, double y) {
+    double v[2] = {x, y};
+    return floats(0, 2, v);
+}
+
+static PyObject *objects(int list, int n, PyObject *const *items) {
+    PyObject *o = list ? PyList_New(n) : PyTuple_New(n);
+    if (o == NULL)
+        return NULL;
+    for (int k = 0; k < n; k++) {
+        Py_INCREF(items[k]);
+        if (list)
+            PyList_SET_ITEM(o, k, items[k]);
+        else
+            PyTuple_SET_ITEM(o, k, items[k]);
+    }
+    return o;
+}
+
+static PyObject *int_pair(long a, long b) {
+    PyObject *x = PyLong_FromLong(a), *y = x != NULL ? PyLong_FromLong(b) : NULL;
+    PyObject *t = y != NULL ? PyTuple_New(2) : NULL;
+    if (t == NULL) {
+        Py_XDECREF(x);
+        Py_XDECREF(y);
+        return NULL;
+    }
+    PyTuple_SET_ITEM(t, 0, x);
+    PyTuple_SET_ITEM(t, 1, y);
+    return t;
+}
+
 /* ---- shape_gap ------------------------------------------------------------------------ */
 
 /* sim_shapes._ends: edge e of an n-gon runs from point ec(e) to point ee(e). */
@@ -391,25 +444,39 @@ static PyObject *make_node(Sweep *s, long a, long b, PyObject *key) {
     double tax = xa + gx, tay = ya + gy, tbx = xb + gx, tby = yb + gy;
     double r1 = upper_r + sag, r2 = fore_r + sag, r3 = wrist_r;
     res = NULL;
-    PyObject *e1 = Py_BuildValue("(dd)", x1, y1), *e2 = Py_BuildValue("(dd)", x2, y2);
-    PyObject *ta = Py_BuildValue("(dd)", tax, tay), *tb = Py_BuildValue("(dd)", tbx, tby);
+    PyObject *e1 = float_pair(x1, y1), *e2 = float_pair(x2, y2);
+    PyObject *ta = float_pair(tax, tay), *tb = float_pair(tbx, tby);
     PyObject *pts = NULL, *radii = NULL, *boxes = NULL, *shapes = NULL;
-    if (e1 && e2 && ta && tb)
-        pts = Py_BuildValue("[[OOO][OOOO][OOOO]]", shoulder, e1, e2, e1, e2, wa, wb, wa, ta,
-                            wb, tb);
-    if (pts)
-        radii = Py_BuildValue("[ddd]", r1, r2, r3);
-    if (radii)
-        boxes = Py_BuildValue(
-            "[(dddd)(dddd)(dddd)]",
-            min3(sx, x1, x2) - r1, min3(sy, y1, y2) - r1, max3(sx, x1, x2) + r1,
-            max3(sy, y1, y2) + r1,
-            min4(x1, x2, xa, xb) - r2, min4(y1, y2, ya, yb) - r2, max4(x1, x2, xa, xb) + r2,
-            max4(y1, y2, ya, yb) + r2,
-            min4(xa, tax, xb, tbx) - r3, min4(ya, tay, yb, tby) - r3,
-            max4(xa, tax, xb, tbx) + r3, max4(ya, tay, yb, tby) + r3);
-    if (boxes)
-        shapes = Py_BuildValue("[OOO]", Py_None, Py_None, Py_None);
+    if (e1 && e2 && ta && tb) {
+        PyObject *p0[3] = {shoulder, e1, e2}, *p1[4] = {e1, e2, wa, wb},
+                 *p2[4] = {wa, ta, wb, tb};
+        PyObject *l[3] = {objects(1, 3, p0), objects(1, 4, p1), objects(1, 4, p2)};
+        if (l[0] && l[1] && l[2])
+            pts = objects(1, 3, l);
+        for (int k = 0; k < 3; k++)
+            Py_XDECREF(l[k]);
+    }
+    if (pts) {
+        double r[3] = {r1, r2, r3};
+        radii = floats(1, 3, r);
+    }
+    if (radii) {
+        double b0[4] = {min3(sx, x1, x2) - r1, min3(sy, y1, y2) - r1, max3(sx, x1, x2) + r1,
+                        max3(sy, y1, y2) + r1};
+        double b1[4] = {min4(x1, x2, xa, xb) - r2, min4(y1, y2, ya, yb) - r2,
+                        max4(x1, x2, xa, xb) + r2, max4(y1, y2, ya, yb) + r2};
+        double b2[4] = {min4(xa, tax, xb, tbx) - r3, min4(ya, tay, yb, tby) - r3,
+                        max4(xa, tax, xb, tbx) + r3, max4(ya, tay, yb, tby) + r3};
+        PyObject *t[3] = {floats(0, 4, b0), floats(0, 4, b1), floats(0, 4, b2)};
+        if (t[0] && t[1] && t[2])
+            boxes = objects(1, 3, t);
+        for (int k = 0; k < 3; k++)
+            Py_XDECREF(t[k]);
+    }
+    if (boxes) {
+        PyObject *none[3] = {Py_None, Py_None, Py_None};
+        shapes = objects(1, 3, none);
+    }
     if (shapes) {
         PyTypeObject *tp = (PyTypeObject *)node_type;
         PyObject *empty = PyTuple_New(0);
@@ -447,7 +514,7 @@ done:
 /* The node of run (a, b), a new reference (made here, or by Swept.node when the fast path
  * cannot take the swept's values). */
 static PyObject *node_of(Sweep *s, long a, long b) {
-    PyObject *key = Py_BuildValue("(ll)", a, b);
+    PyObject *key = int_pair(a, b);
     if (key == NULL)
         return NULL;
     PyObject *node = PyDict_GetItemWithError(s->nodes, key);
@@ -1260,7 +1327,7 @@ static PyObject *solve_points(PyObject *const *args) {
     if (solved == NULL || rates == NULL)
         goto fail;
     for (long i = 0; i <= n; i++) {
-        PyObject *t = Py_BuildValue("(ddd)", sq[i][0], sq[i][1], sq[i][2]);
+        PyObject *t = floats(0, 3, sq[i]);
         if (t == NULL)
             goto fail;
         PyList_SET_ITEM(solved, i, t);
@@ -1286,7 +1353,7 @@ static PyObject *solve_points(PyObject *const *args) {
                 if (extra[k] > r[k])
                     r[k] = extra[k];
         }
-        PyObject *t = Py_BuildValue("[ddd]", r[0], r[1], r[2]);
+        PyObject *t = floats(1, 3, r);
         if (t == NULL)
             goto fail;
         PyList_SET_ITEM(rates, i, t);
@@ -1350,8 +1417,15 @@ static PyObject *k_points_of(PyObject *self, PyObject *const *args, Py_ssize_t n
         }
         double ex = sx + l1 * cos(a1);
         double ey = sy + l1 * sin(a1);
-        PyObject *t = Py_BuildValue("((OO)(dd)(dd))", args[0], args[1], ex, ey,
-                                    ex + l2 * cos(a2), ey + l2 * sin(a2));
+        PyObject *sh = objects(0, 2, args), *el = float_pair(ex, ey);
+        PyObject *wr = float_pair(ex + l2 * cos(a2), ey + l2 * sin(a2)), *t = NULL;
+        if (sh && el && wr) {
+            PyObject *three[3] = {sh, el, wr};
+            t = objects(0, 3, three);
+        }
+        Py_XDECREF(sh);
+        Py_XDECREF(el);
+        Py_XDECREF(wr);
         if (t == NULL) {
             Py_DECREF(out);
             return NULL;
