@@ -714,7 +714,7 @@ static PyObject *k_swept_gap(PyObject *self, PyObject *const *args, Py_ssize_t n
 /* ---- GlideGaps.gap --------------------------------------------------------------------- */
 
 static PyObject *py_box_of;  /* sim_shapes.box_of */
-static PyObject *builtin_min, *builtin_max, *small_zero, *small_one, *small_minus_one;
+static PyObject *builtin_min, *builtin_max, *builtin_sum, *small_zero, *small_one, *small_minus_one;
 static PyObject *s_gaps, *s__swept, *s_pairs, *s__at_once, *s__whole, *s__group_of, *s_groups,
     *s_members, *s_shape, *s_box, *s_body, *s_left, *s_order, *s_all, *s_least, *s_root;
 
@@ -1285,6 +1285,65 @@ static int line_rates(const Line *l, double wx, double wy, double ux, double uy,
 
 #define MOST 64  /* points of a plan; more: the reference */
 
+/* The joints at the n + 1 points and the rates per stretch (py_solve_points) into sq and
+ * rt: 1, 0 for None, -1 when the reference must answer. */
+static int points_core(const Line *l, double q1, double q3, double x, double y, double yaw,
+                       long n, double span, double ux, double uy, double (*sq)[3],
+                       double (*rt)[3]) {
+    double at[MOST][3];
+    int rc = line_solve(l, q1, q3, x, y, yaw, sq[0]);
+    if (rc <= 0)
+        return rc;
+    for (long i = 1; i <= n; i++) {
+        double d = (double)i * span;
+        rc = line_solve(l, sq[i - 1][0], sq[i - 1][2], x + d * ux, y + d * uy, yaw, sq[i]);
+        if (rc <= 0)
+            return rc;
+    }
+    double wx = x - l->sx, wy = y - l->sy;
+    double closest = -(wx * ux + wy * uy);
+    for (long i = 0; i <= n; i++) {
+        double d = (double)i * span;
+        if (line_rates(l, wx + d * ux, wy + d * uy, ux, uy, at[i]) < 0)
+            return -1;
+    }
+    double extra[3];
+    int have_extra = 0;
+    for (long i = 0; i < n; i++) {
+        double *r = rt[i];
+        for (int k = 0; k < 3; k++) {
+            double m = fabs(sq[i + 1][k] - sq[i][k]) / span;
+            if (at[i][k] > m) m = at[i][k];
+            if (at[i + 1][k] > m) m = at[i + 1][k];
+            r[k] = m;
+        }
+        if ((double)i * span < closest && closest < (double)(i + 1) * span) {
+            if (!have_extra) {
+                if (line_rates(l, wx + closest * ux, wy + closest * uy, ux, uy, extra) < 0)
+                    return -1;
+                have_extra = 1;
+            }
+            for (int k = 0; k < 3; k++)
+                if (extra[k] > r[k])
+                    r[k] = extra[k];
+        }
+    }
+    return 1;
+}
+
+/* A list of n tuples (or lists) of three floats. */
+static PyObject *triples(int lists, long n, double (*v)[3]) {
+    PyObject *out = PyList_New(n);
+    for (long i = 0; out != NULL && i < n; i++) {
+        PyObject *t = floats(lists, 3, v[i]);
+        if (t == NULL)
+            Py_CLEAR(out);
+        else
+            PyList_SET_ITEM(out, i, t);
+    }
+    return out;
+}
+
 static PyObject *solve_points(PyObject *const *args) {
     /* args: line, q1, q3, x, y, yaw, n, span, ux, uy */
     Line l;
@@ -1302,70 +1361,15 @@ static PyObject *solve_points(PyObject *const *args) {
         return NULL;
     if (n < 1 || n >= MOST)
         return Py_NewRef(Py_NotImplemented);
-    double q1 = v[0], q3 = v[1], x = v[2], y = v[3], yaw = v[4], span = v[6], ux = v[7],
-           uy = v[8];
-    double sq[MOST][3], at[MOST][3];
-    int rc = line_solve(&l, q1, q3, x, y, yaw, sq[0]);
+    double sq[MOST][3], rt[MOST][3];
+    int rc = points_core(&l, v[0], v[1], v[2], v[3], v[4], n, v[6], v[7], v[8], sq, rt);
     if (rc <= 0)
         return rc < 0 ? Py_NewRef(Py_NotImplemented) : Py_NewRef(Py_None);
-    for (long i = 1; i <= n; i++) {
-        double d = (double)i * span;
-        rc = line_solve(&l, sq[i - 1][0], sq[i - 1][2], x + d * ux, y + d * uy, yaw, sq[i]);
-        if (rc <= 0)
-            return rc < 0 ? Py_NewRef(Py_NotImplemented) : Py_NewRef(Py_None);
-    }
-    double wx = x - l.sx, wy = y - l.sy;
-    double closest = -(wx * ux + wy * uy);
-    for (long i = 0; i <= n; i++) {
-        double d = (double)i * span;
-        if (line_rates(&l, wx + d * ux, wy + d * uy, ux, uy, at[i]) < 0)
-            return Py_NewRef(Py_NotImplemented);
-    }
-    double extra[3];
-    int have_extra = 0;
-    PyObject *solved = PyList_New(n + 1), *rates = PyList_New(n);
-    if (solved == NULL || rates == NULL)
-        goto fail;
-    for (long i = 0; i <= n; i++) {
-        PyObject *t = floats(0, 3, sq[i]);
-        if (t == NULL)
-            goto fail;
-        PyList_SET_ITEM(solved, i, t);
-    }
-    for (long i = 0; i < n; i++) {
-        double r[3];
-        for (int k = 0; k < 3; k++) {
-            double m = fabs(sq[i + 1][k] - sq[i][k]) / span;
-            if (at[i][k] > m) m = at[i][k];
-            if (at[i + 1][k] > m) m = at[i + 1][k];
-            r[k] = m;
-        }
-        if ((double)i * span < closest && closest < (double)(i + 1) * span) {
-            if (!have_extra) {
-                if (line_rates(&l, wx + closest * ux, wy + closest * uy, ux, uy, extra) < 0) {
-                    Py_DECREF(solved);
-                    Py_DECREF(rates);
-                    return Py_NewRef(Py_NotImplemented);
-                }
-                have_extra = 1;
-            }
-            for (int k = 0; k < 3; k++)
-                if (extra[k] > r[k])
-                    r[k] = extra[k];
-        }
-        PyObject *t = floats(1, 3, r);
-        if (t == NULL)
-            goto fail;
-        PyList_SET_ITEM(rates, i, t);
-    }
-    PyObject *res = PyTuple_Pack(2, solved, rates);
-    Py_DECREF(solved);
-    Py_DECREF(rates);
-    return res;
-fail:
+    PyObject *solved = triples(0, n + 1, sq), *rates = solved ? triples(1, n, rt) : NULL;
+    PyObject *res = rates ? PyTuple_Pack(2, solved, rates) : NULL;
     Py_XDECREF(solved);
     Py_XDECREF(rates);
-    return NULL;
+    return res;
 }
 
 /* solve_points(line, q1, q3, x, y, yaw, n, span, ux, uy): sim_profile.py_solve_points. */
@@ -1435,6 +1439,164 @@ static PyObject *k_points_of(PyObject *self, PyObject *const *args, Py_ssize_t n
     return out;
 }
 
+
+/* ---- glide_plan ------------------------------------------------------------------------ */
+
+static PyObject *py_glide_plan, *plan_type;  /* sim_profile.py_glide_plan, GlidePlan */
+static double pos_tol = 0.01, speed_threshold = 2.0, interval = 45.0, margin = 0.95,
+              grip_len = 40.0;
+static long most_points = 16;
+static PyObject *s_tcp_max, *s_dt, *s_lim;
+
+/* min(a, b) and max(a, b) of Python on floats. */
+static inline double pmin(double a, double b) { return b < a ? b : a; }
+static inline double pmax(double a, double b) { return b > a ? b : a; }
+
+/* glide_plan in C: the plan, None, or NotImplemented when the reference must answer. */
+static PyObject *glide_plan(PyObject *const *args) {
+    /* args: line, q1, q3, x, y, yaw, tx, ty, speed */
+    Line l;
+    double q1, q3, x, y, yaw, tx, ty, speed, tcp_max, dt, lim[3];
+    int ok = as_line(args[0], &l);
+    if (ok < 0)
+        return NULL;
+    ok = ok && as_double(args[1], &q1) && as_double(args[2], &q3) && as_double(args[3], &x)
+         && as_double(args[4], &y) && as_double(args[5], &yaw) && as_number(args[6], &tx)
+         && as_number(args[7], &ty) && as_number(args[8], &speed);
+    if (ok && (ok = attr_number(args[0], s_tcp_max, &tcp_max)) == 1)
+        ok = attr_number(args[0], s_dt, &dt);
+    if (ok < 0)
+        return NULL;
+    if (!ok || plan_type == NULL)
+        return Py_NewRef(Py_NotImplemented);
+    PyObject *lims = PyObject_GetAttr(args[0], s_lim);
+    if (lims == NULL)
+        return NULL;
+    ok = PyTuple_CheckExact(lims) && PyTuple_GET_SIZE(lims) == 3;
+    for (int k = 0; ok && k < 3; k++)
+        ok = as_number(PyTuple_GET_ITEM(lims, k), &lim[k]);
+    Py_DECREF(lims);
+    if (!ok)
+        return Py_NewRef(Py_NotImplemented);
+    double dx = tx - x, dy = ty - y;
+    double dist = sqrt(dx * dx + dy * dy);
+    double s_max = pmin(speed, tcp_max) * dt;
+    if (!isfinite(dist) || !isfinite(s_max))
+        return Py_NewRef(Py_NotImplemented);
+    if (dist <= pos_tol || s_max <= speed_threshold * dt)
+        Py_RETURN_NONE;
+    double ux = dx / dist, uy = dy / dist;
+    double c = ceil(dist / interval);
+    if (!(c < 1e15))
+        return Py_NewRef(Py_NotImplemented);
+    long n = (long)c;
+    if (n < 2)
+        n = 2;
+    if (most_points < n)
+        n = most_points;
+    if (n >= MOST)
+        return Py_NewRef(Py_NotImplemented);
+    double span = dist / (double)n;
+    double sq[MOST][3], rt[MOST][3];
+    int rc = points_core(&l, q1, q3, x, y, yaw, n, span, ux, uy, sq, rt);
+    if (rc <= 0)
+        return rc < 0 ? Py_NewRef(Py_NotImplemented) : Py_NewRef(Py_None);
+    double lim1 = lim[0] * margin, lim2 = lim[1] * margin, lim3 = lim[2] * margin;
+    double speeds[MOST], worst_r1 = 0.0, rel = 0.0;
+    for (long i = 0; i < n; i++) {
+        double r1 = rt[i][0], r2 = rt[i][1], r3 = rt[i][2];
+        double fit = r1 != 0.0 ? lim1 / r1 : INFINITY;
+        fit = pmin(fit, r2 != 0.0 ? lim2 / r2 : INFINITY);
+        fit = pmin(fit, r3 != 0.0 ? lim3 / r3 : INFINITY);
+        speeds[i] = pmin(s_max, fit);
+        worst_r1 = pmax(worst_r1, r1 * speeds[i]);
+        rel = pmax(rel, (l.l2 * r2 + grip_len * (r2 + r3)) * span * rad);
+    }
+    /* total = sum(span / s for s in speeds), by Python's own sum */
+    PyObject *parts = PyList_New(n);
+    if (parts == NULL)
+        return NULL;
+    for (long i = 0; i < n; i++) {
+        if (speeds[i] == 0.0) {  /* ZeroDivisionError: the reference says so */
+            Py_DECREF(parts);
+            return Py_NewRef(Py_NotImplemented);
+        }
+        PyObject *f = PyFloat_FromDouble(span / speeds[i]);
+        if (f == NULL) {
+            Py_DECREF(parts);
+            return NULL;
+        }
+        PyList_SET_ITEM(parts, i, f);
+    }
+    PyObject *sum = PyObject_CallOneArg(builtin_sum, parts);
+    Py_DECREF(parts);
+    if (sum == NULL)
+        return NULL;
+    double total = PyFloat_AsDouble(sum);
+    Py_DECREF(sum);
+    if (total == -1.0 && PyErr_Occurred())
+        return NULL;
+    double tc = ceil(total - 1e-9);
+    if (!(fabs(tc) < 1e15))
+        return Py_NewRef(Py_NotImplemented);
+    long ticks = (long)tc;
+    double least = speeds[0];
+    for (long i = 1; i < n; i++)
+        if (speeds[i] < least)
+            least = speeds[i];
+    if (ticks < 2 || least <= speed_threshold * dt)
+        Py_RETURN_NONE;
+    double stretch = total / (double)ticks;
+    double times[MOST], arcs[MOST], t = 0.0;
+    for (long i = 0; i < n; i++) {
+        speeds[i] = speeds[i] * stretch;
+        if (speeds[i] == 0.0)
+            return Py_NewRef(Py_NotImplemented);
+        t += span / speeds[i];
+        times[i] = t;
+        arcs[i] = (double)(i + 1) * span;
+    }
+    times[n - 1] = (double)ticks;
+    arcs[n - 1] = dist;
+    double step = speeds[0];
+    for (long i = 1; i < n; i++)
+        if (speeds[i] > step)
+            step = speeds[i];
+    double rate = pmax(l.l1 * worst_r1 * rad, step) * 1.05;
+    double top = rt[0][0];
+    for (long i = 1; i < n; i++)
+        if (rt[i][0] > top)
+            top = rt[i][0];
+    double slack = top * span / 4.0;
+    PyObject *a[12] = {PyLong_FromLong(ticks), Py_NewRef(args[6]), Py_NewRef(args[7]),
+                       PyFloat_FromDouble(ux), PyFloat_FromDouble(uy),
+                       floats(1, (int)n, times), floats(1, (int)n, arcs),
+                       floats(1, (int)n, speeds), PyFloat_FromDouble(rate),
+                       PyFloat_FromDouble(slack), PyFloat_FromDouble(rel),
+                       triples(0, n + 1, sq)};
+    PyObject *res = NULL;
+    int all = 1;
+    for (int k = 0; k < 12; k++)
+        all = all && a[k] != NULL;
+    if (all)
+        res = PyObject_Vectorcall(plan_type, a, 12, NULL);
+    for (int k = 0; k < 12; k++)
+        Py_XDECREF(a[k]);
+    return res;
+}
+
+/* glide_plan(line, q1, q3, x, y, yaw, tx, ty, speed): sim_profile.glide_plan. */
+static PyObject *k_glide_plan(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs == 9) {
+        PyObject *res = glide_plan(args);
+        if (res != Py_NotImplemented)
+            return res;
+        Py_DECREF(res);
+    }
+    return reference(py_glide_plan, args, nargs);
+}
+
 /* ---- setup ----------------------------------------------------------------------------- */
 
 /* setup(hull=..., shape_gap=..., swept_gap=..., capsule_gap=..., exact_within=...,
@@ -1458,10 +1620,16 @@ static PyObject *k_setup(PyObject *self, PyObject *args, PyObject *kw) {
                          : !strcmp(name, "swept_gap") ? &py_swept_gap
                          : !strcmp(name, "capsule_gap") ? &py_capsule_gap
                          : !strcmp(name, "solve_points") ? &py_solve_points
-                         : !strcmp(name, "box_of") ? &py_box_of : NULL;
+                         : !strcmp(name, "box_of") ? &py_box_of
+                         : !strcmp(name, "glide_plan") ? &py_glide_plan
+                         : !strcmp(name, "plan_type") ? &plan_type : NULL;
         double *num = !strcmp(name, "upper_r") ? &upper_r : !strcmp(name, "fore_r") ? &fore_r
                       : !strcmp(name, "wrist_r") ? &wrist_r : !strcmp(name, "rad") ? &rad
-                      : !strcmp(name, "deg") ? &deg : NULL;
+                      : !strcmp(name, "deg") ? &deg : !strcmp(name, "pos_tol") ? &pos_tol
+                      : !strcmp(name, "speed_threshold") ? &speed_threshold
+                      : !strcmp(name, "interval") ? &interval
+                      : !strcmp(name, "margin") ? &margin
+                      : !strcmp(name, "grip_len") ? &grip_len : NULL;
         if (!strcmp(name, "node_type")) {
             if (!PyType_Check(value)) {
                 PyErr_SetString(PyExc_TypeError, "setup(): node_type must be a class");
@@ -1480,6 +1648,11 @@ static PyObject *k_setup(PyObject *self, PyObject *args, PyObject *kw) {
             if (v == -1.0 && PyErr_Occurred())
                 return NULL;
             exact_within = v;
+        } else if (!strcmp(name, "most_points")) {
+            long v = PyLong_AsLong(value);
+            if (v == -1 && PyErr_Occurred())
+                return NULL;
+            most_points = v;
         } else if (!strcmp(name, "exact_run")) {
             long v = PyLong_AsLong(value);
             if (v == -1 && PyErr_Occurred())
@@ -1512,6 +1685,8 @@ static PyMethodDef methods[] = {
      "points_of(sx, sy, l1, l2, heading, rad, joints): ArmKinematics.points_of of each"},
     {"glide_gap", (PyCFunction)(void (*)(void))k_glide_gap, METH_FASTCALL,
      "glide_gap(found, n, swept): sim_sweep.GlideGaps.gap"},
+    {"glide_plan", (PyCFunction)(void (*)(void))k_glide_plan, METH_FASTCALL,
+     "glide_plan(line, q1, q3, x, y, yaw, tx, ty, speed): sim_profile.glide_plan"},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1560,8 +1735,14 @@ PyMODINIT_FUNC PyInit__sweep_kernel(void) {
         return NULL;
     builtin_min = PyObject_GetAttrString(builtins, "min");
     builtin_max = PyObject_GetAttrString(builtins, "max");
+    builtin_sum = PyObject_GetAttrString(builtins, "sum");
     Py_DECREF(builtins);
-    if (builtin_min == NULL || builtin_max == NULL)
+    if (builtin_min == NULL || builtin_max == NULL || builtin_sum == NULL)
+        return NULL;
+    s_tcp_max = PyUnicode_InternFromString("tcp_max");
+    s_dt = PyUnicode_InternFromString("dt");
+    s_lim = PyUnicode_InternFromString("lim");
+    if (!s_tcp_max || !s_dt || !s_lim)
         return NULL;
     small_zero = PyLong_FromLong(0);
     small_one = PyLong_FromLong(1);

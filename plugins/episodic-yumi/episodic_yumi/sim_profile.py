@@ -79,10 +79,10 @@ class GlidePlan:
         return t0 + (arc - a0) / self.speeds[i]
 
 
-def glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw: float,
-               tx: float, ty: float, speed: float) -> GlidePlan | None:
+def py_glide_plan(line: LineStepper, q1: float, q3: float, x: float, y: float, yaw: float,
+                  tx: float, ty: float, speed: float) -> GlidePlan | None:
     """How the tool can glide from (x, y) to (tx, ty); None when it cannot glide (a limit
-    near the way, a move of less than two ticks)."""
+    near the way, a move of less than two ticks). The reference of ``glide_plan``."""
     dx, dy = tx - x, ty - y
     dist = math.sqrt(dx * dx + dy * dy)
     s_max = min(speed, line.tcp_max) * line.dt
@@ -155,10 +155,16 @@ def py_solve_points(line: LineStepper, q1: float, q3: float, x: float, y: float,
     return solved, rates
 
 
+# The compiled kernel's where it is built (episodic_yumi.kernel): the same floats, the same
+# plan (glide_plan does all of py_glide_plan, py_solve_points its joints and rates).
 solve_points: Callable[..., tuple[list[Q], list[list[float]]] | None] = py_solve_points
-if KERNEL is not None:  # the same, compiled (episodic_yumi.kernel): the same floats
-    KERNEL.setup(solve_points=py_solve_points, rad=_RAD, deg=_DEG)
-    solve_points = KERNEL.solve_points
+glide_plan: Callable[..., GlidePlan | None] = py_glide_plan
+if KERNEL is not None:
+    KERNEL.setup(solve_points=py_solve_points, glide_plan=py_glide_plan, plan_type=GlidePlan,
+                 rad=_RAD, deg=_DEG, pos_tol=POS_TOL_MM, speed_threshold=SPEED_THRESHOLD,
+                 interval=INTERVAL, margin=MARGIN, grip_len=GRIPPER_LENGTH,
+                 most_points=MOST_POINTS)
+    solve_points, glide_plan = KERNEL.solve_points, KERNEL.glide_plan
 
 
 def _rates(line: LineStepper, wx: float, wy: float, ux: float,

@@ -17,7 +17,7 @@ import pytest
 
 from episodic_yumi import kernel, sim_glide, sim_sweep
 from episodic_yumi.sim_clearance import py_capsule_gap
-from episodic_yumi.sim_profile import py_solve_points
+from episodic_yumi.sim_profile import py_glide_plan, py_solve_points
 from episodic_yumi.sim_shapes import Point, Shape, py_hull, py_shape_gap
 
 K = kernel.KERNEL
@@ -356,6 +356,37 @@ def test_the_points_of_a_plan_are_the_reference_points() -> None:
         assert repr(K.solve_points(*args)) == repr(want), args
         planned += want is not None
     assert planned > 100  # lines solved all along, not only refusals
+
+
+def _plan_fields(plan: Any) -> str:
+    """Every field of a GlidePlan (or None), exactly."""
+    if plan is None:
+        return "None"
+    return repr([(name, getattr(plan, name)) for name in type(plan).__slots__])
+
+
+@needs_kernel
+def test_glide_plans_are_the_reference_plans() -> None:
+    """Random moves of both shipped arms (short, long, slow, fast, near limits, int targets
+    and speeds): every field of the plan the kernel makes is the reference's, or both None."""
+    assert K is not None
+    world = _bench().make_world()
+    rnd = random.Random(169)
+    planned = 0
+    for k in range(4000):
+        arm = rnd.choice(list(world.arms.values()))
+        x, y = rnd.uniform(-100.0, 700.0), rnd.uniform(-500.0, 500.0)
+        a, d = rnd.uniform(-math.pi, math.pi), rnd.choice((0.005, 1.0, 30.0, 200.0, 700.0))
+        tx, ty = x + d * math.cos(a), y + d * math.sin(a)
+        speed: float = rnd.choice((0.5, 50.0, 100.0, 250.0, 3000.0))
+        if k % 5 == 0:  # as an app may give them
+            tx, ty, speed = round(tx), round(ty), int(speed)
+        args = (arm.line, rnd.uniform(-100.0, 160.0), rnd.uniform(-200.0, 200.0), x, y,
+                rnd.uniform(-180.0, 180.0), tx, ty, speed)
+        want = py_glide_plan(*args)
+        assert _plan_fields(K.glide_plan(*args)) == _plan_fields(want), args
+        planned += want is not None
+    assert planned > 200  # moves planned all along, not only refusals
 
 
 @needs_kernel
