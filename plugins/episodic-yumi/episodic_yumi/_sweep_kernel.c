@@ -1597,6 +1597,14 @@ static PyObject *k_glide_plan(PyObject *self, PyObject *const *args, Py_ssize_t 
     return reference(py_glide_plan, args, nargs);
 }
 
+
+/* method(f): f bound as a method when got from an instance (f(self, ...)), as a Python
+ * function would be: a class attribute that is a builtin function is not. */
+static PyObject *k_method(PyObject *self, PyObject *f) {
+    (void)self;
+    return PyInstanceMethod_New(f);
+}
+
 /* ---- setup ----------------------------------------------------------------------------- */
 
 /* setup(hull=..., shape_gap=..., swept_gap=..., capsule_gap=..., exact_within=...,
@@ -1687,6 +1695,8 @@ static PyMethodDef methods[] = {
      "glide_gap(found, n, swept): sim_sweep.GlideGaps.gap"},
     {"glide_plan", (PyCFunction)(void (*)(void))k_glide_plan, METH_FASTCALL,
      "glide_plan(line, q1, q3, x, y, yaw, tx, ty, speed): sim_profile.glide_plan"},
+    {"method", k_method, METH_O,
+     "method(f): f as a method of a class (f(self, ...) when got from an instance)"},
     {NULL, NULL, 0, NULL},
 };
 

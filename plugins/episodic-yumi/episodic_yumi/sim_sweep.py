@@ -307,3 +307,6 @@ _glide_gap: Callable[[GlideGaps, int, Callable[[], tuple[Swept, Swept]]], float]
 if KERNEL is not None:
     KERNEL.setup(box_of=box_of)
     _glide_gap = KERNEL.glide_gap
+    # Asked 20 to 30 times a glide: the kernel's function is the method itself, without
+    # the Python call of ``gap`` around it (which stays for the Python path).
+    GlideGaps.gap = KERNEL.method(_glide_gap)  # type: ignore[method-assign]
