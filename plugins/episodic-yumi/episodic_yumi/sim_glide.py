@@ -10,7 +10,8 @@ out, the landing.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from episodic_yumi.collision import GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
 from episodic_yumi.kernel import KERNEL
@@ -120,11 +121,25 @@ def arm_zones(arm: ArmSim) -> None:
         plan = gl.plan
         end = plan.arc(gl.ticks)
         ex, ey = gl.point(gl.ticks)
-        ticks = [(max(1, math.ceil(plan.done_at(t * end) - 1e-9)), n)
-                 for t, n in zones.crossings(i, gl.x0, gl.y0, ex, ey)]
+        ticks = zone_ticks(zones, i, gl.x0, gl.y0, ex, ey, plan, end)
         arm.zone_plans.put(key, ticks)
     gl.zone_ticks = list(ticks)
     gl.zone_at = gl.zone_ticks[0][0] if gl.zone_ticks else LONG
+
+
+def py_zone_ticks(zones: Any, i: int, x0: float, y0: float, x1: float, y1: float,
+                  plan: GlidePlan, end: float) -> list[tuple[int, int]]:
+    """The tick counts of a glide of tool i from (x0, y0) to (x1, y1), ``end`` mm along
+    ``plan``, on which it crosses a zone boundary, and the zones' numbers, in order
+    (``zones``: the world's zone index, whose ``crossings`` says where)."""
+    return [(max(1, math.ceil(plan.done_at(t * end) - 1e-9)), n)
+            for t, n in zones.crossings(i, x0, y0, x1, y1)]
+
+
+zone_ticks: Callable[..., list[tuple[int, int]]] = py_zone_ticks
+if KERNEL is not None:  # the same, compiled (episodic_yumi.kernel)
+    KERNEL.setup(zone_ticks=py_zone_ticks)
+    zone_ticks = KERNEL.zone_ticks
 
 
 def arm_zone_look(arm: ArmSim, done: int) -> None:

@@ -390,6 +390,35 @@ def test_glide_plans_are_the_reference_plans() -> None:
 
 
 @needs_kernel
+def test_zone_ticks_are_the_reference_ticks() -> None:
+    """Random glides of the shipped cell's arms across its zones, from inside and outside
+    each (flags set at random): the same ticks and zones, in the same order."""
+    assert K is not None
+    world = _bench().make_world()
+    zones = world.zones
+    rnd = random.Random(170)
+    crossed = 0
+    for _ in range(3000):
+        arm = rnd.choice(list(world.arms.values()))
+        x, y = rnd.uniform(200.0, 900.0), rnd.uniform(-450.0, 450.0)
+        a, d = rnd.uniform(-math.pi, math.pi), rnd.uniform(20.0, 600.0)
+        plan = py_glide_plan(arm.line, arm.joints.q1, arm.joints.q3, x, y, arm.yaw,
+                             x + d * math.cos(a), y + d * math.sin(a), 250.0)
+        if plan is None:
+            continue
+        i = arm.tool.index
+        for z in zones.zones:
+            z.inside[i] = rnd.random() < 0.3
+        ticks = rnd.randint(1, plan.ticks)
+        end = plan.arc(ticks)
+        ex, ey = x + end * plan.ux, y + end * plan.uy
+        want = sim_glide.py_zone_ticks(zones, i, x, y, ex, ey, plan, end)
+        assert repr(K.zone_ticks(zones, i, x, y, ex, ey, plan, end)) == repr(want)
+        crossed += bool(want)
+    assert crossed > 100
+
+
+@needs_kernel
 def test_the_points_of_many_joints_are_the_reference_points() -> None:
     """Random joints of both arms of the shipped cell: ArmKinematics.points_of of each."""
     assert K is not None
