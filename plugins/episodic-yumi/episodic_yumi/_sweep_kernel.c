@@ -1,16 +1,21 @@
-/* The optional compiled accelerator of the YuMi's sweep clearance (episodic_yumi.kernel).
+/* The optional compiled accelerator of the YuMi's glide planning (episodic_yumi.kernel).
  *
  * Each function here does the very float operations of its Python reference, in the same
- * order (sim_shapes.hull, sim_shapes.shape_gap, sim_sweep.Swept.gap, sim_clearance.capsule_gap,
- * the loop of sim_glide.self_gap, sim_profile.glide_plan, the zone crossings of a glide), so every result is the same double, to the bit: the
- * clearance odometer and the state hash run on them. Built with -O2 -ffp-contract=off and
- * no fast-math (no fused multiply-add, no reassociation), and sin/cos called one by one (no
- * sincos). Python's min(a, b) keeps a unless b < a, max(a, b) keeps a unless b > a; the
- * code below spells that out wherever the reference calls them.
+ * order, so every result is the same double, to the bit (the clearance odometer and the
+ * state hash run on them): sim_shapes.py_hull and py_shape_gap, sim_sweep.Swept.py_gap (with
+ * Swept.node) and GlideGaps.py_gap, sim_clearance.py_capsule_gap, sim_glide.py_self_points
+ * and py_zone_ticks, sim_profile.py_solve_points and py_glide_plan, and
+ * ArmKinematics.points_of over many joints. Built with -O2 -ffp-contract=off and no
+ * fast-math (no fused multiply-add, no reassociation), sin and cos called one by one (no
+ * sincos); libm's sin, cos, atan2 and sqrt are those math calls, math.remainder is
+ * CPython's own algorithm, and a sum is Python's own sum(). Python's min(a, b) keeps a
+ * unless b < a, max(a, b) keeps a unless b > a; the code spells that out wherever the
+ * reference calls them.
  *
  * Anything the fast path does not take as it is (a coordinate or radius that is not a
- * float, a point that is not a pair, too many points, NaN in a hull) goes to the Python
- * reference, registered by the module that has it (setup), so the answer is always the reference's. */
+ * float, a point that is not a pair, too many points, NaN in a hull or a sort, a value the
+ * reference would raise on) goes to the Python reference, registered by the module that
+ * has it (setup), so the answer is always the reference's. */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>

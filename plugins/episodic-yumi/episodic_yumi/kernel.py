@@ -1,12 +1,13 @@
-"""The optional compiled accelerator of the sweep clearance (``_sweep_kernel``, C).
+"""The optional compiled accelerator of the YuMi's glide planning (``_sweep_kernel``, C).
 
-A cold glide (a move never made before) spends most of its planning in the clearance of what
-the arms sweep: hulls, gaps between grown polygons, the halving of a glide's points
-(sim_shapes, sim_sweep, sim_glide.self_gap). ``_sweep_kernel`` does the same float
-operations in the same order in C, so every result is the same double as the Python
-code's, to the bit (the clearance odometer and the state hash run on them); the Python
-functions stay the reference, and what the kernel does not take as it is (an int where a
-float is expected, NaN in a hull) it hands to them.
+A glide along a move never made before is planned and swept in full: the joints solved along
+the line and its speed profile (sim_profile.glide_plan), the clearance of what the arms
+sweep (sim_sweep: hulls, gaps between grown polygons, the halving of a glide's points;
+sim_glide.self_gap) and the zone crossings (sim_glide.zone_ticks). ``_sweep_kernel`` does
+the same float operations in the same order in C, so every result is the same double as
+the Python code's, to the bit (the clearance odometer and the state hash run on them); the
+Python functions (``py_...``) stay the reference, and what the kernel does not take as it
+is (an int where a float is expected, NaN in a hull) it hands to them.
 
 The kernel is built when the plugin is installed, where a C compiler is at hand (setuptools,
 an optional extension: without one the install goes on and the Python code runs).
