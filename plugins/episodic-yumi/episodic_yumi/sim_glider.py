@@ -41,6 +41,7 @@ from episodic_yumi.sim_sweep import GlideGaps, Group, Swept, group_obstacles
 if TYPE_CHECKING:
     from episodic_yumi.sim import YumiBridge
     from episodic_yumi.sim_arm import ArmSim
+    from episodic_yumi.sim_clearance import Seg
 
 
 # Plans, sweeps and zone crossings, shared by every world of the same setting in this process
@@ -89,6 +90,7 @@ class Glider:
         self._around_key: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
         self._around_at = -1.0
         self.shared = False  # the arms have their setting's memos (share_memos)
+        self._rest_swept: dict[int, tuple[list[Seg], Swept]] = {}  # an arm at rest (_swept)
 
     def advance(self, tick: int) -> bool:
         """This tick, if the glide takes care of it; False: go tick by tick."""
@@ -242,8 +244,8 @@ class Glider:
                 arm.sweeps.put(key, found)
 
             def swept(arm: ArmSim = arm, k: int = k) -> tuple[Swept, Swept]:
-                return (_swept(arm, glides[k], ends[k]),
-                        _swept(arms[1 - k], glides[1 - k], ends[1 - k]))
+                return (_swept(arm, glides[k], ends[k], self._rest_swept),
+                        _swept(arms[1 - k], glides[1 - k], ends[1 - k], self._rest_swept))
 
             for n in due:
                 if found.gap(n, swept) <= 0.0:
@@ -334,11 +336,19 @@ class Glider:
         return True
 
 
-def _swept(arm: ArmSim, gl: Glide, end: Q | None) -> Swept:
-    """What the arm's capsules sweep over the glide (themselves, for an arm at rest)."""
+def _swept(arm: ArmSim, gl: Glide, end: Q | None,
+           rest: dict[int, tuple[list[Seg], Swept]] | None = None) -> Swept:
+    """What the arm's capsules sweep over the glide (themselves, for an arm at rest: kept
+    in ``rest`` while its capsules are the same list, as the other arm waits leg after leg)."""
     plan = gl.plan
     if plan is None or end is None:
-        return Swept.at_rest(arm.segs())
+        segs = arm.segs()
+        if rest is None:
+            return Swept.at_rest(segs)
+        kept = rest.get(id(arm))
+        if kept is None or kept[0] is not segs:  # the list is kept: its id is not reused
+            kept = rest[id(arm)] = (segs, Swept.at_rest(segs))
+        return kept[1]
     kin = arm.kin
     span = plan.arcs[-1] / (len(plan.solved) - 1)
     before = min(math.ceil(plan.arc(gl.ticks) / span - 1e-9), len(plan.solved) - 1)
