@@ -15,11 +15,14 @@ The baseline is pymunk stepping the very same space (same bodies, in the state t
 left them), measured alternately in the same run: the least any simulation of this cell costs.
 Both cases are reported because a cell repeats its moves (warm) but a new app or a new cell
 meets every move for the first time (cold). The world skips the physics on quiet stretches
-where nothing can move (a leg just ended, before the next is commanded); the baseline steps
-every tick, as pymunk alone would have to. Also printed: the time beyond the physics step
-per leg (µs), remembered and afresh, the unit the world's own work comes in (at the targets,
-half a step per tick and one and a half). Figures are medians over several repeats, printed
-last as `name: value`:
+where nothing can move (a leg just ended, before the next is commanded), and while nothing
+moves but bodies that touch nothing: an arm's links, which the world then moves itself, to
+the very floats the physics steps would give (episodic_cli/sim/drift.py). So between the
+few ticks a leg needs a look, it runs no physics at all. The baseline steps every tick, as a
+pymunk simulation of this cell without that skipping has to. Also printed: on how many ticks
+the world stepped the physics, and the world's own work per leg (µs): its time less the
+physics steps it took, remembered and afresh. Figures are medians over several repeats,
+printed last as `name: value`:
 
     tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
     cold_tick_vs_step     the same, every leg planned and swept afresh (<= 2.5)
@@ -80,6 +83,24 @@ def _idle(world: World, ticks: int) -> float:
     return (time.perf_counter() - t0) / ticks
 
 
+def physics_share(world: World, ticks: int, leg: list[int]) -> float:
+    """The share of ticks on which the world steps the physics (an untimed run)."""
+    calls = 0
+    space_step = world.space.step
+
+    def counted(dt: float) -> None:
+        nonlocal calls
+        calls += 1
+        space_step(dt)
+
+    world.space.step = counted  # type: ignore[method-assign]
+    try:
+        run_world(world, ticks, leg)
+    finally:
+        del world.space.step
+    return calls / ticks
+
+
 def run_space(world: World, ticks: int, clock=time.perf_counter) -> float:
     step, dt = world.space.step, world.dt
     t0 = clock()
@@ -123,6 +144,8 @@ def main() -> int:
                                  for _ in range(REPEATS))
     cpu_cold_step = statistics.median(run_space(cold, TICKS, time.process_time)
                                       for _ in range(REPEATS))
+    share = physics_share(world, TICKS, leg)
+    cold_share = physics_share(cold, TICKS, cold_leg)
     rest = make_world()
     rest.step(100)
     idle = statistics.median(_idle(rest, TICKS) for _ in range(REPEATS))
@@ -137,10 +160,13 @@ def main() -> int:
           f"ratio {cpu_tick / cpu_step:.2f}, real-time factor {world.dt / cpu_tick:.0f}")
     print(f"cpu time, nothing remembered: world tick {cpu_cold * 1e6:.1f} us, space.step "
           f"{cpu_cold_step * 1e6:.1f} us, ratio {cpu_cold / cpu_cold_step:.2f}")
-    # Where a ratio above 1 comes from: what the world does beyond the physics, per leg.
-    print(f"beyond the physics step, per leg of {ticks_per_leg:.0f} ticks: "
-          f"{(tick - step) * ticks_per_leg * 1e6:.0f} us remembered, "
-          f"{(cold_tick - cold_step) * cold_ticks_per_leg * 1e6:.0f} us afresh")
+    # Where the ratio comes from: the physics steps the world took, and its own work.
+    print(f"the world stepped the physics on {share:.0%} of ticks remembered, "
+          f"{cold_share:.0%} afresh")
+    print(f"the world's own work (its time less its physics steps), per leg of "
+          f"{ticks_per_leg:.0f} ticks: {(tick - share * step) * ticks_per_leg * 1e6:.0f} us "
+          f"remembered, {(cold_tick - cold_share * cold_step) * cold_ticks_per_leg * 1e6:.0f} "
+          f"us afresh; the baseline's physics {step * ticks_per_leg * 1e6:.0f} us")
     print(f"tick_vs_step: {tick / step:.2f}")
     print(f"realtime_factor: {world.dt / tick:.0f}")
     print(f"cold_tick_vs_step: {cold_tick / cold_step:.2f}")

@@ -16,11 +16,15 @@ from __future__ import annotations
 import pymunk
 
 from episodic_cli.cell.parts import PART_RADIUS, PartInfo
+from episodic_cli.sim.drift import is_moving, touches_nothing
 
 PART_DENSITY = 0.0025  # g/mm^2 of the top-down disc: about 6 g
 FLOOR_DECEL = 2500.0  # mm/s^2 that floor friction takes off a sliding part
 FLOOR_SPIN_DECEL = 40.0  # rad/s^2
 COLLISION_TYPE = 3
+
+
+_Movers = tuple[list[pymunk.Body], list[pymunk.Body], list[pymunk.Body]]
 
 
 class Part:
@@ -51,9 +55,10 @@ class PartRegistry:
         self.settling: list[Part] = []  # kinematic parts given a velocity this tick
         self.moved: list[Part] = []  # … and last tick: stopped unless driven again
         self._next = 1
-        self._moving_bodies: tuple[list[pymunk.Body], list[pymunk.Body]] | None = None
-        # Nothing could move at the last look (World.step skips the physics meanwhile);
-        # anything that sets a part going clears it.
+        self._moving_bodies: _Movers | None = None
+        # At the last look nothing could move but bodies that touch nothing (World.step skips
+        # the physics meanwhile, and moves those itself: drift.py); anything that sets a part
+        # going clears it.
         self.at_rest = False
         self._bodies_seen = -1
 
@@ -176,12 +181,23 @@ class PartRegistry:
         """Whether a physics step could move anything: a kinematic body with a velocity (an
         arm, a door, a held part) or a dynamic one awake (a loose part). With nothing of the
         sort, a step changes no position, velocity or contact, and can be skipped."""
-        kinematic, dynamic = self._movers()
+        kinematic, ghosts, dynamic = self._movers()
+        return (any(is_moving(body) for body in kinematic) or any(map(is_moving, ghosts))
+                or any(not body.is_sleeping for body in dynamic))
+
+    def drifting(self) -> list[pymunk.Body] | None:
+        """The bodies a physics step would move when all of them touch nothing (drift.py;
+        empty: nothing would move at all); None when a step could move something that
+        touches: a kinematic body that collides and has a velocity, or a dynamic body
+        awake."""
+        kinematic, ghosts, dynamic = self._movers()
         for body in kinematic:
-            v = body.velocity
-            if v.x or v.y or body.angular_velocity:
-                return True
-        return any(not body.is_sleeping for body in dynamic)
+            if is_moving(body):
+                return None
+        for body in dynamic:
+            if not body.is_sleeping:
+                return None
+        return [body for body in ghosts if is_moving(body)]
 
     def position(self, part: Part) -> tuple[float, float]:
         if part.mode == "loose":
@@ -208,16 +224,21 @@ class PartRegistry:
             out.append(PartInfo(part.id, part.result, part.where, x, y, part.element))
         return out
 
-    def _movers(self) -> tuple[list[pymunk.Body], list[pymunk.Body]]:
-        """The space's kinematic and dynamic bodies, remembered until a body is added or
-        removed or a part changes type (bridges keep the type of their own bodies)."""
+    def _movers(self) -> _Movers:
+        """The space's kinematic bodies that can touch something, those that touch nothing,
+        and its dynamic bodies; remembered until a body is added or removed or a part
+        changes type (bridges keep the type of their own bodies, and their shapes' filters)."""
         n = len(self.space.bodies)
         if self._moving_bodies is None or n != self._bodies_seen:
-            kinds: dict[int, list[pymunk.Body]] = {pymunk.Body.KINEMATIC: [],
-                                                   pymunk.Body.DYNAMIC: []}
+            kinematic: list[pymunk.Body] = []
+            ghosts: list[pymunk.Body] = []
+            dynamic: list[pymunk.Body] = []
             for body in self.space.bodies:
-                kinds.get(body.body_type, []).append(body)
-            self._moving_bodies = (kinds[pymunk.Body.KINEMATIC], kinds[pymunk.Body.DYNAMIC])
+                if body.body_type == pymunk.Body.DYNAMIC:
+                    dynamic.append(body)
+                elif body.body_type == pymunk.Body.KINEMATIC:
+                    (ghosts if touches_nothing(body) else kinematic).append(body)
+            self._moving_bodies = (kinematic, ghosts, dynamic)
             self._bodies_seen = n
         return self._moving_bodies
 

@@ -16,7 +16,9 @@ A bridge that planned several ticks ahead in one go (an arm gliding along a line
 and before a query it ``materialize()`` it (without changing what comes next). Ticks on which
 no bridge is due cost only the physics step, and none at all when nothing can move (every
 kinematic body at rest, every loose part asleep): parts at rest in containers are static
-bodies (parts.py), so a full tray costs no physics either.
+bodies (parts.py), so a full tray costs no physics either. Nor does an arm gliding with
+nothing else on the move: its links touch nothing, so the world moves them itself, to the
+same floats as the physics would (drift.py).
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import Refusal, RefusalCode, Role, as_refusal, text_of
 from episodic_cli.sim.digest import draw_snapshot, state_hash
+from episodic_cli.sim.drift import Drift
 from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.schedule import Schedule
 from episodic_cli.sim.zones import ZoneIndex
@@ -98,6 +101,7 @@ class World:
         self.revision = 0
         self.events = 0  # change events told so far (step's until_event watches it)
         self._next_look = 0
+        self._drift: Drift | None = None  # what moves while reg.at_rest (set by the look)
         self._drawn: tuple[int, Snapshot | None] = (-1, None)  # snapshot() of that revision
         self._build()
 
@@ -308,13 +312,22 @@ class World:
                     # will until then, and the steps would change nothing at all. A look costs
                     # a few steps, so it is taken only before a long quiet stretch, and not
                     # again for a while when something was moving.
+                    # Bodies that touch nothing (an arm's links) may move meanwhile: then
+                    # the world moves them itself, as the steps would have (drift.py).
                     if (not reg.at_rest and tick >= self._next_look
                             and due - tick >= SKIP_LOOK_TICKS):
-                        reg.at_rest = not reg.can_move()
-                        self._next_look = tick + LOOK_AGAIN_TICKS
+                        drifting = reg.drifting()
+                        if drifting is None:
+                            self._next_look = tick + LOOK_AGAIN_TICKS
+                        else:
+                            reg.at_rest = True
+                            self._drift = Drift(drifting, dt) if drifting else None
                     if not reg.at_rest:
                         for _ in range(quiet):
                             space_step(dt)
+                        self.revision += 1
+                    elif self._drift is not None:
+                        self._drift.advance(quiet)
                         self.revision += 1
                     tick += quiet
                     self.tick = tick
