@@ -120,7 +120,7 @@ def test_a_carried_part_keeps_the_physics_stepping(world: World) -> None:
 
 
 def test_drift_adds_what_a_pymunk_step_adds() -> None:
-    """Drift.advance gives the pose pymunk's steps give, bit for bit, zero components too."""
+    """Drift.advance then show give the pose pymunk's steps give, bit for bit, zeros too."""
     rng = random.Random(7)
     dt = 0.01
     for _ in range(200):
@@ -140,7 +140,9 @@ def test_drift_adds_what_a_pymunk_step_adds() -> None:
         ticks = rng.randint(1, 120)
         for _ in range(ticks):
             space.step(dt)
-        Drift([bodies[1]], dt).advance(ticks)
+        drift = Drift([bodies[1]], dt)
+        drift.advance(ticks)
+        drift.show()
         a, b = bodies
         assert (a.position, a.angle, a.local_to_world((40.0, 3.0))) == (
             b.position, b.angle, b.local_to_world((40.0, 3.0)))

@@ -7,9 +7,9 @@ dynamic one asleep), a physics step would do nothing but move them, and pymunk d
 two sums per body (cpBodyUpdatePosition): ``p += (v + v_bias) * dt`` and
 ``angle += (w + w_bias) * dt``, the biases 0 for a kinematic body. ``Drift`` does the very
 same sums, in the same order, so the poses are the same floats as stepping would give, and it
-writes them back to the bodies at the end of each stretch (World.step). Their shapes' cached
-bounds are brought up to date by the next physics step, as pymunk does anyway; nothing queries
-a shape that matches no filter.
+writes them back to the bodies before any bridge's tick and when World.step returns. Their
+shapes' cached bounds are brought up to date by the next physics step, as pymunk does anyway;
+nothing queries a shape that matches no filter.
 
 The rule the world's skipping always had holds here too: whatever changes a body's velocity
 (a bridge's tick, a command, a part set going) clears ``PartRegistry.at_rest``, and the world
@@ -40,9 +40,10 @@ def is_moving(body: pymunk.Body) -> bool:
 class Drift:
     """The touch-nothing bodies that move, each with its pose and what a tick adds to it."""
 
-    __slots__ = ("_state",)
+    __slots__ = ("_state", "shown")
 
     def __init__(self, bodies: list[pymunk.Body], dt: float) -> None:
+        self.shown = True  # the bodies show the poses
         self._state = []
         for body in bodies:
             p, v, w = body.position, body.velocity, body.angular_velocity
@@ -55,15 +56,21 @@ class Drift:
             self._state.append([body, p.x, p.y, body.angle, dx, dy, da, moves, turns])
 
     def advance(self, ticks: int) -> None:
-        """Move every body as ``ticks`` physics steps would, and show it there."""
+        """Move every body as ``ticks`` physics steps would (shown by ``show``)."""
         for entry in self._state:
-            body, x, y, a, dx, dy, da, moves, turns = entry
+            _, x, y, a, dx, dy, da, _, _ = entry
             for _ in range(ticks):
                 x += dx
                 y += dy
                 a += da
             entry[1], entry[2], entry[3] = x, y, a
+        self.shown = False
+
+    def show(self) -> None:
+        """Write the poses to the bodies (World.step: before a bridge's tick, on return)."""
+        for body, x, y, a, _, _, _, moves, turns in self._state:
             if moves:
                 _SET_POSITION(body, (x, y))
             if turns:
                 _SET_ANGLE(body, a)
+        self.shown = True

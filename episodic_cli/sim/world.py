@@ -296,6 +296,14 @@ class World:
         """Advance the sim clock by ``n`` ticks; with ``until_event``, stop sooner, after
         the first tick on which a change event was told (an executor that waits for one
         need not look at the ticks before it)."""
+        try:
+            self._step(n, until_event)
+        finally:
+            drift = self._drift
+            if drift is not None and not drift.shown:
+                drift.show()
+
+    def _step(self, n: int, until_event: bool) -> None:
         space_step = self.space.step
         events = self.events
         reg = self.part_registry
@@ -316,12 +324,7 @@ class World:
                     # the world moves them itself, as the steps would have (drift.py).
                     if (not reg.at_rest and tick >= self._next_look
                             and due - tick >= SKIP_LOOK_TICKS):
-                        drifting = reg.drifting()
-                        if drifting is None:
-                            self._next_look = tick + LOOK_AGAIN_TICKS
-                        else:
-                            reg.at_rest = True
-                            self._drift = Drift(drifting, dt) if drifting else None
+                        self._look(tick)
                     if not reg.at_rest:
                         for _ in range(quiet):
                             space_step(dt)
@@ -336,13 +339,36 @@ class World:
             self.tick = tick
             reg.at_rest = False  # a bridge may set something going
             self.revision += 1
+            drift = self._drift
+            if drift is not None and not drift.shown:
+                drift.show()  # a bridge may read its bodies
             for bridge in schedule.due(tick):
                 bridge.advance()
             if reg.settling or reg.moved:
                 reg.settle()
-            space_step(dt)
+                space_step(dt)
+            elif (tick >= self._next_look and not schedule.awake
+                  and schedule.next_tick() - 1 - tick >= SKIP_LOOK_TICKS and self._look(tick)):
+                # The quiet stretch that follows would look first; looked at now, before
+                # the step, this tick needs no physics step either.
+                if self._drift is not None:
+                    self._drift.advance(1)
+            else:
+                space_step(dt)
             if until_event and self.events != events:
                 return
+
+    def _look(self, tick: int) -> bool:
+        """Whether the physics can rest (reg.at_rest), while nothing moves or only bodies
+        that touch nothing (then moved by ``_drift``); when not, no look for a while."""
+        reg = self.part_registry
+        drifting = reg.drifting()
+        if drifting is None:
+            self._next_look = tick + LOOK_AGAIN_TICKS
+            return False
+        reg.at_rest = True
+        self._drift = Drift(drifting, self.dt) if drifting else None
+        return True
 
     def command(self, cmd: Command) -> Refusal | None:
         """Validate a command (Element.refused), then the element's bridge carries it out.
