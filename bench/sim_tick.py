@@ -12,16 +12,18 @@ by exact start, goal and surroundings, as a cell repeats its moves cycle after c
 legs after the first cost less. For reference: the same legs with nothing remembered (every
 leg planned and swept afresh, as a move never made before), and the same cell at rest.
 The baseline is pymunk stepping the very same space (same bodies, in the state the world
-left them), measured alternately in the same run: the least any simulation of this cell costs.
+left them), measured alternately in the same run: what a pymunk simulation of this cell costs
+when it steps its space on every tick, the way pymunk is meant to be driven.
 Both cases are reported because a cell repeats its moves (warm) but a new app or a new cell
 meets every move for the first time (cold). The world skips the physics on quiet stretches
 where nothing can move (a leg just ended, before the next is commanded), and while nothing
 moves but bodies that touch nothing: an arm's links, which the world then moves itself, to
-the very floats the physics steps would give (episodic_cli/sim/drift.py). So between the
-few ticks a leg needs a look, it runs no physics at all. The baseline steps every tick, as a
-pymunk simulation of this cell without that skipping has to. Also printed: on how many ticks
-the world stepped the physics, and the world's own work per leg (µs): its time less the
-physics steps it took, remembered and afresh. Figures are medians over several repeats,
+the very floats the physics steps would give (episodic_cli/sim/drift.py). So a leg with
+nothing else on the move steps the physics on hardly any tick. The baseline steps every tick,
+as a pymunk simulation of this cell without that skipping has to: the ratio is what a tick
+costs a user against that simulation. So that a skipped step cannot hide the world's own
+cost, also printed: on how many ticks the world stepped the physics, and the world's own
+work per leg (µs), its time less the physics steps it took, remembered and afresh. Figures are medians over several repeats,
 printed last as `name: value`:
 
     tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
