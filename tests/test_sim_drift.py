@@ -11,6 +11,7 @@ import pymunk.batch
 from episodic_cli.model.cell import Cell
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.sim.drift import Drift, touches_nothing
+from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.world import World
 from tests import sim_support
 from tests.sim_support import LEFT, LEFT_GRIPPER, RIGHT, command, run_until
@@ -146,3 +147,20 @@ def test_drift_adds_what_a_pymunk_step_adds() -> None:
         a, b = bodies
         assert (a.position, a.angle, a.local_to_world((40.0, 3.0))) == (
             b.position, b.angle, b.local_to_world((40.0, 3.0)))
+
+
+def test_a_mixed_run_hashes_the_same_as_with_physics_every_tick(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Lead-through, a door, a part sliding loose: drifting or not, every state hash agrees."""
+    made = []
+    original = Drift.__init__
+
+    def counted(self: Drift, bodies: list[pymunk.Body], dt: float) -> None:
+        made.append(len(bodies))
+        original(self, bodies, dt)
+
+    monkeypatch.setattr(Drift, "__init__", counted)
+    drifted = sim_support.scripted_run(seed=4)
+    assert made  # the run did drift
+    monkeypatch.setattr(PartRegistry, "drifting",
+                        lambda self: None if self.can_move() else [])
+    assert sim_support.scripted_run(seed=4) == drifted
