@@ -23,8 +23,8 @@ nothing else on the move steps the physics on hardly any tick. The baseline step
 as a pymunk simulation of this cell without that skipping has to: the ratio is what a tick
 costs a user against that simulation. So that a skipped step cannot hide the world's own
 cost, also printed: on how many ticks the world stepped the physics, and the world's own
-work per leg (µs), its time less the physics steps it took, remembered and afresh. Figures are medians over several repeats,
-printed last as `name: value`:
+work per leg (µs), its time less the physics steps it took, remembered and afresh. Figures
+are medians over several repeats, printed last as `name: value`:
 
     tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
     cold_tick_vs_step     the same, every leg planned and swept afresh (<= 2.5)
