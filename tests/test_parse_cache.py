@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import shutil
 import subprocess
 import sys
@@ -127,6 +128,46 @@ def test_a_pickle_that_builds_anything_else_is_refused(cache: Path, monkeypatch)
     fresh_process(monkeypatch)
     assert through_cache(parse).root.to_python() == {"a": 1}
     assert parse.calls == 2
+
+
+def test_a_tree_kept_before_the_node_types_moved_is_parsed_afresh(cache: Path,
+                                                                  monkeypatch) -> None:
+    """A cache file naming the node types at their former home, store.yamlio, is refused (even
+    under this code's stamp), parsed afresh and replaced by one that is read back."""
+    from episodic_cli.store import yaml_nodes
+
+    parse = Counting("a: [1, {b: c}]\n")
+    path = parse_cache.file_for(parse.name, parse.text.encode())
+    path.parent.mkdir(mode=0o700, parents=True)
+    types = (yaml_nodes.Parsed, yaml_nodes.Map, yaml_nodes.Seq, yaml_nodes.Scalar)
+    for t in types:  # pickled by module and name: as the code before the split wrote them
+        monkeypatch.setattr(t, "__module__", "episodic_cli.store.yamlio")
+    tree = yamlio.parse_text(parse.text, parse.name)
+    path.write_bytes(pickle.dumps((parse_cache._TAG, parse_cache.FORMAT,
+                                   parse_cache.code_stamp(), parse.name,
+                                   parse.text.encode(), tree)))
+    assert b"episodic_cli.store.yamlio" in path.read_bytes()
+    path.chmod(0o600)
+    for t in types:
+        monkeypatch.setattr(t, "__module__", "episodic_cli.store.yaml_nodes")
+    assert through_cache(parse) == tree
+    fresh_process(monkeypatch)
+    assert (through_cache(parse), parse.calls) == (tree, 1)
+    assert b"episodic_cli.store.yamlio" not in path.read_bytes()
+
+
+def test_the_stamp_covers_the_modules_that_make_a_tree(monkeypatch) -> None:
+    """The code stamp names the files of the node types, the scalar rules, the composer and
+    the limits, wherever they live: an edit to any of them means a fresh parse."""
+    from episodic_cli.store import yaml_parse
+
+    stamped: list[str] = []
+    real = parse_cache._stat
+    monkeypatch.setattr(parse_cache, "_stat", lambda p: stamped.append(str(p)) or real(p))
+    parse_cache.code_stamp.__wrapped__()
+    makers = {yaml_parse.Map.__module__, yaml_parse.resolve_plain.__module__,
+              yaml_parse.__name__, yamlio.__name__, parse_cache.__name__}
+    assert {sys.modules[m].__file__ for m in makers} <= set(stamped)
 
 
 def test_a_file_with_a_problem_is_never_kept(cache: Path, monkeypatch) -> None:

@@ -10,11 +10,11 @@ problem is never kept: it is parsed afresh each time, so it gives the same file:
 as without the cache, from the parser itself.
 
 A cache file repeats in full what it was made from (the file's name, its bytes, and a stamp of
-the code that parsed them: these modules' and PyYAML's files, and the interpreter), and is used
+the code that parsed them: PARSER_FILES' and PyYAML's files, and the interpreter), and is used
 only when all of it is equal, so a digest collision, an edit, or an upgraded PyYAML means a
 fresh parse. Files are pickles, so one is read only when it and its folder belong to the
 current user and nobody else can write to them (the trust the interpreter gives its own
-bytecode cache), and unpickling may build nothing but yamlio's node types. A cache file that
+bytecode cache), and unpickling may build nothing but yaml_nodes' node types. A cache file that
 is missing, damaged or foreign is ignored and replaced; one that cannot be written is not
 written: the cache can make a command faster, never change what it reports. Writes are atomic
 (store/atomic.py); the folder keeps the KEEP_FILES files used last, and a file over
@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from episodic_cli.cache_folder import cache_root, private
-from episodic_cli.store.yamlio import Map, Parsed, Scalar, Seq
+from episodic_cli.store.yaml_nodes import Map, Parsed, Scalar, Seq
 
 FORMAT = 1
 OFF_ENV = "EPISODIC_NO_PARSE_CACHE"
@@ -48,13 +48,17 @@ KEEP_FILES = 32  # a user's apps and cells: the working set, not every file ever
 MAX_KEPT_BYTES = 1 << 20
 _TAG = "episodic parsed yaml"
 _SUFFIX = ".pickle"
+# The modules of this folder whose code decides what tree a text parses to (the limits, the
+# node types, the scalar rules, the composer, and the keeping): an edit to one is a fresh parse.
+PARSER_FILES = ("yamlio.py", "yaml_nodes.py", "yaml_core.py", "yaml_parse.py", "parse_cache.py")
 # What a cache file may build: the tree's node types, and the builtins its keys are typed by
-# (Map's index keys are (type, value) pairs).
+# (Map's index keys are (type, value) pairs). The node types were yamlio's before they had a
+# module of their own; a file naming them there is refused, so parsed afresh and replaced.
 _ALLOWED = {
-    ("episodic_cli.store.yamlio", "Parsed"): Parsed,
-    ("episodic_cli.store.yamlio", "Map"): Map,
-    ("episodic_cli.store.yamlio", "Seq"): Seq,
-    ("episodic_cli.store.yamlio", "Scalar"): Scalar,
+    ("episodic_cli.store.yaml_nodes", "Parsed"): Parsed,
+    ("episodic_cli.store.yaml_nodes", "Map"): Map,
+    ("episodic_cli.store.yaml_nodes", "Seq"): Seq,
+    ("episodic_cli.store.yaml_nodes", "Scalar"): Scalar,
     **{("builtins", t.__name__): t for t in (str, int, float, bool, type)},
 }
 # Within one process a file read twice (a run's app.yaml: once to load, once to place its
@@ -73,12 +77,12 @@ def folder() -> Path:
 
 @functools.cache
 def code_stamp() -> str:
-    """What parsed the files: these modules and PyYAML's (each file's name, size and
+    """What parsed the files: PARSER_FILES and PyYAML's (each file's name, size and
     modification time: an upgrade rewrites them), and the interpreter."""
     from importlib.util import find_spec
 
     here = Path(__file__).parent
-    files = [_stat(here / name) for name in ("yamlio.py", "yaml_parse.py", "parse_cache.py")]
+    files = [_stat(here / name) for name in PARSER_FILES]
     spec = find_spec("yaml")  # where PyYAML is, without importing it
     if spec is None or spec.origin is None:
         raise OSError("PyYAML not found")  # the parser will say so, with the cache off

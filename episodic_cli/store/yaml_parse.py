@@ -14,22 +14,16 @@ from typing import Any
 import yaml
 
 from episodic_cli.store import yamlio
-from episodic_cli.store.yamlio import (
-    _NO_VALUE,
-    _NULLS,
-    FileError,
-    Map,
-    Node,
-    Parsed,
-    Scalar,
-    ScalarValue,
-    Seq,
-    _core_bool,
-    _core_int,
-    _key_id,
-    _tagged_float,
+from episodic_cli.store.file_errors import FileError
+from episodic_cli.store.yaml_core import (
+    NO_VALUE,
+    NULLS,
+    core_bool,
+    core_int,
     resolve_plain,
+    tagged_float,
 )
+from episodic_cli.store.yaml_nodes import Map, Node, Parsed, Scalar, ScalarValue, Seq, key_id
 
 _PLAIN_TAG = "!episodic-plain"  # an untagged plain scalar: resolved by our core-schema rules
 _STD = "tag:yaml.org,2002:"
@@ -203,7 +197,7 @@ class _Builder:
                 raise self.error(key_node, "merge keys (<<) are not supported: write keys out")
             key = self.build(key_node)
             assert isinstance(key, Scalar)
-            first = seen.get(_key_id(key.value))
+            first = seen.get(key_id(key.value))
             if first is not None:
                 # Keep the first and go on, so the rest of the file is still checked.
                 self.problems.append(
@@ -214,7 +208,7 @@ class _Builder:
                     )
                 )
                 continue
-            seen[_key_id(key.value)] = key
+            seen[key_id(key.value)] = key
             out.append((key, self.build(value_node)))
         return tuple(out)
 
@@ -235,18 +229,18 @@ class _Builder:
         if tag == _STD + "str":
             return text
         if tag == _STD + "null":
-            if text in _NULLS:
+            if text in NULLS:
                 return None
             raise self.error(node, f"{text!r} is not null")
         rules: dict[str, tuple[Callable[[str], object], str]] = {
-            _STD + "bool": (_core_bool, "true or false"),
-            _STD + "int": (_core_int, "an integer"),
-            _STD + "float": (_tagged_float, "a number"),
+            _STD + "bool": (core_bool, "true or false"),
+            _STD + "int": (core_int, "an integer"),
+            _STD + "float": (tagged_float, "a number"),
         }
         if tag not in rules:
             raise self.error(node, f"unsupported tag {_show_tag(tag)!r}")
         rule, wanted = rules[tag]
         value = rule(text)
-        if value is _NO_VALUE:
+        if value is NO_VALUE:
             raise self.error(node, f"{_show_tag(tag)}: expected {wanted}, got {text!r}")
         return value  # type: ignore[return-value]
