@@ -108,14 +108,14 @@ def test_a_request_of_another_version_is_answered_so_its_sender_fails_at_once() 
 
 def older_parse(raw: bytes) -> object:
     """What a peer one version older does with a reply: parse it as its own version."""
-    import episodic_cli.bus.messages as messages
+    import episodic_cli.bus.protocol as protocol
 
-    old = messages.VERSION
-    messages.VERSION = VERSION - 1
+    old = protocol.VERSION
+    protocol.VERSION = VERSION - 1
     try:
         return parse(raw)
     finally:
-        messages.VERSION = old
+        protocol.VERSION = old
 
 
 def test_a_message_of_another_version_without_reply_address_is_dropped() -> None:

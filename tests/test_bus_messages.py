@@ -220,6 +220,17 @@ def test_parse_knows_a_protocol_type_whose_module_nobody_imported() -> None:
     assert done.stdout.split() == ["episodic_cli.remote.heartbeat", "3"], done.stderr
 
 
+def test_the_protocol_alone_parses_the_bus_own_types() -> None:
+    """A `command` parses in an interpreter that imported bus/protocol alone (not its types)."""
+    code = ("import sys; from episodic_cli.bus.protocol import parse; "
+            "print('episodic_cli.bus.messages' in sys.modules); "
+            f"m = parse({{'v': {VERSION}, 'type': 'command', 'id': 'c1', 'element': 'tester', "
+            "'name': 'open_door', 'args': {}, 'by': 'executor'}); "
+            "print(type(m).__module__, m.name)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.split() == ["False", "episodic_cli.bus.messages", "open_door"], done.stderr
+
+
 def test_every_registered_type_is_in_a_module_parse_loads() -> None:
     """PROTOCOLS names every module of the package that registers a type: none is left out."""
     code = "import importlib, pkgutil, episodic_cli; from episodic_cli.bus import messages; " \
