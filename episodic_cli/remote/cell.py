@@ -13,38 +13,30 @@ carried by the next step request (one round trip for both); should the world ref
 step does not move, and the refusal waits in `late` for the session to give the executor, at
 the tick it was given.
 
-A RemoteCell takes the cell's lease before it says hello (lease.py; `watch=True` only looks),
-listens to the cell's heartbeat (heartbeat.py), and, when it reset the world, journals its
-requests so that a restarted `cell serve` can be brought back to the same world (rebuild.py).
-Give the lease back with `release_lease()`; `close()` does that and stops listening to the
-heartbeat (a session on the same bus after it starts afresh).
+A RemoteCell takes the cell's lease before it says hello (opening.py; `watch=True` only
+looks), listens to the cell's heartbeat (heartbeat.py), and, when it reset the world, journals
+its requests so that a restarted `cell serve` can be brought back to the same world
+(rebuild.py). Give the lease back with `release_lease()`; `close()` does that and stops
+listening to the heartbeat (a session on the same bus after it starts afresh).
 """
 
 from __future__ import annotations
 
 import contextlib
-import logging
 from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from episodic_cli.bus.base import Bus, BusDown, NoReply, Pending
-from episodic_cli.bus.messages import BadVersion, CommandMsg, CommandReply, Message
+from episodic_cli.bus.base import Bus
+from episodic_cli.bus.messages import CommandMsg, CommandReply, Message
 from episodic_cli.bus.topics import check_word, cmd_topic, ctl_topic, lead_topic
 from episodic_cli.model.element import Command
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import Refusal, RefusalCode
 from episodic_cli.remote.heartbeat import Watch
-from episodic_cli.remote.lease import LeaseReply, LeaseRequest, default_holder
-from episodic_cli.remote.messages import (
-    MAX_TICKS,
-    CellHello,
-    CellInfo,
-    CellUpdate,
-    LeadRequest,
-    StepUntil,
-)
+from episodic_cli.remote.messages import MAX_TICKS, CellUpdate, LeadRequest, StepUntil
 from episodic_cli.remote.mirror import CellError, Mirror
+from episodic_cli.remote.opening import Opening
 from episodic_cli.remote.rebuild import Journal
 from episodic_cli.remote.request_line import Asked, CellDown, RequestLine
 
@@ -53,8 +45,9 @@ if TYPE_CHECKING:
 
 __all__ = ["BUS_DOWN", "CellDown", "CellError", "RemoteCell", "RequestLine"]
 
-log = logging.getLogger("episodic.bus")
 BUS_DOWN = "the message bus is down"  # in every refusal a fault causes, for people and tests
+
+
 class RemoteCell(Mirror):
     """The port to cell `cell` on `bus`; `reset` rebuilds the served world first."""
 
@@ -83,83 +76,30 @@ class RemoteCell(Mirror):
         self.replaying: AheadReplay | None = None  # while a run-ahead is replayed
         self.asms_sent: set[str] = set()  # digests of the ASMs run_ahead sent this world
         self.alive = self.line.watch = Watch(bus, name)  # the cell's heartbeat (heartbeat.py)
-        self.leased = False
+        self.opening = Opening(self.line, self.alive)
         # the lease, the hello and a first look at the world go out together, and the cell
         # answers them in order: one round trip for the three (if the lease is refused, so
         # is a reset, and that refusal is what the caller hears)
-        lease = None if watch else self._send_lease(holder)
-        hello = self._send_hello(reset, seed)
+        lease = None if watch else self.opening.send_lease(holder)
+        hello = self.opening.send_hello(reset, seed)
         look = self._send_step(0, [], 0, True, "query", [])
         if lease is not None:
-            self._lease_answer(lease)
-        info = self._hello_answer(hello)
+            self.opening.lease_answer(lease)
+        info = self.opening.hello_answer(hello)
         super().__init__(name, info, kinds)
         if reset and not watch and not info.external:
             # a world rebuilt from its seed can be rebuilt again, by a new `cell serve` too
-            self.line.journal = Journal(lambda: self._start_again(holder, seed, info))
+            self.line.journal = Journal(lambda: self.opening.start_again(holder, seed, info))
         self._take_step(look, "query", None)
 
-    def _first_answer(self, pending: Pending) -> Message:
-        """The answer to a request sent before the cell is known to speak this bus protocol:
-        a reply of another version, or a heartbeat of one while it waits (an older cell drops
-        the request), is a CellError that names both versions, at once, not after the
-        timeout."""
-        try:
-            return pending.result(self.line.timeout, self.alive.mismatch)
-        except BadVersion as e:
-            raise CellError(f"cell {self.line.cell!r} answered in another bus protocol: "
-                            f"{e.reason}") from None
-        except NoReply:
-            other = self.alive.mismatch()
-            if other is not None:
-                raise CellError(other) from None
-            raise
-
-    def _hello(self, reset: bool, seed: int | None) -> CellInfo:
-        return self._hello_answer(self._send_hello(reset, seed))
-
-    def _send_hello(self, reset: bool, seed: int | None) -> Pending:
-        msg = CellHello(self.line.new_id(), reset, seed)
-        return self.bus.begin(ctl_topic(self.line.cell, "hello"), msg)
-
-    def _hello_answer(self, pending: Pending) -> CellInfo:
-        cell = self.line.cell
-        info = self._first_answer(pending)
-        if isinstance(info, CellUpdate) and not info.ok:
-            raise CellError(f"cell {cell!r} refused hello: {info.refusal}")
-        if not isinstance(info, CellInfo):
-            raise CellError(f"cell {cell!r} answered hello with a {info.TYPE}")
-        return info
-
-    def _start_again(self, holder: str | None, seed: int | None, first: CellInfo) -> None:
-        """On a new `cell serve`: the lease again, and its world reset as this one's was."""
-        self.take_lease(holder)
-        info = self._hello(True, seed)
-        if (info.seed, info.tick, dict(info.elements)) != (first.seed, first.tick,
-                                                           dict(first.elements)):
-            raise CellError("the new `cell serve` starts another world (seed, clock or "
-                            "elements differ)")
-
-    # ---- the lease (lease.py): the right to command the cell
+    # ---- the lease (opening.py): the right to command the cell
     def take_lease(self, holder: str | None = None) -> None:
         """Take the cell's lease (CellError when another client holds it)."""
-        self._lease_answer(self._send_lease(holder))
+        self.opening.take_lease(holder)
 
-    def _send_lease(self, holder: str | None) -> Pending:
-        who = holder or default_holder(getattr(self.bus, "client", None))
-        msg = LeaseRequest(self.line.new_id(), "take", who)
-        return self.bus.begin(ctl_topic(self.line.cell, "lease"), msg)
-
-    def _lease_answer(self, pending: Pending) -> None:
-        cell = self.line.cell  # the Mirror's name comes with the hello, after this
-        reply = self._first_answer(pending)
-        if not isinstance(reply, LeaseReply):
-            raise CellError(f"cell {cell!r} answered a lease request with a {reply.TYPE}")
-        if not reply.ok:
-            raise CellError(str(reply.refusal))
-        self.leased = True
-        self.alive.expected = reply.heartbeat is not None
-        self.alive.first = reply.server or self.alive.first  # the `cell serve` it drives
+    def release_lease(self) -> None:
+        """Give the lease back, if held; a bus that is down leaves it to expire."""
+        self.opening.release_lease()
 
     def close(self) -> None:
         """Done with the cell: the lease given back, and its heartbeat no longer listened
@@ -168,19 +108,6 @@ class RemoteCell(Mirror):
             self.release_lease()
         finally:
             self.alive.close()
-
-    def release_lease(self) -> None:
-        """Give the lease back, if held; a bus that is down leaves it to expire."""
-        if not self.leased:
-            return
-        self.leased = False
-        if self.line.gone:  # nobody to give it to; a new `cell serve` starts with none
-            return
-        try:
-            self.bus.request(ctl_topic(self.line.cell, "lease"),
-                             LeaseRequest(self.line.new_id(), "release"), 5.0)
-        except (BusDown, NoReply) as e:
-            log.info("%s: lease not released (%s); it expires on its own", self.cell, e)
 
     # ---- the port surface (World's, for the executor, recorder and tutor)
     def command(self, cmd: Command) -> Refusal | None:
