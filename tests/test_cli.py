@@ -171,6 +171,17 @@ def test_a_headless_run_imports_no_learner(run_python: RunPython, tmp_path: Path
     assert _exit_and_loaded(run_python, argv, LEARNING) == {"code": 0, "loaded": []}
 
 
+def test_a_headless_run_imports_no_drawing(run_python: RunPython, tmp_path: Path) -> None:
+    """`episodic run APP --headless` of the shipped app completes without importing the
+    snapshot types a screen draws the cell with (startup: a headless run never draws)."""
+    for folder in ("apps_library", "cells"):  # the app names its cell file beside the library
+        shutil.copytree(ROOT / folder, tmp_path / folder)
+    lib = str(tmp_path / "apps_library")
+    argv = ["run", "machine_tending", "--headless", "--json", "--library", lib]
+    drawing = ("episodic_cli.cell.snapshot",)
+    assert _exit_and_loaded(run_python, argv, drawing) == {"code": 0, "loaded": []}
+
+
 def _exit_and_loaded(run_python: RunPython, argv: list[str], modules: tuple[str, ...]) -> dict:
     """Run `episodic ARGV` in a fresh interpreter: its exit code and which of `modules` it
     imported."""

@@ -12,9 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import pymunk.batch
 
-from episodic_cli.cell.snapshot import Canvas, ElementView, Snapshot
-
 if TYPE_CHECKING:
+    from episodic_cli.cell.snapshot import Snapshot
     from episodic_cli.sim.world import World
 
 _BODY_FIELDS = (pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.ANGLE
@@ -27,6 +26,9 @@ PART_MARK = "●"  # an untested part
 
 
 def draw_snapshot(world: World) -> Snapshot:
+    # The snapshot types only when a world is drawn: a headless run hashes, never draws.
+    from episodic_cli.cell.snapshot import Canvas, ElementView, Snapshot
+
     canvas = Canvas()
     w, h = world.cell.size
     canvas.polygon([(0, 0), (w, 0), (w, h), (0, h)], "#3a3a3a", fill=True, layer=0)

@@ -25,6 +25,7 @@ import dataclasses
 import importlib
 import random
 from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
 
 import pymunk
 
@@ -40,7 +41,6 @@ from episodic_cli.cell.bridge import (
 from episodic_cli.cell.errors import SimError
 from episodic_cli.cell.geometry import Zone
 from episodic_cli.cell.parts import PartInfo
-from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
@@ -49,6 +49,9 @@ from episodic_cli.sim.digest import draw_snapshot, state_hash
 from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.schedule import Schedule
 from episodic_cli.sim.zones import ZoneIndex
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run never loads the snapshot types
+    from episodic_cli.cell.snapshot import Snapshot
 
 RESULTS = ("positive", "negative", "untested")
 SKIP_LOOK_TICKS = 4  # quiet stretches at least this long are skipped when nothing can move

@@ -18,12 +18,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from episodic_cli.api import Bridge, Canvas, Command, Element, Point, Rect, Tool, Zone
+from episodic_cli.api import Bridge, Command, Element, Point, Rect, Tool, Zone
 
 from episodic_conveyor.belt import Belt
 from episodic_conveyor.kinds import GIVING, PART_AT_END, RUNNING, STOPPED
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run loads no canvas
+    from episodic_cli.api import Canvas
 
 # The zone is a square around the pick point: a tool comes in within ZONE_IN mm and has left
 # beyond ZONE_OUT mm (hysteresis, so a hand at the edge does not flicker the state).

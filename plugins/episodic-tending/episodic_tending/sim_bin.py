@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pymunk
 
-from episodic_cli.api import PART_RADIUS, Canvas, Element, Point, Rect
+from episodic_cli.api import PART_RADIUS, Element, Point, Rect
 from episodic_tending.sim_common import ACTIVE, ACTIVE_COLOUR, ENTER_MARGIN, ZoneContainer, point_of
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run loads no canvas
+    from episodic_cli.api import Canvas
 
 WALL = 4.0
 BIN_COLOUR = "#a88a60"

@@ -20,13 +20,16 @@ door stops on it, ``stuck``); reset needs the doorway clear.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pymunk
 
-from episodic_cli.api import Bridge, Canvas, Command, Element, Obstacle, Point, Rect, Zone
+from episodic_cli.api import Bridge, Command, Element, Obstacle, Point, Rect, Zone
 from episodic_tending.sim_common import ACTIVE_COLOUR, point_of
 from episodic_tending.sim_part import mark_result, mark_testing
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run loads no canvas
+    from episodic_cli.api import Canvas
 
 DOOR_TIME = 0.5  # s to open or close
 WALL_R = 5.0  # walls and door are 10 mm thick

@@ -8,11 +8,11 @@ a free slot drops into it.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pymunk
 
-from episodic_cli.api import Canvas, Command, Element, Point, Rect
+from episodic_cli.api import Command, Element, Point, Rect
 from episodic_tending.sim_common import (
     ACTIVE,
     ACTIVE_COLOUR,
@@ -22,6 +22,9 @@ from episodic_tending.sim_common import (
     ZoneContainer,
     point_of,
 )
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run loads no canvas
+    from episodic_cli.api import Canvas
 
 
 class TrayBridge(ZoneContainer):

@@ -9,11 +9,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from episodic_cli.api import (
-    ROBOT,
-    Canvas,
     Command,
     Element,
     GlidingBridge,
@@ -26,6 +24,9 @@ from episodic_yumi.kinematics import ArmGeometry, ArmKinematics
 from episodic_yumi.sim_arm import ArmSim
 from episodic_yumi.sim_glider import Glider
 from episodic_yumi.sim_gripper import GripperSim
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run loads no canvas
+    from episodic_cli.api import Canvas
 
 # Home tool points in the body frame (x forward, y left) when the cell gives none.
 _DEFAULT_HOME = {"left": (300.0, 200.0), "right": (300.0, -200.0)}
@@ -155,6 +156,8 @@ class YumiBridge(GlidingBridge):
                        f"{arm.name}.move_to: {what} must be a point [x, y], got {value!r}")
 
     def draw(self, canvas: Canvas) -> None:
+        from episodic_cli.api import ROBOT  # the drawing layers come with the canvas
+
         canvas.polygon(self.arms[0].body.corners(), "#707880", fill=True, layer=ROBOT)
         for arm in self.arms:
             s, e, w = arm.kin.points(arm.joints)
