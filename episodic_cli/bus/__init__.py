@@ -4,7 +4,8 @@
 same synchronous, deterministic contract (base.py). The AMQP adapter (amqp/) and pika are
 imported only when a broker URL is given, so nothing here slows the CLI down.
 
-Here: the messages and their wire format (messages.py, wire.py, topics.py), the two buses
+Here: the protocol (protocol.py: wire form, version, registry, parsing), the bus's messages
+and their checks (messages.py, wire.py, topics.py), the two buses
 (inprocess.py, amqp/) and an element's driver on them (facade.py, driver.py). A cell served
 over the bus, and its clients, are `episodic_cli.remote`, which builds on this package.
 """

@@ -1,4 +1,4 @@
-"""Composing YAML text into store/yamlio's node tree with PyYAML: the parser behind parse_text.
+"""Composing YAML text into the node tree (yaml_nodes) with PyYAML: the parser behind parse_text.
 
 Kept apart from yamlio so that the readers (and their node types) can be imported without
 PyYAML: a file parsed before comes from parse_cache, and importing PyYAML costs a command
