@@ -16,7 +16,9 @@ A bridge that planned several ticks ahead in one go (an arm gliding along a line
 and before a query it ``materialize()`` it (without changing what comes next). Ticks on which
 no bridge is due cost only the physics step, and none at all when nothing can move (every
 kinematic body at rest, every loose part asleep): parts at rest in containers are static
-bodies (parts.py), so a full tray costs no physics either.
+bodies (parts.py), so a full tray costs no physics either. Nor does an arm gliding with
+nothing else on the move: its links touch nothing, so the world moves them itself, to the
+same floats as the physics would (drift.py).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import dataclasses
 import importlib
 import random
 from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
 
 import pymunk
 
@@ -40,15 +43,18 @@ from episodic_cli.cell.bridge import (
 from episodic_cli.cell.errors import SimError
 from episodic_cli.cell.geometry import Zone
 from episodic_cli.cell.parts import PartInfo
-from episodic_cli.cell.snapshot import Snapshot
 from episodic_cli.model.cell import Cell, ElementEntry
 from episodic_cli.model.element import ChangeEvent, Command, Element
 from episodic_cli.model.esm import ElementKind
 from episodic_cli.model.roles import Refusal, RefusalCode, Role, as_refusal, text_of
 from episodic_cli.sim.digest import draw_snapshot, state_hash
+from episodic_cli.sim.drift import Drift
 from episodic_cli.sim.parts import PartRegistry
 from episodic_cli.sim.schedule import Schedule
 from episodic_cli.sim.zones import ZoneIndex
+
+if TYPE_CHECKING:  # drawn only on a screen: a headless run never loads the snapshot types
+    from episodic_cli.cell.snapshot import Snapshot
 
 RESULTS = ("positive", "negative", "untested")
 SKIP_LOOK_TICKS = 4  # quiet stretches at least this long are skipped when nothing can move
@@ -98,6 +104,7 @@ class World:
         self.revision = 0
         self.events = 0  # change events told so far (step's until_event watches it)
         self._next_look = 0
+        self._drift: Drift | None = None  # what moves while reg.at_rest (set by the look)
         self._drawn: tuple[int, Snapshot | None] = (-1, None)  # snapshot() of that revision
         self._build()
 
@@ -292,6 +299,14 @@ class World:
         """Advance the sim clock by ``n`` ticks; with ``until_event``, stop sooner, after
         the first tick on which a change event was told (an executor that waits for one
         need not look at the ticks before it)."""
+        try:
+            self._step(n, until_event)
+        finally:
+            drift = self._drift
+            if drift is not None and not drift.shown:
+                drift.show()
+
+    def _step(self, n: int, until_event: bool) -> None:
         space_step = self.space.step
         events = self.events
         reg = self.part_registry
@@ -308,13 +323,17 @@ class World:
                     # will until then, and the steps would change nothing at all. A look costs
                     # a few steps, so it is taken only before a long quiet stretch, and not
                     # again for a while when something was moving.
+                    # Bodies that touch nothing (an arm's links) may move meanwhile: then
+                    # the world moves them itself, as the steps would have (drift.py).
                     if (not reg.at_rest and tick >= self._next_look
                             and due - tick >= SKIP_LOOK_TICKS):
-                        reg.at_rest = not reg.can_move()
-                        self._next_look = tick + LOOK_AGAIN_TICKS
+                        self._look(tick)
                     if not reg.at_rest:
                         for _ in range(quiet):
                             space_step(dt)
+                        self.revision += 1
+                    elif self._drift is not None:
+                        self._drift.advance(quiet)
                         self.revision += 1
                     tick += quiet
                     self.tick = tick
@@ -323,13 +342,36 @@ class World:
             self.tick = tick
             reg.at_rest = False  # a bridge may set something going
             self.revision += 1
+            drift = self._drift
+            if drift is not None and not drift.shown:
+                drift.show()  # a bridge may read its bodies
             for bridge in schedule.due(tick):
                 bridge.advance()
             if reg.settling or reg.moved:
                 reg.settle()
-            space_step(dt)
+                space_step(dt)
+            elif (tick >= self._next_look and not schedule.awake
+                  and schedule.next_tick() - 1 - tick >= SKIP_LOOK_TICKS and self._look(tick)):
+                # The quiet stretch that follows would look first; looked at now, before
+                # the step, this tick needs no physics step either.
+                if self._drift is not None:
+                    self._drift.advance(1)
+            else:
+                space_step(dt)
             if until_event and self.events != events:
                 return
+
+    def _look(self, tick: int) -> bool:
+        """Whether the physics can rest (reg.at_rest), while nothing moves or only bodies
+        that touch nothing (then moved by ``_drift``); when not, no look for a while."""
+        reg = self.part_registry
+        drifting = reg.drifting()
+        if drifting is None:
+            self._next_look = tick + LOOK_AGAIN_TICKS
+            return False
+        reg.at_rest = True
+        self._drift = Drift(drifting, self.dt) if drifting else None
+        return True
 
     def command(self, cmd: Command) -> Refusal | None:
         """Validate a command (Element.refused), then the element's bridge carries it out.
