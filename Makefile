@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # Quiet: the first `make test` sets up .venv and says so in one line; pip's output (notes
 # from the build backend included) goes to .venv/install.log, shown only when pip fails.
 # The YuMi's compiled sweep kernel is built by its install: a changed source installs again.
-$(STAMP): pyproject.toml plugins/*/pyproject.toml plugins/episodic-yumi/episodic_yumi/*.c
+$(STAMP): pyproject.toml plugins/*/pyproject.toml plugins/episodic-yumi/episodic_yumi/_kernel/*
 	@echo "setting up $(VENV) (the first time: a minute or two; log in $(VENV)/install.log)"
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	@{ $(BIN)/python -m pip install --disable-pip-version-check --upgrade pip "setuptools>=77" \
