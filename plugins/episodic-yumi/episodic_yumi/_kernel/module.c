@@ -1,6 +1,6 @@
 /* The optional compiled accelerator of the YuMi's glide planning (episodic_yumi.kernel).
  *
- * Each function here does the very float operations of its Python reference, in the same
+ * Each function of the kernel does the very float operations of its Python reference, in the same
  * order, so every result is the same double, to the bit (the clearance odometer and the
  * state hash run on them): sim_shapes.py_hull and py_shape_gap, sim_sweep.Swept.py_gap (with
  * Swept.node) and GlideGaps.py_gap, sim_clearance.py_capsule_gap, sim_glide.py_self_points
@@ -31,7 +31,12 @@ double rad = 0.017453292519943295, deg = 57.29577951308232;  /* pi / 180, 180 / 
 double pos_tol = 0.01, speed_threshold = 2.0, interval = 45.0, margin = 0.95, grip_len = 40.0;
 long most_points = 16;  /* sim_profile's */
 PyObject *builtin_min, *builtin_max, *builtin_sum, *small_zero, *small_one, *small_minus_one;
-PyObject *s_nodes, *s_node, *s_boxes, *s_shapes, *s_pts, *s_radii, *s_last, *s_gaps, *s__swept, *s_pairs, *s__at_once, *s__whole, *s__group_of, *s_groups, *s_members, *s_shape, *s_box, *s_body, *s_left, *s_order, *s_all, *s_least, *s_root, *s_tcp_max, *s_dt, *s_lim, *s_sx, *s_sy, *s_l2, *s_sign, *s_r2_lo, *s_r2_hi, *s_q1_lo, *s_q1_hi, *s_q3_lo, *s_q3_hi, *s_q1s, *s_slack, *s_shoulder, *s_l1, *s_heading, *s_points, *s_g, *s_zones, *s_inside, *s_enter, *s_exit, *s_x0, *s_y0, *s_x1, *s_y1, *s_arcs, *s_times, *s_speeds;
+PyObject *s_nodes, *s_node, *s_boxes, *s_shapes, *s_pts, *s_radii, *s_last, *s_gaps, *s__swept,
+    *s_pairs, *s__at_once, *s__whole, *s__group_of, *s_groups, *s_members, *s_shape, *s_box,
+    *s_body, *s_left, *s_order, *s_all, *s_least, *s_root, *s_tcp_max, *s_dt, *s_lim, *s_sx,
+    *s_sy, *s_l2, *s_sign, *s_r2_lo, *s_r2_hi, *s_q1_lo, *s_q1_hi, *s_q3_lo, *s_q3_hi, *s_q1s,
+    *s_slack, *s_shoulder, *s_l1, *s_heading, *s_points, *s_g, *s_zones, *s_inside, *s_enter,
+    *s_exit, *s_x0, *s_y0, *s_x1, *s_y1, *s_arcs, *s_times, *s_speeds;
 
 /* The reference f on these arguments (RuntimeError before setup). */
 PyObject *reference(PyObject *f, PyObject *const *args, Py_ssize_t nargs) {
