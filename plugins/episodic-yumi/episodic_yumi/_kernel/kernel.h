@@ -22,12 +22,13 @@ extern long exact_run, most_points;
 extern PyObject *builtin_min, *builtin_max, *builtin_sum, *small_zero, *small_one,
     *small_minus_one;
 /* Attribute names, interned at import. */
-extern PyObject *s_nodes, *s_node, *s_boxes, *s_shapes, *s_pts, *s_radii, *s_last, *s_gaps, *s__swept,
-    *s_pairs, *s__at_once, *s__whole, *s__group_of, *s_groups, *s_members, *s_shape, *s_box,
-    *s_body, *s_left, *s_order, *s_all, *s_least, *s_root, *s_tcp_max, *s_dt, *s_lim, *s_sx,
-    *s_sy, *s_l2, *s_sign, *s_r2_lo, *s_r2_hi, *s_q1_lo, *s_q1_hi, *s_q3_lo, *s_q3_hi, *s_q1s,
-    *s_slack, *s_shoulder, *s_l1, *s_heading, *s_points, *s_g, *s_zones, *s_inside, *s_enter,
-    *s_exit, *s_x0, *s_y0, *s_x1, *s_y1, *s_arcs, *s_times, *s_speeds;
+extern PyObject *s_nodes, *s_node, *s_boxes, *s_shapes, *s_pts, *s_radii, *s_last, *s_gaps,
+    *s__swept, *s_pairs, *s__at_once, *s__whole, *s__group_of, *s_groups, *s_members,
+    *s_shape, *s_box, *s_body, *s_left, *s_order, *s_all, *s_least, *s_root, *s_tcp_max,
+    *s_dt, *s_lim, *s_sx, *s_sy, *s_l2, *s_sign, *s_r2_lo, *s_r2_hi, *s_q1_lo, *s_q1_hi,
+    *s_q3_lo, *s_q3_hi, *s_q1s, *s_slack, *s_shoulder, *s_l1, *s_heading, *s_points, *s_g,
+    *s_zones, *s_inside, *s_enter, *s_exit, *s_x0, *s_y0, *s_x1, *s_y1, *s_arcs, *s_times,
+    *s_speeds;
 
 typedef struct {
     int n;
