@@ -10,9 +10,11 @@ out, the landing.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from episodic_yumi.collision import GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
+from episodic_yumi.kernel import KERNEL
 from episodic_yumi.kinematics import Joints
 from episodic_yumi.sim_clearance import capsule_gap
 from episodic_yumi.sim_profile import LONG, MISS, GlidePlan, Q, glide_plan
@@ -119,11 +121,25 @@ def arm_zones(arm: ArmSim) -> None:
         plan = gl.plan
         end = plan.arc(gl.ticks)
         ex, ey = gl.point(gl.ticks)
-        ticks = [(max(1, math.ceil(plan.done_at(t * end) - 1e-9)), n)
-                 for t, n in zones.crossings(i, gl.x0, gl.y0, ex, ey)]
+        ticks = zone_ticks(zones, i, gl.x0, gl.y0, ex, ey, plan, end)
         arm.zone_plans.put(key, ticks)
     gl.zone_ticks = list(ticks)
     gl.zone_at = gl.zone_ticks[0][0] if gl.zone_ticks else LONG
+
+
+def py_zone_ticks(zones: Any, i: int, x0: float, y0: float, x1: float, y1: float,
+                  plan: GlidePlan, end: float) -> list[tuple[int, int]]:
+    """The tick counts of a glide of tool i from (x0, y0) to (x1, y1), ``end`` mm along
+    ``plan``, on which it crosses a zone boundary, and the zones' numbers, in order
+    (``zones``: the world's zone index, whose ``crossings`` says where)."""
+    return [(max(1, math.ceil(plan.done_at(t * end) - 1e-9)), n)
+            for t, n in zones.crossings(i, x0, y0, x1, y1)]
+
+
+zone_ticks: Callable[..., list[tuple[int, int]]] = py_zone_ticks
+if KERNEL is not None:  # the same, compiled (episodic_yumi.kernel)
+    KERNEL.setup(zone_ticks=py_zone_ticks)
+    zone_ticks = KERNEL.zone_ticks
 
 
 def arm_zone_look(arm: ArmSim, done: int) -> None:
@@ -237,14 +253,32 @@ def self_gap(arm: ArmSim, plan: GlidePlan) -> float:
     g = capsule_gap(segs[2], segs[0]) - plan.rel * (len(plan.solved) - 1)
     if g > 0.0:
         return g  # far enough even if all the relative motion closes the gap
-    # At each point solved, the wrist capsule and the upper arm as LineStepper.segments
-    # gives them (the same sums), without the forearm and the names.
     line = arm.line
-    sx, sy, l1, l2, heading = line.sx, line.sy, line.l1, line.l2, line.heading
+    return self_points(plan.solved, line.sx, line.sy, line.l1, line.l2, line.heading,
+                       plan.rel / 2.0)
+
+
+def self_points(solved: list[Q], sx: float, sy: float, l1: float, l2: float, heading: float,
+                half: float) -> float:
+    """The loop of self_gap over the points solved (the compiled kernel's where it is
+    built, episodic_yumi.kernel; else py_self_points: the same floats)."""
+    if KERNEL is not None:
+        got = KERNEL.self_points(solved, float(sx), float(sy), float(l1), float(l2),
+                                 float(heading), float(half), _RAD, GRIPPER_LENGTH,
+                                 WRIST_RADIUS, UPPER_ARM_RADIUS)
+        if got is not None:
+            return got
+    return py_self_points(solved, sx, sy, l1, l2, heading, half)
+
+
+def py_self_points(solved: list[Q], sx: float, sy: float, l1: float, l2: float,
+                   heading: float, half: float) -> float:
+    """The least gap of the wrist capsule to the upper arm at the points solved (as
+    LineStepper.segments gives them: the same sums, without the forearm and the names),
+    less ``half``; the first that may touch (within ``half``) ends the search."""
     cos, sin = math.cos, math.sin
     out = math.inf
-    half = plan.rel / 2.0
-    for q1, q2, q3 in plan.solved:
+    for q1, q2, q3 in solved:
         a1 = (heading + q1) * _RAD
         a2 = a1 + q2 * _RAD
         ex, ey = sx + l1 * cos(a1), sy + l1 * sin(a1)

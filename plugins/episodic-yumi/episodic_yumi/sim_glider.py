@@ -20,6 +20,8 @@ from collections.abc import Hashable
 from typing import TYPE_CHECKING
 
 from episodic_yumi import plan_cache
+from episodic_yumi.kernel import KERNEL
+from episodic_yumi.kinematics import _RAD
 from episodic_yumi.sim_glide import (
     Glide,
     arm_end,
@@ -39,6 +41,7 @@ from episodic_yumi.sim_sweep import GlideGaps, Group, Swept, group_obstacles
 if TYPE_CHECKING:
     from episodic_yumi.sim import YumiBridge
     from episodic_yumi.sim_arm import ArmSim
+    from episodic_yumi.sim_clearance import Seg
 
 
 # Plans, sweeps and zone crossings, shared by every world of the same setting in this process
@@ -87,6 +90,7 @@ class Glider:
         self._around_key: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
         self._around_at = -1.0
         self.shared = False  # the arms have their setting's memos (share_memos)
+        self._rest_swept: dict[int, tuple[list[Seg], Swept]] = {}  # an arm at rest (_swept)
 
     def advance(self, tick: int) -> bool:
         """This tick, if the glide takes care of it; False: go tick by tick."""
@@ -222,8 +226,11 @@ class Glider:
             if own_due and own <= 0.0:
                 return False
             og = glides[1 - k]
+            # The other arm's joints as plain floats: a Joints (a dataclass) hashes and
+            # compares in Python code, on every look-up.
+            oj = other.joints
             key = (plan.key, gl.ticks, around,
-                   (og.plan.key, og.ticks) if og.plan is not None else other.joints)
+                   (og.plan.key, og.ticks) if og.plan is not None else (oj.q1, oj.q2, oj.q3))
             found = arm.sweeps.get(key)
             if found is not MISS and not found.left and found.least > 0.0 and own > 0.0:
                 gl.swept, gl.self_swept = found.all, own
@@ -237,13 +244,16 @@ class Glider:
                 arm.sweeps.put(key, found)
 
             def swept(arm: ArmSim = arm, k: int = k) -> tuple[Swept, Swept]:
-                return (_swept(arm, glides[k], ends[k]),
-                        _swept(arms[1 - k], glides[1 - k], ends[1 - k]))
+                return (_swept(arm, glides[k], ends[k], self._rest_swept),
+                        _swept(arms[1 - k], glides[1 - k], ends[1 - k], self._rest_swept))
 
             for n in due:
                 if found.gap(n, swept) <= 0.0:
                     return False
-            if own > 0.0 and all(found.gap(n, swept) > 0.0 for n in found.order):
+            # All measured (a glide never made before measures them all): the least says
+            # whether all stay apart, as asking each again would.
+            if own > 0.0 and (found.least > 0.0 if not found.left else
+                              all(found.gap(n, swept) > 0.0 for n in found.order)):
                 gl.swept, gl.self_swept = found.all, own
             else:
                 gl.swept = [(n, found.gaps[n]) for n in due]
@@ -326,15 +336,29 @@ class Glider:
         return True
 
 
-def _swept(arm: ArmSim, gl: Glide, end: Q | None) -> Swept:
-    """What the arm's capsules sweep over the glide (themselves, for an arm at rest)."""
+def _swept(arm: ArmSim, gl: Glide, end: Q | None,
+           rest: dict[int, tuple[list[Seg], Swept]] | None = None) -> Swept:
+    """What the arm's capsules sweep over the glide (themselves, for an arm at rest: kept
+    in ``rest`` while its capsules are the same list, as the other arm waits leg after leg)."""
     plan = gl.plan
     if plan is None or end is None:
-        return Swept.at_rest(arm.segs())
+        segs = arm.segs()
+        if rest is None:
+            return Swept.at_rest(segs)
+        kept = rest.get(id(arm))
+        if kept is None or kept[0] is not segs:  # the list is kept: its id is not reused
+            kept = rest[id(arm)] = (segs, Swept.at_rest(segs))
+        return kept[1]
     kin = arm.kin
     span = plan.arcs[-1] / (len(plan.solved) - 1)
     before = min(math.ceil(plan.arc(gl.ticks) / span - 1e-9), len(plan.solved) - 1)
     joints = [*plan.solved[:max(before, 1)], end]
-    return Swept(kin.shoulder_point(), kin.geometry.l1, kin.heading, arm.yaw,
-                 [kin.points_of(q[0], q[1]) for q in joints], [q[0] for q in joints],
-                 plan.slack)
+    shoulder = kin.shoulder_point()
+    points = None
+    if KERNEL is not None:  # the same points, compiled (episodic_yumi.kernel)
+        points = KERNEL.points_of(shoulder[0], shoulder[1], kin.geometry.l1, kin.geometry.l2,
+                                  kin.heading, _RAD, joints)
+    if points is None:
+        points = [kin.points_of(q[0], q[1]) for q in joints]
+    return Swept(shoulder, kin.geometry.l1, kin.heading, arm.yaw, points,
+                 [q[0] for q in joints], plan.slack)

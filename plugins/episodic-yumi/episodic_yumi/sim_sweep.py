@@ -23,7 +23,16 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from episodic_yumi.collision import FOREARM_RADIUS, GRIPPER_LENGTH, UPPER_ARM_RADIUS, WRIST_RADIUS
-from episodic_yumi.sim_shapes import Box, Point, Shape, box_gap, box_of, hull, shape_gap
+from episodic_yumi.kernel import KERNEL
+from episodic_yumi.sim_shapes import (
+    Box,
+    Point,
+    Shape,
+    box_gap,
+    box_of,
+    hull,
+    shape_gap,
+)
 
 __all__ = ["Box", "GlideGaps", "Group", "Point", "Shape", "Swept", "box_gap", "box_of",
            "group_obstacles", "hull", "shape_gap"]
@@ -137,7 +146,14 @@ class Swept:
 
     def gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
         """A lower bound of the gap between capsule i and ``target`` over points a..b: boxes
-        first, split in halves while they touch, exact only for runs of a few points."""
+        first, split in halves while they touch, exact only for runs of a few points (the
+        compiled kernel's where it is built, else ``py_gap``: the same floats)."""
+        if _swept_gap is not None:
+            return _swept_gap(self, i, target, box, a, b)
+        return self.py_gap(i, target, box, a, b)
+
+    def py_gap(self, i: int, target: Shape, box: Box, a: int = 0, b: int = -1) -> float:
+        """Swept.gap in Python: the reference."""
         if b < 0:
             b = self.last
         node = self._nodes.get((a, b)) or self.node(a, b)
@@ -152,10 +168,17 @@ class Swept:
             if g > 0.0 or b - a == 1:
                 return g
         mid = (a + b) // 2
-        left = self.gap(i, target, box, a, mid)
+        left = self.py_gap(i, target, box, a, mid)
         if left <= 0.0:
             return left
-        return min(left, self.gap(i, target, box, mid, b))
+        return min(left, self.py_gap(i, target, box, mid, b))
+
+
+_swept_gap: Callable[[Swept, int, Shape, Box, int, int], float] | None = None
+if KERNEL is not None:
+    KERNEL.setup(swept_gap=Swept.py_gap, exact_run=EXACT_RUN, node_type=_Node,
+                 upper_r=UPPER_ARM_RADIUS, fore_r=FOREARM_RADIUS, wrist_r=WRIST_RADIUS, rad=_RAD)
+    _swept_gap = KERNEL.swept_gap
 
 
 class Group:
@@ -229,7 +252,14 @@ class GlideGaps:
         self._at_once, self._group_of = {}, {}
 
     def gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
-        """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once)."""
+        """Pair n's gap; ``swept`` gives what this arm and the other sweep (asked once). The
+        compiled kernel's where it is built, else ``py_gap``: the same values kept alike."""
+        if _glide_gap is not None:
+            return _glide_gap(self, n, swept)
+        return self.py_gap(n, swept)
+
+    def py_gap(self, n: int, swept: Callable[[], tuple[Swept, Swept]]) -> float:
+        """GlideGaps.gap in Python: the reference."""
         g = self.gaps.get(n)
         if g is not None:
             return g
@@ -271,3 +301,12 @@ class GlideGaps:
             self._swept = self._whole = None
             self._at_once, self._group_of = {}, {}
         return g
+
+
+_glide_gap: Callable[[GlideGaps, int, Callable[[], tuple[Swept, Swept]]], float] | None = None
+if KERNEL is not None:
+    KERNEL.setup(box_of=box_of)
+    _glide_gap = KERNEL.glide_gap
+    # Asked 20 to 30 times a glide: the kernel's function is the method itself, without
+    # the Python call of ``gap`` around it (which stays for the Python path).
+    GlideGaps.gap = KERNEL.method(_glide_gap)  # type: ignore[method-assign]
