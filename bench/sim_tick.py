@@ -27,7 +27,8 @@ work per leg (µs), its time less the physics steps it took, remembered and afre
 are medians over several repeats, printed last as `name: value`:
 
     tick_vs_step          World.step / space.step, left arm moving, plans remembered (<= 1.5)
-    cold_tick_vs_step     the same, every leg planned and swept afresh (<= 2.5)
+    cold_tick_vs_step     the same, every leg planned and swept afresh (<= 2.5; with the
+                          YuMi's compiled sweep kernel, which the bench says it runs with)
     realtime_factor       sim seconds per wall second, headless (target >= 150)
     idle_tick_vs_step     World.step / space.step, the cell at rest (the world skips the
                           physics when nothing can move, so this is far below 1)
@@ -46,6 +47,7 @@ from episodic_cli.model.element import Command
 from episodic_cli.plugins import list_entry_points, load_plugins
 from episodic_cli.sim.world import World
 from episodic_cli.store.cell_file import load_cell
+from episodic_yumi.kernel import KERNEL
 from episodic_yumi.sim_profile import Memo
 
 CELL = Path(__file__).resolve().parents[1] / "cells" / "machine_tending.yaml"
@@ -153,6 +155,8 @@ def main() -> int:
     idle = statistics.median(_idle(rest, TICKS) for _ in range(REPEATS))
     idle_step = statistics.median(run_space(rest, TICKS) for _ in range(REPEATS))
     moved = world.motion("yumi.left_arm")
+    print("the YuMi's sweep kernel: " + ("compiled (C)" if KERNEL is not None else
+                                         "not built or turned off: the Python code"))
     print(f"cell {world.cell.name}: {len(world.space.bodies)} bodies, "
           f"{len(world.space.shapes)} shapes, {len(world.space.constraints)} constraints; "
           f"left arm busy={moved.busy} refusal={moved.refusal}")
