@@ -46,14 +46,14 @@ class Drift:
         self.shown = True  # the bodies show the poses
         self._state = []
         for body in bodies:
-            p, v, w = body.position, body.velocity, body.angular_velocity
+            p, v, w, a = body.position, body.velocity, body.angular_velocity, body.angle
             # (v + 0.0): pymunk adds the body's velocity bias, always 0 here, before the
             # product; kept so that even the sign of a zero comes out the same.
             dx, dy, da = (v.x + 0.0) * dt, (v.y + 0.0) * dt, (w + 0.0) * dt
             # A sum that adds 0 leaves the float as it is (but for -0.0): not written back.
             moves = bool(dx or dy or p.x == 0.0 or p.y == 0.0)
-            turns = bool(da) or body.angle == 0.0
-            self._state.append([body, p.x, p.y, body.angle, dx, dy, da, moves, turns])
+            turns = bool(da) or a == 0.0
+            self._state.append([body, p.x, p.y, a, dx, dy, da, moves, turns])
 
     def advance(self, ticks: int) -> None:
         """Move every body as ``ticks`` physics steps would (shown by ``show``)."""
